@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(Bricktree VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BT_WERROR "Treat warnings as errors" OFF)
+option(BT_BUILD_TESTS "Build the test suite" ON)
+
+# Contraction off: the reference renderer and the tests rely on deterministic float results.
+add_compile_options(-Wall -Wextra -ffp-contract=off)
+if(BT_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(BT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+
+add_subdirectory(core)
+add_subdirectory(tools)
+if(BT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

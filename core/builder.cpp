@@ -1,0 +1,339 @@
+#include "builder.h"
+
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+#include "errors.h"
+#include "file_io.h"
+#include "interrupt.h"
+#include "metadata.h"
+#include "tree_builder.h"
+
+namespace bt {
+namespace fs = std::filesystem;
+
+uint32_t default_depth(uint32_t n, const Dims& dims) {
+  const int64_t maxdim = std::max({dims[0], dims[1], dims[2]});
+  uint32_t d = 1;
+  int64_t s = n;
+  while (s * n <= 256 && s < maxdim) s *= n, ++d;
+  return d;
+}
+
+uint64_t default_memory_limit() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return uint64_t(2) << 30;
+  return uint64_t(pages) * uint64_t(page) / 4;
+}
+
+namespace {
+
+// 16-bit keys that order values, for a histogram that needs no first pass over the data.
+template <class T> uint16_t hist_key(T v) {
+  if constexpr (std::is_same_v<T, uint8_t> || std::is_same_v<T, uint16_t>) return uint16_t(v);
+  else if constexpr (std::is_same_v<T, int16_t>) return uint16_t(int32_t(v) + 32768);
+  else {
+    uint32_t u = std::bit_cast<uint32_t>(v);
+    u = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+    return uint16_t(u >> 16);
+  }
+}
+template <class T> double hist_key_value(uint16_t k) {
+  if constexpr (std::is_same_v<T, uint8_t> || std::is_same_v<T, uint16_t>) return k;
+  else if constexpr (std::is_same_v<T, int16_t>) return double(int32_t(k) - 32768);
+  else {
+    uint32_t u = uint32_t(k) << 16;
+    u = (u & 0x80000000u) ? (u & 0x7fffffffu) : ~u;
+    float f = std::bit_cast<float>(u);
+    return std::isfinite(f) ? f : 0.0;
+  }
+}
+
+struct BadVoxel {
+  uint64_t index = std::numeric_limits<uint64_t>::max();
+  double value = 0;
+};
+
+// Converts one run of input values to the stored type T; NaN/Inf are reported or replaced.
+template <class Src, class T>
+void convert_run(const Src* in, T* out, size_t n, uint64_t first_index, const BuildOptions& o, BadVoxel& bad,
+                 uint64_t& clamped, uint64_t& replaced) {
+  if constexpr (std::is_same_v<Src, T> && !std::is_floating_point_v<T>) {
+    std::copy(in, in + n, out);
+    return;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    double v = double(in[i]);
+    if constexpr (std::is_floating_point_v<Src>) {
+      if (!std::isfinite(v)) {
+        if (!o.nan_value) {
+          if (first_index + i < bad.index) bad = {first_index + i, v};
+          out[i] = T(0);
+          continue;
+        }
+        v = *o.nan_value;
+        ++replaced;
+      }
+    }
+    if constexpr (std::is_floating_point_v<T>) {
+      const double hi = std::numeric_limits<float>::max();
+      if (v > hi || v < -hi) ++clamped, v = std::clamp(v, -hi, hi);
+      out[i] = T(v);
+    } else {
+      double r = std::nearbyint(v);
+      const double lo = std::numeric_limits<T>::lowest(), hi = std::numeric_limits<T>::max();
+      if (r < lo || r > hi) ++clamped, r = std::clamp(r, lo, hi);
+      out[i] = T(r);
+    }
+  }
+}
+
+template <class F> decltype(auto) dispatch_any(DType t, F&& f) {
+  if (t == DType::Float64) return f(double{});
+  return dispatch_storable(t, std::forward<F>(f));
+}
+
+struct TempDir {
+  std::string path;
+  bool keep = false;
+  ~TempDir() {
+    if (!keep && !path.empty()) {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  }
+};
+
+std::string mib(uint64_t b) { return std::to_string((b + (1u << 19)) >> 20) + " MiB"; }
+
+template <class T>
+BuildReport build_typed(const RawDesc& in, const std::string& out_dir, const BuildOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RawVolume raw(in);
+  const Dims dims = in.dims;
+  const uint32_t n = o.brick_size;
+  const uint32_t depth = o.depth ? o.depth : default_depth(n, dims);
+  int64_t s = 1;
+  for (uint32_t i = 0; i < depth; ++i) s *= n;
+  if (s > 1024) fail("", "tree size " + std::to_string(s) + " = " + std::to_string(n) + "^" + std::to_string(depth) +
+                             " voxels per axis is too large (at most 1024); choose a smaller --depth");
+  const Dims grid{(dims[0] + s - 1) / s, (dims[1] + s - 1) / s, (dims[2] + s - 1) / s};
+  const int workers = o.workers > 0 ? o.workers : int(std::max(1u, std::thread::hardware_concurrency()));
+  const size_t src_size = dtype_size(in.dtype);
+
+  // Memory: one slab of z-planes for a row of trees, raw read buffers, and k trees in flight.
+  const int64_t slab_y = std::min<int64_t>(s + 2, dims[1]), slab_z = std::min<int64_t>(s + 2, dims[2]);
+  const uint64_t slab_bytes = uint64_t(dims[0]) * slab_y * slab_z * sizeof(T);
+  const uint64_t read_bytes = uint64_t(workers) * dims[0] * slab_y * src_size;
+  const uint64_t per_tree = tree_working_set_bytes(n, depth, sizeof(T));
+  const uint64_t limit = o.memory_limit ? o.memory_limit : default_memory_limit();
+  const uint64_t fixed = slab_bytes + read_bytes;
+  if (fixed + per_tree > limit)
+    fail("", "memory bound " + mib(limit) + " is too small: one row of trees needs " + mib(fixed + per_tree) +
+                 " (raise --memory or lower --depth)");
+  const int k = int(std::clamp<uint64_t>((limit - fixed) / per_tree, 1, uint64_t(std::min<int64_t>(workers, grid[0]))));
+  BuildReport rep;
+  rep.memory_limit = limit;
+  rep.memory_estimate = fixed + uint64_t(k) * per_tree;
+  rep.workers = workers;
+  rep.concurrent_trees = k;
+  if (o.log)
+    o.log("memory bound " + mib(limit) + ": slab " + mib(slab_bytes) + " + read buffers " + mib(read_bytes) + " + " +
+          std::to_string(k) + " tree(s) in flight x " + mib(per_tree) + " = " + mib(rep.memory_estimate));
+
+  // Output goes to a temporary folder beside the target and is renamed into place at the end.
+  fs::path out = fs::path(out_dir);
+  if (out.filename().empty()) out = out.parent_path();
+  std::error_code ec;
+  if (fs::exists(out, ec) && !o.force) fail(out.string(), "already exists (use --force to replace it)");
+  TempDir tmp;
+  tmp.path = out.string() + ".partial-" + std::to_string(::getpid());
+  fs::remove_all(tmp.path, ec);
+  if (!fs::create_directory(tmp.path, ec)) fail(tmp.path, "cannot create output folder (" + ec.message() + ")");
+
+  std::vector<TreeInfo> infos(static_cast<size_t>(grid[0] * grid[1] * grid[2]));
+  std::vector<uint64_t> hist(65536, 0);
+  std::mutex hist_mu;
+  std::vector<T> slab;
+  uint64_t done = 0, clamped = 0, replaced = 0;
+  const uint64_t total = in.bytes();
+  std::mutex count_mu;
+
+  tbb::task_arena arena(workers);
+  arena.execute([&] {
+    for (int64_t tz = 0; tz < grid[2]; ++tz)
+      for (int64_t ty = 0; ty < grid[1]; ++ty) {
+        throw_if_interrupted();
+        const int64_t gy0 = std::max<int64_t>(ty * s - 1, 0), gy1 = std::min<int64_t>(ty * s + s + 1, dims[1]);
+        const int64_t gz0 = std::max<int64_t>(tz * s - 1, 0), gz1 = std::min<int64_t>(tz * s + s + 1, dims[2]);
+        const int64_t oy0 = ty * s, oy1 = std::min<int64_t>(oy0 + s, dims[1]);
+        const int64_t oz0 = tz * s, oz1 = std::min<int64_t>(oz0 + s, dims[2]);
+        const int64_t ny = gy1 - gy0, plane = dims[0] * ny;
+        slab.resize(size_t(plane * (gz1 - gz0)));
+        BadVoxel bad;
+        std::mutex bad_mu;
+        tbb::parallel_for(gz0, gz1, [&](int64_t z) {
+          if (interrupt_requested()) return;
+          dispatch_any(in.dtype, [&](auto stag) {
+            using Src = decltype(stag);
+            std::vector<Src> buf(static_cast<size_t>(plane));
+            raw.read_rows(z, gy0, gy1, buf.data());
+            T* dst = slab.data() + (z - gz0) * plane;
+            BadVoxel b;
+            uint64_t cl = 0, rp = 0;
+            convert_run<Src, T>(buf.data(), dst, size_t(plane), (uint64_t(z) * dims[1] + gy0) * dims[0], o, b, cl, rp);
+            if (b.index != std::numeric_limits<uint64_t>::max() || cl || rp) {
+              std::lock_guard lk(bad_mu);
+              if (b.index < bad.index) bad = b;
+              clamped += cl;
+              replaced += rp;
+            }
+            if (z >= oz0 && z < oz1) {
+              std::vector<uint32_t> h(65536, 0);
+              for (int64_t y = oy0; y < oy1; ++y) {
+                const T* r = dst + (y - gy0) * dims[0];
+                for (int64_t x = 0; x < dims[0]; ++x) h[hist_key(r[x])]++;
+              }
+              std::lock_guard lk(hist_mu);
+              for (size_t i = 0; i < h.size(); ++i) hist[i] += h[i];
+            }
+          });
+        });
+        throw_if_interrupted();
+        if (bad.index != std::numeric_limits<uint64_t>::max()) {
+          const uint64_t x = bad.index % dims[0], y = (bad.index / dims[0]) % dims[1], z = bad.index / (dims[0] * dims[1]);
+          fail(in.path, std::string(std::isnan(bad.value) ? "NaN" : "infinite value") + " at voxel (" +
+                            std::to_string(x) + ", " + std::to_string(y) + ", " + std::to_string(z) +
+                            "); use --nan-value V to replace NaN/Inf");
+        }
+        for (int64_t tx0 = 0; tx0 < grid[0]; tx0 += k) {
+          const int64_t tx1 = std::min<int64_t>(tx0 + k, grid[0]);
+          tbb::parallel_for(tx0, tx1, [&](int64_t tx) {
+            if (interrupt_requested()) return;
+            TreeBuildParams p;
+            p.id = int(tx + grid[0] * (ty + grid[1] * tz));
+            p.coord = {tx, ty, tz};
+            p.origin = {tx * s, oy0, oz0};
+            p.extent = {std::min<int64_t>(s, dims[0] - tx * s), oy1 - oy0, oz1 - oz0};
+            p.n = n;
+            p.depth = depth;
+            p.tree_size = s;
+            p.threshold = o.threshold;
+            VoxelView<T> v;
+            v.lo = {std::max<int64_t>(tx * s - 1, 0), gy0, gz0};
+            v.hi = {std::min<int64_t>(tx * s + s + 1, dims[0]), gy1, gz1};
+            v.data = slab.data() + v.lo[0];
+            v.sy = dims[0];
+            v.sz = plane;
+            TreeBuildResult r = build_tree<T>(v, p);
+            const std::string stem = tmp.path + "/" + tree_file_stem(p.id);
+            r.info.bin_path = stem + ".bin";
+            {
+              File f = File::create(r.info.bin_path);
+              f.write_all(r.file.data(), r.file.size());
+              if (o.fsync) f.sync();
+              f.close();
+            }
+            {
+              const std::string js = tree_info_to_json(r.info, [&] {
+                ForestMeta m;
+                m.brick_size = n;
+                m.depth = depth;
+                m.dtype = dtype_of<T>();
+                return m;
+              }());
+              File f = File::create(stem + ".json");
+              f.write_all(js.data(), js.size());
+              if (o.fsync) f.sync();
+              f.close();
+            }
+            infos[size_t(p.id)] = std::move(r.info);
+            const uint64_t in_bytes = uint64_t(p.extent[0]) * p.extent[1] * p.extent[2] * src_size;
+            std::lock_guard lk(count_mu);
+            done += in_bytes;
+            if (o.progress) o.progress(done, total);
+          });
+          throw_if_interrupted();
+        }
+      }
+  });
+
+  ForestMeta& m = rep.meta;
+  m.dims = dims;
+  m.dtype = dtype_of<T>();
+  m.source_dtype = in.dtype;
+  m.brick_size = n;
+  m.depth = depth;
+  m.tree_size = s;
+  m.tree_grid = grid;
+  m.spacing = in.spacing;
+  m.origin = in.origin;
+  m.threshold = o.threshold;
+  m.value_min = std::numeric_limits<double>::infinity();
+  m.value_max = -std::numeric_limits<double>::infinity();
+  for (const TreeInfo& t : infos) {
+    m.value_min = std::min(m.value_min, t.value_min);
+    m.value_max = std::max(m.value_max, t.value_max);
+    m.num_value_bricks += t.num_value_bricks;
+    m.num_index_bricks += t.num_index_bricks;
+    m.tree_bytes += t.file_bytes;
+  }
+  m.histogram.lo = m.value_min;
+  m.histogram.hi = m.value_max;
+  m.histogram.counts.assign(256, 0);
+  const double w = (m.value_max - m.value_min) / 256.0;
+  for (size_t key = 0; key < hist.size(); ++key) {
+    if (!hist[key]) continue;
+    const double v = hist_key_value<T>(uint16_t(key));
+    int b = w > 0 ? int(std::floor((v - m.value_min) / w)) : 0;
+    m.histogram.counts[size_t(std::clamp(b, 0, 255))] += hist[key];
+  }
+
+  write_text_file_atomic(tmp.path + "/" + kForestFile, forest_meta_to_json(m));
+  if (o.fsync) fsync_dir(tmp.path);
+  if (fs::exists(out, ec)) {
+    const std::string old = out.string() + ".old-" + std::to_string(::getpid());
+    fs::rename(out, old, ec);
+    if (ec) fail(out.string(), "cannot move the old forest aside (" + ec.message() + ")");
+    fs::rename(tmp.path, out, ec);
+    if (ec) fail(out.string(), "cannot rename the new forest into place (" + ec.message() + ")");
+    fs::remove_all(old, ec);
+  } else {
+    fs::rename(tmp.path, out, ec);
+    if (ec) fail(out.string(), "cannot rename the new forest into place (" + ec.message() + ")");
+  }
+  tmp.keep = true;
+  if (o.fsync) fsync_dir(out.has_parent_path() ? out.parent_path().string() : ".");
+
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.input_bytes = in.bytes();
+  rep.clamped = clamped;
+  rep.replaced = replaced;
+  return rep;
+}
+
+}  // namespace
+
+BuildReport build_forest(const RawDesc& in, const std::string& out_dir, const BuildOptions& o) {
+  if (o.brick_size != 2 && o.brick_size != 4 && o.brick_size != 8 && o.brick_size != 16)
+    fail("", "brick size " + std::to_string(o.brick_size) + " is not one of 2, 4, 8, 16");
+  if (!(o.threshold >= 0) || !std::isfinite(o.threshold)) fail("", "threshold must be a finite number >= 0");
+  if (o.depth > format::kMaxDepth) fail("", "depth " + std::to_string(o.depth) + " is too large");
+  if (o.nan_value && !std::isfinite(*o.nan_value)) fail("", "--nan-value must be finite");
+  DType t = o.out_type.value_or(in.dtype == DType::Float64 ? DType::Float32 : in.dtype);
+  if (!dtype_storable(t)) fail("", "output type float64 is not storable; use float32");
+  return dispatch_storable(t, [&](auto tag) { return build_typed<decltype(tag)>(in, out_dir, o); });
+}
+
+}  // namespace bt

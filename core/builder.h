@@ -1,0 +1,45 @@
+#pragma once
+// The out-of-core, parallel forest builder behind bt-build: reads the raw input one row of trees
+// at a time (a slab of whole z-planes), builds the trees of the row concurrently with oneTBB,
+// and writes into a temporary folder that is renamed into place only when complete.
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "forest.h"
+#include "raw_volume.h"
+
+namespace bt {
+
+struct BuildOptions {
+  uint32_t brick_size = 4;
+  uint32_t depth = 0;                // 0: default_depth()
+  double threshold = 0;              // 0: lossless
+  std::optional<DType> out_type;     // default: the input type (float64 -> float32)
+  int workers = 0;                   // 0: all cores
+  uint64_t memory_limit = 0;         // 0: default_memory_limit()
+  std::optional<double> nan_value;   // replace NaN/Inf by this; unset: reject them
+  bool force = false;                // replace an existing forest
+  bool fsync = true;
+  std::function<void(uint64_t done, uint64_t total)> progress;
+  std::function<void(const std::string&)> log;
+};
+
+struct BuildReport {
+  ForestMeta meta;
+  double seconds = 0;
+  uint64_t input_bytes = 0;
+  uint64_t memory_limit = 0, memory_estimate = 0;
+  int workers = 0, concurrent_trees = 0;
+  uint64_t clamped = 0, replaced = 0;  // voxels clamped by type conversion, NaN/Inf replaced
+};
+
+// The largest D with N^D <= 256 (a tree of at most 256^3 voxels: 16 MiB of uint8, 64 MiB of
+// float32 per tree in flight), but no deeper than needed for one tree to cover the volume.
+uint32_t default_depth(uint32_t n, const Dims& dims);
+uint64_t default_memory_limit();  // a quarter of physical memory
+
+BuildReport build_forest(const RawDesc& input, const std::string& out_dir, const BuildOptions& opt);
+
+}  // namespace bt

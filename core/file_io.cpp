@@ -1,0 +1,121 @@
+#include "file_io.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "errors.h"
+
+namespace bt {
+namespace {
+std::string sys_error() { return std::strerror(errno); }
+}  // namespace
+
+File File::open_read(const std::string& path) {
+  File f;
+  f.path_ = path;
+  f.fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (f.fd_ < 0) fail(path, "cannot open (" + sys_error() + ")");
+  return f;
+}
+
+File File::create(const std::string& path) {
+  File f;
+  f.path_ = path;
+  f.fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (f.fd_ < 0) fail(path, "cannot create (" + sys_error() + ")");
+  return f;
+}
+
+File& File::operator=(File&& o) noexcept {
+  if (this != &o) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = o.fd_;
+    path_ = std::move(o.path_);
+    o.fd_ = -1;
+  }
+  return *this;
+}
+
+File::~File() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+uint64_t File::size() const {
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0) fail(path_, "cannot stat (" + sys_error() + ")");
+  return uint64_t(st.st_size);
+}
+
+void File::pread_exact(void* dst, size_t n, uint64_t offset) const {
+  auto* p = static_cast<char*>(dst);
+  while (n > 0) {
+    ssize_t r = ::pread(fd_, p, n, off_t(offset));
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      fail(path_, "read failed at byte " + std::to_string(offset) + " (" + sys_error() + ")");
+    }
+    if (r == 0) fail(path_, "unexpected end of file at byte " + std::to_string(offset));
+    p += r;
+    n -= size_t(r);
+    offset += uint64_t(r);
+  }
+}
+
+void File::write_all(const void* src, size_t n) {
+  auto* p = static_cast<const char*>(src);
+  while (n > 0) {
+    ssize_t r = ::write(fd_, p, n);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      fail(path_, "write failed (" + sys_error() + ")");
+    }
+    p += r;
+    n -= size_t(r);
+  }
+}
+
+void File::sync() {
+  if (::fsync(fd_) != 0) fail(path_, "fsync failed (" + sys_error() + ")");
+}
+
+void File::close() {
+  if (fd_ >= 0) {
+    int fd = fd_;
+    fd_ = -1;
+    if (::close(fd) != 0) fail(path_, "close failed (" + sys_error() + ")");
+  }
+}
+
+std::string read_text_file(const std::string& path) {
+  File f = File::open_read(path);
+  uint64_t n = f.size();
+  if (n > (64u << 20)) fail(path, "metadata file is implausibly large (" + std::to_string(n) + " bytes)");
+  std::string s(n, '\0');
+  if (n) f.pread_exact(s.data(), n, 0);
+  return s;
+}
+
+void write_text_file_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    File f = File::create(tmp);
+    f.write_all(text.data(), text.size());
+    f.sync();
+    f.close();
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) fail(path, "cannot rename into place (" + sys_error() + ")");
+}
+
+void fsync_dir(const std::string& dir) {
+  int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) fail(dir, "cannot open directory (" + sys_error() + ")");
+  int r = ::fsync(fd);
+  ::close(fd);
+  if (r != 0) fail(dir, "fsync failed (" + sys_error() + ")");
+}
+
+}  // namespace bt

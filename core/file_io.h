@@ -1,0 +1,37 @@
+#pragma once
+// Thin checked wrappers over POSIX I/O: every failure becomes bt::Error naming the file.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace bt {
+
+class File {
+ public:
+  File() = default;
+  static File open_read(const std::string& path);
+  static File create(const std::string& path);  // truncates
+  File(File&& o) noexcept : fd_(o.fd_), path_(std::move(o.path_)) { o.fd_ = -1; }
+  File& operator=(File&& o) noexcept;
+  File(const File&) = delete;
+  File& operator=(const File&) = delete;
+  ~File();
+
+  uint64_t size() const;
+  void pread_exact(void* dst, size_t n, uint64_t offset) const;
+  void write_all(const void* src, size_t n);
+  void sync();
+  void close();  // checked close; the destructor closes silently
+  const std::string& path() const { return path_; }
+
+ private:
+  int fd_ = -1;
+  std::string path_;
+};
+
+std::string read_text_file(const std::string& path);
+// Writes path.tmp, fsyncs, renames over path: readers never see a partial file.
+void write_text_file_atomic(const std::string& path, const std::string& text);
+void fsync_dir(const std::string& dir);
+
+}  // namespace bt

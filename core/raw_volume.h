@@ -1,0 +1,44 @@
+#pragma once
+// Headerless raw volumes (x fastest, then y, then z) and their JSON sidecars, the format of
+// ../shared/data and of bt-extract's output.
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "dtype.h"
+#include "file_io.h"
+#include "forest.h"
+
+namespace bt {
+
+struct RawDesc {
+  std::string path;
+  Dims dims{0, 0, 0};
+  DType dtype = DType::UInt8;
+  bool big_endian = false;
+  uint64_t header_bytes = 0;  // bytes to skip before the first voxel
+  std::array<double, 3> spacing{1, 1, 1};
+  std::array<double, 3> origin{0, 0, 0};
+  uint64_t voxels() const { return uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]); }
+  uint64_t bytes() const { return voxels() * dtype_size(dtype); }
+};
+
+std::string sidecar_path_for(const std::string& raw_path);  // a.raw -> a.json
+// Fills dims/dtype/spacing/origin/byte order from a sidecar; raw path stays the caller's.
+void read_sidecar(const std::string& json_path, RawDesc& d);
+void write_sidecar(const std::string& json_path, const RawDesc& d);
+
+// An open raw input whose size has been checked against its dims and type.
+class RawVolume {
+ public:
+  explicit RawVolume(const RawDesc& d);
+  const RawDesc& desc() const { return d_; }
+  // Reads rows [y0, y1) of plane z as raw bytes (one pread), byte-swapped to host order.
+  void read_rows(int64_t z, int64_t y0, int64_t y1, void* dst) const;
+
+ private:
+  RawDesc d_;
+  File f_;
+};
+
+}  // namespace bt

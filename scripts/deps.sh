@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages Bricktree needs, only those that are missing.
+# Each package and why it is here:
+#   cmake, ninja-build, g++, pkg-config  - the build
+#   libtbb-dev            - oneTBB: parallel builder and reference renderer
+#   libxxhash-dev         - XXH3 checksums per level block of the forest format
+#   nlohmann-json3-dev    - JSON metadata, sidecars, scenes, transfer functions
+#   libgtest-dev          - the unit and differential tests
+#   libglm-dev            - vector math shared by camera and renderers
+#   libopenimageio-dev    - PNG/EXR output (reference renderer, bt-compare)
+#   libcli11-dev          - command-line parsing with clear errors for unknown options
+#   python3-numpy         - test-data tooling
+set -euo pipefail
+pkgs=(cmake ninja-build g++ pkg-config libtbb-dev libxxhash-dev nlohmann-json3-dev libgtest-dev
+      libglm-dev libopenimageio-dev libcli11-dev python3-numpy)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "deps: installing ${missing[*]}"
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,13 @@
+find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
+add_library(bt_tool_common INTERFACE)
+target_include_directories(bt_tool_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR} ${CLI11_INCLUDE_DIR})
+target_link_libraries(bt_tool_common INTERFACE bt_core)
+
+foreach(tool bt-build bt-info bt-extract bt-synth)
+  string(REPLACE "-" "_" src ${tool})
+  add_executable(${tool} ${src}.cpp)
+  target_link_libraries(${tool} PRIVATE bt_tool_common nlohmann_json::nlohmann_json)
+endforeach()
+
+add_executable(bt-bench-build bench/build_bench.cpp)
+target_link_libraries(bt-bench-build PRIVATE bt_tool_common)

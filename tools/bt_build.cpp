@@ -1,0 +1,106 @@
+// bt-build: raw volume -> Bricktree forest.
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+
+#include "builder.h"
+#include "tool_main.h"
+
+namespace {
+uint64_t parse_size(const std::string& s) {
+  if (s.empty()) throw bt::Error("--memory: empty size");
+  size_t pos = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &pos);
+  } catch (...) {
+    throw bt::Error("--memory: '" + s + "' is not a size (e.g. 512M, 4G)");
+  }
+  std::string suf = s.substr(pos);
+  double mul = 1;
+  if (suf == "K" || suf == "k" || suf == "KiB") mul = 1024.0;
+  else if (suf == "M" || suf == "m" || suf == "MiB") mul = 1024.0 * 1024;
+  else if (suf == "G" || suf == "g" || suf == "GiB") mul = 1024.0 * 1024 * 1024;
+  else if (!suf.empty()) throw bt::Error("--memory: unknown unit '" + suf + "' (use K, M or G)");
+  if (!(v > 0)) throw bt::Error("--memory must be positive");
+  return uint64_t(v * mul);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Build a Bricktree forest from a headerless raw volume (x fastest, then y, then z).\n"
+               "Dims and type come from --dims/--type or from a JSON sidecar (INPUT.json by default)."};
+  std::string input, output, sidecar, type, out_type, memory;
+  std::vector<int64_t> dims;
+  std::vector<double> spacing;
+  bt::BuildOptions o;
+  double nan_value = 0;
+  bool big_endian = false, no_fsync = false, quiet = false;
+  app.add_option("input", input, "raw input file")->required();
+  app.add_option("-o,--output", output, "output forest folder")->required();
+  app.add_option("--dims", dims, "X Y Z voxels")->expected(3);
+  app.add_option("--type", type, "input type: uint8 uint16 int16 float32 float64");
+  app.add_option("--sidecar", sidecar, "JSON sidecar with dims, dtype, spacing, byte_order");
+  app.add_flag("--big-endian", big_endian, "input is big-endian");
+  app.add_option("--spacing", spacing, "voxel spacing X Y Z")->expected(3);
+  app.add_option("-N,--brick-size", o.brick_size, "brick size N: 2, 4, 8 or 16 (4 for sparse data, 16 for dense)");
+  app.add_option("-D,--depth", o.depth, "tree depth (default: largest with N^D <= 256, no deeper than the volume needs)");
+  app.add_option("-t,--threshold", o.threshold, "collapse threshold (0 = lossless; > 0: error <= t)");
+  app.add_option("--out-type", out_type, "stored type (default: input type; float64 -> float32)");
+  app.add_option("-j,--workers", o.workers, "worker threads (default: all cores)");
+  app.add_option("--memory", memory, "peak memory bound, e.g. 2G (default: a quarter of RAM)");
+  auto* nan_opt = app.add_option("--nan-value", nan_value, "replace NaN/Inf input by this value (default: reject)");
+  app.add_flag("--force", o.force, "replace an existing output forest");
+  app.add_flag("--no-fsync", no_fsync, "do not fsync output files (faster, unsafe on power loss)");
+  app.add_flag("-q,--quiet", quiet, "no progress and no summary");
+
+  return bt::tool::run("bt-build", app, argc, argv, [&]() -> int {
+    std::signal(SIGXFSZ, SIG_IGN);  // a file size limit becomes a write error, not a kill
+    bt::RawDesc d;
+    d.path = input;
+    if (!std::filesystem::exists(input)) throw bt::Error(input + ": no such file");
+    const std::string sc = sidecar.empty() ? bt::sidecar_path_for(input) : sidecar;
+    const bool have_cli = !dims.empty() || !type.empty();
+    if (!sidecar.empty() || (!have_cli && std::filesystem::exists(sc))) bt::read_sidecar(sc, d);
+    else if (!have_cli || dims.empty() || type.empty())
+      throw bt::Error(input + ": dims and type unknown: give --dims X Y Z and --type T, or a sidecar " + sc);
+    if (!dims.empty()) d.dims = {dims[0], dims[1], dims[2]};
+    if (!type.empty()) {
+      auto t = bt::parse_dtype(type);
+      if (!t) throw bt::Error("--type: unknown type '" + type + "' (uint8, uint16, int16, float32, float64)");
+      d.dtype = *t;
+    }
+    if (big_endian) d.big_endian = true;
+    if (!spacing.empty()) d.spacing = {spacing[0], spacing[1], spacing[2]};
+    if (!out_type.empty()) {
+      auto t = bt::parse_dtype(out_type);
+      if (!t) throw bt::Error("--out-type: unknown type '" + out_type + "'");
+      o.out_type = *t;
+    }
+    if (!memory.empty()) o.memory_limit = parse_size(memory);
+    if (nan_opt->count()) o.nan_value = nan_value;
+    o.fsync = !no_fsync;
+    bt::tool::ProgressBar bar("building");
+    if (!quiet) {
+      o.progress = [&](uint64_t a, uint64_t b) { bar.update(a, b); };
+      o.log = [](const std::string& s) { std::fprintf(stderr, "bt-build: %s\n", s.c_str()); };
+    }
+    bt::BuildReport r = bt::build_forest(d, output, o);
+    if (!quiet) {
+      const auto& m = r.meta;
+      std::printf("bt-build: %s -> %s\n", input.c_str(), output.c_str());
+      std::printf("  dims %lld x %lld x %lld %s -> %s, N=%u D=%u, %d trees, %llu value bricks, %llu index bricks\n",
+                  (long long)m.dims[0], (long long)m.dims[1], (long long)m.dims[2],
+                  std::string(bt::dtype_name(m.source_dtype)).c_str(), std::string(bt::dtype_name(m.dtype)).c_str(),
+                  m.brick_size, m.depth, m.num_trees(), (unsigned long long)m.num_value_bricks,
+                  (unsigned long long)m.num_index_bricks);
+      std::printf("  %.3f s, %.1f MB/s of input, tree/raw size %.4f, %d workers, peak-memory bound %.0f MiB\n",
+                  r.seconds, double(r.input_bytes) / 1e6 / r.seconds, double(m.tree_bytes) / double(r.input_bytes),
+                  r.workers, double(r.memory_estimate) / 1048576.0);
+      if (r.clamped) std::printf("  warning: %llu voxels clamped to the range of %s\n", (unsigned long long)r.clamped,
+                                 std::string(bt::dtype_name(m.dtype)).c_str());
+      if (r.replaced) std::printf("  %llu NaN/Inf voxels replaced by %g\n", (unsigned long long)r.replaced, nan_value);
+    }
+    return 0;
+  });
+}
