@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds, and runs the whole test suite: release build first, then the
+# Debug build with AddressSanitizer and UndefinedBehaviorSanitizer.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/deps.sh
+for flavour in release asan; do
+  echo "== $flavour build"
+  scripts/build.sh "$flavour"
+  dir=build; [ "$flavour" = asan ] && dir=build-asan
+  echo "== $flavour tests"
+  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ctest --test-dir "$dir" -j "$(nproc)" --output-on-failure --timeout 600
+done

@@ -1,0 +1,16 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(bt_tests
+  test_util.cpp
+  format_test.cpp roundtrip_test.cpp semantics_test.cpp lossy_test.cpp
+  corruption_test.cpp builder_options_test.cpp)
+target_link_libraries(bt_tests PRIVATE bt_core GTest::gtest_main)
+target_compile_definitions(bt_tests PRIVATE
+  BT_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets"
+  BT_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+gtest_discover_tests(bt_tests DISCOVERY_TIMEOUT 60)
+
+add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors_test.sh ${CMAKE_BINARY_DIR}/bin)
+add_test(NAME cli_sample_roundtrip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_roundtrip_test.sh
+         ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw)

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The tools end to end on the bundled sample: build, validate, extract, byte-compare with the input.
+set -eu
+bin=$1 raw=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+for n in 2 4 8 16; do
+  "$bin/bt-build" "$raw" -o "$tmp/f$n.btf" -N "$n" -q
+  "$bin/bt-info" "$tmp/f$n.btf" --validate | grep -q "validate   OK"
+  "$bin/bt-extract" "$tmp/f$n.btf" -o "$tmp/x$n.raw" >/dev/null
+  cmp "$raw" "$tmp/x$n.raw"
+done
+# Coarser levels have the expected dims: 46x46x78 with N=4, D=3: level 0 cells are 16 voxels,
+# level 1 cells 4 voxels.
+"$bin/bt-build" "$raw" -o "$tmp/c.btf" -N 4 -D 3 -q
+for spec in "0 3,3,5" "1 12,12,20"; do
+  set -- $spec
+  "$bin/bt-extract" "$tmp/c.btf" -o "$tmp/c$1.raw" --level "$1" >/dev/null
+  python3 -c "import json,sys; d=json.load(open('$tmp/c$1.json'))['dims']; sys.exit(0 if d==[$2] else 1)"
+done
+echo "1 passed, 0 failed"

@@ -1,0 +1,63 @@
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "format.h"
+#include "test_util.h"
+
+using namespace bt;
+
+TEST(Format, LevelLayoutSubArraysAreAlignedAndSized) {
+  for (uint32_t n : {2u, 4u, 8u, 16u})
+    for (size_t vs : {1u, 2u, 4u})
+      for (uint64_t nv : {1u, 3u, 7u, 1000u}) {
+        const uint64_t ni = nv / 2;
+        auto l = format::level_layout(nv, ni, n, vs);
+        EXPECT_EQ(l.index_ids % 8, 0u);
+        EXPECT_EQ(l.ranges % 8, 0u);
+        EXPECT_EQ(l.levels % 8, 0u);
+        EXPECT_EQ(l.index % 8, 0u);
+        EXPECT_GE(l.index_ids, nv * n * n * n * vs);
+        EXPECT_GE(l.levels - l.ranges, nv * 8);
+        EXPECT_EQ(l.total, l.index + ni * n * n * n * 4);
+      }
+}
+
+TEST(Format, TreeFileStartsWithMagicAndTableMatchesMetadata) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {20, 9, 13}, DType::UInt16);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  Forest f = Forest::open(dir / "f.btf");
+  ASSERT_EQ(f.num_trees(), 2 * 1 * 1);
+  auto bytes = test::read_all(f.tree(1).bin_path);
+  ASSERT_GE(bytes.size(), sizeof(format::TreeFileHeader));
+  EXPECT_EQ(std::memcmp(bytes.data(), format::kTreeMagic, 8), 0);
+  format::TreeFileHeader h;
+  std::memcpy(&h, bytes.data(), sizeof h);
+  EXPECT_EQ(h.file_bytes, bytes.size());
+  EXPECT_EQ(h.brick_size, 4u);
+  EXPECT_EQ(h.num_levels, f.tree(1).levels.size());
+  format::LevelEntry e0;
+  std::memcpy(&e0, bytes.data() + sizeof h, sizeof e0);
+  EXPECT_EQ(e0.offset, h.header_bytes);
+  EXPECT_EQ(e0.num_value_bricks, 1u);
+  EXPECT_EQ(tree_file_stem(42), "tree_000042");
+}
+
+TEST(Format, SingleBrickReadsMatchTheLevelBlock) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Sparse, {40, 33, 35}, DType::Float32);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
+  Forest f = Forest::open(dir / "f.btf");
+  TreeData t = f.load_tree(0);
+  const size_t bb = 64 * sizeof(float);
+  for (uint32_t b = 0; b < t.num_value_bricks(); b += 7) {
+    auto one = f.read_value_brick(0, b);
+    ASSERT_EQ(one.size(), bb);
+    EXPECT_EQ(std::memcmp(one.data(), t.values.data() + b * bb, bb), 0) << "brick " << b;
+  }
+  for (uint32_t i = 0; i < t.index_bricks.size() / 64; ++i) {
+    auto one = f.read_index_brick(0, i);
+    EXPECT_EQ(std::memcmp(one.data(), t.index_bricks.data() + i * 64, 64 * 4), 0) << "index brick " << i;
+  }
+}

@@ -1,0 +1,84 @@
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+namespace bt::test {
+
+TempDir::TempDir() {
+  std::string tmpl = (std::filesystem::temp_directory_path() / "bt-test-XXXXXX").string();
+  if (!mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
+  path_ = tmpl;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+}
+
+double Volume::at(int64_t x, int64_t y, int64_t z) const {
+  const size_t i = size_t((z * desc.dims[1] + y) * desc.dims[0] + x);
+  if (desc.dtype == DType::Float64) {
+    double v;
+    std::memcpy(&v, bytes.data() + i * 8, 8);
+    return v;
+  }
+  return dispatch_storable(desc.dtype, [&](auto tag) -> double {
+    using T = decltype(tag);
+    T v;
+    std::memcpy(&v, bytes.data() + i * sizeof(T), sizeof(T));
+    return double(v);
+  });
+}
+
+std::vector<std::byte> read_all(const std::string& path) {
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  if (!f) throw std::runtime_error("cannot read " + path);
+  std::vector<std::byte> out(size_t(f.tellg()));
+  f.seekg(0);
+  f.read(reinterpret_cast<char*>(out.data()), std::streamsize(out.size()));
+  return out;
+}
+
+void write_all(const std::string& path, const std::vector<std::byte>& bytes) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  f.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+}
+
+Volume synth_volume(TempDir& dir, SynthKind k, const Dims& dims, DType t, uint64_t seed) {
+  Volume v;
+  v.bytes = synth_bytes(k, dims, t, seed);
+  v.desc.path = dir / ("synth_" + std::to_string(int(k)) + "_" + std::string(dtype_name(t)) + ".raw");
+  v.desc.dims = dims;
+  v.desc.dtype = t;
+  write_all(v.desc.path, v.bytes);
+  return v;
+}
+
+Volume load_raw(const std::string& raw_path) {
+  Volume v;
+  v.desc.path = raw_path;
+  read_sidecar(sidecar_path_for(raw_path), v.desc);
+  v.bytes = read_all(raw_path);
+  return v;
+}
+
+std::string shared_data(const std::string& name) {
+  const std::string p = std::string(BT_SHARED_DATA_DIR) + "/" + name + "/" + name + ".raw";
+  return std::filesystem::exists(p) ? p : "";
+}
+
+BuildOptions quiet_options(uint32_t n, uint32_t depth, double threshold) {
+  BuildOptions o;
+  o.brick_size = n;
+  o.depth = depth;
+  o.threshold = threshold;
+  o.fsync = false;
+  return o;
+}
+
+}  // namespace bt::test

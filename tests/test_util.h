@@ -1,0 +1,38 @@
+#pragma once
+#include <string>
+#include <vector>
+
+#include "builder.h"
+#include "forest.h"
+#include "synth.h"
+
+namespace bt::test {
+
+// A fresh folder under the system temp dir, removed with everything in it at scope exit.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  const std::string& path() const { return path_; }
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+struct Volume {
+  RawDesc desc;
+  std::vector<std::byte> bytes;  // raw, as on disk
+  double at(int64_t x, int64_t y, int64_t z) const;  // value as double
+};
+
+Volume synth_volume(TempDir& dir, SynthKind k, const Dims& dims, DType t, uint64_t seed = 7);
+// Reads a raw volume from disk with its sidecar (the ../shared/data layout).
+Volume load_raw(const std::string& raw_path);
+std::string shared_data(const std::string& name);  // path of ../shared/data/<name>/<name>.raw or ""
+
+BuildOptions quiet_options(uint32_t n, uint32_t depth = 0, double threshold = 0);
+std::vector<std::byte> read_all(const std::string& path);
+void write_all(const std::string& path, const std::vector<std::byte>& bytes);
+
+}  // namespace bt::test
