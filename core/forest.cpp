@@ -180,7 +180,8 @@ TreeData Forest::load_tree(int tree_id) const {
     std::memcpy(d.index_brick_of.data() + e.first_value_brick, b.index_ids(), e.num_value_bricks * sizeof(int32_t));
     std::memcpy(d.ranges.data() + 2 * size_t(e.first_value_brick), b.ranges(), e.num_value_bricks * 2 * sizeof(float));
     std::memcpy(d.levels.data() + e.first_value_brick, b.levels(), e.num_value_bricks);
-    std::memcpy(d.index_bricks.data() + size_t(e.first_index_brick) * cells, b.index(), e.num_index_bricks * cells * sizeof(int32_t));
+    if (e.num_index_bricks)
+      std::memcpy(d.index_bricks.data() + size_t(e.first_index_brick) * cells, b.index(), e.num_index_bricks * cells * sizeof(int32_t));
   }
   return d;
 }
@@ -208,6 +209,24 @@ double TreeData::fetch(int64_t x, int64_t y, int64_t z, int max_level) const {
     brick = uint32_t(child);
     cs /= n;
   }
+}
+
+ForestSizes forest_sizes(const Forest& f) {
+  const auto& m = f.meta();
+  const uint64_t cells = uint64_t(m.brick_size) * m.brick_size * m.brick_size;
+  const uint64_t vs = dtype_size(m.dtype);
+  ForestSizes s;
+  s.raw = uint64_t(m.dims[0]) * m.dims[1] * m.dims[2] * vs;
+  s.tree = m.tree_bytes;
+  for (int t = 0; t < f.num_trees(); ++t) {
+    const auto& lv = f.tree(t).levels;
+    for (size_t l = 0; l < lv.size(); ++l) {
+      const uint64_t v = lv[l].num_value_bricks * cells * vs;
+      (l + 1 == m.depth ? s.leaf_values : s.inner_values) += v;
+      s.index += lv[l].num_index_bricks * cells * 4;
+    }
+  }
+  return s;
 }
 
 }  // namespace bt

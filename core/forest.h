@@ -102,4 +102,14 @@ class Forest {
 
 std::string tree_file_stem(int id);  // "tree_000042"
 
+// Where a forest's bytes go, against the raw volume in the stored type.
+struct ForestSizes {
+  uint64_t raw = 0, tree = 0;
+  uint64_t leaf_values = 0, inner_values = 0, index = 0;  // brick payload bytes
+  // The paper's overhead: (inner Valuebricks + Indexbricks) / raw.
+  double overhead() const { return double(inner_values + index) / double(raw); }
+  double ratio() const { return double(tree) / double(raw); }
+};
+ForestSizes forest_sizes(const Forest& f);
+
 }  // namespace bt

@@ -297,7 +297,7 @@ TreeBuildResult build_tree(const VoxelView<T>& v, const TreeBuildParams& p) {
     std::memcpy(blk + lays[l].index_ids, L.index_ids.data(), L.index_ids.size() * sizeof(int32_t));
     std::memcpy(blk + lays[l].ranges, L.ranges.data(), L.ranges.size() * sizeof(float));
     std::memset(blk + lays[l].levels, int(l), L.coords.size());
-    std::memcpy(blk + lays[l].index, L.index.data(), L.index.size() * sizeof(int32_t));
+    if (!L.index.empty()) std::memcpy(blk + lays[l].index, L.index.data(), L.index.size() * sizeof(int32_t));
   }
   tbb::parallel_for(size_t(0), nl, [&](size_t l) { table[l].checksum = checksum64(img + table[l].offset, table[l].bytes); });
 

@@ -17,9 +17,6 @@ int main(int argc, char** argv) {
   return bt::tool::run("bt-info", app, argc, argv, [&]() -> int {
     bt::Forest f = bt::Forest::open(dir);
     const auto& m = f.meta();
-    const size_t vs = bt::dtype_size(m.dtype);
-    const uint64_t cells = uint64_t(m.brick_size) * m.brick_size * m.brick_size;
-    const uint64_t raw = uint64_t(m.dims[0]) * m.dims[1] * m.dims[2] * vs;
     std::printf("forest     %s\n", dir.c_str());
     std::printf("dims       %lld x %lld x %lld, %s (built from %s)\n", (long long)m.dims[0], (long long)m.dims[1],
                 (long long)m.dims[2], std::string(bt::dtype_name(m.dtype)).c_str(),
@@ -39,11 +36,9 @@ int main(int argc, char** argv) {
     }
     for (uint32_t l = 0; l < m.depth; ++l)
       std::printf("%-6u %14llu %14llu %16llu\n", l, (unsigned long long)nv[l], (unsigned long long)ni[l], (unsigned long long)nb[l]);
-    uint64_t inner = 0;
-    for (uint32_t l = 0; l + 1 < m.depth; ++l) inner += nv[l];
-    const double overhead = double((inner * cells * vs) + m.num_index_bricks * cells * 4) / double(raw);
+    const bt::ForestSizes sz = bt::forest_sizes(f);
     std::printf("size       %llu bytes of trees for %llu raw bytes: tree/raw %.4f, overhead (inner value + index bricks)/raw %.4f\n",
-                (unsigned long long)m.tree_bytes, (unsigned long long)raw, double(m.tree_bytes) / double(raw), overhead);
+                (unsigned long long)sz.tree, (unsigned long long)sz.raw, sz.ratio(), sz.overhead());
     if (!no_hist && !m.histogram.counts.empty()) {
       const auto& c = m.histogram.counts;
       const uint64_t mx = *std::max_element(c.begin(), c.end());
