@@ -69,9 +69,15 @@ struct BadVoxel {
 template <class Src, class T>
 void convert_run(const Src* in, T* out, size_t n, uint64_t first_index, const BuildOptions& o, BadVoxel& bad,
                  uint64_t& clamped, uint64_t& replaced) {
-  if constexpr (std::is_same_v<Src, T> && !std::is_floating_point_v<T>) {
+  if constexpr (std::is_same_v<Src, T>) {
     std::copy(in, in + n, out);
-    return;
+    if constexpr (std::is_floating_point_v<T>) {
+      bool all_finite = true;  // a branch-free scan first: NaN/Inf are rare
+      for (size_t i = 0; i < n; ++i) all_finite &= (std::bit_cast<uint32_t>(in[i]) & 0x7f800000u) != 0x7f800000u;
+      if (all_finite) return;
+    } else {
+      return;
+    }
   }
   for (size_t i = 0; i < n; ++i) {
     double v = double(in[i]);
@@ -241,7 +247,7 @@ BuildReport build_typed(const RawDesc& in, const std::string& out_dir, const Bui
             r.info.bin_path = stem + ".bin";
             {
               File f = File::create(r.info.bin_path);
-              f.write_all(r.file.data(), r.file.size());
+              f.write_all(r.file.get(), r.file_bytes);
               if (o.fsync) f.sync();
               f.close();
             }

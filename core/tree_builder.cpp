@@ -268,8 +268,9 @@ TreeBuildResult build_tree(const VoxelView<T>& v, const TreeBuildParams& p) {
     ib += ni;
   }
   TreeBuildResult res;
-  res.file.assign(offset, std::byte{0});
-  std::byte* img = res.file.data();
+  res.file.reset(new std::byte[offset]);
+  res.file_bytes = offset;
+  std::byte* img = res.file.get();
 
   for (size_t l = 0; l < nl; ++l) {
     const LevelBricks& L = lv[l];
@@ -281,19 +282,25 @@ TreeBuildResult build_tree(const VoxelView<T>& v, const TreeBuildParams& p) {
       T* out = vals + b * ncell;
       const Coord bc = L.coords[b];
       for (int64_t cz = 0; cz < n; ++cz)
-        for (int64_t cy = 0; cy < n; ++cy)
-          for (int64_t cx = 0; cx < n; ++cx) {
-            const int64_t gx = bc.x * n + cx, gy = bc.y * n + cy, gz = bc.z * n + cz;
-            T val = T(0);
-            if (leaf) {
-              if (gx < p.extent[0] && gy < p.extent[1] && gz < p.extent[2])
-                val = v.row(p.origin[1] + gy, p.origin[2] + gz)[p.origin[0] + gx];
-            } else {
-              val = cell_value<T>(stats[l][size_t((gz * c + gy) * c + gx)]);
-            }
-            out[(cz * n + cy) * n + cx] = val;
+        for (int64_t cy = 0; cy < n; ++cy) {
+          T* o = out + (cz * n + cy) * n;
+          const int64_t gx0 = bc.x * n, gy = bc.y * n + cy, gz = bc.z * n + cz;
+          if (leaf) {
+            const int64_t inside = (gy < p.extent[1] && gz < p.extent[2]) ? std::clamp<int64_t>(p.extent[0] - gx0, 0, n) : 0;
+            if (inside > 0) std::memcpy(o, v.row(p.origin[1] + gy, p.origin[2] + gz) + p.origin[0] + gx0, size_t(inside) * sizeof(T));
+            for (int64_t cx = inside; cx < n; ++cx) o[cx] = T(0);
+          } else {
+            const CellStats* st = &stats[l][size_t((gz * c + gy) * c + gx0)];
+            for (int64_t cx = 0; cx < n; ++cx) o[cx] = cell_value<T>(st[cx]);
           }
+        }
     });
+    // Padding between sub-arrays is zero, so that files are identical byte for byte.
+    auto zero = [&](uint64_t from, uint64_t to) { std::memset(blk + from, 0, size_t(to - from)); };
+    zero(L.coords.size() * lays[l].value_brick_bytes, lays[l].index_ids);
+    zero(lays[l].index_ids + L.index_ids.size() * sizeof(int32_t), lays[l].ranges);
+    zero(lays[l].ranges + L.ranges.size() * sizeof(float), lays[l].levels);
+    zero(lays[l].levels + L.coords.size(), lays[l].index);
     std::memcpy(blk + lays[l].index_ids, L.index_ids.data(), L.index_ids.size() * sizeof(int32_t));
     std::memcpy(blk + lays[l].ranges, L.ranges.data(), L.ranges.size() * sizeof(float));
     std::memset(blk + lays[l].levels, int(l), L.coords.size());

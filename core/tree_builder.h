@@ -4,6 +4,7 @@
 // whose voxel range is <= threshold, per-brick apron ranges, breadth-first ids.
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "forest.h"
@@ -30,7 +31,10 @@ struct TreeBuildParams {
 
 struct TreeBuildResult {
   TreeInfo info;                // levels, counts, own value range, file_bytes; paths left empty
-  std::vector<std::byte> file;  // the complete tree_NNNNNN.bin image
+  // The complete tree_NNNNNN.bin image; not value-initialised, since zeroing tens of MiB per tree
+  // costs as much as computing them (every byte, padding included, is written explicitly).
+  std::unique_ptr<std::byte[]> file;
+  size_t file_bytes = 0;
 };
 
 template <class T>

@@ -35,6 +35,24 @@ double read_bandwidth(const std::string& path) {
   return double(n) / 1e6 / (now_s() - t0);
 }
 
+// Writing the same number of bytes the builder writes, the same way (64 MiB writes, optional
+// fsync), into a fresh file: the page cache / disk limit that the builder's output meets.
+double write_bandwidth(const std::string& path, uint64_t n, bool fsync) {
+  std::vector<char> buf(64u << 20, 1);
+  std::error_code ec;
+  fs::remove(path, ec);
+  const double t0 = now_s();
+  {
+    bt::File f = bt::File::create(path);
+    for (uint64_t off = 0; off < n; off += buf.size()) f.write_all(buf.data(), std::min<uint64_t>(buf.size(), n - off));
+    if (fsync) f.sync();
+    f.close();
+  }
+  const double mbps = double(n) / 1e6 / (now_s() - t0);
+  fs::remove(path, ec);
+  return mbps;
+}
+
 struct Run {
   double seconds = 0;
   long maxrss_kib = 0;
@@ -127,9 +145,9 @@ int main(int argc, char** argv) {
     const std::string rev = git_rev();
     std::ofstream out(csv);
     out << "git_rev,machine,volume,dtype,dims,raw_bytes,brick_size,depth,workers,rep,seconds,input_MBps,"
-           "read_MBps,build_over_read,tree_bytes,tree_over_raw,overhead,maxrss_MiB,fsync\n";
-    std::printf("%-14s %3s %3s %7s %10s %10s %8s %9s %9s %9s\n", "volume", "N", "j", "s", "build MB/s", "read MB/s",
-                "ratio", "tree/raw", "overhead", "rss MiB");
+           "read_MBps,build_over_read,write_MBps,io_bound_MBps,build_over_io,tree_bytes,tree_over_raw,overhead,maxrss_MiB,fsync\n";
+    std::printf("%-12s %3s %2s %7s %10s %9s %9s %8s %9s %9s %9s %8s\n", "volume", "N", "j", "s", "build MB/s",
+                "read MB/s", "write MB/s", "io MB/s", "build/io", "tree/raw", "overhead", "rss MiB");
     for (const auto& in : inputs) {
       read_bandwidth(in.path);  // warm the page cache
       const uint64_t raw_bytes = uint64_t(in.dims[0]) * in.dims[1] * in.dims[2] * bt::dtype_size(in.type);
@@ -137,7 +155,7 @@ int main(int argc, char** argv) {
       std::vector<Config> configs;
       for (uint32_t n : in.sizes) configs.push_back({n, 2});
       configs.push_back({4, 1});  // the 1 vs 2 worker speed-up
-      std::map<std::pair<uint32_t, int>, std::vector<double>> secs, reads;
+      std::map<std::pair<uint32_t, int>, std::vector<double>> secs, reads, writes;
       std::map<std::pair<uint32_t, int>, long> rss;
       std::map<std::pair<uint32_t, int>, bt::ForestSizes> sizes;
       std::map<std::pair<uint32_t, int>, uint32_t> depths;
@@ -146,6 +164,8 @@ int main(int argc, char** argv) {
         for (const auto& c : configs) {  // alternate configurations within each repetition
           bt::throw_if_interrupted();
           const double rb = read_bandwidth(in.path);
+          const auto prev = sizes.find({c.n, c.workers});
+          const double wb = write_bandwidth(data + "/write-probe.bin", prev != sizes.end() ? prev->second.tree : raw_bytes, fsync);
           std::vector<std::string> args = {builder, in.path, "-o", forest, "-N", std::to_string(c.n),
                                            "-j", std::to_string(c.workers), "--force", "-q"};
           if (!fsync) args.push_back("--no-fsync");
@@ -155,23 +175,28 @@ int main(int argc, char** argv) {
           const auto key = std::make_pair(c.n, c.workers);
           secs[key].push_back(run.seconds);
           reads[key].push_back(rb);
+          writes[key].push_back(wb);
           rss[key] = std::max(rss[key], run.maxrss_kib);
           sizes[key] = sz;
           depths[key] = f.meta().depth;
           const double mbps = double(raw_bytes) / 1e6 / run.seconds;
+          // Input MB/s if the build did nothing but read its input and write its output.
+          const double io = double(raw_bytes) / 1e6 / (double(raw_bytes) / 1e6 / rb + double(sz.tree) / 1e6 / wb);
           out << rev << ",\"" << machine << "\"," << in.name << "," << bt::dtype_name(in.type) << "," << in.dims[0] << "x"
               << in.dims[1] << "x" << in.dims[2] << "," << raw_bytes << "," << c.n << "," << f.meta().depth << ","
-              << c.workers << "," << r << "," << run.seconds << "," << mbps << "," << rb << "," << mbps / rb << ","
+              << c.workers << "," << r << "," << run.seconds << "," << mbps << "," << rb << "," << mbps / rb << "," << wb << "," << io << "," << mbps / io << ","
               << sz.tree << "," << sz.ratio() << "," << sz.overhead() << "," << run.maxrss_kib / 1024.0 << ","
               << (fsync ? 1 : 0) << "\n";
           out.flush();
         }
       for (const auto& c : configs) {
         const auto key = std::make_pair(c.n, c.workers);
-        const double s = median(secs[key]), rb = median(reads[key]);
+        const double s = median(secs[key]), rb = median(reads[key]), wb = median(writes[key]);
         const double mbps = double(raw_bytes) / 1e6 / s;
-        std::printf("%-14s %3u %3d %7.3f %10.1f %10.1f %8.3f %9.4f %9.4f %9.0f\n", in.name.c_str(), c.n, c.workers, s,
-                    mbps, rb, mbps / rb, sizes[key].ratio(), sizes[key].overhead(), double(rss[key]) / 1024.0);
+        const double io = double(raw_bytes) / 1e6 / (double(raw_bytes) / 1e6 / rb + double(sizes[key].tree) / 1e6 / wb);
+        std::printf("%-12s %3u %2d %7.3f %10.1f %9.1f %9.1f %8.1f %9.3f %9.4f %9.4f %8.0f\n", in.name.c_str(), c.n,
+                    c.workers, s, mbps, rb, wb, io, mbps / io, sizes[key].ratio(), sizes[key].overhead(),
+                    double(rss[key]) / 1024.0);
       }
       const double s1 = median(secs[{4, 1}]), s2 = median(secs[{4, 2}]);
       std::printf("%-14s speed-up N=4, 2 workers vs 1: %.2fx\n", in.name.c_str(), s1 / s2);
