@@ -26,10 +26,15 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(glm REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+# Debian 12's OpenImageIOConfig.cmake names /usr/include/opencv4, which only libopencv-dev
+# provides; its pkg-config file has no such problem.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 add_subdirectory(core)
+add_subdirectory(cpu_reference)
 add_subdirectory(tools)
 if(BT_BUILD_TESTS)
   enable_testing()

@@ -1,5 +1,9 @@
 add_library(bt_core STATIC
   builder.cpp checksum.cpp dtype.cpp file_io.cpp forest.cpp interrupt.cpp metadata.cpp
-  raw_volume.cpp synth.cpp tree_builder.cpp validate.cpp)
+  raw_volume.cpp scene.cpp image_compare.cpp synth.cpp tree_builder.cpp validate.cpp)
 target_include_directories(bt_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(bt_core PUBLIC TBB::tbb PRIVATE nlohmann_json::nlohmann_json PkgConfig::XXHASH)
+target_link_libraries(bt_core PUBLIC TBB::tbb glm::glm PRIVATE nlohmann_json::nlohmann_json PkgConfig::XXHASH)
+
+# Image files through OpenImageIO, kept apart so the builder tools do not link it.
+add_library(bt_image STATIC image_io.cpp)
+target_link_libraries(bt_image PUBLIC bt_core PRIVATE PkgConfig::OIIO)

@@ -248,7 +248,7 @@ BuildReport build_typed(const RawDesc& in, const std::string& out_dir, const Bui
             {
               File f = File::create(r.info.bin_path);
               f.write_all(r.file.get(), r.file_bytes);
-              if (o.fsync) f.sync();
+              if (o.fsync) f.start_writeback();
               f.close();
             }
             {
@@ -261,7 +261,6 @@ BuildReport build_typed(const RawDesc& in, const std::string& out_dir, const Bui
               }());
               File f = File::create(stem + ".json");
               f.write_all(js.data(), js.size());
-              if (o.fsync) f.sync();
               f.close();
             }
             infos[size_t(p.id)] = std::move(r.info);
@@ -306,6 +305,14 @@ BuildReport build_typed(const RawDesc& in, const std::string& out_dir, const Bui
     m.histogram.counts[size_t(std::clamp(b, 0, 255))] += hist[key];
   }
 
+  if (o.fsync) {
+    // Durable before it becomes visible: every tree file, then the folder, then the rename.
+    for (const TreeInfo& t : infos) {
+      throw_if_interrupted();
+      fsync_path(t.bin_path);
+      fsync_path(t.bin_path.substr(0, t.bin_path.size() - 4) + ".json");
+    }
+  }
   write_text_file_atomic(tmp.path + "/" + kForestFile, forest_meta_to_json(m));
   if (o.fsync) fsync_dir(tmp.path);
   if (fs::exists(out, ec)) {

@@ -1,5 +1,8 @@
 #include "file_io.h"
 
+#ifndef _GNU_SOURCE
+#define _GNU_SOURCE
+#endif
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -82,6 +85,12 @@ void File::sync() {
   if (::fsync(fd_) != 0) fail(path_, "fsync failed (" + sys_error() + ")");
 }
 
+void File::start_writeback() {
+  // Overlaps the disk with the next tree's computation; the final fsync then finds little to do.
+  if (::sync_file_range(fd_, 0, 0, SYNC_FILE_RANGE_WRITE) != 0 && errno != ENOSYS && errno != EINVAL)
+    fail(path_, "writeback failed (" + sys_error() + ")");
+}
+
 void File::close() {
   if (fd_ >= 0) {
     int fd = fd_;
@@ -108,6 +117,14 @@ void write_text_file_atomic(const std::string& path, const std::string& text) {
     f.close();
   }
   if (::rename(tmp.c_str(), path.c_str()) != 0) fail(path, "cannot rename into place (" + sys_error() + ")");
+}
+
+void fsync_path(const std::string& path) {
+  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) fail(path, "cannot open (" + sys_error() + ")");
+  int r = ::fsync(fd);
+  ::close(fd);
+  if (r != 0) fail(path, "fsync failed (" + sys_error() + ")");
 }
 
 void fsync_dir(const std::string& dir) {

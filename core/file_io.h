@@ -21,6 +21,7 @@ class File {
   void pread_exact(void* dst, size_t n, uint64_t offset) const;
   void write_all(const void* src, size_t n);
   void sync();
+  void start_writeback();  // asks the kernel to begin writing dirty pages back, without waiting
   void close();  // checked close; the destructor closes silently
   const std::string& path() const { return path_; }
 
@@ -33,5 +34,6 @@ std::string read_text_file(const std::string& path);
 // Writes path.tmp, fsyncs, renames over path: readers never see a partial file.
 void write_text_file_atomic(const std::string& path, const std::string& text);
 void fsync_dir(const std::string& dir);
+void fsync_path(const std::string& path);
 
 }  // namespace bt

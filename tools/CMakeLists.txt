@@ -9,5 +9,10 @@ foreach(tool bt-build bt-info bt-extract bt-synth)
   target_link_libraries(${tool} PRIVATE bt_tool_common nlohmann_json::nlohmann_json)
 endforeach()
 
+add_executable(bt-render bt_render.cpp)
+target_link_libraries(bt-render PRIVATE bt_tool_common bt_reference bt_image)
+add_executable(bt-compare bt_compare.cpp)
+target_link_libraries(bt-compare PRIVATE bt_tool_common bt_image)
+
 add_executable(bt-bench-build bench/build_bench.cpp)
 target_link_libraries(bt-bench-build PRIVATE bt_tool_common)

@@ -1,0 +1,102 @@
+#pragma once
+// The formulas of SEMANTICS.md "Ray marching", in float32, in one place for every host-side
+// renderer. The GLSL shader mirrors them line for line (same operation order), so that the two
+// differ only by fused multiply-adds and transcendental approximations.
+#include <algorithm>
+#include <cmath>
+#include <glm/glm.hpp>
+
+#include "scene.h"
+
+namespace bt::rm {
+
+struct Ray {
+  glm::vec3 o, d;  // voxel space; |d| = 1 in voxel units, so t counts voxels
+};
+
+inline float lerp(float a, float b, float f) { return a * (1.0f - f) + b * f; }
+
+// v[i], i = x + 2y + 4z, the corners floor(p) + {0,1}^3; f = p - floor(p).
+inline float trilinear(const float v[8], glm::vec3 f) {
+  const float c00 = lerp(v[0], v[1], f.x), c10 = lerp(v[2], v[3], f.x);
+  const float c01 = lerp(v[4], v[5], f.x), c11 = lerp(v[6], v[7], f.x);
+  return lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z);
+}
+
+// Table position of value v: [0, K-1], clamped.
+inline float tf_position(const TransferFunction& tf, float v) {
+  const float u = std::clamp((v - tf.lo) / (tf.hi - tf.lo), 0.0f, 1.0f);
+  return u * float(tf.table.size() - 1);
+}
+
+inline glm::vec4 tf_lookup(const TransferFunction& tf, float v) {
+  const float x = tf_position(tf, v);
+  const int last = int(tf.table.size()) - 1;
+  const int i = std::min(int(std::floor(x)), last);
+  const int j = std::min(i + 1, last);
+  const float f = x - float(i);
+  const glm::vec4 a = tf.table[size_t(i)], b = tf.table[size_t(j)];
+  return {lerp(a.r, b.r, f), lerp(a.g, b.g, f), lerp(a.b, b.b, f), lerp(a.a, b.a, f)};
+}
+
+// Opacity of a step of h voxels for a table opacity a defined per 1 voxel.
+inline float correct_opacity(float a, float h) { return 1.0f - std::pow(1.0f - a, h); }
+
+// Headlight Blinn-Phong weighted by gradient magnitude (light = half vector = towards the eye).
+inline glm::vec3 shade(glm::vec3 rgb, glm::vec3 grad, glm::vec3 to_eye, const Shading& s, float window) {
+  const float gm = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
+  if (!s.enabled || !(gm > 0.0f)) return rgb;
+  const float w = std::min(1.0f, gm / (s.gradient_scale * window));
+  const glm::vec3 n = grad / gm;
+  const float ndl = std::fabs(n.x * to_eye.x + n.y * to_eye.y + n.z * to_eye.z);
+  const float lit = s.ambient + s.diffuse * ndl;
+  const float spec = s.specular * std::pow(ndl, s.shininess);
+  const float keep = 1.0f - w;
+  return {rgb.r * (keep + w * lit) + w * spec, rgb.g * (keep + w * lit) + w * spec, rgb.b * (keep + w * lit) + w * spec};
+}
+
+// Ray through the centre of pixel (px, py), row 0 at the top, in voxel space.
+inline Ray camera_ray(const Camera& c, const VolumeFrame& f, int px, int py) {
+  const glm::vec3 fwd = glm::normalize(c.center - c.eye);
+  const glm::vec3 right = glm::normalize(glm::cross(fwd, c.up));
+  const glm::vec3 up = glm::cross(right, fwd);
+  const float aspect = float(c.width) / float(c.height);
+  const float sx = (2.0f * (float(px) + 0.5f) / float(c.width) - 1.0f) * aspect;
+  const float sy = 1.0f - 2.0f * (float(py) + 0.5f) / float(c.height);
+  glm::vec3 o_w, d_w;
+  if (c.orthographic) {
+    const float half = 0.5f * c.ortho_height;
+    o_w = c.eye + right * (sx * half) + up * (sy * half);
+    d_w = fwd;
+  } else {
+    const float t = std::tan(0.5f * glm::radians(c.fov_y));
+    o_w = c.eye;
+    d_w = fwd + right * (sx * t) + up * (sy * t);
+  }
+  Ray r;
+  r.o = f.to_voxel(o_w);
+  const glm::vec3 dv = d_w / f.spacing;
+  r.d = dv / std::sqrt(dv.x * dv.x + dv.y * dv.y + dv.z * dv.z);
+  return r;
+}
+
+// Clips the ray to the box [lo, hi] (inclusive; a zero-thickness axis is allowed). Returns false
+// when it misses; t0 >= 0 (a camera inside starts at its eye).
+inline bool clip_box(const Ray& r, glm::vec3 lo, glm::vec3 hi, float& t0, float& t1) {
+  t0 = 0.0f;
+  t1 = INFINITY;
+  for (int a = 0; a < 3; ++a) {
+    if (r.d[a] == 0.0f) {
+      if (r.o[a] < lo[a] || r.o[a] > hi[a]) return false;
+      continue;
+    }
+    const float inv = 1.0f / r.d[a];
+    float ta = (lo[a] - r.o[a]) * inv, tb = (hi[a] - r.o[a]) * inv;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  return t0 <= t1;
+}
+
+}  // namespace bt::rm

@@ -1,0 +1,169 @@
+#include "scene.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "errors.h"
+#include "file_io.h"
+
+namespace bt {
+namespace {
+using json = nlohmann::ordered_json;
+
+glm::vec3 vec3_of(const json& j, const char* key, glm::vec3 def, const std::string& path) {
+  if (!j.contains(key)) return def;
+  const auto& a = j[key];
+  if (!a.is_array() || a.size() != 3) fail(path, std::string("'") + key + "' must be 3 numbers");
+  return {a[0].get<float>(), a[1].get<float>(), a[2].get<float>()};
+}
+json vec3_json(glm::vec3 v) { return json::array({v.x, v.y, v.z}); }
+
+TransferFunction tf_from_json(const json& j, const std::string& path) {
+  TransferFunction tf;
+  if (!j.is_object()) fail(path, "transfer function must be a JSON object");
+  if (j.contains("window")) {
+    auto w = j["window"].get<std::array<float, 2>>();
+    tf.lo = w[0], tf.hi = w[1];
+  }
+  if (!(tf.hi > tf.lo) || !std::isfinite(tf.lo) || !std::isfinite(tf.hi)) fail(path, "transfer function window must have hi > lo");
+  if (j.contains("rgba")) {
+    tf.table.clear();
+    for (const auto& e : j["rgba"]) {
+      if (!e.is_array() || e.size() != 4) fail(path, "each 'rgba' entry must be 4 numbers");
+      glm::vec4 v(e[0].get<float>(), e[1].get<float>(), e[2].get<float>(), e[3].get<float>());
+      for (int c = 0; c < 4; ++c)
+        if (!(v[c] >= 0 && v[c] <= 1)) fail(path, "'rgba' values must lie in [0, 1]");
+      tf.table.push_back(v);
+    }
+    if (tf.table.size() < 2 || tf.table.size() > 4096) fail(path, "'rgba' needs 2 to 4096 entries");
+  }
+  return tf;
+}
+
+json tf_json(const TransferFunction& tf) {
+  json t = json::array();
+  for (auto v : tf.table) t.push_back({v.r, v.g, v.b, v.a});
+  return {{"window", {tf.lo, tf.hi}}, {"rgba", t}};
+}
+
+json parse_json(const std::string& text, const std::string& path) {
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    fail(path, std::string("not valid JSON (") + e.what() + ")");
+  }
+}
+}  // namespace
+
+VolumeFrame frame_of(const ForestMeta& m) {
+  VolumeFrame f;
+  f.dims = m.dims;
+  f.spacing = {float(m.spacing[0]), float(m.spacing[1]), float(m.spacing[2])};
+  f.origin = {float(m.origin[0]), float(m.origin[1]), float(m.origin[2])};
+  return f;
+}
+
+Camera default_camera(const VolumeFrame& f, int width, int height) {
+  Camera c;
+  c.width = width;
+  c.height = height;
+  const glm::vec3 lo = f.to_world({0, 0, 0});
+  const glm::vec3 hi = f.to_world(glm::vec3(float(f.dims[0] - 1), float(f.dims[1] - 1), float(f.dims[2] - 1)));
+  c.center = 0.5f * (lo + hi);
+  const float radius = std::max(0.5f * glm::length(hi - lo), 1e-3f);
+  const glm::vec3 dir = glm::normalize(glm::vec3(0.55f, -0.45f, 0.7f));
+  // The bounding sphere spans 3/4 of the smaller image side.
+  const float half = glm::radians(c.fov_y) * 0.5f;
+  const float aspect_fit = std::min(1.0f, float(width) / float(height));
+  const float dist = radius / (std::tan(half) * 0.75f * aspect_fit);
+  c.eye = c.center + dir * dist;
+  c.up = {0, 0, 1};
+  c.ortho_height = 2 * radius / 0.75f;
+  return c;
+}
+
+TransferFunction load_transfer_function(const std::string& path) {
+  return tf_from_json(parse_json(read_text_file(path), path), path);
+}
+
+Scene scene_from_json(const std::string& text, const std::string& path) {
+  json j = parse_json(text, path);
+  if (!j.is_object()) fail(path, "scene must be a JSON object");
+  Scene s;
+  try {
+    if (j.contains("camera")) {
+      const auto& c = j["camera"];
+      s.camera.eye = vec3_of(c, "eye", s.camera.eye, path);
+      s.camera.center = vec3_of(c, "center", s.camera.center, path);
+      s.camera.up = vec3_of(c, "up", s.camera.up, path);
+      s.camera.fov_y = c.value("fov_y", s.camera.fov_y);
+      s.camera.orthographic = c.value("projection", std::string("perspective")) == "orthographic";
+      s.camera.ortho_height = c.value("ortho_height", s.camera.ortho_height);
+      s.camera.width = c.value("width", s.camera.width);
+      s.camera.height = c.value("height", s.camera.height);
+    }
+    if (j.contains("transfer_function")) s.tf = tf_from_json(j["transfer_function"], path);
+    if (j.contains("params")) {
+      const auto& p = j["params"];
+      s.params.step = p.value("step", s.params.step);
+      s.params.background = vec3_of(p, "background", s.params.background, path);
+      s.params.lod_pixels = p.value("lod_pixels", s.params.lod_pixels);
+      s.params.culling = p.value("culling", s.params.culling);
+      s.params.neighbour_reuse = p.value("neighbour_reuse", s.params.neighbour_reuse);
+      s.params.termination = p.value("termination", s.params.termination);
+      if (p.contains("shading")) {
+        const auto& h = p["shading"];
+        auto& sh = s.params.shading;
+        sh.enabled = h.value("enabled", sh.enabled);
+        sh.ambient = h.value("ambient", sh.ambient);
+        sh.diffuse = h.value("diffuse", sh.diffuse);
+        sh.specular = h.value("specular", sh.specular);
+        sh.shininess = h.value("shininess", sh.shininess);
+        sh.gradient_scale = h.value("gradient_scale", sh.gradient_scale);
+      }
+    }
+  } catch (const json::exception& e) {
+    fail(path, std::string("bad scene field (") + e.what() + ")");
+  }
+  if (s.camera.width < 1 || s.camera.height < 1 || s.camera.width > 16384 || s.camera.height > 16384)
+    fail(path, "image size must be 1..16384 pixels per side");
+  if (!(s.camera.fov_y > 0 && s.camera.fov_y < 180)) fail(path, "fov_y must lie in (0, 180) degrees");
+  if (!(s.params.step > 0)) fail(path, "step must be > 0");
+  if (!(s.params.lod_pixels >= 0)) fail(path, "lod_pixels must be >= 0");
+  if (glm::length(s.camera.eye - s.camera.center) <= 0) fail(path, "camera eye and center coincide");
+  return s;
+}
+
+std::string scene_to_json(const Scene& s) {
+  const auto& c = s.camera;
+  const auto& p = s.params;
+  json j;
+  j["camera"] = {{"eye", vec3_json(c.eye)},
+                 {"center", vec3_json(c.center)},
+                 {"up", vec3_json(c.up)},
+                 {"fov_y", c.fov_y},
+                 {"projection", c.orthographic ? "orthographic" : "perspective"},
+                 {"ortho_height", c.ortho_height},
+                 {"width", c.width},
+                 {"height", c.height}};
+  j["transfer_function"] = tf_json(s.tf);
+  j["params"] = {{"step", p.step},
+                 {"background", vec3_json(p.background)},
+                 {"lod_pixels", p.lod_pixels},
+                 {"culling", p.culling},
+                 {"neighbour_reuse", p.neighbour_reuse},
+                 {"termination", p.termination},
+                 {"shading",
+                  {{"enabled", p.shading.enabled},
+                   {"ambient", p.shading.ambient},
+                   {"diffuse", p.shading.diffuse},
+                   {"specular", p.shading.specular},
+                   {"shininess", p.shading.shininess},
+                   {"gradient_scale", p.shading.gradient_scale}}}};
+  return j.dump(1) + "\n";
+}
+
+Scene load_scene(const std::string& path) { return scene_from_json(read_text_file(path), path); }
+void save_scene(const std::string& path, const Scene& s) { write_text_file_atomic(path, scene_to_json(s)); }
+
+}  // namespace bt

@@ -1,0 +1,70 @@
+#pragma once
+// The scene every renderer and tool shares: camera, transfer function, render parameters.
+// One JSON file holds a whole scene, so a view saved anywhere re-renders anywhere.
+#include <array>
+#include <glm/glm.hpp>
+#include <string>
+#include <vector>
+
+#include "forest.h"
+
+namespace bt {
+
+struct Camera {
+  glm::vec3 eye{0, 0, 1}, center{0, 0, 0}, up{0, 1, 0};  // world space
+  float fov_y = 40.0f;              // degrees, perspective
+  bool orthographic = false;
+  float ortho_height = 1.0f;        // world units covered by the image height, orthographic
+  int width = 512, height = 512;
+};
+
+// RGBA table over the value window [lo, hi], linearly interpolated and clamped (SEMANTICS.md).
+// rgb is straight (not premultiplied) colour; a is opacity per voxel of path length.
+struct TransferFunction {
+  float lo = 0, hi = 1;
+  std::vector<glm::vec4> table{{0, 0, 0, 0}, {1, 1, 1, 1}};
+};
+
+struct Shading {
+  bool enabled = true;
+  float ambient = 0.35f, diffuse = 0.65f, specular = 0.25f, shininess = 24.0f;
+  // Full shading weight at a gradient of gradient_scale * (tf.hi - tf.lo) per voxel; weaker
+  // gradients blend towards the unshaded colour, so homogeneous regions stay unshaded.
+  float gradient_scale = 0.05f;
+};
+
+struct RenderParams {
+  float step = 0.5f;                      // voxels
+  glm::vec3 background{0.0f, 0.0f, 0.0f};
+  Shading shading;
+  float lod_pixels = 0;                   // 0: no level of detail
+  bool culling = true;                    // skip regions the TF maps to zero opacity (exact)
+  bool neighbour_reuse = true;            // reuse a corner's traversal for the others (exact)
+  float termination = 0.99f;              // early ray termination at this accumulated alpha
+};
+
+struct Scene {
+  Camera camera;
+  TransferFunction tf;
+  RenderParams params;
+};
+
+// Where the volume sits in the world: voxel (i,j,k) is at origin + (i,j,k) * spacing.
+struct VolumeFrame {
+  Dims dims{1, 1, 1};
+  glm::vec3 spacing{1, 1, 1}, origin{0, 0, 0};
+  glm::vec3 to_voxel(glm::vec3 w) const { return (w - origin) / spacing; }
+  glm::vec3 to_world(glm::vec3 v) const { return origin + v * spacing; }
+};
+VolumeFrame frame_of(const ForestMeta& m);
+
+// A perspective view from the front-right-top that makes the volume fill about 3/4 of the frame.
+Camera default_camera(const VolumeFrame& f, int width, int height);
+
+TransferFunction load_transfer_function(const std::string& path);
+Scene load_scene(const std::string& path);          // camera, tf and params; missing parts default
+void save_scene(const std::string& path, const Scene& s);
+std::string scene_to_json(const Scene& s);
+Scene scene_from_json(const std::string& text, const std::string& path);
+
+}  // namespace bt

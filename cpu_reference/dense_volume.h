@@ -1,0 +1,21 @@
+#pragma once
+// The dense volume as float32, for the ground-truth sampler of SEMANTICS.md.
+#include <vector>
+
+#include "forest.h"
+#include "raw_volume.h"
+
+namespace bt::ref {
+
+struct DenseVolume {
+  Dims dims{0, 0, 0};
+  std::vector<float> v;  // x fastest
+  float at(int64_t x, int64_t y, int64_t z) const { return v[size_t((z * dims[1] + y) * dims[0] + x)]; }
+  float& at(int64_t x, int64_t y, int64_t z) { return v[size_t((z * dims[1] + y) * dims[0] + x)]; }
+};
+
+DenseVolume load_dense(const RawDesc& d);  // any input type, converted by value
+// Every voxel reconstructed from the forest, stopping at max_level (-1: full resolution).
+DenseVolume dense_from_forest(const Forest& f, int max_level = -1);
+
+}  // namespace bt::ref

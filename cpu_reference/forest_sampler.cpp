@@ -1,0 +1,154 @@
+#include "forest_sampler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "render_math.h"
+
+namespace bt::ref {
+
+ForestData ForestData::load(const Forest& f) {
+  ForestData d;
+  d.meta = f.meta();
+  d.trees.reserve(size_t(f.num_trees()));
+  for (int t = 0; t < f.num_trees(); ++t) d.trees.push_back(f.load_tree(t));
+  return d;
+}
+
+Residency::Residency(const ForestData& f, bool all_resident) {
+  for (const auto& t : f.trees) {
+    res_.emplace_back(t.num_value_bricks(), all_resident ? 1 : 0);
+    req_.emplace_back(new std::atomic<uint8_t>[t.num_value_bricks()]);
+    for (size_t b = 0; b < t.num_value_bricks(); ++b) req_.back()[b].store(0);
+  }
+}
+
+size_t Residency::num_requested() const {
+  size_t n = 0;
+  for (size_t t = 0; t < res_.size(); ++t)
+    for (size_t b = 0; b < res_[t].size(); ++b) n += req_[t][b].load() != 0;
+  return n;
+}
+
+float Lod::projected_pixels(const Dims& org, int64_t span) const {
+  const float s = float(span);
+  const glm::vec3 c_vox(float(org[0]) + 0.5f * (s - 1.0f), float(org[1]) + 0.5f * (s - 1.0f), float(org[2]) + 0.5f * (s - 1.0f));
+  const glm::vec3 c = frame.to_world(c_vox);
+  const glm::vec3 ext = frame.spacing * s;
+  const float radius = 0.5f * std::sqrt(ext.x * ext.x + ext.y * ext.y + ext.z * ext.z);
+  if (camera.orthographic) return 2.0f * radius / camera.ortho_height * float(camera.height);
+  const glm::vec3 d = c - camera.eye;
+  const float dist = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+  if (dist <= radius) return INFINITY;  // the eye is inside the sphere
+  return radius * float(camera.height) / (dist * std::tan(0.5f * glm::radians(camera.fov_y)));
+}
+
+TfCulling::TfCulling(const TransferFunction& tf) : tf_(&tf), nonzero_prefix_(tf.table.size() + 1, 0) {
+  for (size_t i = 0; i < tf.table.size(); ++i) nonzero_prefix_[i + 1] = nonzero_prefix_[i] + (tf.table[i].a > 0 ? 1 : 0);
+}
+
+bool TfCulling::transparent(float lo, float hi) const {
+  // A trilinear sample of values in [lo, hi] may round a few ulps (relative to the larger
+  // magnitude) outside it: widen by far more. Equal zero corners interpolate to exactly zero.
+  const float eps = 16.0f * std::numeric_limits<float>::epsilon() * std::max(std::fabs(lo), std::fabs(hi));
+  const int last = int(tf_->table.size()) - 1;
+  // Lookups read entries floor(x) and floor(x) + 1, the latter with weight x - floor(x), which
+  // is zero (and the entry irrelevant) exactly when x is an integer: hence ceil for the top.
+  const int a = std::clamp(int(std::floor(rm::tf_position(*tf_, lo - eps))), 0, last);
+  const int b = std::clamp(int(std::ceil(rm::tf_position(*tf_, hi + eps))), 0, last);
+  return nonzero_prefix_[size_t(b) + 1] - nonzero_prefix_[size_t(a)] == 0;
+}
+
+ForestSampler::ForestSampler(const ForestData& f, const Residency* residency, const Lod& lod, bool neighbour_reuse)
+    : f_(f), res_(residency), lod_(lod), reuse_(neighbour_reuse), n_(f.meta.brick_size) {
+  root_cs_ = f.meta.tree_size / n_;
+}
+
+// One traversal step from brick c towards voxel (x,y,z): true and the child if the traversal may
+// go on; false and the current cell's value otherwise.
+bool ForestSampler::descend(const Cursor& c, int64_t x, int64_t y, int64_t z, Cursor& child, float& value) const {
+  const TreeData& t = f_.trees[size_t(c.tree)];
+  const int64_t cx = (x - c.org[0]) / c.cs, cy = (y - c.org[1]) / c.cs, cz = (z - c.org[2]) / c.cs;
+  const uint32_t cell = uint32_t((cz * n_ + cy) * n_ + cx);
+  value = float(t.cell_value(c.brick, cell));
+  const int32_t ib = t.index_brick_of[c.brick];
+  if (ib < 0) return false;
+  const int32_t ch = t.index_bricks[size_t(ib) * n_ * n_ * n_ + cell];
+  if (ch < 0) return false;
+  child.tree = c.tree;
+  child.brick = uint32_t(ch);
+  child.org = {c.org[0] + cx * c.cs, c.org[1] + cy * c.cs, c.org[2] + cz * c.cs};
+  child.cs = c.cs / n_;
+  if (res_ && !res_->resident(c.tree, child.brick)) {
+    res_->request(c.tree, child.brick);
+    return false;
+  }
+  if (lod_.lod_pixels > 0 && lod_.projected_pixels(child.org, c.cs) < lod_.lod_pixels) return false;
+  return true;
+}
+
+float ForestSampler::fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor) const {
+  Cursor c;
+  if (cursor && cursor->tree >= 0 && cursor->contains(x, y, z, n_)) {
+    c = *cursor;  // same brick region: the path from the root to it is the same
+  } else {
+    const int64_t s = f_.meta.tree_size;
+    const auto& g = f_.meta.tree_grid;
+    c.tree = int(x / s + g[0] * (y / s + g[1] * (z / s)));
+    c.brick = 0;
+    c.org = {x / s * s, y / s * s, z / s * s};
+    c.cs = root_cs_;
+  }
+  float value = 0;
+  Cursor child;
+  while (descend(c, x, y, z, child, value)) c = child;
+  if (cursor) *cursor = c;
+  return value;
+}
+
+float ForestSampler::sample(glm::vec3 p) const {
+  const Dims& d = dims();
+  const glm::vec3 fl(std::floor(p.x), std::floor(p.y), std::floor(p.z));
+  int64_t i0[3], i1[3];
+  for (int a = 0; a < 3; ++a) {
+    i0[a] = std::clamp<int64_t>(int64_t(fl[a]), 0, d[a] - 1);
+    i1[a] = std::clamp<int64_t>(int64_t(fl[a]) + 1, 0, d[a] - 1);
+  }
+  float v[8];
+  Cursor cur;
+  Cursor* cp = reuse_ ? &cur : nullptr;
+  for (int i = 0; i < 8; ++i)
+    v[i] = fetch(i & 1 ? i1[0] : i0[0], i & 2 ? i1[1] : i0[1], i & 4 ? i1[2] : i0[2], cp);
+  return rm::trilinear(v, p - fl);
+}
+
+bool ForestSampler::skip_box(glm::vec3 p, const TfCulling& cull, SkipBox& box) const {
+  const Dims& d = dims();
+  int64_t i0[3], i1[3];
+  for (int a = 0; a < 3; ++a) {
+    const int64_t f = int64_t(std::floor(p[a]));
+    i0[a] = std::clamp<int64_t>(f, 0, d[a] - 1);
+    i1[a] = std::clamp<int64_t>(f + 1, 0, d[a] - 1);
+  }
+  Cursor c;
+  const int64_t s = f_.meta.tree_size;
+  const auto& g = f_.meta.tree_grid;
+  c.tree = int(i0[0] / s + g[0] * (i0[1] / s + g[1] * (i0[2] / s)));
+  c.org = {i0[0] / s * s, i0[1] / s * s, i0[2] / s * s};
+  c.cs = root_cs_;
+  for (;;) {
+    const TreeData& t = f_.trees[size_t(c.tree)];
+    if (c.contains(i1[0], i1[1], i1[2], n_) && cull.transparent(t.ranges[2 * c.brick], t.ranges[2 * c.brick + 1])) {
+      const int64_t span = c.cs * n_;
+      for (int a = 0; a < 3; ++a) box.lo[a] = c.org[a], box.hi[a] = std::min(c.org[a] + span, d[a]);
+      return true;
+    }
+    Cursor child;
+    float value;
+    if (!descend(c, i0[0], i0[1], i0[2], child, value)) return false;
+    c = child;
+  }
+}
+
+}  // namespace bt::ref

@@ -1,0 +1,93 @@
+#pragma once
+// The reference bricktree sampler (paper, Algorithms 2 and 4; SEMANTICS.md "Fetching a voxel"):
+// per-corner traversal from the tree's root, stopping at non-resident bricks (the parent cell's
+// average stands in, and the brick is requested) or where level of detail says the brick is small
+// enough on screen. Written independently of the shader, on purpose.
+#include <atomic>
+#include <memory>
+#include <vector>
+
+#include "forest.h"
+#include "scene.h"
+
+namespace bt::ref {
+
+struct ForestData {
+  ForestMeta meta;
+  std::vector<TreeData> trees;
+  static ForestData load(const Forest& f);
+};
+
+// Which Valuebricks are in the brick pool, and which the renderer asked for. Roots are always
+// resident. Requests are recorded from many threads at once.
+class Residency {
+ public:
+  explicit Residency(const ForestData& f, bool all_resident);
+  bool resident(int tree, uint32_t brick) const { return brick == 0 || res_[size_t(tree)][brick] != 0; }
+  void set_resident(int tree, uint32_t brick, bool r) { res_[size_t(tree)][brick] = r ? 1 : 0; }
+  void request(int tree, uint32_t brick) const { req_[size_t(tree)][brick].store(1, std::memory_order_relaxed); }
+  bool requested(int tree, uint32_t brick) const { return req_[size_t(tree)][brick].load(std::memory_order_relaxed) != 0; }
+  size_t num_requested() const;
+
+ private:
+  std::vector<std::vector<uint8_t>> res_;
+  std::vector<std::unique_ptr<std::atomic<uint8_t>[]>> req_;
+};
+
+// Projected-size test of SEMANTICS.md: a brick's bounding sphere on screen, in pixels.
+struct Lod {
+  float lod_pixels = 0;
+  Camera camera;
+  VolumeFrame frame;
+  // Diameter in pixels of the bounding sphere of the voxel box [org, org + span).
+  float projected_pixels(const Dims& org, int64_t span) const;
+};
+
+// Opacity-zero test of a value range under a transfer function, exact for interpolated entries.
+class TfCulling {
+ public:
+  explicit TfCulling(const TransferFunction& tf);
+  bool transparent(float lo, float hi) const;
+
+ private:
+  const TransferFunction* tf_;
+  std::vector<int> nonzero_prefix_;  // nonzero_prefix_[i] = entries with alpha > 0 below i
+};
+
+// A position in a tree: a brick and the voxel region it covers.
+struct Cursor {
+  int tree = -1;
+  uint32_t brick = 0;
+  Dims org{};          // global voxel of the brick's first cell
+  int64_t cs = 1;      // voxels per cell axis
+  bool contains(int64_t x, int64_t y, int64_t z, uint32_t n) const {
+    const int64_t span = cs * n;
+    return x >= org[0] && y >= org[1] && z >= org[2] && x < org[0] + span && y < org[1] + span && z < org[2] + span;
+  }
+};
+
+// A box in voxel space where every sample is known to have zero opacity.
+struct SkipBox {
+  Dims lo{}, hi{};  // voxel range [lo, hi) that both corners of every axis must lie in
+};
+
+class ForestSampler {
+ public:
+  ForestSampler(const ForestData& f, const Residency* residency, const Lod& lod, bool neighbour_reuse);
+  const Dims& dims() const { return f_.meta.dims; }
+  float fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor) const;
+  float sample(glm::vec3 p) const;
+  // The coarsest brick on floor(p)'s path whose range is transparent and holds all 8 corners of p.
+  bool skip_box(glm::vec3 p, const TfCulling& cull, SkipBox& box) const;
+
+ private:
+  bool descend(const Cursor& c, int64_t x, int64_t y, int64_t z, Cursor& child, float& value) const;
+  const ForestData& f_;
+  const Residency* res_;
+  Lod lod_;
+  bool reuse_;
+  uint32_t n_;
+  int64_t root_cs_;
+};
+
+}  // namespace bt::ref

@@ -1,0 +1,151 @@
+#include "reference_renderer.h"
+
+#include <tbb/blocked_range2d.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cmath>
+
+#include "render_math.h"
+
+namespace bt::ref {
+namespace {
+
+class DenseSampler {
+ public:
+  explicit DenseSampler(const DenseVolume& v) : v_(v) {}
+  const Dims& dims() const { return v_.dims; }
+  float sample(glm::vec3 p) const {
+    const Dims& d = v_.dims;
+    const glm::vec3 fl(std::floor(p.x), std::floor(p.y), std::floor(p.z));
+    int64_t i0[3], i1[3];
+    for (int a = 0; a < 3; ++a) {
+      i0[a] = std::clamp<int64_t>(int64_t(fl[a]), 0, d[a] - 1);
+      i1[a] = std::clamp<int64_t>(int64_t(fl[a]) + 1, 0, d[a] - 1);
+    }
+    float c[8];
+    for (int i = 0; i < 8; ++i) c[i] = v_.at(i & 1 ? i1[0] : i0[0], i & 2 ? i1[1] : i0[1], i & 4 ? i1[2] : i0[2]);
+    return rm::trilinear(c, p - fl);
+  }
+  bool skip_box(glm::vec3, const TfCulling&, SkipBox&) const { return false; }
+
+ private:
+  const DenseVolume& v_;
+};
+
+// Whether both corner indices of p lie in the box on every axis (corners clamped as sampled).
+bool in_box(glm::vec3 p, const SkipBox& b, const Dims& d) {
+  for (int a = 0; a < 3; ++a) {
+    const int64_t f = int64_t(std::floor(p[a]));
+    const int64_t i0 = std::clamp<int64_t>(f, 0, d[a] - 1), i1 = std::clamp<int64_t>(f + 1, 0, d[a] - 1);
+    if (i0 < b.lo[a] || i1 >= b.hi[a]) return false;
+  }
+  return true;
+}
+
+glm::vec3 point_at(const rm::Ray& r, float t) { return {r.o.x + t * r.d.x, r.o.y + t * r.d.y, r.o.z + t * r.d.z}; }
+
+template <class S>
+glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const TfCulling* cull, RenderStats& st) {
+  const Dims& d = s.dims();
+  const RenderParams& prm = sc.params;
+  const glm::vec3 bg = prm.background;
+  float t0, t1;
+  if (!rm::clip_box(r, {0, 0, 0}, glm::vec3(float(d[0] - 1), float(d[1] - 1), float(d[2] - 1)), t0, t1))
+    return {bg.r, bg.g, bg.b, 0.0f};
+  const float h = prm.step;
+  const float window = sc.tf.hi - sc.tf.lo;
+  const glm::vec3 to_eye = -r.d;
+  glm::vec3 c(0.0f);
+  float alpha_acc = 0.0f;
+  for (int64_t k = 0;; ++k) {
+    const float t = t0 + float(k) * h;
+    if (t > t1) break;
+    const glm::vec3 p = point_at(r, t);
+    SkipBox box;
+    if (cull && s.skip_box(p, *cull, box)) {
+      // Jump to the first sample outside the box; every sample before it has zero opacity.
+      // Sample positions are monotone along the ray, so the samples inside form one run.
+      int64_t lo = k, hi = k + 1;
+      while (t0 + float(hi) * h <= t1 && in_box(point_at(r, t0 + float(hi) * h), box, d)) {
+        lo = hi;
+        hi = k + 2 * (hi - k);
+      }
+      while (hi - lo > 1) {  // the last inside sample lies in [lo, hi)
+        const int64_t mid = lo + (hi - lo) / 2;
+        const float tm = t0 + float(mid) * h;
+        if (tm <= t1 && in_box(point_at(r, tm), box, d)) lo = mid;
+        else hi = mid;
+      }
+      st.skipped += uint64_t(lo - k + 1);
+      k = lo;
+      continue;
+    }
+    ++st.samples;
+    const float v = s.sample(p);
+    const glm::vec4 tf = rm::tf_lookup(sc.tf, v);
+    if (!(tf.a > 0.0f)) continue;
+    const float a = rm::correct_opacity(tf.a, h);
+    glm::vec3 rgb(tf.r, tf.g, tf.b);
+    if (prm.shading.enabled) {
+      const glm::vec3 g(0.5f * (s.sample(p + glm::vec3(1, 0, 0)) - s.sample(p - glm::vec3(1, 0, 0))),
+                        0.5f * (s.sample(p + glm::vec3(0, 1, 0)) - s.sample(p - glm::vec3(0, 1, 0))),
+                        0.5f * (s.sample(p + glm::vec3(0, 0, 1)) - s.sample(p - glm::vec3(0, 0, 1))));
+      rgb = rm::shade(rgb, g, to_eye, prm.shading, window);
+    }
+    const float w = (1.0f - alpha_acc) * a;
+    c += w * rgb;
+    alpha_acc += w;
+    if (alpha_acc >= prm.termination) break;
+  }
+  const float rest = 1.0f - alpha_acc;
+  return {c.r + rest * bg.r, c.g + rest * bg.g, c.b + rest * bg.b, alpha_acc};
+}
+
+template <class S>
+Image render(const S& s, const VolumeFrame& frame, const Scene& sc, bool culling, RenderStats* stats) {
+  const Camera& cam = sc.camera;
+  Image img(cam.width, cam.height);
+  const TfCulling cull(sc.tf);
+  std::atomic<uint64_t> samples{0}, skipped{0};
+  tbb::parallel_for(tbb::blocked_range2d<int>(0, cam.height, 16, 0, cam.width, 16), [&](const auto& r) {
+    RenderStats st;
+    for (int y = r.rows().begin(); y < r.rows().end(); ++y)
+      for (int x = r.cols().begin(); x < r.cols().end(); ++x)
+        img.set(x, y, march(s, rm::camera_ray(cam, frame, x, y), sc, culling ? &cull : nullptr, st));
+    samples += st.samples;
+    skipped += st.skipped;
+  });
+  if (stats) {
+    stats->samples = samples;
+    stats->skipped = skipped;
+    stats->rays = uint64_t(cam.width) * uint64_t(cam.height);
+  }
+  return img;
+}
+
+}  // namespace
+
+Image render_dense(const DenseVolume& v, const VolumeFrame& frame, const Scene& scene, RenderStats* stats) {
+  VolumeFrame f = frame;
+  f.dims = v.dims;
+  return render(DenseSampler(v), f, scene, false, stats);
+}
+
+Image render_forest(const ForestData& fd, const Scene& scene, const Residency* residency, RenderStats* stats) {
+  const VolumeFrame frame = frame_of(fd.meta);
+  Lod lod;
+  lod.lod_pixels = scene.params.lod_pixels;
+  lod.camera = scene.camera;
+  lod.frame = frame;
+  ForestSampler s(fd, residency, lod, scene.params.neighbour_reuse);
+  return render(s, frame, scene, scene.params.culling, stats);
+}
+
+Scene gold_scene(Scene s) {
+  s.params.step *= 0.25f;
+  s.params.lod_pixels = 0;
+  return s;
+}
+
+}  // namespace bt::ref

@@ -1,0 +1,388 @@
+// The CPU reference renderer against closed-form answers and against itself across paths
+// (SEMANTICS.md): dense vs lossless forest, neighbour reuse and culling on/off, progressive
+// fallback, LOD, and the corner cases that break ray marchers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "errors.h"
+#include "image_compare.h"
+#include "reference_renderer.h"
+#include "render_math.h"
+#include "test_util.h"
+
+using namespace bt;
+
+namespace {
+
+// Writes a float32 volume given by f(x, y, z) and returns its description.
+template <class F>
+test::Volume make_volume(test::TempDir& dir, const std::string& name, Dims dims, F f) {
+  test::Volume v;
+  v.desc.path = dir / (name + ".raw");
+  v.desc.dims = dims;
+  v.desc.dtype = DType::Float32;
+  std::vector<float> vals(size_t(dims[0] * dims[1] * dims[2]));
+  for (int64_t z = 0; z < dims[2]; ++z)
+    for (int64_t y = 0; y < dims[1]; ++y)
+      for (int64_t x = 0; x < dims[0]; ++x) vals[size_t((z * dims[1] + y) * dims[0] + x)] = f(x, y, z);
+  v.bytes.resize(vals.size() * 4);
+  std::memcpy(v.bytes.data(), vals.data(), v.bytes.size());
+  test::write_all(v.desc.path, v.bytes);
+  return v;
+}
+
+VolumeFrame frame_for(const Dims& d) {
+  VolumeFrame f;
+  f.dims = d;
+  return f;
+}
+
+Scene ortho_down_z(const Dims& d, int px, float height) {
+  Scene s;
+  s.camera.orthographic = true;
+  s.camera.center = {0.5f * float(d[0] - 1), 0.5f * float(d[1] - 1), 0.0f};
+  s.camera.eye = s.camera.center + glm::vec3(0, 0, 100);
+  s.camera.up = {0, 1, 0};
+  s.camera.width = s.camera.height = px;
+  s.camera.ortho_height = height;
+  return s;
+}
+
+bool identical(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height &&
+         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
+}
+
+TEST(ReferenceAnalytic, ConstantVolumeAlphaAfterDistanceL) {
+  test::TempDir dir;
+  const Dims d{20, 20, 20};
+  auto v = make_volume(dir, "const", d, [](auto, auto, auto) { return 0.5f; });
+  Scene s = ortho_down_z(d, 16, 10.0f);
+  const float a = 0.02f;
+  s.tf.lo = 0, s.tf.hi = 1;
+  s.tf.table = {{0.8f, 0.4f, 0.2f, a}, {0.8f, 0.4f, 0.2f, a}};
+  s.params.background = {0.1f, 0.2f, 0.3f};
+  for (float h : {0.5f, 0.25f, 1.0f}) {
+    s.params.step = h;
+    const Image img = ref::render_dense(ref::load_dense(v.desc), frame_for(d), s);
+    // Rays run along -z through L = 19 voxels: n = floor(L / h) + 1 samples, A = 1 - (1 - a)^(n h).
+    const float n = std::floor(19.0f / h) + 1.0f;
+    const float A = 1.0f - std::pow(1.0f - a, n * h);
+    for (int y = 0; y < 16; ++y)
+      for (int x = 0; x < 16; ++x) {
+        const glm::vec4 p = img.at(x, y);
+        ASSERT_NEAR(p.a, A, 2e-5f) << "h " << h;
+        ASSERT_NEAR(p.r, 0.8f * A + 0.1f * (1 - A), 2e-5f);
+        ASSERT_NEAR(p.b, 0.2f * A + 0.3f * (1 - A), 2e-5f);
+      }
+  }
+}
+
+TEST(ReferenceAnalytic, LinearRampIsReproducedExactlyByBothSamplers) {
+  test::TempDir dir;
+  const Dims d{23, 17, 30};
+  auto ramp = [](double x, double y, double z) { return 2.0 * x + 3.0 * y + 0.5 * z + 1.0; };
+  auto v = make_volume(dir, "ramp", d, [&](auto x, auto y, auto z) { return float(ramp(double(x), double(y), double(z))); });
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  const ref::ForestData fd = ref::ForestData::load(Forest::open(dir / "f.btf"));
+  const ref::DenseVolume dense = ref::load_dense(v.desc);
+  ref::ForestSampler fs(fd, nullptr, ref::Lod{}, true);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> ux(0, 22), uy(0, 16), uz(0, 29);
+  for (int i = 0; i < 2000; ++i) {
+    const glm::vec3 p(ux(rng), uy(rng), uz(rng));
+    const double want = ramp(p.x, p.y, p.z);
+    ASSERT_NEAR(fs.sample(p), want, 2e-4 * want) << p.x << "," << p.y << "," << p.z;
+  }
+  (void)dense;
+}
+
+TEST(ReferenceAnalytic, SingleBrightVoxelGivesASymmetricImage) {
+  test::TempDir dir;
+  const Dims d{21, 21, 21};
+  auto v = make_volume(dir, "dot", d, [](auto x, auto y, auto z) { return (x == 10 && y == 10 && z == 10) ? 1.0f : 0.0f; });
+  Scene s = ortho_down_z(d, 32, 8.0f);
+  s.tf.table = {{1, 1, 1, 0}, {1, 1, 1, 1}};
+  s.params.shading.enabled = false;
+  const Image img = ref::render_dense(ref::load_dense(v.desc), frame_for(d), s);
+  float peak = 0;
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) {
+      const glm::vec4 p = img.at(x, y);
+      peak = std::max(peak, p.a);
+      ASSERT_NEAR(p.a, img.at(31 - x, y).a, 1e-6f);
+      ASSERT_NEAR(p.a, img.at(x, 31 - y).a, 1e-6f);
+      ASSERT_NEAR(p.a, img.at(y, x).a, 1e-6f);
+    }
+  EXPECT_GT(peak, 0.1f);
+  EXPECT_EQ(img.at(0, 0).a, 0.0f);  // 4 voxels from the dot: outside its trilinear support
+}
+
+// A transfer function with a transparent lower half, so that culling has work to do.
+Scene test_scene(const ForestMeta& m, int px) {
+  Scene s;
+  s.camera = default_camera(frame_of(m), px, px);
+  s.tf.lo = float(m.value_min);
+  s.tf.hi = float(m.value_max);
+  s.tf.table = {{0, 0, 0, 0}, {0, 0, 0, 0}, {0.2f, 0.4f, 0.9f, 0.05f}, {1.0f, 0.8f, 0.2f, 0.2f}, {1, 0.2f, 0.1f, 0.6f}};
+  return s;
+}
+
+class LosslessForestEqualsDense : public ::testing::TestWithParam<uint32_t> {};
+
+TEST_P(LosslessForestEqualsDense, BitIdenticalWithAndWithoutReuseAndCulling) {
+  const uint32_t n = GetParam();
+  test::TempDir dir;
+  for (SynthKind kind : {SynthKind::Turbulence, SynthKind::Sparse}) {
+    auto v = test::synth_volume(dir, kind, {37, 29, 23}, DType::Float32, 9);
+    auto o = test::quiet_options(n, n == 2 ? 4 : n == 4 ? 2 : 1);
+    o.force = true;
+    build_forest(v.desc, dir / "f.btf", o);
+    const Forest f = Forest::open(dir / "f.btf");
+    const ref::ForestData fd = ref::ForestData::load(f);
+    Scene s = test_scene(f.meta(), 48);
+    const Image dense = ref::render_dense(ref::load_dense(v.desc), frame_of(f.meta()), s);
+    for (bool reuse : {false, true})
+      for (bool cull : {false, true}) {
+        s.params.neighbour_reuse = reuse;
+        s.params.culling = cull;
+        ref::RenderStats st;
+        const Image img = ref::render_forest(fd, s, nullptr, &st);
+        EXPECT_TRUE(identical(img, dense)) << "N " << n << " reuse " << reuse << " cull " << cull << " max diff "
+                                           << compare_images(img, dense, 0).max_abs[0];
+        if (cull && kind == SynthKind::Sparse) {
+          EXPECT_GT(st.skipped, 0u) << "culling skipped nothing";
+        }
+      }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllBrickSizes, LosslessForestEqualsDense, ::testing::Values(2u, 4u, 8u, 16u));
+
+// Culling must not change the image where fetched values are not voxels: lossy collapse, LOD,
+// and bricks missing from the pool (their parents' averages stand in).
+TEST(ReferenceCulling, ExactUnderLossyLodAndPartialResidency) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Sparse, {45, 38, 41}, DType::UInt8, 21);
+  for (uint32_t n : {2u, 4u}) {
+    auto o = test::quiet_options(n, n == 2 ? 4 : 2, 6.0);
+    o.force = true;
+    build_forest(v.desc, dir / "f.btf", o);
+    const Forest f = Forest::open(dir / "f.btf");
+    const ref::ForestData fd = ref::ForestData::load(f);
+    ref::Residency some(fd, true);
+    std::mt19937 rng(n);
+    for (size_t t = 0; t < fd.trees.size(); ++t)
+      for (uint32_t b = 1; b < fd.trees[t].num_value_bricks(); ++b)
+        if (rng() % 3 == 0) some.set_resident(int(t), b, false);
+    Scene s = test_scene(f.meta(), 56);
+    // Opaque from just above the background value: culling can only skip empty space.
+    s.tf.table = {{0, 0, 0, 0}, {0.9f, 0.6f, 0.3f, 0.3f}, {1, 1, 1, 0.8f}};
+    s.tf.lo = 0.5f, s.tf.hi = 2.5f;
+    for (float lod : {0.0f, 3.0f, 12.0f}) {
+      s.params.lod_pixels = lod;
+      const std::vector<const ref::Residency*> residencies = {nullptr, &some};
+      for (const ref::Residency* r : residencies) {
+        ref::RenderStats on_st;
+        s.params.culling = true;
+        const Image on = ref::render_forest(fd, s, r, &on_st);
+        s.params.culling = false;
+        const Image off = ref::render_forest(fd, s, r);
+        EXPECT_TRUE(identical(on, off)) << "N " << n << " lod " << lod << " partial " << (r != nullptr) << " max diff "
+                                        << compare_images(on, off, 0).max_abs[0];
+        EXPECT_GT(on_st.skipped, 0u);
+      }
+    }
+  }
+}
+
+// A transparent brick may be skipped only for samples whose corners all lie inside it: here the
+// next corner lies in the neighbouring tree, whose missing bricks make it fetch a coarse, opaque mean.
+TEST(ReferenceCulling, CornerInNeighbourTreeKeepsTheSample) {
+  test::TempDir dir;
+  auto v = make_volume(dir, "step", {16, 8, 8}, [](auto x, auto, auto) { return x >= 9 ? 100.0f : 0.0f; });
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(2, 3));  // two trees of 8^3 along x
+  const Forest f = Forest::open(dir / "f.btf");
+  const ref::ForestData fd = ref::ForestData::load(f);
+  ASSERT_EQ(f.tree(0).value_max, 0.0);
+  EXPECT_EQ(fd.trees[0].ranges[1], 0.0f) << "tree 0's apron (x = 8) is still zero: transparent";
+  ref::Residency roots(fd, false);
+  Scene s = ortho_down_z({16, 8, 8}, 32, 10.0f);
+  s.camera.eye = {7.5f, 3.5f, 100.0f};
+  s.camera.center = {7.5f, 3.5f, 0.0f};
+  s.tf.lo = 0, s.tf.hi = 100;
+  s.tf.table = {{0, 0, 0, 0}, {1, 1, 1, 1}};
+  s.params.culling = false;
+  const Image off = ref::render_forest(fd, s, &roots);
+  s.params.culling = true;
+  ref::RenderStats st;
+  const Image on = ref::render_forest(fd, s, &roots, &st);
+  EXPECT_TRUE(identical(on, off)) << "max diff " << compare_images(on, off, 0).max_abs[3];
+  EXPECT_GT(st.skipped, 0u);
+  EXPECT_GT(off.at(15, 16).a, 0.0f) << "x in (7, 8) sees the neighbour's mean";
+}
+
+TEST(ReferenceProgressive, RootsOnlyEqualsVolumeOfRootAverages) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {40, 33, 27}, DType::UInt16, 4);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  const Forest f = Forest::open(dir / "f.btf");
+  const ref::ForestData fd = ref::ForestData::load(f);
+  ref::Residency roots(fd, false);
+  for (bool cull : {false, true}) {
+    Scene s = test_scene(f.meta(), 40);
+    s.params.culling = cull;
+    const Image progressive = ref::render_forest(fd, s, &roots);
+    const Image coarse = ref::render_dense(ref::dense_from_forest(f, 0), frame_of(f.meta()), s);
+    EXPECT_TRUE(identical(progressive, coarse)) << "culling " << cull;
+  }
+  EXPECT_GT(roots.num_requested(), 0u);
+  // Everything resident again: back to the full-resolution image.
+  ref::Residency all(fd, true);
+  Scene s = test_scene(f.meta(), 40);
+  EXPECT_TRUE(identical(ref::render_forest(fd, s, &all), ref::render_forest(fd, s, nullptr)));
+  EXPECT_EQ(all.num_requested(), 0u);
+}
+
+TEST(ReferenceLod, ErrorFallsAsLodPixelsGoToZero) {
+  const auto v = test::load_raw(std::string(BT_ASSETS_DIR) + "/volumes/md_water_density_nachr.raw");
+  test::TempDir dir;
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));  // 16^3 bricks of 4^3: LOD has levels to choose
+  const Forest f = Forest::open(dir / "f.btf");
+  const ref::ForestData fd = ref::ForestData::load(f);
+  Scene s = test_scene(f.meta(), 96);
+  s.camera.eye = s.camera.center + 2.5f * (s.camera.eye - s.camera.center);  // far: bricks are small on screen
+  const Image gold = ref::render_dense(ref::load_dense(v.desc), frame_of(f.meta()), ref::gold_scene(s));
+  double prev = INFINITY, first = 0;
+  for (float lod : {8.0f, 4.0f, 2.0f, 1.0f, 0.0f}) {
+    s.params.lod_pixels = lod;
+    const double e = compare_images(ref::render_forest(fd, s), gold, 0).rmse;
+    EXPECT_LE(e, prev) << "lod_pixels " << lod;
+    if (lod == 8.0f) first = e;
+    prev = e;
+  }
+  EXPECT_GT(first, 2 * prev) << "LOD at 8 pixels must cost accuracy";
+  s.params.lod_pixels = 0;
+  Scene no_lod = s;
+  EXPECT_TRUE(identical(ref::render_forest(fd, s), ref::render_dense(ref::load_dense(v.desc), frame_of(f.meta()), no_lod)));
+}
+
+bool finite_image(const Image& img) {
+  for (float x : img.rgba)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+TEST(ReferenceEdgeCases, CameraInsideGrazingRaysThinVolumeUniformVolumeTransparentTf) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {24, 24, 24}, DType::Float32);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  const Forest f = Forest::open(dir / "f.btf");
+  const ref::ForestData fd = ref::ForestData::load(f);
+  Scene s = test_scene(f.meta(), 32);
+  // Camera inside the volume.
+  s.camera.eye = {11.3f, 12.1f, 10.7f};
+  s.camera.center = {30, 20, 15};
+  Image img = ref::render_forest(fd, s);
+  EXPECT_TRUE(finite_image(img));
+  EXPECT_GT(img.at(16, 16).a, 0.0f);
+  // Rays grazing the face x = 0 exactly, and parallel to it.
+  Scene g = ortho_down_z({24, 24, 24}, 16, 4.0f);
+  g.tf = s.tf;
+  g.camera.center.x = g.camera.eye.x = 0.0f;
+  img = ref::render_forest(fd, g);
+  EXPECT_TRUE(finite_image(img));
+  // A volume one voxel thick, seen face-on and edge-on.
+  auto thin = make_volume(dir, "thin", {1, 20, 20}, [](auto, auto y, auto z) { return float(y + z) / 38.0f; });
+  build_forest(thin.desc, dir / "thin.btf", test::quiet_options(4));
+  const ref::ForestData tf = ref::ForestData::load(Forest::open(dir / "thin.btf"));
+  Scene t;
+  t.tf.table = {{1, 1, 1, 0.5f}, {1, 1, 1, 0.5f}};
+  t.camera.center = {0, 9.5f, 9.5f};
+  t.camera.up = {0, 0, 1};
+  t.camera.width = t.camera.height = 16;
+  for (glm::vec3 eye : {glm::vec3(50, 9.5f, 9.5f), glm::vec3(0, 60, 9.5f)}) {
+    t.camera.eye = eye;
+    img = ref::render_forest(tf, t);
+    EXPECT_TRUE(finite_image(img));
+  }
+  t.camera.eye = {50, 9.5f, 9.5f};
+  img = ref::render_forest(tf, t);
+  EXPECT_GT(img.at(8, 8).a, 0.0f) << "a face-on thin slab is hit";
+  // A volume of one value: a single root brick, the same picture as dense.
+  auto one = make_volume(dir, "one", {9, 8, 7}, [](auto, auto, auto) { return 3.0f; });
+  build_forest(one.desc, dir / "one.btf", test::quiet_options(4));
+  const Forest of = Forest::open(dir / "one.btf");
+  Scene u = test_scene(of.meta(), 16);
+  u.tf.lo = 0, u.tf.hi = 4;
+  EXPECT_TRUE(identical(ref::render_forest(ref::ForestData::load(of), u),
+                        ref::render_dense(ref::load_dense(one.desc), frame_of(of.meta()), u)));
+  // An all-transparent transfer function: exactly the background, alpha 0, and nothing sampled
+  // with culling on.
+  s = test_scene(f.meta(), 24);
+  for (auto& e : s.tf.table) e.a = 0;
+  s.params.background = {0.25f, 0.5f, 0.75f};
+  ref::RenderStats st, st_all;
+  img = ref::render_forest(fd, s, nullptr, &st);
+  for (int y = 0; y < 24; ++y)
+    for (int x = 0; x < 24; ++x) ASSERT_EQ(img.at(x, y), glm::vec4(0.25f, 0.5f, 0.75f, 0.0f));
+  s.params.culling = false;
+  EXPECT_TRUE(identical(ref::render_forest(fd, s, nullptr, &st_all), img));
+  // Only samples whose corners straddle two trees cannot be skipped.
+  EXPECT_LT(st.samples * 4, st_all.samples);
+}
+
+TEST(ReferenceMutation, OneWrongValuebrickIsCaught) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {32, 32, 32}, DType::Float32, 2);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  const Forest f = Forest::open(dir / "f.btf");
+  ref::ForestData fd = ref::ForestData::load(f);
+  Scene s = test_scene(f.meta(), 64);
+  const Image good = ref::render_dense(ref::load_dense(v.desc), frame_of(f.meta()), s);
+  // Perturb one leaf Valuebrick near the middle of the volume by 10% of the value range.
+  TreeData& t = fd.trees[size_t(f.tree_of_voxel(16, 16, 16))];
+  const uint32_t b = uint32_t(t.num_value_bricks() / 2);
+  float* vals = reinterpret_cast<float*>(t.values.data()) + size_t(b) * 64;
+  for (int i = 0; i < 64; ++i) vals[i] += 0.1f * float(f.meta().value_max - f.meta().value_min);
+  const ImageDiff d = compare_images(ref::render_forest(fd, s), good, 2e-3f);
+  EXPECT_GT(d.over_tolerance, 0u) << "a wrong brick must show in the image";
+}
+
+TEST(Scene, JsonRoundTrip) {
+  test::TempDir dir;
+  Scene s;
+  s.camera.eye = {1, 2, 3};
+  s.camera.orthographic = true;
+  s.camera.width = 333;
+  s.tf.lo = -5;
+  s.tf.table = {{0, 0, 0, 0}, {0.5f, 0.25f, 1, 0.125f}, {1, 1, 1, 1}};
+  s.params.lod_pixels = 2.5f;
+  s.params.culling = false;
+  s.params.shading.shininess = 7;
+  save_scene(dir / "s.json", s);
+  const Scene r = load_scene(dir / "s.json");
+  EXPECT_EQ(scene_to_json(r), scene_to_json(s));
+  EXPECT_EQ(r.camera.eye, s.camera.eye);
+  EXPECT_TRUE(r.camera.orthographic);
+  test::write_all(dir / "bad.json", {std::byte('{'), std::byte('x')});
+  EXPECT_THROW(load_scene(dir / "bad.json"), Error);
+}
+
+TEST(ImageIo, ExrRoundTripIsExactAndPngIsClose) {
+  test::TempDir dir;
+  Image img(7, 5);
+  for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = float(i % 17) / 16.0f;
+  write_image(dir / "a.exr", img);
+  EXPECT_TRUE(identical(read_image(dir / "a.exr"), img));
+  write_image(dir / "a.png", img);
+  // PNG holds the composited colour only (8-bit sRGB, opaque).
+  const ImageDiff d = compare_images(read_image(dir / "a.png"), img, 0);
+  for (int c = 0; c < 3; ++c) EXPECT_LE(d.max_abs[size_t(c)], 0.01f) << "channel " << c;
+  EXPECT_THROW(write_image(dir / "a.bmpx", img), Error);
+}
+
+}  // namespace

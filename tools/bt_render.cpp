@@ -1,0 +1,92 @@
+// bt-render: headless rendering of a forest (or a raw volume, dense) to PNG or EXR. Today it drives
+// the CPU reference renderer; the Vulkan renderer will sit behind the same options.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "dense_volume.h"
+#include "forest.h"
+#include "image.h"
+#include "reference_renderer.h"
+#include "scene.h"
+#include "tool_main.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Render a Bricktree forest (or a raw volume with its sidecar, dense) to PNG or EXR."};
+  std::string input, output, scene_path, tf_path, save_scene;
+  int width = 512, height = 512;
+  float step = 0, lod = -1;
+  bool cpu = false, no_shading = false, no_culling = false, gold = false, ortho = false;
+  app.add_option("input", input, "forest folder, or raw volume (.raw with .json sidecar)")->required();
+  app.add_option("-o,--output", output, "image to write (.png or .exr)")->required();
+  app.add_option("--scene", scene_path, "scene JSON (camera, transfer function, params)");
+  app.add_option("--tf", tf_path, "transfer function JSON (overrides the scene's)");
+  app.add_option("--size", width, "image width")->check(CLI::Range(1, 16384));
+  app.add_option("--height", height, "image height (default: width)")->check(CLI::Range(1, 16384));
+  app.add_option("--step", step, "step in voxels (default 0.5)");
+  app.add_option("--lod-pixels", lod, "level of detail: stop at bricks smaller than this on screen (0: off)");
+  app.add_flag("--orthographic", ortho, "orthographic default camera");
+  app.add_flag("--no-shading", no_shading, "no gradient shading");
+  app.add_flag("--no-culling", no_culling, "no empty-space skipping");
+  app.add_flag("--gold", gold, "gold reference: dense volume, no LOD, step / 4");
+  app.add_flag("--cpu", cpu, "use the CPU reference renderer (the only renderer in this build)");
+  app.add_option("--save-scene", save_scene, "write the scene used to this JSON file");
+  return bt::tool::run("bt-render", app, argc, argv, [&]() -> int {
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
+    if (!app.get_option("--height")->count()) height = width;
+    const bool is_forest = std::filesystem::is_directory(input);
+    bt::VolumeFrame frame;
+    bt::ref::ForestData fd;
+    bt::ref::DenseVolume dense;
+    float vmin = 0, vmax = 1;
+    if (is_forest) {
+      bt::Forest f = bt::Forest::open(input);
+      frame = bt::frame_of(f.meta());
+      vmin = float(f.meta().value_min), vmax = float(f.meta().value_max);
+      if (gold) dense = bt::ref::dense_from_forest(f);
+      else fd = bt::ref::ForestData::load(f);
+    } else {
+      bt::RawDesc d;
+      d.path = input;
+      bt::read_sidecar(bt::sidecar_path_for(input), d);
+      dense = bt::ref::load_dense(d);
+      frame.dims = d.dims;
+      frame.spacing = {float(d.spacing[0]), float(d.spacing[1]), float(d.spacing[2])};
+      frame.origin = {float(d.origin[0]), float(d.origin[1]), float(d.origin[2])};
+      vmin = *std::min_element(dense.v.begin(), dense.v.end());
+      vmax = *std::max_element(dense.v.begin(), dense.v.end());
+    }
+    const auto t_load = clock::now();
+    bt::Scene scene;
+    if (!scene_path.empty()) {
+      scene = bt::load_scene(scene_path);
+    } else {
+      scene.camera = bt::default_camera(frame, width, height);
+      scene.camera.orthographic = ortho;
+      scene.tf.lo = vmin;
+      scene.tf.hi = vmax > vmin ? vmax : vmin + 1;
+      // Default: transparent low values, a warm ramp above, semi-transparent throughout.
+      scene.tf.table = {{0, 0, 0, 0}, {0.1f, 0.2f, 0.6f, 0.0f}, {0.2f, 0.5f, 0.9f, 0.02f}, {0.9f, 0.8f, 0.3f, 0.08f}, {1, 0.3f, 0.1f, 0.3f}};
+    }
+    if (!tf_path.empty()) scene.tf = bt::load_transfer_function(tf_path);
+    if (step > 0) scene.params.step = step;
+    if (lod >= 0) scene.params.lod_pixels = lod;
+    if (no_shading) scene.params.shading.enabled = false;
+    if (no_culling) scene.params.culling = false;
+    if (gold) scene = bt::ref::gold_scene(scene);
+    if (!save_scene.empty()) bt::save_scene(save_scene, scene);
+    bt::ref::RenderStats st;
+    const bt::Image img = (is_forest && !gold) ? bt::ref::render_forest(fd, scene, nullptr, &st)
+                                               : bt::ref::render_dense(dense, frame, scene, &st);
+    const auto t_render = clock::now();
+    bt::write_image(output, img);
+    const auto t_end = clock::now();
+    auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    std::printf("bt-render: %s -> %s (%dx%d, cpu reference, %s)\n", input.c_str(), output.c_str(), img.width, img.height,
+                (is_forest && !gold) ? "bricktree" : "dense");
+    std::printf("  load %.1f ms, render %.1f ms, write %.1f ms; %llu samples, %llu skipped by culling\n", ms(t0, t_load),
+                ms(t_load, t_render), ms(t_render, t_end), (unsigned long long)st.samples, (unsigned long long)st.skipped);
+    return 0;
+  });
+}
