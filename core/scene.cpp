@@ -82,6 +82,33 @@ Camera default_camera(const VolumeFrame& f, int width, int height) {
   return c;
 }
 
+double histogram_quantile(const Histogram& h, double q) {
+  uint64_t total = 0;
+  for (uint64_t c : h.counts) total += c;
+  if (total == 0 || h.counts.empty()) return h.lo;
+  const double w = (h.hi - h.lo) / double(h.counts.size());
+  const double target = q * double(total);
+  uint64_t acc = 0;
+  for (size_t i = 0; i < h.counts.size(); ++i) {
+    acc += h.counts[i];
+    if (double(acc) >= target) return h.lo + w * double(i + 1);
+  }
+  return h.hi;
+}
+
+TransferFunction default_transfer_function(const ForestMeta& m) {
+  TransferFunction tf;
+  double lo = histogram_quantile(m.histogram, 0.02), hi = histogram_quantile(m.histogram, 0.998);
+  if (!(hi > lo)) lo = m.value_min, hi = m.value_max;
+  if (!(hi > lo)) hi = lo + 1;
+  tf.lo = float(lo);
+  tf.hi = float(hi);
+  // Colours sampled from a perceptually ordered dark-blue -> teal -> yellow ramp.
+  tf.table = {{0.27f, 0.00f, 0.33f, 0.00f}, {0.23f, 0.32f, 0.55f, 0.00f}, {0.13f, 0.57f, 0.55f, 0.01f},
+              {0.37f, 0.79f, 0.38f, 0.05f}, {0.99f, 0.91f, 0.14f, 0.25f}};
+  return tf;
+}
+
 TransferFunction load_transfer_function(const std::string& path) {
   return tf_from_json(parse_json(read_text_file(path), path), path);
 }

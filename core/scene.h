@@ -62,6 +62,11 @@ VolumeFrame frame_of(const ForestMeta& m);
 Camera default_camera(const VolumeFrame& f, int width, int height);
 
 TransferFunction load_transfer_function(const std::string& path);
+// Value at quantile q in [0, 1] of a forest's histogram (bin-resolution).
+double histogram_quantile(const Histogram& h, double q);
+// A semi-transparent perceptual ramp over the 2nd..99.8th percentile, transparent at the bottom:
+// the default when the user gives no transfer function.
+TransferFunction default_transfer_function(const ForestMeta& m);
 Scene load_scene(const std::string& path);          // camera, tf and params; missing parts default
 void save_scene(const std::string& path, const Scene& s);
 std::string scene_to_json(const Scene& s);

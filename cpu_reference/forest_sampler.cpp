@@ -13,7 +13,18 @@ ForestData ForestData::load(const Forest& f) {
   d.meta = f.meta();
   d.trees.reserve(size_t(f.num_trees()));
   for (int t = 0; t < f.num_trees(); ++t) d.trees.push_back(f.load_tree(t));
+  d.refresh_values();
   return d;
+}
+
+void ForestData::refresh_values() {
+  values.resize(trees.size());
+  const uint32_t cells = meta.brick_size * meta.brick_size * meta.brick_size;
+  for (size_t t = 0; t < trees.size(); ++t) {
+    values[t].resize(trees[t].num_value_bricks() * cells);
+    for (size_t b = 0; b < trees[t].num_value_bricks(); ++b)
+      for (uint32_t c = 0; c < cells; ++c) values[t][b * cells + c] = float(trees[t].cell_value(uint32_t(b), c));
+  }
 }
 
 Residency::Residency(const ForestData& f, bool all_resident) {
@@ -62,6 +73,8 @@ bool TfCulling::transparent(float lo, float hi) const {
 
 ForestSampler::ForestSampler(const ForestData& f, const Residency* residency, const Lod& lod, bool neighbour_reuse)
     : f_(f), res_(residency), lod_(lod), reuse_(neighbour_reuse), n_(f.meta.brick_size) {
+  nlog_ = 0;
+  while ((1u << nlog_) < n_) ++nlog_;
   root_cs_ = f.meta.tree_size / n_;
 }
 
@@ -69,17 +82,19 @@ ForestSampler::ForestSampler(const ForestData& f, const Residency* residency, co
 // go on; false and the current cell's value otherwise.
 bool ForestSampler::descend(const Cursor& c, int64_t x, int64_t y, int64_t z, Cursor& child, float& value) const {
   const TreeData& t = f_.trees[size_t(c.tree)];
-  const int64_t cx = (x - c.org[0]) / c.cs, cy = (y - c.org[1]) / c.cs, cz = (z - c.org[2]) / c.cs;
-  const uint32_t cell = uint32_t((cz * n_ + cy) * n_ + cx);
-  value = float(t.cell_value(c.brick, cell));
+  // Cell sizes are powers of two: shifts, not divisions, on the hottest path of the reference.
+  const int64_t cx = (x - c.org[0]) >> c.shift, cy = (y - c.org[1]) >> c.shift, cz = (z - c.org[2]) >> c.shift;
+  const uint32_t cell = uint32_t((cz << (2 * nlog_)) | (cy << nlog_) | cx);
+  value = f_.values[size_t(c.tree)][(size_t(c.brick) << (3 * nlog_)) + cell];
   const int32_t ib = t.index_brick_of[c.brick];
   if (ib < 0) return false;
-  const int32_t ch = t.index_bricks[size_t(ib) * n_ * n_ * n_ + cell];
+  const int32_t ch = t.index_bricks[(size_t(ib) << (3 * nlog_)) + cell];
   if (ch < 0) return false;
   child.tree = c.tree;
   child.brick = uint32_t(ch);
-  child.org = {c.org[0] + cx * c.cs, c.org[1] + cy * c.cs, c.org[2] + cz * c.cs};
-  child.cs = c.cs / n_;
+  child.org = {c.org[0] + (cx << c.shift), c.org[1] + (cy << c.shift), c.org[2] + (cz << c.shift)};
+  child.cs = c.cs >> nlog_;
+  child.shift = c.shift - nlog_;
   if (res_ && !res_->resident(c.tree, child.brick)) {
     res_->request(c.tree, child.brick);
     return false;
@@ -99,6 +114,7 @@ float ForestSampler::fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor) cons
     c.brick = 0;
     c.org = {x / s * s, y / s * s, z / s * s};
     c.cs = root_cs_;
+    c.shift = (int(f_.meta.depth) - 1) * nlog_;
   }
   float value = 0;
   Cursor child;
@@ -137,6 +153,7 @@ bool ForestSampler::skip_box(glm::vec3 p, const TfCulling& cull, SkipBox& box) c
   c.tree = int(i0[0] / s + g[0] * (i0[1] / s + g[1] * (i0[2] / s)));
   c.org = {i0[0] / s * s, i0[1] / s * s, i0[2] / s * s};
   c.cs = root_cs_;
+  c.shift = (int(f_.meta.depth) - 1) * nlog_;
   for (;;) {
     const TreeData& t = f_.trees[size_t(c.tree)];
     if (c.contains(i1[0], i1[1], i1[2], n_) && cull.transparent(t.ranges[2 * c.brick], t.ranges[2 * c.brick + 1])) {

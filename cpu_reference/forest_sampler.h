@@ -15,7 +15,10 @@ namespace bt::ref {
 struct ForestData {
   ForestMeta meta;
   std::vector<TreeData> trees;
+  std::vector<std::vector<float>> values;  // per tree, every cell value as float (the sampling type)
   static ForestData load(const Forest& f);
+  // Call after editing trees[].values (tests perturb bricks) to refresh the float copies.
+  void refresh_values();
 };
 
 // Which Valuebricks are in the brick pool, and which the renderer asked for. Roots are always
@@ -59,7 +62,8 @@ struct Cursor {
   int tree = -1;
   uint32_t brick = 0;
   Dims org{};          // global voxel of the brick's first cell
-  int64_t cs = 1;      // voxels per cell axis
+  int64_t cs = 1;      // voxels per cell axis, a power of two
+  int shift = 0;       // log2(cs)
   bool contains(int64_t x, int64_t y, int64_t z, uint32_t n) const {
     const int64_t span = cs * n;
     return x >= org[0] && y >= org[1] && z >= org[2] && x < org[0] + span && y < org[1] + span && z < org[2] + span;
@@ -87,6 +91,7 @@ class ForestSampler {
   Lod lod_;
   bool reuse_;
   uint32_t n_;
+  int nlog_;  // log2(N)
   int64_t root_cs_;
 };
 

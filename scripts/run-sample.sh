@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the bundled sample: install what is missing, build, build the forest, validate
-# it, reconstruct it and compare with the input, and print the timings.
+# it, render it (CPU reference) to PNG and EXR, check the render against the dense volume's, and
+# print the timings.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
@@ -13,8 +14,12 @@ t0=$(date +%s.%N)
 "$bin/bt-build" "$raw" -o "$out/sample.btf" --force
 t1=$(date +%s.%N)
 "$bin/bt-info" "$out/sample.btf" --validate --no-histogram
-"$bin/bt-extract" "$out/sample.btf" -o "$out/sample_reconstructed.raw"
 t2=$(date +%s.%N)
-cmp "$raw" "$out/sample_reconstructed.raw" && echo "round trip: reconstruction equals the input byte for byte"
-python3 -c "print(f'timings: build {float($t1)-float($t0):.3f} s, validate + extract {float($t2)-float($t1):.3f} s')"
-echo "outputs in $out/"
+"$bin/bt-render" "$out/sample.btf" -o "$out/sample.png" --tf assets/tf/water_density.json --size 512 --save-scene "$out/sample_scene.json"
+"$bin/bt-render" "$out/sample.btf" -o "$out/sample.exr" --scene "$out/sample_scene.json"
+t3=$(date +%s.%N)
+"$bin/bt-render" "$raw" -o "$out/sample_dense.exr" --scene "$out/sample_scene.json"
+"$bin/bt-compare" "$out/sample.exr" "$out/sample_dense.exr" >/dev/null \
+  && echo "check: the lossless bricktree render equals the dense render, every pixel"
+python3 -c "print(f'timings: build {float($t1)-float($t0):.3f} s, validate {float($t2)-float($t1):.3f} s, render PNG + EXR {float($t3)-float($t2):.3f} s')"
+echo "image: $out/sample.png (scene to re-render it: $out/sample_scene.json)"

@@ -348,6 +348,7 @@ TEST(ReferenceMutation, OneWrongValuebrickIsCaught) {
   const uint32_t b = uint32_t(t.num_value_bricks() / 2);
   float* vals = reinterpret_cast<float*>(t.values.data()) + size_t(b) * 64;
   for (int i = 0; i < 64; ++i) vals[i] += 0.1f * float(f.meta().value_max - f.meta().value_min);
+  fd.refresh_values();
   const ImageDiff d = compare_images(ref::render_forest(fd, s), good, 2e-3f);
   EXPECT_GT(d.over_tolerance, 0u) << "a wrong brick must show in the image";
 }

@@ -64,10 +64,10 @@ int main(int argc, char** argv) {
     } else {
       scene.camera = bt::default_camera(frame, width, height);
       scene.camera.orthographic = ortho;
-      scene.tf.lo = vmin;
-      scene.tf.hi = vmax > vmin ? vmax : vmin + 1;
-      // Default: transparent low values, a warm ramp above, semi-transparent throughout.
-      scene.tf.table = {{0, 0, 0, 0}, {0.1f, 0.2f, 0.6f, 0.0f}, {0.2f, 0.5f, 0.9f, 0.02f}, {0.9f, 0.8f, 0.3f, 0.08f}, {1, 0.3f, 0.1f, 0.3f}};
+      bt::ForestMeta m;
+      m.value_min = vmin, m.value_max = vmax;
+      if (is_forest) m = bt::Forest::open(input).meta();
+      scene.tf = bt::default_transfer_function(m);
     }
     if (!tf_path.empty()) scene.tf = bt::load_transfer_function(tf_path);
     if (step > 0) scene.params.step = step;
