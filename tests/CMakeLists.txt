@@ -14,3 +14,5 @@ gtest_discover_tests(bt_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors_test.sh ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME cli_sample_roundtrip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_roundtrip_test.sh
          ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw)
+add_test(NAME cli_render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_test.sh ${CMAKE_BINARY_DIR}/bin
+         ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw ${PROJECT_SOURCE_DIR}/assets/tf/water_density.json)

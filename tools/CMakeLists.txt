@@ -16,3 +16,6 @@ target_link_libraries(bt-compare PRIVATE bt_tool_common bt_image)
 
 add_executable(bt-bench-build bench/build_bench.cpp)
 target_link_libraries(bt-bench-build PRIVATE bt_tool_common)
+
+add_executable(bt-bench-reference bench/reference_bench.cpp)
+target_link_libraries(bt-bench-reference PRIVATE bt_tool_common bt_reference)

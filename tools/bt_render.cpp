@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     if (!app.get_option("--height")->count()) height = width;
+    if (!std::filesystem::exists(input)) throw bt::Error(input + ": no such file or folder");
     const bool is_forest = std::filesystem::is_directory(input);
     bt::VolumeFrame frame;
     bt::ref::ForestData fd;

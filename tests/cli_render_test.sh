@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# bt-render and bt-compare end to end: a render, its scene file re-rendered to the same image,
+# bt-compare's exit codes, and one-line errors for bad input.
+set -u
+bin=$1 raw=$2 tf=$3
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0; passes=0
+check() { if eval "$2"; then passes=$((passes+1)); else echo "FAIL: $1"; fails=$((fails+1)); fi; }
+"$bin/bt-build" "$raw" -o "$tmp/f.btf" -q
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/a.exr" --tf "$tf" --size 48 --height 40 --save-scene "$tmp/s.json" >/dev/null
+check "render writes the EXR" '[ -s "$tmp/a.exr" ]'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/b.exr" --scene "$tmp/s.json" >/dev/null
+check "scene file reproduces the image" '"$bin/bt-compare" "$tmp/a.exr" "$tmp/b.exr" >/dev/null'
+"$bin/bt-render" "$raw" -o "$tmp/dense.exr" --scene "$tmp/s.json" >/dev/null
+check "dense render equals the lossless bricktree render" '"$bin/bt-compare" "$tmp/a.exr" "$tmp/dense.exr" >/dev/null'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/c.exr" --scene "$tmp/s.json" --step 2 >/dev/null
+check "a different step differs" '! "$bin/bt-compare" "$tmp/a.exr" "$tmp/c.exr" --diff "$tmp/d.png" >/dev/null'
+check "difference image written" '[ -s "$tmp/d.png" ]'
+check "tolerance accepts small differences" '"$bin/bt-compare" "$tmp/a.exr" "$tmp/c.exr" -t 1 >/dev/null'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/p.png" --scene "$tmp/s.json" >/dev/null
+check "PNG written" '[ -s "$tmp/p.png" ]'
+one_line_error() {  # CODE PATTERN CMD...
+  local code=$1 pat=$2; shift 2
+  "$@" >/dev/null 2>"$tmp/err"; local rc=$?
+  [ "$rc" -eq "$code" ] && [ "$(grep -c . "$tmp/err")" -eq 1 ] && grep -q -- "$pat" "$tmp/err"
+}
+check "unknown option" 'one_line_error 2 "not expected" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --wat'
+echo '{"camera": {"fov_y": 500}}' > "$tmp/bad.json"
+check "bad scene" 'one_line_error 1 "fov_y" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --scene "$tmp/bad.json"'
+check "bad image type" 'one_line_error 1 "unknown image type" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.tga" --size 8'
+check "no partial image left" '! ls "$tmp" | grep -q "x\."'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/small.png" --size 8 >/dev/null
+check "compare size mismatch" 'one_line_error 1 "differ in size" "$bin/bt-compare" "$tmp/a.exr" "$tmp/small.png"'
+check "missing forest" 'one_line_error 1 "no such file" "$bin/bt-render" "$tmp/none.btf/" -o "$tmp/x.png"'
+echo "$passes passed, $fails failed"
+[ "$fails" -eq 0 ]
