@@ -70,7 +70,7 @@ template <class Src, class T>
 void convert_run(const Src* in, T* out, size_t n, uint64_t first_index, const BuildOptions& o, BadVoxel& bad,
                  uint64_t& clamped, uint64_t& replaced) {
   if constexpr (std::is_same_v<Src, T>) {
-    std::copy(in, in + n, out);
+    if (in != out) std::copy(in, in + n, out);
     if constexpr (std::is_floating_point_v<T>) {
       bool all_finite = true;  // a branch-free scan first: NaN/Inf are rare
       for (size_t i = 0; i < n; ++i) all_finite &= (std::bit_cast<uint32_t>(in[i]) & 0x7f800000u) != 0x7f800000u;
@@ -141,7 +141,7 @@ BuildReport build_typed(const RawDesc& in, const std::string& out_dir, const Bui
   // Memory: one slab of z-planes for a row of trees, raw read buffers, and k trees in flight.
   const int64_t slab_y = std::min<int64_t>(s + 2, dims[1]), slab_z = std::min<int64_t>(s + 2, dims[2]);
   const uint64_t slab_bytes = uint64_t(dims[0]) * slab_y * slab_z * sizeof(T);
-  const uint64_t read_bytes = uint64_t(workers) * dims[0] * slab_y * src_size;
+  const uint64_t read_bytes = src_size == sizeof(T) ? 0 : uint64_t(workers) * dims[0] * slab_y * src_size;
   const uint64_t per_tree = tree_working_set_bytes(n, depth, sizeof(T));
   const uint64_t limit = o.memory_limit ? o.memory_limit : default_memory_limit();
   const uint64_t fixed = slab_bytes + read_bytes;
@@ -172,6 +172,7 @@ BuildReport build_typed(const RawDesc& in, const std::string& out_dir, const Bui
   std::vector<uint64_t> hist(65536, 0);
   std::mutex hist_mu;
   std::vector<T> slab;
+  slab.reserve(size_t(slab_bytes / sizeof(T)));  // rows differ in height: never grow (and copy) it
   uint64_t done = 0, clamped = 0, replaced = 0;
   const uint64_t total = in.bytes();
   std::mutex count_mu;
@@ -193,12 +194,19 @@ BuildReport build_typed(const RawDesc& in, const std::string& out_dir, const Bui
           if (interrupt_requested()) return;
           dispatch_any(in.dtype, [&](auto stag) {
             using Src = decltype(stag);
-            std::vector<Src> buf(static_cast<size_t>(plane));
-            raw.read_rows(z, gy0, gy1, buf.data());
             T* dst = slab.data() + (z - gz0) * plane;
             BadVoxel b;
             uint64_t cl = 0, rp = 0;
-            convert_run<Src, T>(buf.data(), dst, size_t(plane), (uint64_t(z) * dims[1] + gy0) * dims[0], o, b, cl, rp);
+            const uint64_t first = (uint64_t(z) * dims[1] + gy0) * dims[0];
+            if constexpr (std::is_same_v<Src, T>) {
+              // Same type: read straight into the slab and check (or fix) it in place.
+              raw.read_rows(z, gy0, gy1, dst);
+              convert_run<Src, T>(dst, dst, size_t(plane), first, o, b, cl, rp);
+            } else {
+              std::vector<Src> buf(static_cast<size_t>(plane));
+              raw.read_rows(z, gy0, gy1, buf.data());
+              convert_run<Src, T>(buf.data(), dst, size_t(plane), first, o, b, cl, rp);
+            }
             if (b.index != std::numeric_limits<uint64_t>::max() || cl || rp) {
               std::lock_guard lk(bad_mu);
               if (b.index < bad.index) bad = b;

@@ -1,4 +1,6 @@
 // bt-build: raw volume -> Bricktree forest.
+#include <malloc.h>
+
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -56,6 +58,10 @@ int main(int argc, char** argv) {
 
   return bt::tool::run("bt-build", app, argc, argv, [&]() -> int {
     std::signal(SIGXFSZ, SIG_IGN);  // a file size limit becomes a write error, not a kill
+    // Tree images and statistics are tens of MiB, allocated and freed per tree on several threads.
+    // A fixed mmap threshold returns them to the system at once instead of letting glibc's
+    // per-thread arenas keep them, which kept peak RSS ~60% above the builder's memory bound.
+    mallopt(M_MMAP_THRESHOLD, 1 << 20);
     bt::RawDesc d;
     d.path = input;
     if (!std::filesystem::exists(input)) throw bt::Error(input + ": no such file");
