@@ -130,6 +130,10 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
       s.camera.height = c.value("height", s.camera.height);
     }
     if (j.contains("transfer_function")) s.tf = tf_from_json(j["transfer_function"], path);
+    if (j.contains("source")) {
+      s.source.path = j["source"].value("path", std::string());
+      s.source.threshold = j["source"].value("threshold", 0.0);
+    }
     if (j.contains("params")) {
       const auto& p = j["params"];
       s.params.step = p.value("step", s.params.step);
@@ -174,6 +178,7 @@ std::string scene_to_json(const Scene& s) {
                  {"width", c.width},
                  {"height", c.height}};
   j["transfer_function"] = tf_json(s.tf);
+  j["source"] = {{"path", s.source.path}, {"threshold", s.source.threshold}};
   j["params"] = {{"step", p.step},
                  {"background", vec3_json(p.background)},
                  {"lod_pixels", p.lod_pixels},

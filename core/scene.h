@@ -43,10 +43,18 @@ struct RenderParams {
   float termination = 0.99f;              // early ray termination at this accumulated alpha
 };
 
+// What the scene was made for: the data and the collapse threshold of the forest in use, so that
+// a saved view re-renders the same data at the same accuracy (or says that it does not).
+struct SceneSource {
+  std::string path;
+  double threshold = 0;
+};
+
 struct Scene {
   Camera camera;
   TransferFunction tf;
   RenderParams params;
+  SceneSource source;
 };
 
 // Where the volume sits in the world: voxel (i,j,k) is at origin + (i,j,k) * spacing.

@@ -4,6 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
+# FLIP for the chart tooling's test; without it (no PyPI) that one test is skipped.
+scripts/chart-deps.sh || echo "test.sh: chart tooling unavailable; its FLIP test will be skipped"
 for flavour in release asan; do
   echo "== $flavour build"
   scripts/build.sh "$flavour"

@@ -76,6 +76,12 @@ int main(int argc, char** argv) {
     if (no_shading) scene.params.shading.enabled = false;
     if (no_culling) scene.params.culling = false;
     if (gold) scene = bt::ref::gold_scene(scene);
+    const double threshold = is_forest ? bt::Forest::open(input).meta().threshold : 0.0;
+    if (!scene_path.empty() && !scene.source.path.empty() && scene.source.threshold != threshold)
+      std::fprintf(stderr, "bt-render: warning: %s was saved for collapse threshold %g, this input has %g\n",
+                   scene_path.c_str(), scene.source.threshold, threshold);
+    scene.source.path = input;
+    scene.source.threshold = threshold;
     if (!save_scene.empty()) bt::save_scene(save_scene, scene);
     bt::ref::RenderStats st;
     const bt::Image img = (is_forest && !gold) ? bt::ref::render_forest(fd, scene, nullptr, &st)

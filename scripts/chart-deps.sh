@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Chart and data tooling only (never the render path): numpy and matplotlib from Debian, FLIP from
+# PyPI (flip-evaluator) into a virtual environment at .venv-charts that sees the system packages.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/deps.sh
+missing=()
+for p in python3-venv python3-matplotlib python3-numpy; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+[ -x .venv-charts/bin/python ] || /usr/bin/python3 -m venv --system-site-packages .venv-charts
+.venv-charts/bin/python -c "import flip_evaluator" 2>/dev/null || .venv-charts/bin/pip install -q flip-evaluator
+echo "chart tooling ready: .venv-charts/bin/python tools/charts/image_error.py A.png B.png"
