@@ -9,10 +9,15 @@
 #   libglm-dev            - vector math shared by camera and renderers
 #   libopenimageio-dev    - PNG/EXR output (reference renderer, bt-compare)
 #   libcli11-dev          - command-line parsing with clear errors for unknown options
+#   libvulkan-dev         - the Vulkan loader and headers (host/)
+#   mesa-vulkan-drivers   - lavapipe, Vulkan on the CPU: the device the renderer runs on here
+#   glslang-tools         - GLSL -> SPIR-V at build time (shaders/)
+#   vulkan-validationlayers - the Khronos validation layer, on in the tests
 #   python3-numpy         - test-data tooling
 set -euo pipefail
 pkgs=(cmake ninja-build g++ pkg-config libtbb-dev libxxhash-dev nlohmann-json3-dev libgtest-dev
-      libglm-dev libopenimageio-dev libcli11-dev python3-numpy)
+      libglm-dev libopenimageio-dev libcli11-dev python3-numpy
+      libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-validationlayers)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,0 +1,70 @@
+// The structs the compute shaders read, defined once for C++ (host/) and GLSL (shaders/).
+// std430 layout; every member is a 16-byte vector so that both sides agree without padding
+// rules, and the C++ side checks sizes and offsets with static_asserts.
+#ifndef BT_GPU_LAYOUT_H
+#define BT_GPU_LAYOUT_H
+
+#ifdef __cplusplus
+#include <cstddef>
+#include <cstdint>
+#include <glm/glm.hpp>
+namespace bt::gpu {
+using vec4 = glm::vec4;
+using ivec4 = glm::ivec4;
+using uvec4 = glm::uvec4;
+#endif
+
+// Local workgroup size of the render shaders (8 x 8 pixels: a tile that keeps neighbouring rays,
+// and so their bricks, together on one lavapipe thread).
+#define BT_LOCAL_SIZE 8
+
+// Descriptor bindings, shared by both sides.
+#define BT_BINDING_FRAME 0
+#define BT_BINDING_TF 1
+#define BT_BINDING_IMAGE 2
+#define BT_BINDING_TREES 3
+#define BT_BINDING_VALUES 4
+#define BT_BINDING_INDEX_OF 5
+#define BT_BINDING_INDEX 6
+#define BT_BINDING_RANGES 7
+#define BT_BINDING_DENSE 3
+
+struct FrameParams {       // size 256
+  vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)
+  vec4 forward;            // (16)  xyz; w = aspect (width / height)
+  vec4 right;              // (32)
+  vec4 up;                 // (48)
+  vec4 spacing;            // (64)  xyz world units per voxel
+  vec4 origin;             // (80)  xyz world position of voxel 0
+  ivec4 dims;              // (96)  xyz voxels; w = 1 for an orthographic camera
+  ivec4 image;             // (112) width, height, tf entries, flags (BT_FLAG_*)
+  vec4 march;              // (128) step, termination, lod_pixels, ortho_height
+  vec4 shading;            // (144) ambient, diffuse, specular, shininess
+  vec4 shading2;           // (160) gradient_scale, window (hi - lo), tf lo, tf hi
+  vec4 background;         // (176) rgb
+  ivec4 forest;            // (192) N, log2 N, depth, tree size
+  ivec4 tree_grid;         // (208) xyz trees; w = log2 of the root cell size
+  vec4 culling;            // (224) x = 16 * FLT_EPSILON (range widening, as the reference)
+  vec4 reserved;           // (240)
+};
+
+#define BT_FLAG_SHADING 1
+#define BT_FLAG_CULLING 2
+#define BT_FLAG_REUSE 4
+
+// One tree's slice of the global arrays.
+struct TreeRecord {        // size 16
+  uvec4 base;              // value bricks offset, index bricks offset, brick count, unused
+};
+
+#ifdef __cplusplus
+static_assert(sizeof(FrameParams) == 256);
+static_assert(offsetof(FrameParams, dims) == 96);
+static_assert(offsetof(FrameParams, march) == 128);
+static_assert(offsetof(FrameParams, forest) == 192);
+static_assert(offsetof(FrameParams, culling) == 224);
+static_assert(sizeof(TreeRecord) == 16);
+}  // namespace bt::gpu
+#endif
+
+#endif

@@ -1,0 +1,114 @@
+#include "compute_pipeline.h"
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "vk_check.h"
+
+namespace bt::vk {
+
+ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spirv_bytes, uint32_t bindings,
+                                 const std::string& cache_path)
+    : ctx_(ctx), cache_path_(cache_path), bindings_(bindings), bound_(bindings, false) {
+  VkDevice dev = ctx.device();
+  try {
+    VkShaderModuleCreateInfo si{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    si.codeSize = spirv_bytes;
+    si.pCode = spirv;
+    BT_VK(vkCreateShaderModule(dev, &si, nullptr, &module_));
+    std::vector<VkDescriptorSetLayoutBinding> b(bindings);
+    for (uint32_t i = 0; i < bindings; ++i)
+      b[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    li.bindingCount = bindings;
+    li.pBindings = b.data();
+    BT_VK(vkCreateDescriptorSetLayout(dev, &li, nullptr, &set_layout_));
+    VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    pli.setLayoutCount = 1;
+    pli.pSetLayouts = &set_layout_;
+    BT_VK(vkCreatePipelineLayout(dev, &pli, nullptr, &layout_));
+
+    std::vector<char> blob;
+    if (!cache_path_.empty() && std::filesystem::exists(cache_path_)) {
+      std::ifstream in(cache_path_, std::ios::binary);
+      blob.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    VkPipelineCacheCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
+    ci.initialDataSize = blob.size();  // a stale or foreign blob is ignored by the driver
+    ci.pInitialData = blob.empty() ? nullptr : blob.data();
+    BT_VK(vkCreatePipelineCache(dev, &ci, nullptr, &cache_));
+
+    VkComputePipelineCreateInfo pi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    pi.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module_, "main", nullptr};
+    pi.layout = layout_;
+    BT_VK(vkCreateComputePipelines(dev, cache_, 1, &pi, nullptr, &pipeline_));
+    if (!cache_path_.empty()) {
+      size_t n = 0;
+      BT_VK(vkGetPipelineCacheData(dev, cache_, &n, nullptr));
+      std::vector<char> out(n);
+      BT_VK(vkGetPipelineCacheData(dev, cache_, &n, out.data()));
+      std::error_code ec;
+      std::filesystem::create_directories(std::filesystem::path(cache_path_).parent_path(), ec);
+      const std::string tmp = cache_path_ + ".partial";
+      std::ofstream(tmp, std::ios::binary).write(out.data(), std::streamsize(n));
+      std::filesystem::rename(tmp, cache_path_, ec);  // a cache that cannot be saved costs time only
+    }
+
+    VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, bindings};
+    VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    dpi.maxSets = 1;
+    dpi.poolSizeCount = 1;
+    dpi.pPoolSizes = &ps;
+    BT_VK(vkCreateDescriptorPool(dev, &dpi, nullptr, &pool_));
+    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    ai.descriptorPool = pool_;
+    ai.descriptorSetCount = 1;
+    ai.pSetLayouts = &set_layout_;
+    BT_VK(vkAllocateDescriptorSets(dev, &ai, &set_));
+  } catch (...) {
+    this->~ComputePipeline();
+    throw;
+  }
+}
+
+ComputePipeline::~ComputePipeline() {
+  VkDevice dev = ctx_.device();
+  if (pool_) vkDestroyDescriptorPool(dev, pool_, nullptr);
+  if (pipeline_) vkDestroyPipeline(dev, pipeline_, nullptr);
+  if (cache_) vkDestroyPipelineCache(dev, cache_, nullptr);
+  if (layout_) vkDestroyPipelineLayout(dev, layout_, nullptr);
+  if (set_layout_) vkDestroyDescriptorSetLayout(dev, set_layout_, nullptr);
+  if (module_) vkDestroyShaderModule(dev, module_, nullptr);
+  pool_ = VK_NULL_HANDLE, pipeline_ = VK_NULL_HANDLE, cache_ = VK_NULL_HANDLE;
+  layout_ = VK_NULL_HANDLE, set_layout_ = VK_NULL_HANDLE, module_ = VK_NULL_HANDLE;
+}
+
+void ComputePipeline::bind(uint32_t binding, const Buffer& b) {
+  VkDescriptorBufferInfo info{b.handle(), 0, VK_WHOLE_SIZE};
+  VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+  w.dstSet = set_;
+  w.dstBinding = binding;
+  w.descriptorCount = 1;
+  w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  w.pBufferInfo = &info;
+  vkUpdateDescriptorSets(ctx_.device(), 1, &w, 0, nullptr);
+  bound_.at(binding) = true;
+}
+
+void ComputePipeline::dispatch(uint32_t gx, uint32_t gy) {
+  for (uint32_t i = 0; i < bindings_; ++i)
+    if (!bound_[i]) throw Error("Vulkan: binding " + std::to_string(i) + " has no buffer");
+  ctx_.run_once([&](VkCommandBuffer cb) {
+    vkCmdBindPipeline(cb, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
+    vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
+    vkCmdDispatch(cb, gx, gy, 1);
+    // Make the shader's writes visible to the host's reads of the mapped image buffer.
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+  });
+}
+
+}  // namespace bt::vk

@@ -1,0 +1,38 @@
+#pragma once
+// One compute pipeline over storage buffers at bindings 0..n-1, its descriptor set, and an
+// on-disk VkPipelineCache so that a second start does not pay LLVM's shader compile again.
+#include <vulkan/vulkan.h>
+
+#include <string>
+#include <vector>
+
+#include "vk_buffer.h"
+#include "vk_context.h"
+
+namespace bt::vk {
+
+class ComputePipeline {
+ public:
+  ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spirv_bytes, uint32_t bindings, const std::string& cache_path);
+  ~ComputePipeline();
+  ComputePipeline(const ComputePipeline&) = delete;
+  ComputePipeline& operator=(const ComputePipeline&) = delete;
+
+  void bind(uint32_t binding, const Buffer& b);  // before dispatch
+  void dispatch(uint32_t gx, uint32_t gy);       // records, submits, waits
+
+ private:
+  Context& ctx_;
+  VkShaderModule module_ = VK_NULL_HANDLE;
+  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipelineCache cache_ = VK_NULL_HANDLE;
+  VkPipeline pipeline_ = VK_NULL_HANDLE;
+  VkDescriptorPool pool_ = VK_NULL_HANDLE;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;
+  std::string cache_path_;
+  uint32_t bindings_;
+  std::vector<bool> bound_;
+};
+
+}  // namespace bt::vk

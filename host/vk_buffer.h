@@ -1,0 +1,36 @@
+#pragma once
+// A host-visible, coherent storage buffer, mapped for its lifetime. On lavapipe (and any device
+// whose memory is host-visible and device-local) this is the device's own memory.
+#include <vulkan/vulkan.h>
+
+#include <cstddef>
+
+#include "vk_context.h"
+
+namespace bt::vk {
+
+class Buffer {
+ public:
+  Buffer() = default;
+  Buffer(const Context& ctx, size_t bytes);
+  Buffer(Buffer&& o) noexcept { *this = std::move(o); }
+  Buffer& operator=(Buffer&& o) noexcept;
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+  ~Buffer() { reset(); }
+
+  VkBuffer handle() const { return buffer_; }
+  size_t size() const { return size_; }
+  void* data() const { return mapped_; }
+  void upload(const void* src, size_t bytes, size_t offset = 0);
+
+ private:
+  void reset();
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkBuffer buffer_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  size_t size_ = 0;
+  void* mapped_ = nullptr;
+};
+
+}  // namespace bt::vk

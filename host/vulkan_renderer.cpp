@@ -1,0 +1,156 @@
+#include "vulkan_renderer.h"
+
+#include <cfloat>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <optional>
+
+#include "compute_pipeline.h"
+#include "errors.h"
+#include "gpu_layout.h"
+#include "shaders/bricktree.spv.h"
+#include "shaders/dense.spv.h"
+#include "vk_buffer.h"
+
+namespace bt::vk {
+
+namespace {
+int log2i(int64_t v) {
+  int l = 0;
+  while ((int64_t(1) << l) < v) ++l;
+  return l;
+}
+
+std::string cache_dir(const std::string& opt) {
+  if (!opt.empty()) return opt == "-" ? "" : opt;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/bricktree";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/bricktree";
+  return "";
+}
+}  // namespace
+
+struct VulkanRenderer::Impl {
+  Context ctx;
+  std::string cache;
+  std::optional<ComputePipeline> bricktree, dense;
+  bool is_forest = false;
+  ForestMeta meta;
+  VolumeFrame frame;
+  Buffer trees, values, index_of, index, ranges, voxels;
+  explicit Impl(const RendererOptions& o) : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)) {}
+  std::string cache_file(const char* name) const {
+    if (cache.empty()) return "";
+    std::string dev = ctx.device_name();
+    for (char& c : dev)
+      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    return cache + "/" + name + "-" + dev + ".vkcache";
+  }
+};
+
+VulkanRenderer::VulkanRenderer(const RendererOptions& o) : impl_(std::make_unique<Impl>(o)) {}
+VulkanRenderer::~VulkanRenderer() = default;
+Context& VulkanRenderer::context() { return impl_->ctx; }
+
+void VulkanRenderer::load_forest(const Forest& f) {
+  Impl& m = *impl_;
+  m.meta = f.meta();
+  m.frame = frame_of(m.meta);
+  const uint32_t cells = m.meta.brick_size * m.meta.brick_size * m.meta.brick_size;
+  std::vector<gpu::TreeRecord> recs;
+  std::vector<float> vals;
+  std::vector<int32_t> idx_of, idx;
+  std::vector<float> rng;
+  vals.reserve(m.meta.num_value_bricks * cells);
+  for (int t = 0; t < f.num_trees(); ++t) {
+    const TreeData d = f.load_tree(t);
+    recs.push_back({glm::uvec4(uint32_t(idx_of.size()), uint32_t(idx.size() / cells), uint32_t(d.num_value_bricks()), 0)});
+    for (uint32_t b = 0; b < d.num_value_bricks(); ++b)
+      for (uint32_t c = 0; c < cells; ++c) vals.push_back(float(d.cell_value(b, c)));
+    idx_of.insert(idx_of.end(), d.index_brick_of.begin(), d.index_brick_of.end());
+    idx.insert(idx.end(), d.index_bricks.begin(), d.index_bricks.end());
+    rng.insert(rng.end(), d.ranges.begin(), d.ranges.end());
+  }
+  auto make = [&](Buffer& b, const void* p, size_t n) {
+    b = Buffer(m.ctx, n);
+    b.upload(p, n);
+  };
+  make(m.trees, recs.data(), recs.size() * sizeof(gpu::TreeRecord));
+  make(m.values, vals.data(), vals.size() * sizeof(float));
+  make(m.index_of, idx_of.data(), idx_of.size() * sizeof(int32_t));
+  make(m.index, idx.data(), idx.size() * sizeof(int32_t));
+  make(m.ranges, rng.data(), rng.size() * sizeof(float));
+  if (!m.bricktree) m.bricktree.emplace(m.ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), 8, m.cache_file("bricktree"));
+  m.is_forest = true;
+}
+
+void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxels, const VolumeFrame& frame) {
+  Impl& m = *impl_;
+  m.meta = ForestMeta{};
+  m.meta.dims = dims;
+  m.frame = frame;
+  m.frame.dims = dims;
+  m.voxels = Buffer(m.ctx, voxels.size() * sizeof(float));
+  m.voxels.upload(voxels.data(), voxels.size() * sizeof(float));
+  if (!m.dense) m.dense.emplace(m.ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, m.cache_file("dense"));
+  m.is_forest = false;
+}
+
+Image VulkanRenderer::render(const Scene& s) {
+  Impl& m = *impl_;
+  if (!m.bricktree && !m.dense) throw Error("Vulkan renderer: nothing loaded");
+  const Camera& c = s.camera;
+  const RenderParams& p = s.params;
+  gpu::FrameParams fp{};
+  // The same camera basis, in the same operations, as rm::camera_ray.
+  const glm::vec3 fwd = glm::normalize(c.center - c.eye);
+  const glm::vec3 right = glm::normalize(glm::cross(fwd, c.up));
+  const glm::vec3 up = glm::cross(right, fwd);
+  fp.eye = glm::vec4(c.eye, std::tan(0.5f * glm::radians(c.fov_y)));
+  fp.forward = glm::vec4(fwd, float(c.width) / float(c.height));
+  fp.right = glm::vec4(right, 0);
+  fp.up = glm::vec4(up, 0);
+  fp.spacing = glm::vec4(m.frame.spacing, 0);
+  fp.origin = glm::vec4(m.frame.origin, 0);
+  const Dims& d = m.meta.dims;
+  fp.dims = glm::ivec4(int(d[0]), int(d[1]), int(d[2]), c.orthographic ? 1 : 0);
+  int flags = (p.shading.enabled ? BT_FLAG_SHADING : 0) | (p.culling && m.is_forest ? BT_FLAG_CULLING : 0) |
+              (p.neighbour_reuse ? BT_FLAG_REUSE : 0);
+  fp.image = glm::ivec4(c.width, c.height, int(s.tf.table.size()), flags);
+  fp.march = glm::vec4(p.step, p.termination, m.is_forest ? p.lod_pixels : 0.0f, c.ortho_height);
+  fp.shading = glm::vec4(p.shading.ambient, p.shading.diffuse, p.shading.specular, p.shading.shininess);
+  fp.shading2 = glm::vec4(p.shading.gradient_scale, s.tf.hi - s.tf.lo, s.tf.lo, s.tf.hi);
+  fp.background = glm::vec4(p.background, 0);
+  if (m.is_forest) {
+    const int nlog = log2i(m.meta.brick_size);
+    fp.forest = glm::ivec4(int(m.meta.brick_size), nlog, int(m.meta.depth), int(m.meta.tree_size));
+    fp.tree_grid = glm::ivec4(int(m.meta.tree_grid[0]), int(m.meta.tree_grid[1]), int(m.meta.tree_grid[2]),
+                              (int(m.meta.depth) - 1) * nlog);
+  }
+  fp.culling = glm::vec4(16.0f * FLT_EPSILON, 0, 0, 0);
+
+  Buffer frame(m.ctx, sizeof fp), tf(m.ctx, s.tf.table.size() * sizeof(glm::vec4)),
+      image(m.ctx, size_t(c.width) * size_t(c.height) * sizeof(glm::vec4));
+  frame.upload(&fp, sizeof fp);
+  tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
+  ComputePipeline& pl = m.is_forest ? *m.bricktree : *m.dense;
+  pl.bind(BT_BINDING_FRAME, frame);
+  pl.bind(BT_BINDING_TF, tf);
+  pl.bind(BT_BINDING_IMAGE, image);
+  if (m.is_forest) {
+    pl.bind(BT_BINDING_TREES, m.trees);
+    pl.bind(BT_BINDING_VALUES, m.values);
+    pl.bind(BT_BINDING_INDEX_OF, m.index_of);
+    pl.bind(BT_BINDING_INDEX, m.index);
+    pl.bind(BT_BINDING_RANGES, m.ranges);
+  } else {
+    pl.bind(BT_BINDING_DENSE, m.voxels);
+  }
+  pl.dispatch(uint32_t((c.width + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE), uint32_t((c.height + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE));
+  Image out(c.width, c.height);
+  std::memcpy(out.rgba.data(), image.data(), out.rgba.size() * sizeof(float));
+  return out;
+}
+
+}  // namespace bt::vk

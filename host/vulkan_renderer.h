@@ -1,0 +1,34 @@
+#pragma once
+// The Vulkan compute renderer: uploads a forest (every brick resident, for now) or a dense
+// volume into storage buffers and runs the GLSL ray marcher of shaders/. On lavapipe here, on a
+// GPU unchanged. Implements SEMANTICS.md as the CPU reference does.
+#include <memory>
+#include <string>
+
+#include "forest.h"
+#include "image.h"
+#include "scene.h"
+#include "vk_context.h"
+
+namespace bt::vk {
+
+struct RendererOptions {
+  ContextOptions context;
+  std::string pipeline_cache_dir;  // "": $XDG_CACHE_HOME/bricktree or ~/.cache/bricktree; "-": none
+};
+
+class VulkanRenderer {
+ public:
+  explicit VulkanRenderer(const RendererOptions& o);
+  ~VulkanRenderer();
+  void load_forest(const Forest& f);
+  void load_dense(const Dims& dims, const std::vector<float>& voxels, const VolumeFrame& frame);
+  Image render(const Scene& scene);
+  Context& context();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace bt::vk

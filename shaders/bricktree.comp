@@ -1,0 +1,130 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Bricktree renderer: per-corner traversal of the tree (paper, Algorithms 2 and 4) with
+// neighbour reuse, level of detail by projected brick size, and transfer-function culling.
+// Every brick is resident in this version (no page table yet).
+#include "common.glsl"
+
+layout(std430, binding = BT_BINDING_TREES) readonly buffer Trees { TreeRecord trees[]; };
+layout(std430, binding = BT_BINDING_VALUES) readonly buffer Values { float values[]; };
+layout(std430, binding = BT_BINDING_INDEX_OF) readonly buffer IndexOf { int index_of[]; };
+layout(std430, binding = BT_BINDING_INDEX) readonly buffer Index { int index_bricks[]; };
+layout(std430, binding = BT_BINDING_RANGES) readonly buffer Ranges { vec2 ranges[]; };
+
+// A position in a tree: id = (tree or -1, brick id within the tree, log2 of the cell size, 0),
+// org = global voxel of the brick's first cell. Plain vectors, not a struct: lavapipe (Mesa
+// 22.3) computed wrong traversals when a struct holding an ivec3 was copied through loops.
+
+
+// Bounding-sphere diameter on screen, as Lod::projected_pixels.
+float projected_pixels(ivec3 org, int span) {
+  float s = float(span);
+  vec3 cv = vec3(float(org.x) + 0.5 * (s - 1.0), float(org.y) + 0.5 * (s - 1.0), float(org.z) + 0.5 * (s - 1.0));
+  vec3 c = P.origin.xyz + cv * P.spacing.xyz;
+  vec3 ext = P.spacing.xyz * s;
+  float radius = 0.5 * sqrt(ext.x * ext.x + ext.y * ext.y + ext.z * ext.z);
+  if (P.dims.w != 0) return 2.0 * radius / P.march.w * float(P.image.y);
+  vec3 dd = c - P.eye.xyz;
+  float dist = sqrt(dd.x * dd.x + dd.y * dd.y + dd.z * dd.z);
+  if (dist <= radius) return BT_INF;
+  return radius * float(P.image.y) / (dist * P.eye.w);
+}
+
+void root_cursor(ivec3 v, out ivec4 id, out ivec4 org) {
+  int s = P.forest.w;
+  ivec3 t = v / s;
+  id = ivec4(t.x + P.tree_grid.x * (t.y + P.tree_grid.y * t.z), 0, P.tree_grid.w, 0);
+  org = ivec4(t * s, 0);
+}
+
+bool contains(ivec4 id, ivec4 org, ivec3 v) {
+  if (id.x < 0) return false;
+  int span = (1 << id.z) * P.forest.x;
+  return all(greaterThanEqual(v, org.xyz)) && all(lessThan(v, org.xyz + span));
+}
+
+// One step towards voxel v: true and the child if the walk may go on, else the cell's value.
+bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out float value) {
+  int nlog = P.forest.y;
+  int shift = id.z;
+  ivec3 cc = (v - org.xyz) >> shift;
+  int cell = (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
+  uvec4 base = trees[id.x].base;
+  int gb = int(base.x) + id.y;
+  value = values[(gb << (3 * nlog)) + cell];
+  cid = id;
+  corg = org;
+  int ib = index_of[gb];
+  if (ib < 0) return false;
+  int ch = index_bricks[((int(base.y) + ib) << (3 * nlog)) + cell];
+  if (ch < 0) return false;
+  cid = ivec4(id.x, ch, shift - nlog, 0);
+  corg = ivec4(org.xyz + (cc << shift), 0);
+  if (P.march.z > 0.0 && projected_pixels(corg.xyz, 1 << shift) < P.march.z) return false;
+  return true;
+}
+
+// Starts where the previous corner's walk ended if this voxel lies in that brick: every
+// decision above it depends on the brick alone, so the result equals a walk from the root.
+float fetch(ivec3 v, inout ivec4 id, inout ivec4 org) {
+  ivec4 cid, corg;
+  if (!contains(id, org, v)) root_cursor(v, id, org);
+  float value = 0.0;
+  // At most depth steps, counted, with the cell value through a temporary: written as
+  // `while (descend(..., value))` the walk gave wrong values on lavapipe (Mesa 22.3, with or
+  // without LLVM optimisation) once it went past one level; this form matches the reference.
+  bool going = true;
+  for (int l = 0; l < P.forest.z; ++l) {
+    if (going) {
+      float cell_value;
+      going = descend(id, org, v, cid, corg, cell_value);
+      value = cell_value;
+      if (going) {
+        id = cid;
+        org = corg;
+      }
+    }
+  }
+  return value;
+}
+
+float sample_at(vec3 p) {
+  ivec3 i0, i1;
+  corners(p, i0, i1);
+  bool reuse = (P.image.w & BT_FLAG_REUSE) != 0;
+  ivec4 id = ivec4(-1, 0, 0, 0), org = ivec4(0);
+  float v[8];
+  for (int i = 0; i < 8; ++i) {
+    if (!reuse) id.x = -1;
+    v[i] = fetch(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z), id, org);
+  }
+  return trilinear(v, p - floor(p));
+}
+
+// The coarsest brick on floor(p)'s path that is transparent and holds all corners of p.
+bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
+  ivec3 i0, i1;
+  corners(p, i0, i1);
+  ivec4 id, org, cid, corg;
+  root_cursor(i0, id, org);
+  bool going = true;
+  for (int l = 0; l < P.forest.z && going; ++l) {  // counted, as in fetch()
+    int gb = int(trees[id.x].base.x) + id.y;
+    if (contains(id, org, i1) && tf_transparent(ranges[gb].x, ranges[gb].y)) {
+      lo = org.xyz;
+      hi = min(org.xyz + (1 << id.z) * P.forest.x, P.dims.xyz);
+      return true;
+    }
+    float cell_value;
+    going = descend(id, org, i0, cid, corg, cell_value);
+    if (going) {
+      id = cid;
+      org = corg;
+    }
+  }
+  lo = ivec3(0);
+  hi = ivec3(0);
+  return false;
+}
+
+#include "march.glsl"

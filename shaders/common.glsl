@@ -1,0 +1,105 @@
+// Shared by the render shaders: the formulas of core/render_math.h, line for line, so that the
+// shader and the CPU reference differ only by fused multiply-adds and transcendental
+// approximations (SEMANTICS.md "Progress and equality").
+#include "gpu_layout.h"
+
+layout(local_size_x = BT_LOCAL_SIZE, local_size_y = BT_LOCAL_SIZE) in;
+
+layout(std430, binding = BT_BINDING_FRAME) readonly buffer FrameBuf { FrameParams P; };
+layout(std430, binding = BT_BINDING_TF) readonly buffer TfBuf { vec4 tf_table[]; };
+layout(std430, binding = BT_BINDING_IMAGE) writeonly buffer ImageBuf { vec4 pixels[]; };
+
+#define BT_INF uintBitsToFloat(0x7F800000u)
+
+float lerp1(float a, float b, float f) { return a * (1.0 - f) + b * f; }
+
+// v[i], i = x + 2y + 4z, the corners floor(p) + {0,1}^3.
+float trilinear(float v[8], vec3 f) {
+  float c00 = lerp1(v[0], v[1], f.x), c10 = lerp1(v[2], v[3], f.x);
+  float c01 = lerp1(v[4], v[5], f.x), c11 = lerp1(v[6], v[7], f.x);
+  return lerp1(lerp1(c00, c10, f.y), lerp1(c01, c11, f.y), f.z);
+}
+
+float tf_position(float v) {
+  float u = clamp((v - P.shading2.z) / (P.shading2.w - P.shading2.z), 0.0, 1.0);
+  return u * float(P.image.z - 1);
+}
+
+vec4 tf_lookup(float v) {
+  float x = tf_position(v);
+  int last = P.image.z - 1;
+  int i = min(int(floor(x)), last);
+  int j = min(i + 1, last);
+  float f = x - float(i);
+  vec4 a = tf_table[i], b = tf_table[j];
+  return vec4(lerp1(a.r, b.r, f), lerp1(a.g, b.g, f), lerp1(a.b, b.b, f), lerp1(a.a, b.a, f));
+}
+
+// Zero opacity everywhere on [lo, hi], as TfCulling::transparent in the reference.
+bool tf_transparent(float lo, float hi) {
+  float eps = P.culling.x * max(abs(lo), abs(hi));
+  int last = P.image.z - 1;
+  int a = clamp(int(floor(tf_position(lo - eps))), 0, last);
+  int b = clamp(int(ceil(tf_position(hi + eps))), 0, last);
+  for (int i = a; i <= b; ++i)
+    if (tf_table[i].a > 0.0) return false;
+  return true;
+}
+
+float correct_opacity(float a, float h) { return 1.0 - pow(1.0 - a, h); }
+
+vec3 shade(vec3 rgb, vec3 g, vec3 to_eye) {
+  float gm = sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
+  if ((P.image.w & BT_FLAG_SHADING) == 0 || !(gm > 0.0)) return rgb;
+  float w = min(1.0, gm / (P.shading2.x * P.shading2.y));
+  vec3 n = g / gm;
+  float ndl = abs(n.x * to_eye.x + n.y * to_eye.y + n.z * to_eye.z);
+  float lit = P.shading.x + P.shading.y * ndl;
+  float spec = P.shading.z * pow(ndl, P.shading.w);
+  float keep = 1.0 - w;
+  return vec3(rgb.r * (keep + w * lit) + w * spec, rgb.g * (keep + w * lit) + w * spec,
+              rgb.b * (keep + w * lit) + w * spec);
+}
+
+void camera_ray(int px, int py, out vec3 o, out vec3 d) {
+  vec3 fwd = P.forward.xyz, right = P.right.xyz, up = P.up.xyz;
+  float sx = (2.0 * (float(px) + 0.5) / float(P.image.x) - 1.0) * P.forward.w;
+  float sy = 1.0 - 2.0 * (float(py) + 0.5) / float(P.image.y);
+  vec3 ow, dw;
+  if (P.dims.w != 0) {
+    float half_h = 0.5 * P.march.w;
+    ow = P.eye.xyz + right * (sx * half_h) + up * (sy * half_h);
+    dw = fwd;
+  } else {
+    float t = P.eye.w;
+    ow = P.eye.xyz;
+    dw = fwd + right * (sx * t) + up * (sy * t);
+  }
+  o = (ow - P.origin.xyz) / P.spacing.xyz;
+  vec3 dv = dw / P.spacing.xyz;
+  d = dv / sqrt(dv.x * dv.x + dv.y * dv.y + dv.z * dv.z);
+}
+
+bool clip_box(vec3 o, vec3 d, vec3 lo, vec3 hi, out float t0, out float t1) {
+  t0 = 0.0;
+  t1 = BT_INF;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.0) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    float inv = 1.0 / d[a];
+    float ta = (lo[a] - o[a]) * inv, tb = (hi[a] - o[a]) * inv;
+    if (ta > tb) { float s = ta; ta = tb; tb = s; }
+    t0 = max(t0, ta);
+    t1 = min(t1, tb);
+  }
+  return t0 <= t1;
+}
+
+// Clamped corner indices of p on every axis.
+void corners(vec3 p, out ivec3 i0, out ivec3 i1) {
+  ivec3 f = ivec3(floor(p));
+  i0 = clamp(f, ivec3(0), P.dims.xyz - 1);
+  i1 = clamp(f + 1, ivec3(0), P.dims.xyz - 1);
+}

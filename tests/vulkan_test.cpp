@@ -1,0 +1,123 @@
+// The Vulkan renderer (lavapipe here) against the CPU reference, every pixel, with the validation
+// layer on and required to stay silent.
+#include <gtest/gtest.h>
+
+#include "errors.h"
+#include "image_compare.h"
+#include "reference_renderer.h"
+#include "test_util.h"
+#include "tolerance.h"
+#include "vulkan_renderer.h"
+
+using namespace bt;
+
+namespace {
+
+vk::RendererOptions test_options() {
+  vk::RendererOptions o;
+  o.context.validation = true;
+  o.pipeline_cache_dir = "-";
+  return o;
+}
+
+Scene scene_for(const ForestMeta& m, int w, int h) {
+  Scene s;
+  s.camera = default_camera(frame_of(m), w, h);
+  s.tf.lo = float(m.value_min);
+  s.tf.hi = float(m.value_max);
+  s.tf.table = {{0, 0, 0, 0}, {0, 0, 0, 0}, {0.2f, 0.4f, 0.9f, 0.05f}, {1.0f, 0.8f, 0.2f, 0.2f}, {1, 0.2f, 0.1f, 0.6f}};
+  return s;
+}
+
+void expect_close(const Image& gpu, const Image& ref, const std::string& what) {
+  const ImageDiff d = compare_images(gpu, ref, test::kShaderTolerance);
+  EXPECT_EQ(d.over_tolerance, 0u) << what << ": max abs " << d.max_abs[0] << " " << d.max_abs[1] << " " << d.max_abs[2]
+                                  << " " << d.max_abs[3] << " at " << d.worst_x << "," << d.worst_y;
+}
+
+class VulkanVsReference : public ::testing::TestWithParam<uint32_t> {};
+
+TEST_P(VulkanVsReference, BricktreeAndDenseMatchEveryPixel) {
+  const uint32_t n = GetParam();
+  test::TempDir dir;
+  vk::VulkanRenderer r(test_options());
+  for (SynthKind kind : {SynthKind::Turbulence, SynthKind::Sparse}) {
+    auto v = test::synth_volume(dir, kind, {37, 29, 23}, DType::Float32, 9);
+    auto o = test::quiet_options(n, n == 2 ? 4 : n == 4 ? 2 : 1, kind == SynthKind::Sparse ? 0.02 : 0.0);
+    o.force = true;
+    build_forest(v.desc, dir / "f.btf", o);
+    const Forest f = Forest::open(dir / "f.btf");
+    const ref::ForestData fd = ref::ForestData::load(f);
+    Scene s = scene_for(f.meta(), 40, 32);
+    r.load_forest(f);
+    for (bool reuse : {false, true})
+      for (bool cull : {false, true})
+        for (float lod : {0.0f, 2.0f}) {
+          s.params.neighbour_reuse = reuse;
+          s.params.culling = cull;
+          s.params.lod_pixels = lod;
+          expect_close(r.render(s), ref::render_forest(fd, s),
+                       "N " + std::to_string(n) + " reuse " + std::to_string(reuse) + " cull " + std::to_string(cull) +
+                           " lod " + std::to_string(lod));
+        }
+    const ref::DenseVolume dense = ref::load_dense(v.desc);
+    r.load_dense(dense.dims, dense.v, frame_of(f.meta()));
+    s.params.lod_pixels = 0;
+    expect_close(r.render(s), ref::render_dense(dense, frame_of(f.meta()), s), "dense");
+  }
+  EXPECT_EQ(r.context().validation_messages(), 0) << "the validation layer must stay silent";
+}
+
+INSTANTIATE_TEST_SUITE_P(AllBrickSizes, VulkanVsReference, ::testing::Values(2u, 4u, 8u, 16u));
+
+TEST(VulkanVsReferenceCamera, OrthographicInsideAndRealVolume) {
+  const auto v = test::load_raw(std::string(BT_ASSETS_DIR) + "/volumes/md_water_density_nachr.raw");
+  test::TempDir dir;
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
+  const Forest f = Forest::open(dir / "f.btf");
+  const ref::ForestData fd = ref::ForestData::load(f);
+  vk::VulkanRenderer r(test_options());
+  r.load_forest(f);
+  Scene s = scene_for(f.meta(), 48, 48);
+  s.tf = load_transfer_function(std::string(BT_ASSETS_DIR) + "/tf/water_density.json");
+  expect_close(r.render(s), ref::render_forest(fd, s), "perspective");
+  s.camera.orthographic = true;
+  expect_close(r.render(s), ref::render_forest(fd, s), "orthographic");
+  s.camera.orthographic = false;
+  s.camera.eye = {20, 21, 30};
+  expect_close(r.render(s), ref::render_forest(fd, s), "inside");
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+TEST(VulkanVsReferenceMutation, OneWrongBrickIsCaught) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {32, 32, 32}, DType::Float32, 2);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  const Forest f = Forest::open(dir / "f.btf");
+  ref::ForestData fd = ref::ForestData::load(f);
+  Scene s = scene_for(f.meta(), 48, 48);
+  vk::VulkanRenderer r(test_options());
+  r.load_forest(f);
+  const Image gpu = r.render(s);
+  expect_close(gpu, ref::render_forest(fd, s), "intact");
+  TreeData& t = fd.trees[size_t(f.tree_of_voxel(16, 16, 16))];
+  const uint32_t b = uint32_t(t.num_value_bricks() / 2);
+  float* vals = reinterpret_cast<float*>(t.values.data()) + size_t(b) * 64;
+  for (int i = 0; i < 64; ++i) vals[i] += 0.1f * float(f.meta().value_max - f.meta().value_min);
+  fd.refresh_values();
+  const ImageDiff d = compare_images(gpu, ref::render_forest(fd, s), test::kShaderTolerance);
+  EXPECT_GT(d.over_tolerance, 0u) << "one wrong Valuebrick must fail the comparison";
+}
+
+TEST(VulkanDevice, UnknownDeviceListsTheDevices) {
+  vk::RendererOptions o;
+  o.context.device = "no-such-gpu";
+  try {
+    vk::VulkanRenderer r(o);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no device matches 'no-such-gpu'; devices: 0: "), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
