@@ -2,6 +2,8 @@
 // layer on and required to stay silent.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "errors.h"
 #include "image_compare.h"
 #include "reference_renderer.h"
@@ -107,6 +109,32 @@ TEST(VulkanVsReferenceMutation, OneWrongBrickIsCaught) {
   fd.refresh_values();
   const ImageDiff d = compare_images(gpu, ref::render_forest(fd, s), test::kShaderTolerance);
   EXPECT_GT(d.over_tolerance, 0u) << "one wrong Valuebrick must fail the comparison";
+}
+
+TEST(VulkanPipelineCache, WrittenOnFirstStartAndReused) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {12, 12, 12}, DType::Float32);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
+  const Forest f = Forest::open(dir / "f.btf");
+  vk::RendererOptions o = test_options();
+  o.pipeline_cache_dir = dir / "cache";
+  Image first;
+  {
+    vk::VulkanRenderer r(o);
+    r.load_forest(f);
+    first = r.render(scene_for(f.meta(), 16, 16));
+  }
+  size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "cache")) {
+    EXPECT_GT(std::filesystem::file_size(e.path()), 0u);
+    ++files;
+  }
+  EXPECT_EQ(files, 1u);
+  vk::VulkanRenderer again(o);  // starts from the cache
+  again.load_forest(f);
+  const Image second = again.render(scene_for(f.meta(), 16, 16));
+  EXPECT_EQ(compare_images(first, second, 0).over_tolerance, 0u);
+  EXPECT_EQ(again.context().validation_messages(), 0);
 }
 
 TEST(VulkanDevice, UnknownDeviceListsTheDevices) {

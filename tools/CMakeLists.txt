@@ -10,7 +10,7 @@ foreach(tool bt-build bt-info bt-extract bt-synth)
 endforeach()
 
 add_executable(bt-render bt_render.cpp)
-target_link_libraries(bt-render PRIVATE bt_tool_common bt_reference bt_image)
+target_link_libraries(bt-render PRIVATE bt_tool_common bt_reference bt_image bt_vulkan)
 add_executable(bt-compare bt_compare.cpp)
 target_link_libraries(bt-compare PRIVATE bt_tool_common bt_image)
 

@@ -1,5 +1,5 @@
-// bt-render: headless rendering of a forest (or a raw volume, dense) to PNG or EXR. Today it drives
-// the CPU reference renderer; the Vulkan renderer will sit behind the same options.
+// bt-render: headless rendering of a forest (bricktree shader) or a raw volume (dense baseline
+// shader) to PNG or EXR, through Vulkan (lavapipe here) or, with --cpu, the CPU reference.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +10,7 @@
 #include "reference_renderer.h"
 #include "scene.h"
 #include "tool_main.h"
+#include "vulkan_renderer.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Render a Bricktree forest (or a raw volume with its sidecar, dense) to PNG or EXR."};
@@ -29,7 +30,11 @@ int main(int argc, char** argv) {
   app.add_flag("--no-shading", no_shading, "no gradient shading");
   app.add_flag("--no-culling", no_culling, "no empty-space skipping");
   app.add_flag("--gold", gold, "gold reference: dense volume, no LOD, step / 4");
-  app.add_flag("--cpu", cpu, "use the CPU reference renderer (the only renderer in this build)");
+  app.add_flag("--cpu", cpu, "use the CPU reference renderer instead of Vulkan");
+  std::string device;
+  bool validation = false;
+  app.add_option("--device", device, "Vulkan device: index or name substring (default: a CPU device, lavapipe)");
+  app.add_flag("--validation", validation, "enable the Khronos validation layer");
   app.add_option("--save-scene", save_scene, "write the scene used to this JSON file");
   return bt::tool::run("bt-render", app, argc, argv, [&]() -> int {
     using clock = std::chrono::steady_clock;
@@ -84,16 +89,33 @@ int main(int argc, char** argv) {
     scene.source.threshold = threshold;
     if (!save_scene.empty()) bt::save_scene(save_scene, scene);
     bt::ref::RenderStats st;
-    const bt::Image img = (is_forest && !gold) ? bt::ref::render_forest(fd, scene, nullptr, &st)
-                                               : bt::ref::render_dense(dense, frame, scene, &st);
+    bt::Image img;
+    std::string backend;
+    if (cpu || gold) {
+      backend = "cpu reference";
+      img = (is_forest && !gold) ? bt::ref::render_forest(fd, scene, nullptr, &st) : bt::ref::render_dense(dense, frame, scene, &st);
+    } else {
+      bt::vk::RendererOptions ro;
+      ro.context.device = device;
+      ro.context.validation = validation;
+      bt::vk::VulkanRenderer vr(ro);
+      backend = "vulkan: " + vr.context().device_name();
+      if (is_forest) vr.load_forest(bt::Forest::open(input));
+      else vr.load_dense(dense.dims, dense.v, frame);
+      img = vr.render(scene);
+      if (vr.context().validation_messages() > 0)
+        throw bt::Error(std::to_string(vr.context().validation_messages()) + " Vulkan validation messages");
+    }
     const auto t_render = clock::now();
     bt::write_image(output, img);
     const auto t_end = clock::now();
     auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
-    std::printf("bt-render: %s -> %s (%dx%d, cpu reference, %s)\n", input.c_str(), output.c_str(), img.width, img.height,
-                (is_forest && !gold) ? "bricktree" : "dense");
-    std::printf("  load %.1f ms, render %.1f ms, write %.1f ms; %llu samples, %llu skipped by culling\n", ms(t0, t_load),
-                ms(t_load, t_render), ms(t_render, t_end), (unsigned long long)st.samples, (unsigned long long)st.skipped);
+    std::printf("bt-render: %s -> %s (%dx%d, %s, %s)\n", input.c_str(), output.c_str(), img.width, img.height,
+                backend.c_str(), (is_forest && !gold) ? "bricktree" : "dense");
+    std::printf("  load %.1f ms, render %.1f ms, write %.1f ms", ms(t0, t_load), ms(t_load, t_render), ms(t_render, t_end));
+    if (cpu || gold)
+      std::printf("; %llu samples, %llu skipped by culling", (unsigned long long)st.samples, (unsigned long long)st.skipped);
+    std::printf("\n");
     return 0;
   });
 }
