@@ -88,15 +88,19 @@ float fetch(ivec3 v, inout ivec4 id, inout ivec4 org) {
   return value;
 }
 
+// The brick where this ray's last walk ended. Neighbour reuse keeps it across the corners of a
+// sample and across consecutive samples (half a voxel apart, they mostly share a brick): the
+// argument that makes reuse exact does not depend on which voxel the walk was for.
+ivec4 g_id = ivec4(-1, 0, 0, 0), g_org = ivec4(0);
+
 float sample_at(vec3 p) {
   ivec3 i0, i1;
   corners(p, i0, i1);
   bool reuse = (P.image.w & BT_FLAG_REUSE) != 0;
-  ivec4 id = ivec4(-1, 0, 0, 0), org = ivec4(0);
   float v[8];
   for (int i = 0; i < 8; ++i) {
-    if (!reuse) id.x = -1;
-    v[i] = fetch(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z), id, org);
+    if (!reuse) g_id.x = -1;
+    v[i] = fetch(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z), g_id, g_org);
   }
   return trilinear(v, p - floor(p));
 }
