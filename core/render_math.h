@@ -16,6 +16,25 @@ struct Ray {
 
 inline float lerp(float a, float b, float f) { return a * (1.0f - f) + b * f; }
 
+// The corner voxels of p, floor(p) + {0,1} on each axis, clamped to the volume's box.
+struct Corners {
+  glm::vec3 floor_p;
+  int64_t i0[3], i1[3];
+  int64_t x(int i) const { return i & 1 ? i1[0] : i0[0]; }
+  int64_t y(int i) const { return i & 2 ? i1[1] : i0[1]; }
+  int64_t z(int i) const { return i & 4 ? i1[2] : i0[2]; }
+};
+
+inline Corners corners_of(glm::vec3 p, const Dims& d) {
+  Corners c;
+  c.floor_p = glm::vec3(std::floor(p.x), std::floor(p.y), std::floor(p.z));
+  for (int a = 0; a < 3; ++a) {
+    c.i0[a] = std::clamp<int64_t>(int64_t(c.floor_p[a]), 0, d[a] - 1);
+    c.i1[a] = std::clamp<int64_t>(int64_t(c.floor_p[a]) + 1, 0, d[a] - 1);
+  }
+  return c;
+}
+
 // v[i], i = x + 2y + 4z, the corners floor(p) + {0,1}^3; f = p - floor(p).
 inline float trilinear(const float v[8], glm::vec3 f) {
   const float c00 = lerp(v[0], v[1], f.x), c10 = lerp(v[2], v[3], f.x);

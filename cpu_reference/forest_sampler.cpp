@@ -124,29 +124,19 @@ float ForestSampler::fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor) cons
 }
 
 float ForestSampler::sample(glm::vec3 p) const {
-  const Dims& d = dims();
-  const glm::vec3 fl(std::floor(p.x), std::floor(p.y), std::floor(p.z));
-  int64_t i0[3], i1[3];
-  for (int a = 0; a < 3; ++a) {
-    i0[a] = std::clamp<int64_t>(int64_t(fl[a]), 0, d[a] - 1);
-    i1[a] = std::clamp<int64_t>(int64_t(fl[a]) + 1, 0, d[a] - 1);
-  }
+  const rm::Corners k = rm::corners_of(p, dims());
   float v[8];
   Cursor cur;
   Cursor* cp = reuse_ ? &cur : nullptr;
-  for (int i = 0; i < 8; ++i)
-    v[i] = fetch(i & 1 ? i1[0] : i0[0], i & 2 ? i1[1] : i0[1], i & 4 ? i1[2] : i0[2], cp);
-  return rm::trilinear(v, p - fl);
+  for (int i = 0; i < 8; ++i) v[i] = fetch(k.x(i), k.y(i), k.z(i), cp);
+  return rm::trilinear(v, p - k.floor_p);
 }
 
 bool ForestSampler::skip_box(glm::vec3 p, const TfCulling& cull, SkipBox& box) const {
   const Dims& d = dims();
-  int64_t i0[3], i1[3];
-  for (int a = 0; a < 3; ++a) {
-    const int64_t f = int64_t(std::floor(p[a]));
-    i0[a] = std::clamp<int64_t>(f, 0, d[a] - 1);
-    i1[a] = std::clamp<int64_t>(f + 1, 0, d[a] - 1);
-  }
+  const rm::Corners k = rm::corners_of(p, d);
+  const int64_t* i0 = k.i0;
+  const int64_t* i1 = k.i1;
   Cursor c;
   const int64_t s = f_.meta.tree_size;
   const auto& g = f_.meta.tree_grid;

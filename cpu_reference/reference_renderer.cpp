@@ -16,16 +16,10 @@ class DenseSampler {
   explicit DenseSampler(const DenseVolume& v) : v_(v) {}
   const Dims& dims() const { return v_.dims; }
   float sample(glm::vec3 p) const {
-    const Dims& d = v_.dims;
-    const glm::vec3 fl(std::floor(p.x), std::floor(p.y), std::floor(p.z));
-    int64_t i0[3], i1[3];
-    for (int a = 0; a < 3; ++a) {
-      i0[a] = std::clamp<int64_t>(int64_t(fl[a]), 0, d[a] - 1);
-      i1[a] = std::clamp<int64_t>(int64_t(fl[a]) + 1, 0, d[a] - 1);
-    }
+    const rm::Corners k = rm::corners_of(p, v_.dims);
     float c[8];
-    for (int i = 0; i < 8; ++i) c[i] = v_.at(i & 1 ? i1[0] : i0[0], i & 2 ? i1[1] : i0[1], i & 4 ? i1[2] : i0[2]);
-    return rm::trilinear(c, p - fl);
+    for (int i = 0; i < 8; ++i) c[i] = v_.at(k.x(i), k.y(i), k.z(i));
+    return rm::trilinear(c, p - k.floor_p);
   }
   bool skip_box(glm::vec3, const TfCulling&, SkipBox&) const { return false; }
 
@@ -35,11 +29,9 @@ class DenseSampler {
 
 // Whether both corner indices of p lie in the box on every axis (corners clamped as sampled).
 bool in_box(glm::vec3 p, const SkipBox& b, const Dims& d) {
-  for (int a = 0; a < 3; ++a) {
-    const int64_t f = int64_t(std::floor(p[a]));
-    const int64_t i0 = std::clamp<int64_t>(f, 0, d[a] - 1), i1 = std::clamp<int64_t>(f + 1, 0, d[a] - 1);
-    if (i0 < b.lo[a] || i1 >= b.hi[a]) return false;
-  }
+  const rm::Corners k = rm::corners_of(p, d);
+  for (int a = 0; a < 3; ++a)
+    if (k.i0[a] < b.lo[a] || k.i1[a] >= b.hi[a]) return false;
   return true;
 }
 

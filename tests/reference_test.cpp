@@ -121,15 +121,7 @@ TEST(ReferenceAnalytic, SingleBrightVoxelGivesASymmetricImage) {
   EXPECT_EQ(img.at(0, 0).a, 0.0f);  // 4 voxels from the dot: outside its trilinear support
 }
 
-// A transfer function with a transparent lower half, so that culling has work to do.
-Scene test_scene(const ForestMeta& m, int px) {
-  Scene s;
-  s.camera = default_camera(frame_of(m), px, px);
-  s.tf.lo = float(m.value_min);
-  s.tf.hi = float(m.value_max);
-  s.tf.table = {{0, 0, 0, 0}, {0, 0, 0, 0}, {0.2f, 0.4f, 0.9f, 0.05f}, {1.0f, 0.8f, 0.2f, 0.2f}, {1, 0.2f, 0.1f, 0.6f}};
-  return s;
-}
+Scene test_scene(const ForestMeta& m, int px) { return test::test_scene(m, px, px); }
 
 class LosslessForestEqualsDense : public ::testing::TestWithParam<uint32_t> {};
 

@@ -72,6 +72,15 @@ std::string shared_data(const std::string& name) {
   return std::filesystem::exists(p) ? p : "";
 }
 
+Scene test_scene(const ForestMeta& m, int width, int height) {
+  Scene s;
+  s.camera = default_camera(frame_of(m), width, height);
+  s.tf.lo = float(m.value_min);
+  s.tf.hi = float(m.value_max);
+  s.tf.table = {{0, 0, 0, 0}, {0, 0, 0, 0}, {0.2f, 0.4f, 0.9f, 0.05f}, {1.0f, 0.8f, 0.2f, 0.2f}, {1, 0.2f, 0.1f, 0.6f}};
+  return s;
+}
+
 BuildOptions quiet_options(uint32_t n, uint32_t depth, double threshold) {
   BuildOptions o;
   o.brick_size = n;

@@ -4,6 +4,7 @@
 
 #include "builder.h"
 #include "forest.h"
+#include "scene.h"
 #include "synth.h"
 
 namespace bt::test {
@@ -33,6 +34,8 @@ std::string shared_data(const std::string& name);  // path of ../shared/data/<na
 
 BuildOptions quiet_options(uint32_t n, uint32_t depth = 0, double threshold = 0);
 std::vector<std::byte> read_all(const std::string& path);
+// Default camera, a transfer function with a transparent lower half (so culling has work to do).
+Scene test_scene(const ForestMeta& m, int width, int height);
 void write_all(const std::string& path, const std::vector<std::byte>& bytes);
 
 }  // namespace bt::test

@@ -22,14 +22,7 @@ vk::RendererOptions test_options() {
   return o;
 }
 
-Scene scene_for(const ForestMeta& m, int w, int h) {
-  Scene s;
-  s.camera = default_camera(frame_of(m), w, h);
-  s.tf.lo = float(m.value_min);
-  s.tf.hi = float(m.value_max);
-  s.tf.table = {{0, 0, 0, 0}, {0, 0, 0, 0}, {0.2f, 0.4f, 0.9f, 0.05f}, {1.0f, 0.8f, 0.2f, 0.2f}, {1, 0.2f, 0.1f, 0.6f}};
-  return s;
-}
+Scene scene_for(const ForestMeta& m, int w, int h) { return test::test_scene(m, w, h); }
 
 void expect_close(const Image& gpu, const Image& ref, const std::string& what) {
   const ImageDiff d = compare_images(gpu, ref, test::kShaderTolerance);
