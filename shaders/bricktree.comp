@@ -5,11 +5,11 @@
 // Every brick is resident in this version (no page table yet).
 #include "common.glsl"
 
-layout(std430, binding = BT_BINDING_TREES) readonly buffer Trees { TreeRecord trees[]; };
-layout(std430, binding = BT_BINDING_VALUES) readonly buffer Values { float values[]; };
-layout(std430, binding = BT_BINDING_INDEX_OF) readonly buffer IndexOf { int index_of[]; };
-layout(std430, binding = BT_BINDING_INDEX) readonly buffer Index { int index_bricks[]; };
-layout(std430, binding = BT_BINDING_RANGES) readonly buffer Ranges { vec2 ranges[]; };
+layout(std430, binding = BT_BINDING_TREES) restrict readonly buffer Trees { TreeRecord trees[]; };
+layout(std430, binding = BT_BINDING_VALUES) restrict readonly buffer Values { float values[]; };
+layout(std430, binding = BT_BINDING_INDEX_OF) restrict readonly buffer IndexOf { int index_of[]; };
+layout(std430, binding = BT_BINDING_INDEX) restrict readonly buffer Index { int index_bricks[]; };
+layout(std430, binding = BT_BINDING_RANGES) restrict readonly buffer Ranges { vec2 ranges[]; };
 
 // A position in a tree: id = (tree or -1, brick id within the tree, log2 of the cell size, 0),
 // org = global voxel of the brick's first cell. Plain vectors, not a struct: lavapipe (Mesa
@@ -31,10 +31,11 @@ float projected_pixels(ivec3 org, int span) {
 }
 
 void root_cursor(ivec3 v, out ivec4 id, out ivec4 org) {
-  int s = P.forest.w;
-  ivec3 t = v / s;
+  // The tree size N^D is a power of two: shifts instead of integer division.
+  int tree_shift = P.tree_grid.w + P.forest.y;
+  ivec3 t = v >> tree_shift;
   id = ivec4(t.x + P.tree_grid.x * (t.y + P.tree_grid.y * t.z), 0, P.tree_grid.w, 0);
-  org = ivec4(t * s, 0);
+  org = ivec4(t << tree_shift, 0);
 }
 
 bool contains(ivec4 id, ivec4 org, ivec3 v) {

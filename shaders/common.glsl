@@ -5,9 +5,9 @@
 
 layout(local_size_x = BT_LOCAL_SIZE, local_size_y = BT_LOCAL_SIZE) in;
 
-layout(std430, binding = BT_BINDING_FRAME) readonly buffer FrameBuf { FrameParams P; };
-layout(std430, binding = BT_BINDING_TF) readonly buffer TfBuf { vec4 tf_table[]; };
-layout(std430, binding = BT_BINDING_IMAGE) writeonly buffer ImageBuf { vec4 pixels[]; };
+layout(std430, binding = BT_BINDING_FRAME) restrict readonly buffer FrameBuf { FrameParams P; };
+layout(std430, binding = BT_BINDING_TF) restrict readonly buffer TfBuf { vec4 tf_table[]; };
+layout(std430, binding = BT_BINDING_IMAGE) restrict writeonly buffer ImageBuf { vec4 pixels[]; };
 
 #define BT_INF uintBitsToFloat(0x7F800000u)
 

@@ -3,7 +3,7 @@
 // Dense baseline: the whole volume in one storage buffer, plain trilinear sampling.
 #include "common.glsl"
 
-layout(std430, binding = BT_BINDING_DENSE) readonly buffer Dense { float voxels[]; };
+layout(std430, binding = BT_BINDING_DENSE) restrict readonly buffer Dense { float voxels[]; };
 
 float voxel(int x, int y, int z) { return voxels[(z * P.dims.y + y) * P.dims.x + x]; }
 
