@@ -2,6 +2,7 @@
 // layer on and required to stay silent.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <filesystem>
 
 #include "errors.h"
@@ -64,6 +65,46 @@ TEST_P(VulkanVsReference, BricktreeAndDenseMatchEveryPixel) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBrickSizes, VulkanVsReference, ::testing::Values(2u, 4u, 8u, 16u));
+
+bool identical(const Image& a, const Image& b) { return compare_images(a, b, 0).max_abs == std::array<float, 4>{}; }
+
+// On the shader itself: culling and neighbour reuse change nothing, bit for bit, and the
+// bricktree shader over a lossless, fully resident forest equals the dense shader, bit for bit.
+TEST(VulkanExactness, CullingReuseAndDenseEqualBitForBit) {
+  test::TempDir dir;
+  vk::VulkanRenderer r(test_options());
+  for (DType type : {DType::UInt8, DType::Float32})
+    for (uint32_t n : {4u, 16u}) {
+      auto v = test::synth_volume(dir, SynthKind::Sparse, {41, 35, 30}, type, 5);
+      auto o = test::quiet_options(n, n == 4 ? 2 : 1);
+      o.force = true;
+      build_forest(v.desc, dir / "f.btf", o);
+      const Forest f = Forest::open(dir / "f.btf");
+      r.load_forest(f);
+      const ref::DenseVolume dense = ref::load_dense(v.desc);
+      vk::VulkanRenderer d(test_options());
+      d.load_dense(dense.dims, dense.v, frame_of(f.meta()));
+      for (bool shading : {true, false}) {
+        Scene s = scene_for(f.meta(), 40, 36);
+        s.params.shading.enabled = shading;
+        s.params.culling = false;
+        s.params.neighbour_reuse = false;
+        const Image plain = r.render(s);
+        s.params.culling = true;
+        EXPECT_TRUE(identical(r.render(s), plain)) << "culling, N " << n;
+        s.params.neighbour_reuse = true;
+        const Image both = r.render(s);
+        EXPECT_TRUE(identical(both, plain)) << "culling + reuse, N " << n;
+        s.params.culling = false;
+        EXPECT_TRUE(identical(r.render(s), plain)) << "reuse, N " << n;
+        EXPECT_TRUE(identical(d.render(s), plain)) << "dense shader vs bricktree shader, N " << n;
+        // uint8 forests are converted to float on upload: the shader sees the reference's values.
+        expect_close(both, ref::render_forest(ref::ForestData::load(f), s), "vs reference");
+      }
+      EXPECT_EQ(d.context().validation_messages(), 0);
+    }
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
 
 TEST(VulkanVsReferenceCamera, OrthographicInsideAndRealVolume) {
   const auto v = test::load_raw(std::string(BT_ASSETS_DIR) + "/volumes/md_water_density_nachr.raw");
