@@ -1,0 +1,61 @@
+#!/usr/bin/env python3
+"""Frame time of the bricktree shader, the dense shader and the CPU reference on one scene,
+alternated within one run (BENCH.md). Times are bt-render's own 'render' figure (upload and
+dispatch, or the reference's loop), median of --reps. Writes CSV and prints the ratios."""
+import argparse
+import csv
+import os
+import re
+import statistics
+import subprocess
+import sys
+
+
+def render_ms(cmd):
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return float(re.search(r"render ([0-9.]+) ms", out).group(1))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--bin", default="build/bin")
+    ap.add_argument("--raw", default="assets/volumes/md_water_density_nachr.raw")
+    ap.add_argument("--tf", default="assets/tf/water_density.json")
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--csv", default="out/bench/render.csv")
+    ap.add_argument("--out", default="out/bench")
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    forest = os.path.join(a.out, "render-bench.btf")
+    subprocess.run([f"{a.bin}/bt-build", a.raw, "-o", forest, "--force", "-q"], check=True)
+    rows = []
+    for w, h in [(512, 512), (1024, 768)]:
+        scene = os.path.join(a.out, f"render-bench-{w}x{h}.json")
+        subprocess.run([f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--tf", a.tf, "--size", str(w),
+                        "--height", str(h), "--save-scene", scene, "--cpu"], check=True, capture_output=True)
+        configs = {
+            "bricktree shader": [f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene],
+            "dense shader": [f"{a.bin}/bt-render", a.raw, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene],
+            "cpu reference (bricktree)": [f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--cpu"],
+            "cpu reference (dense)": [f"{a.bin}/bt-render", a.raw, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--cpu"],
+        }
+        times = {k: [] for k in configs}
+        for r in range(a.reps):
+            for name, cmd in configs.items():
+                ms = render_ms(cmd)
+                times[name].append(ms)
+                rows.append({"size": f"{w}x{h}", "renderer": name, "rep": r, "render_ms": ms})
+        med = {k: statistics.median(v) for k, v in times.items()}
+        for k, v in med.items():
+            print(f"{w}x{h}  {k:28s} {v:9.1f} ms")
+        print(f"{w}x{h}  bricktree shader / dense shader frame time: {med['bricktree shader'] / med['dense shader']:.2f}x; "
+              f"bricktree shader / cpu reference: {med['bricktree shader'] / med['cpu reference (bricktree)']:.2f}x")
+    with open(a.csv, "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=["size", "renderer", "rep", "render_ms"])
+        wr.writeheader()
+        wr.writerows(rows)
+    print(f"CSV: {a.csv}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
