@@ -29,6 +29,10 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_RANGES 7
 #define BT_BINDING_DENSE 3
 
+// Specialisation constant ids (booleans).
+#define BT_SPEC_LOD 0
+#define BT_SPEC_SHADING 1
+
 struct FrameParams {       // size 256
   vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)
   vec4 forward;            // (16)  xyz; w = aspect (width / height)

@@ -9,7 +9,7 @@
 namespace bt::vk {
 
 ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spirv_bytes, uint32_t bindings,
-                                 const std::string& cache_path)
+                                 const std::string& cache_path, const std::vector<uint32_t>& spec)
     : ctx_(ctx), cache_path_(cache_path), bindings_(bindings), bound_(bindings, false) {
   VkDevice dev = ctx.device();
   try {
@@ -39,8 +39,12 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
     ci.pInitialData = blob.empty() ? nullptr : blob.data();
     BT_VK(vkCreatePipelineCache(dev, &ci, nullptr, &cache_));
 
+    std::vector<VkSpecializationMapEntry> entries;
+    for (uint32_t i = 0; i < spec.size(); ++i) entries.push_back({i, i * 4, 4});
+    VkSpecializationInfo spi{uint32_t(entries.size()), entries.data(), spec.size() * 4, spec.data()};
     VkComputePipelineCreateInfo pi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-    pi.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module_, "main", nullptr};
+    pi.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module_, "main",
+                spec.empty() ? nullptr : &spi};
     pi.layout = layout_;
     BT_VK(vkCreateComputePipelines(dev, cache_, 1, &pi, nullptr, &pipeline_));
     if (!cache_path_.empty()) {

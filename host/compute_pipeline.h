@@ -13,7 +13,9 @@ namespace bt::vk {
 
 class ComputePipeline {
  public:
-  ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spirv_bytes, uint32_t bindings, const std::string& cache_path);
+  // spec[i] is the value of specialisation constant i (32 bits each; booleans as 0/1).
+  ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spirv_bytes, uint32_t bindings, const std::string& cache_path,
+                  const std::vector<uint32_t>& spec = {});
   ~ComputePipeline();
   ComputePipeline(const ComputePipeline&) = delete;
   ComputePipeline& operator=(const ComputePipeline&) = delete;

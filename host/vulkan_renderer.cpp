@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <optional>
 
 #include "compute_pipeline.h"
@@ -34,13 +35,25 @@ std::string cache_dir(const std::string& opt) {
 struct VulkanRenderer::Impl {
   Context ctx;
   std::string cache;
-  std::optional<ComputePipeline> bricktree, dense;
-  bool is_forest = false;
+  // One pipeline per shader and specialisation (LOD on/off, shading on/off), made on first use.
+  std::map<std::pair<bool, uint32_t>, std::unique_ptr<ComputePipeline>> pipelines;
+  bool is_forest = false, loaded = false;
   ForestMeta meta;
   VolumeFrame frame;
   Buffer trees, values, index_of, index, ranges, voxels;
   explicit Impl(const RendererOptions& o) : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)) {}
-  std::string cache_file(const char* name) const {
+  ComputePipeline& pipeline(bool forest, bool lod, bool shading) {
+    const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u);
+    auto& p = pipelines[{forest, spec}];
+    if (!p) {
+      const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
+      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u};
+      if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), 8, cache_file(name), values);
+      else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values);
+    }
+    return *p;
+  }
+  std::string cache_file(const std::string& name) const {
     if (cache.empty()) return "";
     std::string dev = ctx.device_name();
     for (char& c : dev)
@@ -68,8 +81,10 @@ void VulkanRenderer::load_forest(const Forest& f) {
     recs.push_back({glm::uvec4(uint32_t(idx_of.size()), uint32_t(idx.size() / cells), uint32_t(d.num_value_bricks()), 0)});
     for (uint32_t b = 0; b < d.num_value_bricks(); ++b)
       for (uint32_t c = 0; c < cells; ++c) vals.push_back(float(d.cell_value(b, c)));
-    idx_of.insert(idx_of.end(), d.index_brick_of.begin(), d.index_brick_of.end());
-    idx.insert(idx.end(), d.index_bricks.begin(), d.index_bricks.end());
+    // Ids become global: the shader then needs no per-tree base on its hot path.
+    const int32_t vbase = int32_t(recs.back().base.x), ibase = int32_t(recs.back().base.y);
+    for (int32_t ib : d.index_brick_of) idx_of.push_back(ib < 0 ? ib : ib + ibase);
+    for (int32_t ch : d.index_bricks) idx.push_back(ch < 0 ? ch : ch + vbase);
     rng.insert(rng.end(), d.ranges.begin(), d.ranges.end());
   }
   auto make = [&](Buffer& b, const void* p, size_t n) {
@@ -81,8 +96,8 @@ void VulkanRenderer::load_forest(const Forest& f) {
   make(m.index_of, idx_of.data(), idx_of.size() * sizeof(int32_t));
   make(m.index, idx.data(), idx.size() * sizeof(int32_t));
   make(m.ranges, rng.data(), rng.size() * sizeof(float));
-  if (!m.bricktree) m.bricktree.emplace(m.ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), 8, m.cache_file("bricktree"));
   m.is_forest = true;
+  m.loaded = true;
 }
 
 void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxels, const VolumeFrame& frame) {
@@ -93,13 +108,13 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
   m.frame.dims = dims;
   m.voxels = Buffer(m.ctx, voxels.size() * sizeof(float));
   m.voxels.upload(voxels.data(), voxels.size() * sizeof(float));
-  if (!m.dense) m.dense.emplace(m.ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, m.cache_file("dense"));
   m.is_forest = false;
+  m.loaded = true;
 }
 
 Image VulkanRenderer::render(const Scene& s) {
   Impl& m = *impl_;
-  if (!m.bricktree && !m.dense) throw Error("Vulkan renderer: nothing loaded");
+  if (!m.loaded) throw Error("Vulkan renderer: nothing loaded");
   const Camera& c = s.camera;
   const RenderParams& p = s.params;
   gpu::FrameParams fp{};
@@ -134,7 +149,7 @@ Image VulkanRenderer::render(const Scene& s) {
       image(m.ctx, size_t(c.width) * size_t(c.height) * sizeof(glm::vec4));
   frame.upload(&fp, sizeof fp);
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
-  ComputePipeline& pl = m.is_forest ? *m.bricktree : *m.dense;
+  ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
   pl.bind(BT_BINDING_IMAGE, image);

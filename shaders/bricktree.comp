@@ -11,7 +11,7 @@ layout(std430, binding = BT_BINDING_INDEX_OF) restrict readonly buffer IndexOf {
 layout(std430, binding = BT_BINDING_INDEX) restrict readonly buffer Index { int index_bricks[]; };
 layout(std430, binding = BT_BINDING_RANGES) restrict readonly buffer Ranges { vec2 ranges[]; };
 
-// A position in a tree: id = (tree or -1, brick id within the tree, log2 of the cell size, 0),
+// A position in a tree: id = (tree or -1, global brick id, log2 of the cell size, 0),
 // org = global voxel of the brick's first cell. Plain vectors, not a struct: lavapipe (Mesa
 // 22.3) computed wrong traversals when a struct holding an ivec3 was copied through loops.
 
@@ -34,7 +34,8 @@ void root_cursor(ivec3 v, out ivec4 id, out ivec4 org) {
   // The tree size N^D is a power of two: shifts instead of integer division.
   int tree_shift = P.tree_grid.w + P.forest.y;
   ivec3 t = v >> tree_shift;
-  id = ivec4(t.x + P.tree_grid.x * (t.y + P.tree_grid.y * t.z), 0, P.tree_grid.w, 0);
+  int tree = t.x + P.tree_grid.x * (t.y + P.tree_grid.y * t.z);
+  id = ivec4(tree, int(trees[tree].base.x), P.tree_grid.w, 0);
   org = ivec4(t << tree_shift, 0);
 }
 
@@ -45,24 +46,22 @@ bool contains(ivec4 id, ivec4 org, ivec3 v) {
 }
 
 // One step towards voxel v: true and the child if the walk may go on, else the cell's value.
+// Brick ids here are global (the host adds each tree's base on upload), so a step costs two
+// loads, and the value is loaded only where the walk stops: on lavapipe every load by a
+// per-lane address is a gather, and they, not arithmetic, set the price of a fetch.
 bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out float value) {
   int nlog = P.forest.y;
   int shift = id.z;
   ivec3 cc = (v - org.xyz) >> shift;
   int cell = (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
-  uvec4 base = trees[id.x].base;
-  int gb = int(base.x) + id.y;
-  value = values[(gb << (3 * nlog)) + cell];
-  cid = id;
-  corg = org;
-  int ib = index_of[gb];
-  if (ib < 0) return false;
-  int ch = index_bricks[((int(base.y) + ib) << (3 * nlog)) + cell];
-  if (ch < 0) return false;
+  int ib = index_of[id.y];
+  int ch = ib < 0 ? -1 : index_bricks[(ib << (3 * nlog)) + cell];
   cid = ivec4(id.x, ch, shift - nlog, 0);
   corg = ivec4(org.xyz + (cc << shift), 0);
-  if (P.march.z > 0.0 && projected_pixels(corg.xyz, 1 << shift) < P.march.z) return false;
-  return true;
+  bool go = ch >= 0;
+  if (kLod && go) go = !(projected_pixels(corg.xyz, 1 << shift) < P.march.z);
+  value = go ? 0.0 : values[(id.y << (3 * nlog)) + cell];
+  return go;
 }
 
 // Starts where the previous corner's walk ended if this voxel lies in that brick: every
@@ -114,8 +113,7 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   root_cursor(i0, id, org);
   bool going = true;
   for (int l = 0; l < P.forest.z && going; ++l) {  // counted, as in fetch()
-    int gb = int(trees[id.x].base.x) + id.y;
-    if (contains(id, org, i1) && tf_transparent(ranges[gb].x, ranges[gb].y)) {
+    if (contains(id, org, i1) && tf_transparent(ranges[id.y].x, ranges[id.y].y)) {
       lo = org.xyz;
       hi = min(org.xyz + (1 << id.z) * P.forest.x, P.dims.xyz);
       return true;

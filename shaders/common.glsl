@@ -5,6 +5,11 @@
 
 layout(local_size_x = BT_LOCAL_SIZE, local_size_y = BT_LOCAL_SIZE) in;
 
+// Specialisation constants, not runtime flags, for the two features with the most code: lavapipe
+// evaluated the LOD projection for every lane even when LOD was off (30% of a frame).
+layout(constant_id = BT_SPEC_LOD) const bool kLod = false;
+layout(constant_id = BT_SPEC_SHADING) const bool kShading = true;
+
 layout(std430, binding = BT_BINDING_FRAME) restrict readonly buffer FrameBuf { FrameParams P; };
 layout(std430, binding = BT_BINDING_TF) restrict readonly buffer TfBuf { vec4 tf_table[]; };
 layout(std430, binding = BT_BINDING_IMAGE) restrict writeonly buffer ImageBuf { vec4 pixels[]; };
@@ -50,7 +55,7 @@ float correct_opacity(float a, float h) { return 1.0 - pow(1.0 - a, h); }
 
 vec3 shade(vec3 rgb, vec3 g, vec3 to_eye) {
   float gm = sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
-  if ((P.image.w & BT_FLAG_SHADING) == 0 || !(gm > 0.0)) return rgb;
+  if (!kShading || !(gm > 0.0)) return rgb;
   float w = min(1.0, gm / (P.shading2.x * P.shading2.y));
   vec3 n = g / gm;
   float ndl = abs(n.x * to_eye.x + n.y * to_eye.y + n.z * to_eye.z);

@@ -43,7 +43,7 @@ vec4 march(vec3 o, vec3 d) {
     if (!(tf.a > 0.0)) continue;
     float a = correct_opacity(tf.a, h);
     vec3 rgb = tf.rgb;
-    if ((P.image.w & BT_FLAG_SHADING) != 0) {
+    if (kShading) {
       vec3 g = vec3(0.5 * (sample_at(p + vec3(1, 0, 0)) - sample_at(p - vec3(1, 0, 0))),
                     0.5 * (sample_at(p + vec3(0, 1, 0)) - sample_at(p - vec3(0, 1, 0))),
                     0.5 * (sample_at(p + vec3(0, 0, 1)) - sample_at(p - vec3(0, 0, 1))));

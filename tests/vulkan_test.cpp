@@ -163,7 +163,7 @@ TEST(VulkanPipelineCache, WrittenOnFirstStartAndReused) {
     EXPECT_GT(std::filesystem::file_size(e.path()), 0u);
     ++files;
   }
-  EXPECT_EQ(files, 1u);
+  EXPECT_EQ(files, 1u);  // one pipeline variant used: bricktree, shading on, LOD off
   vk::VulkanRenderer again(o);  // starts from the cache
   again.load_forest(f);
   const Image second = again.render(scene_for(f.meta(), 16, 16));
