@@ -27,6 +27,8 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_INDEX_OF 5
 #define BT_BINDING_INDEX 6
 #define BT_BINDING_RANGES 7
+#define BT_BINDING_PAGES 8     // per global brick id: pool slot, or -1 when not resident
+#define BT_BINDING_REQUESTS 9  // one bit per global brick id, set by the shader for missing bricks
 #define BT_BINDING_DENSE 3
 
 // Specialisation constant ids (booleans).

@@ -35,6 +35,11 @@ Residency::Residency(const ForestData& f, bool all_resident) {
   }
 }
 
+void Residency::clear_requests() {
+  for (size_t t = 0; t < res_.size(); ++t)
+    for (size_t b = 0; b < res_[t].size(); ++b) req_[t][b].store(0);
+}
+
 size_t Residency::num_requested() const {
   size_t n = 0;
   for (size_t t = 0; t < res_.size(); ++t)

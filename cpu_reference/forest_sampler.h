@@ -31,6 +31,7 @@ class Residency {
   void request(int tree, uint32_t brick) const { req_[size_t(tree)][brick].store(1, std::memory_order_relaxed); }
   bool requested(int tree, uint32_t brick) const { return req_[size_t(tree)][brick].load(std::memory_order_relaxed) != 0; }
   size_t num_requested() const;
+  void clear_requests();  // before a frame, to see what that frame asked for
 
  private:
   std::vector<std::vector<uint8_t>> res_;

@@ -40,7 +40,8 @@ struct VulkanRenderer::Impl {
   bool is_forest = false, loaded = false;
   ForestMeta meta;
   VolumeFrame frame;
-  Buffer trees, values, index_of, index, ranges, voxels;
+  Buffer trees, values, index_of, index, ranges, voxels, pages, requests;
+  std::vector<uint32_t> tree_base;  // first global brick id of each tree
   explicit Impl(const RendererOptions& o) : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)) {}
   ComputePipeline& pipeline(bool forest, bool lod, bool shading) {
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u);
@@ -48,7 +49,7 @@ struct VulkanRenderer::Impl {
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u};
-      if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), 8, cache_file(name), values);
+      if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), 10, cache_file(name), values);
       else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values);
     }
     return *p;
@@ -96,6 +97,14 @@ void VulkanRenderer::load_forest(const Forest& f) {
   make(m.index_of, idx_of.data(), idx_of.size() * sizeof(int32_t));
   make(m.index, idx.data(), idx.size() * sizeof(int32_t));
   make(m.ranges, rng.data(), rng.size() * sizeof(float));
+  // Every brick resident, each in the pool slot of its own id (the pool is the value array).
+  std::vector<int32_t> pages(idx_of.size());
+  for (size_t i = 0; i < pages.size(); ++i) pages[i] = int32_t(i);
+  make(m.pages, pages.data(), pages.size() * sizeof(int32_t));
+  m.requests = Buffer(m.ctx, (pages.size() + 31) / 32 * sizeof(uint32_t));
+  std::memset(m.requests.data(), 0, m.requests.size());
+  m.tree_base.clear();
+  for (const auto& r : recs) m.tree_base.push_back(r.base.x);
   m.is_forest = true;
   m.loaded = true;
 }
@@ -159,12 +168,39 @@ Image VulkanRenderer::render(const Scene& s) {
     pl.bind(BT_BINDING_INDEX_OF, m.index_of);
     pl.bind(BT_BINDING_INDEX, m.index);
     pl.bind(BT_BINDING_RANGES, m.ranges);
+    pl.bind(BT_BINDING_PAGES, m.pages);
+    std::memset(m.requests.data(), 0, m.requests.size());
+    pl.bind(BT_BINDING_REQUESTS, m.requests);
   } else {
     pl.bind(BT_BINDING_DENSE, m.voxels);
   }
   pl.dispatch(uint32_t((c.width + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE), uint32_t((c.height + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE));
   Image out(c.width, c.height);
   std::memcpy(out.rgba.data(), image.data(), out.rgba.size() * sizeof(float));
+  return out;
+}
+
+void VulkanRenderer::set_resident(int tree, uint32_t brick, bool resident) {
+  Impl& m = *impl_;
+  if (!m.is_forest || tree < 0 || size_t(tree) >= m.tree_base.size()) throw Error("Vulkan renderer: no such tree");
+  if (brick == 0) return;  // roots stay resident
+  const uint32_t id = m.tree_base[size_t(tree)] + brick;
+  int32_t* pages = static_cast<int32_t*>(m.pages.data());
+  pages[id] = resident ? int32_t(id) : -1;
+}
+
+std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {
+  const Impl& m = *impl_;
+  std::vector<std::pair<int, uint32_t>> out;
+  if (!m.is_forest) return out;
+  const uint32_t* bits = static_cast<const uint32_t*>(m.requests.data());
+  const size_t n = m.pages.size() / sizeof(int32_t);
+  size_t tree = 0;
+  for (uint32_t id = 0; id < n; ++id) {
+    if (!(bits[id >> 5] & (1u << (id & 31)))) continue;
+    while (tree + 1 < m.tree_base.size() && m.tree_base[tree + 1] <= id) ++tree;
+    out.emplace_back(int(tree), id - m.tree_base[tree]);
+  }
   return out;
 }
 

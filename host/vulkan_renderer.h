@@ -26,6 +26,12 @@ class VulkanRenderer {
   Image render(const Scene& scene);
   Context& context();
 
+  // Residency of the loaded forest's Valuebricks (roots are always resident); all resident after
+  // load_forest. A frame reads only resident bricks and records the missing ones it wanted.
+  void set_resident(int tree, uint32_t brick, bool resident);
+  // The bricks the last frame asked for, as (tree, brick id within the tree), in id order.
+  std::vector<std::pair<int, uint32_t>> requested() const;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -6,12 +6,14 @@
 #include "common.glsl"
 
 layout(std430, binding = BT_BINDING_TREES) restrict readonly buffer Trees { TreeRecord trees[]; };
-layout(std430, binding = BT_BINDING_VALUES) restrict readonly buffer Values { float values[]; };
+layout(std430, binding = BT_BINDING_VALUES) restrict readonly buffer Values { float values[]; };  // the pool
+layout(std430, binding = BT_BINDING_PAGES) restrict readonly buffer Pages { int pages[]; };
+layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };
 layout(std430, binding = BT_BINDING_INDEX_OF) restrict readonly buffer IndexOf { int index_of[]; };
 layout(std430, binding = BT_BINDING_INDEX) restrict readonly buffer Index { int index_bricks[]; };
 layout(std430, binding = BT_BINDING_RANGES) restrict readonly buffer Ranges { vec2 ranges[]; };
 
-// A position in a tree: id = (tree or -1, global brick id, log2 of the cell size, 0),
+// A position in a tree: id = (tree or -1, global brick id, log2 of the cell size, pool slot),
 // org = global voxel of the brick's first cell. Plain vectors, not a struct: lavapipe (Mesa
 // 22.3) computed wrong traversals when a struct holding an ivec3 was copied through loops.
 
@@ -35,7 +37,8 @@ void root_cursor(ivec3 v, out ivec4 id, out ivec4 org) {
   int tree_shift = P.tree_grid.w + P.forest.y;
   ivec3 t = v >> tree_shift;
   int tree = t.x + P.tree_grid.x * (t.y + P.tree_grid.y * t.z);
-  id = ivec4(tree, int(trees[tree].base.x), P.tree_grid.w, 0);
+  int root = int(trees[tree].base.x);
+  id = ivec4(tree, root, P.tree_grid.w, pages[root]);  // roots are always resident
   org = ivec4(t << tree_shift, 0);
 }
 
@@ -56,11 +59,16 @@ bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out fl
   int cell = (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
   int ib = index_of[id.y];
   int ch = ib < 0 ? -1 : index_bricks[(ib << (3 * nlog)) + cell];
-  cid = ivec4(id.x, ch, shift - nlog, 0);
+  int slot = ch < 0 ? -1 : pages[ch];
+  cid = ivec4(id.x, ch, shift - nlog, slot);
   corg = ivec4(org.xyz + (cc << shift), 0);
   bool go = ch >= 0;
+  if (go && slot < 0) {  // not in the pool: the parent's cell stands in, and the brick is asked for
+    atomicOr(requests[ch >> 5], 1u << (ch & 31));
+    go = false;
+  }
   if (kLod && go) go = !(projected_pixels(corg.xyz, 1 << shift) < P.march.z);
-  value = go ? 0.0 : values[(id.y << (3 * nlog)) + cell];
+  value = go ? 0.0 : values[(id.w << (3 * nlog)) + cell];
   return go;
 }
 

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <filesystem>
+#include <random>
 
 #include "errors.h"
 #include "image_compare.h"
@@ -103,6 +104,47 @@ TEST(VulkanExactness, CullingReuseAndDenseEqualBitForBit) {
       }
       EXPECT_EQ(d.context().validation_messages(), 0);
     }
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+// A partially resident pool: missing bricks fall back to their parent's cell and are requested;
+// the image and the set of requests match the reference given the same residency.
+TEST(VulkanResidency, PartialPoolMatchesTheReferenceAndRequestsTheSameBricks) {
+  test::TempDir dir;
+  vk::VulkanRenderer r(test_options());
+  for (uint32_t n : {2u, 4u}) {
+    auto v = test::synth_volume(dir, SynthKind::Turbulence, {34, 30, 27}, DType::Float32, 13);
+    auto o = test::quiet_options(n, n == 2 ? 4 : 2);
+    o.force = true;
+    build_forest(v.desc, dir / "f.btf", o);
+    const Forest f = Forest::open(dir / "f.btf");
+    const ref::ForestData fd = ref::ForestData::load(f);
+    r.load_forest(f);
+    for (int pattern = 0; pattern < 3; ++pattern) {
+      ref::Residency res(fd, true);
+      std::mt19937 rng(uint32_t(n * 10 + pattern));
+      for (size_t t = 0; t < fd.trees.size(); ++t)
+        for (uint32_t b = 1; b < fd.trees[t].num_value_bricks(); ++b) {
+          const bool keep = pattern == 0 ? false : rng() % (pattern + 1) != 0;
+          res.set_resident(int(t), b, keep);
+          r.set_resident(int(t), b, keep);
+        }
+      for (bool lod : {false, true}) {
+        Scene s = scene_for(f.meta(), 40, 36);
+        s.params.lod_pixels = lod ? 3.0f : 0.0f;
+        res.clear_requests();
+        const Image want = ref::render_forest(fd, s, &res);
+        const Image got = r.render(s);
+        expect_close(got, want, "N " + std::to_string(n) + " pattern " + std::to_string(pattern));
+        std::vector<std::pair<int, uint32_t>> want_req;
+        for (size_t t = 0; t < fd.trees.size(); ++t)
+          for (uint32_t b = 0; b < fd.trees[t].num_value_bricks(); ++b)
+            if (res.requested(int(t), b)) want_req.emplace_back(int(t), b);
+        EXPECT_EQ(r.requested(), want_req) << "N " << n << " pattern " << pattern << " lod " << lod;
+        EXPECT_FALSE(want_req.empty()) << "a pool missing bricks must request some";
+      }
+    }
+  }
   EXPECT_EQ(r.context().validation_messages(), 0);
 }
 
