@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "dense_volume.h"
 #include "forest.h"
@@ -43,15 +44,16 @@ int main(int argc, char** argv) {
     if (!std::filesystem::exists(input)) throw bt::Error(input + ": no such file or folder");
     const bool is_forest = std::filesystem::is_directory(input);
     bt::VolumeFrame frame;
+    std::optional<bt::Forest> forest;  // opened once: metadata only until a renderer loads it
     bt::ref::ForestData fd;
     bt::ref::DenseVolume dense;
     float vmin = 0, vmax = 1;
     if (is_forest) {
-      bt::Forest f = bt::Forest::open(input);
-      frame = bt::frame_of(f.meta());
-      vmin = float(f.meta().value_min), vmax = float(f.meta().value_max);
-      if (gold) dense = bt::ref::dense_from_forest(f);
-      else fd = bt::ref::ForestData::load(f);
+      forest = bt::Forest::open(input);
+      frame = bt::frame_of(forest->meta());
+      vmin = float(forest->meta().value_min), vmax = float(forest->meta().value_max);
+      if (gold) dense = bt::ref::dense_from_forest(*forest);
+      else if (cpu) fd = bt::ref::ForestData::load(*forest);
     } else {
       bt::RawDesc d;
       d.path = input;
@@ -72,7 +74,7 @@ int main(int argc, char** argv) {
       scene.camera.orthographic = ortho;
       bt::ForestMeta m;
       m.value_min = vmin, m.value_max = vmax;
-      if (is_forest) m = bt::Forest::open(input).meta();
+      if (is_forest) m = forest->meta();
       scene.tf = bt::default_transfer_function(m);
     }
     if (!tf_path.empty()) scene.tf = bt::load_transfer_function(tf_path);
@@ -81,7 +83,7 @@ int main(int argc, char** argv) {
     if (no_shading) scene.params.shading.enabled = false;
     if (no_culling) scene.params.culling = false;
     if (gold) scene = bt::ref::gold_scene(scene);
-    const double threshold = is_forest ? bt::Forest::open(input).meta().threshold : 0.0;
+    const double threshold = is_forest ? forest->meta().threshold : 0.0;
     if (!scene_path.empty() && !scene.source.path.empty() && scene.source.threshold != threshold)
       std::fprintf(stderr, "bt-render: warning: %s was saved for collapse threshold %g, this input has %g\n",
                    scene_path.c_str(), scene.source.threshold, threshold);
@@ -100,7 +102,7 @@ int main(int argc, char** argv) {
       ro.context.validation = validation;
       bt::vk::VulkanRenderer vr(ro);
       backend = "vulkan: " + vr.context().device_name();
-      if (is_forest) vr.load_forest(bt::Forest::open(input));
+      if (is_forest) vr.load_forest(*forest);
       else vr.load_dense(dense.dims, dense.v, frame);
       img = vr.render(scene);
       if (vr.context().validation_messages() > 0)
