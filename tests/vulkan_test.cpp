@@ -151,9 +151,12 @@ TEST(VulkanResidency, PartialPoolMatchesTheReferenceAndRequestsTheSameBricks) {
 // KNOWN BUG, disabled so that main stays green: on a 170^3 sparse volume (one tree of 256^3,
 // N = 4, D = 4) seen at 96x96, about 9 pixels of the bricktree shader differ from the reference
 // by up to 0.25 in alpha, with shading on only; the dense shader, the bricktree shader without
-// shading, the same scene at 256x256, and a C++ port of the shader's fetch (every voxel) all
-// agree with the reference. Suspected: lavapipe (Mesa 22.3) mis-executing the large shaded
-// shader under divergence. Run with --gtest_also_run_disabled_tests.
+// shading, the same scene at 256x256, a C++ port of the shader's fetch (every voxel), and a C++
+// port of the shader's whole sample path for a failing ray (every sample and every gradient tap,
+// with the cursor carried as the shader carries it) all agree with the reference. The error is
+// the same with 4- and 8-wide lavapipe vectors, with GALLIVM_DEBUG=nopt, without the atomic,
+// with local instead of global cursors and with a branch-free walk. Suspected: Mesa 22.3's
+// compiler before LLVM (NIR). Run with --gtest_also_run_disabled_tests.
 TEST(VulkanVsReferenceKnownBug, DISABLED_ShadedSparse170At96) {
   test::TempDir dir;
   auto v = test::synth_volume(dir, SynthKind::Sparse, {170, 170, 170}, DType::Float32, 1);
