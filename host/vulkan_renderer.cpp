@@ -43,12 +43,12 @@ struct VulkanRenderer::Impl {
   Buffer trees, values, index_of, index, ranges, voxels, pages, requests;
   std::vector<uint32_t> tree_base;  // first global brick id of each tree
   explicit Impl(const RendererOptions& o) : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)) {}
-  ComputePipeline& pipeline(bool forest, bool lod, bool shading) {
-    const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u);
+  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type) {
+    const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
-      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u};
+      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type)};
       if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), 10, cache_file(name), values);
       else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values);
     }
@@ -73,15 +73,14 @@ void VulkanRenderer::load_forest(const Forest& f) {
   m.frame = frame_of(m.meta);
   const uint32_t cells = m.meta.brick_size * m.meta.brick_size * m.meta.brick_size;
   std::vector<gpu::TreeRecord> recs;
-  std::vector<float> vals;
+  std::vector<std::byte> vals;  // the trees' value arrays in their stored type, concatenated
   std::vector<int32_t> idx_of, idx;
   std::vector<float> rng;
-  vals.reserve(m.meta.num_value_bricks * cells);
+  vals.reserve(m.meta.num_value_bricks * cells * dtype_size(m.meta.dtype));
   for (int t = 0; t < f.num_trees(); ++t) {
     const TreeData d = f.load_tree(t);
     recs.push_back({glm::uvec4(uint32_t(idx_of.size()), uint32_t(idx.size() / cells), uint32_t(d.num_value_bricks()), 0)});
-    for (uint32_t b = 0; b < d.num_value_bricks(); ++b)
-      for (uint32_t c = 0; c < cells; ++c) vals.push_back(float(d.cell_value(b, c)));
+    vals.insert(vals.end(), d.values.begin(), d.values.end());
     // Ids become global: the shader then needs no per-tree base on its hot path.
     const int32_t vbase = int32_t(recs.back().base.x), ibase = int32_t(recs.back().base.y);
     for (int32_t ib : d.index_brick_of) idx_of.push_back(ib < 0 ? ib : ib + ibase);
@@ -93,7 +92,7 @@ void VulkanRenderer::load_forest(const Forest& f) {
     b.upload(p, n);
   };
   make(m.trees, recs.data(), recs.size() * sizeof(gpu::TreeRecord));
-  make(m.values, vals.data(), vals.size() * sizeof(float));
+  make(m.values, vals.data(), vals.size());
   make(m.index_of, idx_of.data(), idx_of.size() * sizeof(int32_t));
   make(m.index, idx.data(), idx.size() * sizeof(int32_t));
   make(m.ranges, rng.data(), rng.size() * sizeof(float));
@@ -158,7 +157,8 @@ Image VulkanRenderer::render(const Scene& s) {
       image(m.ctx, size_t(c.width) * size_t(c.height) * sizeof(glm::vec4));
   frame.upload(&fp, sizeof fp);
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
-  ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled);
+  ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
+                                   m.is_forest ? m.meta.dtype : DType::Float32);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
   pl.bind(BT_BINDING_IMAGE, image);

@@ -6,7 +6,16 @@
 #include "common.glsl"
 
 layout(std430, binding = BT_BINDING_TREES) restrict readonly buffer Trees { TreeRecord trees[]; };
-layout(std430, binding = BT_BINDING_VALUES) restrict readonly buffer Values { float values[]; };  // the pool
+// The pool holds values in the forest's own type, packed into 32-bit words.
+layout(std430, binding = BT_BINDING_VALUES) restrict readonly buffer Values { uint values[]; };
+layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 3;
+
+float pool_value(int i) {
+  if (kDtype == 0) return float((values[i >> 2] >> (8 * (i & 3))) & 0xffu);
+  if (kDtype == 1) return float((values[i >> 1] >> (16 * (i & 1))) & 0xffffu);
+  if (kDtype == 2) return float(bitfieldExtract(int(values[i >> 1]), 16 * (i & 1), 16));
+  return uintBitsToFloat(values[i]);
+}
 layout(std430, binding = BT_BINDING_PAGES) restrict readonly buffer Pages { int pages[]; };
 layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };
 layout(std430, binding = BT_BINDING_INDEX_OF) restrict readonly buffer IndexOf { int index_of[]; };
@@ -68,7 +77,7 @@ bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out fl
     go = false;
   }
   if (kLod && go) go = !(projected_pixels(corg.xyz, 1 << shift) < P.march.z);
-  value = go ? 0.0 : values[(id.w << (3 * nlog)) + cell];
+  value = go ? 0.0 : pool_value((id.w << (3 * nlog)) + cell);
   return go;
 }
 

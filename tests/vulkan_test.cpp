@@ -70,11 +70,12 @@ INSTANTIATE_TEST_SUITE_P(AllBrickSizes, VulkanVsReference, ::testing::Values(2u,
 bool identical(const Image& a, const Image& b) { return compare_images(a, b, 0).max_abs == std::array<float, 4>{}; }
 
 // On the shader itself: culling and neighbour reuse change nothing, bit for bit, and the
-// bricktree shader over a lossless, fully resident forest equals the dense shader, bit for bit.
+// bricktree shader over a lossless, fully resident forest equals the dense shader, bit for bit;
+// for every stored type (the pool holds uint8/uint16/int16/float32 as they are on disk).
 TEST(VulkanExactness, CullingReuseAndDenseEqualBitForBit) {
   test::TempDir dir;
   vk::VulkanRenderer r(test_options());
-  for (DType type : {DType::UInt8, DType::Float32})
+  for (DType type : {DType::UInt8, DType::UInt16, DType::Int16, DType::Float32})
     for (uint32_t n : {4u, 16u}) {
       auto v = test::synth_volume(dir, SynthKind::Sparse, {41, 35, 30}, type, 5);
       auto o = test::quiet_options(n, n == 4 ? 2 : 1);
@@ -99,8 +100,9 @@ TEST(VulkanExactness, CullingReuseAndDenseEqualBitForBit) {
         s.params.culling = false;
         EXPECT_TRUE(identical(r.render(s), plain)) << "reuse, N " << n;
         EXPECT_TRUE(identical(d.render(s), plain)) << "dense shader vs bricktree shader, N " << n;
-        // uint8 forests are converted to float on upload: the shader sees the reference's values.
-        expect_close(both, ref::render_forest(ref::ForestData::load(f), s), "vs reference");
+        // The pool keeps the forest's type; the shader widens to float exactly as the reference.
+        expect_close(both, ref::render_forest(ref::ForestData::load(f), s),
+                     std::string("vs reference, ") + std::string(dtype_name(type)));
       }
       EXPECT_EQ(d.context().validation_messages(), 0);
     }
