@@ -23,7 +23,8 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_TF 1
 #define BT_BINDING_IMAGE 2
 #define BT_BINDING_TREES 3
-#define BT_BINDING_VALUES 4
+#define BT_BINDING_VALUES 4    // an array of BT_POOL_SEGMENTS buffers: the brick pool
+#define BT_POOL_SEGMENTS 8     // at most 8 x maxStorageBufferRange (1 GiB on lavapipe)
 #define BT_BINDING_INDEX_OF 5
 #define BT_BINDING_INDEX 6
 #define BT_BINDING_RANGES 7
@@ -49,7 +50,7 @@ struct FrameParams {       // size 256
   vec4 shading;            // (144) ambient, diffuse, specular, shininess
   vec4 shading2;           // (160) gradient_scale, window (hi - lo), tf lo, tf hi
   vec4 background;         // (176) rgb
-  ivec4 forest;            // (192) N, log2 N, depth, tree size
+  ivec4 forest;            // (192) N, log2 N, depth, log2 of the 32-bit words per pool segment
   ivec4 tree_grid;         // (208) xyz trees; w = log2 of the root cell size
   vec4 culling;            // (224) x = 16 * FLT_EPSILON (range widening, as the reference)
   vec4 reserved;           // (240)

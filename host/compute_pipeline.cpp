@@ -9,8 +9,11 @@
 namespace bt::vk {
 
 ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spirv_bytes, uint32_t bindings,
-                                 const std::string& cache_path, const std::vector<uint32_t>& spec)
-    : ctx_(ctx), cache_path_(cache_path), bindings_(bindings), bound_(bindings, false) {
+                                 const std::string& cache_path, const std::vector<uint32_t>& spec,
+                                 const std::vector<uint32_t>& counts)
+    : ctx_(ctx), cache_path_(cache_path), bindings_(bindings), counts_(bindings, 1) {
+  for (size_t i = 0; i < counts.size() && i < bindings; ++i) counts_[i] = counts[i];
+  for (uint32_t c : counts_) bound_.emplace_back(c, false);
   VkDevice dev = ctx.device();
   try {
     VkShaderModuleCreateInfo si{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
@@ -19,7 +22,7 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
     BT_VK(vkCreateShaderModule(dev, &si, nullptr, &module_));
     std::vector<VkDescriptorSetLayoutBinding> b(bindings);
     for (uint32_t i = 0; i < bindings; ++i)
-      b[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+      b[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, counts_[i], VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     li.bindingCount = bindings;
     li.pBindings = b.data();
@@ -59,7 +62,9 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
       std::filesystem::rename(tmp, cache_path_, ec);  // a cache that cannot be saved costs time only
     }
 
-    VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, bindings};
+    uint32_t total = 0;
+    for (uint32_t c : counts_) total += c;
+    VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, total};
     VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     dpi.maxSets = 1;
     dpi.poolSizeCount = 1;
@@ -88,21 +93,23 @@ ComputePipeline::~ComputePipeline() {
   layout_ = VK_NULL_HANDLE, set_layout_ = VK_NULL_HANDLE, module_ = VK_NULL_HANDLE;
 }
 
-void ComputePipeline::bind(uint32_t binding, const Buffer& b) {
+void ComputePipeline::bind(uint32_t binding, const Buffer& b, uint32_t element) {
   VkDescriptorBufferInfo info{b.handle(), 0, VK_WHOLE_SIZE};
   VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
   w.dstSet = set_;
   w.dstBinding = binding;
+  w.dstArrayElement = element;
   w.descriptorCount = 1;
   w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
   w.pBufferInfo = &info;
   vkUpdateDescriptorSets(ctx_.device(), 1, &w, 0, nullptr);
-  bound_.at(binding) = true;
+  bound_.at(binding).at(element) = true;
 }
 
 void ComputePipeline::dispatch(uint32_t gx, uint32_t gy) {
   for (uint32_t i = 0; i < bindings_; ++i)
-    if (!bound_[i]) throw Error("Vulkan: binding " + std::to_string(i) + " has no buffer");
+    for (uint32_t e = 0; e < counts_[i]; ++e)
+      if (!bound_[i][e]) throw Error("Vulkan: binding " + std::to_string(i) + "[" + std::to_string(e) + "] has no buffer");
   ctx_.run_once([&](VkCommandBuffer cb) {
     vkCmdBindPipeline(cb, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
     vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);

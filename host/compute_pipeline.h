@@ -14,13 +14,14 @@ namespace bt::vk {
 class ComputePipeline {
  public:
   // spec[i] is the value of specialisation constant i (32 bits each; booleans as 0/1).
+  // counts[b] is the number of descriptors at binding b (default 1: a plain buffer).
   ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spirv_bytes, uint32_t bindings, const std::string& cache_path,
-                  const std::vector<uint32_t>& spec = {});
+                  const std::vector<uint32_t>& spec = {}, const std::vector<uint32_t>& counts = {});
   ~ComputePipeline();
   ComputePipeline(const ComputePipeline&) = delete;
   ComputePipeline& operator=(const ComputePipeline&) = delete;
 
-  void bind(uint32_t binding, const Buffer& b);  // before dispatch
+  void bind(uint32_t binding, const Buffer& b, uint32_t element = 0);  // before dispatch
   void dispatch(uint32_t gx, uint32_t gy);       // records, submits, waits
 
  private:
@@ -34,7 +35,8 @@ class ComputePipeline {
   VkDescriptorSet set_ = VK_NULL_HANDLE;
   std::string cache_path_;
   uint32_t bindings_;
-  std::vector<bool> bound_;
+  std::vector<uint32_t> counts_;
+  std::vector<std::vector<bool>> bound_;
 };
 
 }  // namespace bt::vk

@@ -40,16 +40,21 @@ struct VulkanRenderer::Impl {
   bool is_forest = false, loaded = false;
   ForestMeta meta;
   VolumeFrame frame;
-  Buffer trees, values, index_of, index, ranges, voxels, pages, requests;
+  Buffer trees, index_of, index, ranges, voxels, pages, requests;
+  std::vector<Buffer> segments;  // the pool
+  int segment_shift = 0;         // log2 of 32-bit words per segment
+  size_t segment_bytes_opt = 0;
   std::vector<uint32_t> tree_base;  // first global brick id of each tree
-  explicit Impl(const RendererOptions& o) : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)) {}
+  explicit Impl(const RendererOptions& o)
+      : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes) {}
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type) {
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type)};
-      if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), 10, cache_file(name), values);
+      if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), 10, cache_file(name), values,
+                                             std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS});
       else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values);
     }
     return *p;
@@ -92,7 +97,22 @@ void VulkanRenderer::load_forest(const Forest& f) {
     b.upload(p, n);
   };
   make(m.trees, recs.data(), recs.size() * sizeof(gpu::TreeRecord));
-  make(m.values, vals.data(), vals.size());
+  // The pool in segments of 2^k 32-bit words, each within one binding's range.
+  const size_t limit = m.segment_bytes_opt ? m.segment_bytes_opt : size_t(m.ctx.properties().limits.maxStorageBufferRange);
+  m.segment_shift = 0;
+  while ((size_t(4) << (m.segment_shift + 1)) <= limit) ++m.segment_shift;
+  const size_t seg_bytes = size_t(4) << m.segment_shift;
+  const size_t nseg = std::max<size_t>(1, (vals.size() + seg_bytes - 1) / seg_bytes);
+  if (nseg > BT_POOL_SEGMENTS)
+    throw Error("Vulkan renderer: the forest's " + std::to_string(vals.size() >> 20) + " MiB of values need " +
+                std::to_string(nseg) + " pool segments of " + std::to_string(seg_bytes >> 20) + " MiB; at most " +
+                std::to_string(BT_POOL_SEGMENTS) + " are supported");
+  m.segments.clear();
+  for (size_t i = 0; i < nseg; ++i) {
+    const size_t at = i * seg_bytes, n = std::min(seg_bytes, vals.size() - at);
+    m.segments.emplace_back(m.ctx, n);
+    m.segments.back().upload(vals.data() + at, n);
+  }
   make(m.index_of, idx_of.data(), idx_of.size() * sizeof(int32_t));
   make(m.index, idx.data(), idx.size() * sizeof(int32_t));
   make(m.ranges, rng.data(), rng.size() * sizeof(float));
@@ -147,7 +167,7 @@ Image VulkanRenderer::render(const Scene& s) {
   fp.background = glm::vec4(p.background, 0);
   if (m.is_forest) {
     const int nlog = log2i(m.meta.brick_size);
-    fp.forest = glm::ivec4(int(m.meta.brick_size), nlog, int(m.meta.depth), int(m.meta.tree_size));
+    fp.forest = glm::ivec4(int(m.meta.brick_size), nlog, int(m.meta.depth), m.segment_shift);
     fp.tree_grid = glm::ivec4(int(m.meta.tree_grid[0]), int(m.meta.tree_grid[1]), int(m.meta.tree_grid[2]),
                               (int(m.meta.depth) - 1) * nlog);
   }
@@ -164,7 +184,8 @@ Image VulkanRenderer::render(const Scene& s) {
   pl.bind(BT_BINDING_IMAGE, image);
   if (m.is_forest) {
     pl.bind(BT_BINDING_TREES, m.trees);
-    pl.bind(BT_BINDING_VALUES, m.values);
+    for (uint32_t i = 0; i < BT_POOL_SEGMENTS; ++i)  // unused elements repeat segment 0: never read
+      pl.bind(BT_BINDING_VALUES, m.segments[i < m.segments.size() ? i : 0], i);
     pl.bind(BT_BINDING_INDEX_OF, m.index_of);
     pl.bind(BT_BINDING_INDEX, m.index);
     pl.bind(BT_BINDING_RANGES, m.ranges);

@@ -15,6 +15,7 @@ namespace bt::vk {
 struct RendererOptions {
   ContextOptions context;
   std::string pipeline_cache_dir;  // "": $XDG_CACHE_HOME/bricktree or ~/.cache/bricktree; "-": none
+  size_t pool_segment_bytes = 0;   // 0: the device's maxStorageBufferRange; rounded down to 2^k words
 };
 
 class VulkanRenderer {

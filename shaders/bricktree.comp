@@ -6,15 +6,32 @@
 #include "common.glsl"
 
 layout(std430, binding = BT_BINDING_TREES) restrict readonly buffer Trees { TreeRecord trees[]; };
-// The pool holds values in the forest's own type, packed into 32-bit words.
-layout(std430, binding = BT_BINDING_VALUES) restrict readonly buffer Values { uint values[]; };
+// The pool holds values in the forest's own type, packed into 32-bit words, in segments no
+// larger than one binding may be. A lane's segment index is not dynamically uniform and this
+// lavapipe has no descriptor indexing: each segment is read through its own constant index.
+layout(std430, binding = BT_BINDING_VALUES) restrict readonly buffer Values { uint w[]; } pool[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 3;
 
+uint pool_word(int i) {
+  int seg = i >> P.forest.w;
+  int at = i & ((1 << P.forest.w) - 1);
+  switch (seg) {
+    case 0: return pool[0].w[at];
+    case 1: return pool[1].w[at];
+    case 2: return pool[2].w[at];
+    case 3: return pool[3].w[at];
+    case 4: return pool[4].w[at];
+    case 5: return pool[5].w[at];
+    case 6: return pool[6].w[at];
+    default: return pool[7].w[at];
+  }
+}
+
 float pool_value(int i) {
-  if (kDtype == 0) return float((values[i >> 2] >> (8 * (i & 3))) & 0xffu);
-  if (kDtype == 1) return float((values[i >> 1] >> (16 * (i & 1))) & 0xffffu);
-  if (kDtype == 2) return float(bitfieldExtract(int(values[i >> 1]), 16 * (i & 1), 16));
-  return uintBitsToFloat(values[i]);
+  if (kDtype == 0) return float((pool_word(i >> 2) >> (8 * (i & 3))) & 0xffu);
+  if (kDtype == 1) return float((pool_word(i >> 1) >> (16 * (i & 1))) & 0xffffu);
+  if (kDtype == 2) return float(bitfieldExtract(int(pool_word(i >> 1)), 16 * (i & 1), 16));
+  return uintBitsToFloat(pool_word(i));
 }
 layout(std430, binding = BT_BINDING_PAGES) restrict readonly buffer Pages { int pages[]; };
 layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };

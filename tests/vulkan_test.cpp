@@ -237,6 +237,36 @@ TEST(VulkanPipelineCache, WrittenOnFirstStartAndReused) {
   EXPECT_EQ(again.context().validation_messages(), 0);
 }
 
+// A pool in several segments (forced small) renders exactly as a pool in one.
+TEST(VulkanPool, SegmentedPoolRendersTheSameImage) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {30, 26, 22}, DType::Float32, 8);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  const Forest f = Forest::open(dir / "f.btf");
+  const uint64_t value_bytes = f.meta().num_value_bricks * 64 * 4;
+  Scene s = scene_for(f.meta(), 40, 40);
+  vk::VulkanRenderer one(test_options());
+  one.load_forest(f);
+  const Image whole = one.render(s);
+  vk::RendererOptions o = test_options();
+  o.pool_segment_bytes = 16 << 10;  // 16 KiB segments
+  ASSERT_GT(value_bytes, 4u * o.pool_segment_bytes) << "the test forest must span several segments";
+  ASSERT_LE(value_bytes, 8u * o.pool_segment_bytes);
+  vk::VulkanRenderer seg(o);
+  seg.load_forest(f);
+  EXPECT_TRUE(identical(seg.render(s), whole));
+  expect_close(seg.render(s), ref::render_forest(ref::ForestData::load(f), s), "segmented pool");
+  o.pool_segment_bytes = 4 << 10;  // would need more than 8 segments
+  vk::VulkanRenderer too_small(o);
+  try {
+    too_small.load_forest(f);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("pool segments"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(seg.context().validation_messages(), 0);
+}
+
 TEST(VulkanDevice, UnknownDeviceListsTheDevices) {
   vk::RendererOptions o;
   o.context.device = "no-such-gpu";
