@@ -36,6 +36,7 @@ using uvec4 = glm::uvec4;
 #define BT_SPEC_LOD 0
 #define BT_SPEC_SHADING 1
 #define BT_SPEC_DTYPE 2  // the pool's value type: bt::DType (0 uint8, 1 uint16, 2 int16, 3 float32)
+#define BT_SPEC_SEGMENTS 3  // pool segments in use, 1..BT_POOL_SEGMENTS
 
 struct FrameParams {       // size 256
   vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)

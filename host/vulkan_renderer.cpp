@@ -47,12 +47,12 @@ struct VulkanRenderer::Impl {
   std::vector<uint32_t> tree_base;  // first global brick id of each tree
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes) {}
-  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type) {
-    const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2);
+  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg) {
+    const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
-      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type)};
+      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg};
       if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), 10, cache_file(name), values,
                                              std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS});
       else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values);
@@ -178,7 +178,8 @@ Image VulkanRenderer::render(const Scene& s) {
   frame.upload(&fp, sizeof fp);
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
   ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
-                                   m.is_forest ? m.meta.dtype : DType::Float32);
+                                   m.is_forest ? m.meta.dtype : DType::Float32,
+                                   m.is_forest ? uint32_t(m.segments.size()) : 1u);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
   pl.bind(BT_BINDING_IMAGE, image);

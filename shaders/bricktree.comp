@@ -11,8 +11,10 @@ layout(std430, binding = BT_BINDING_TREES) restrict readonly buffer Trees { Tree
 // lavapipe has no descriptor indexing: each segment is read through its own constant index.
 layout(std430, binding = BT_BINDING_VALUES) restrict readonly buffer Values { uint w[]; } pool[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 3;
+layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
 
 uint pool_word(int i) {
+  if (kSegments == 1) return pool[0].w[i];  // the common case, without the switch (60% of a frame)
   int seg = i >> P.forest.w;
   int at = i & ((1 << P.forest.w) - 1);
   switch (seg) {
