@@ -14,7 +14,7 @@ layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 3;
 layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
 
 uint pool_word(int i) {
-  if (kSegments == 1) return pool[0].w[i];  // the common case, without the switch (60% of a frame)
+  if (kSegments == 1) return pool[0].w[i];  // the common case needs no switch
   int seg = i >> P.forest.w;
   int at = i & ((1 << P.forest.w) - 1);
   switch (seg) {
