@@ -19,6 +19,18 @@ namespace fs = std::filesystem;
 
 namespace {
 double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+std::string git_rev() {
+  FILE* p = popen("git rev-parse --short HEAD 2>/dev/null", "r");
+  char b[64] = {0};
+  if (p) {
+    if (!fgets(b, sizeof b, p)) b[0] = 0;
+    pclose(p);
+  }
+  std::string s(b);
+  while (!s.empty() && s.back() == '\n') s.pop_back();
+  return s.empty() ? "unknown" : s;
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0 : v[v.size() / 2];
@@ -50,7 +62,8 @@ int main(int argc, char** argv) {
       vols.push_back({"sparse" + std::to_string(dim), raw, big_reps, false});
     }
     std::ofstream out(csv);
-    out << "machine_cores,volume,renderer,width,height,threads,rep,seconds,samples,skipped\n";
+    const std::string rev = git_rev();
+    out << "git_rev,machine_cores,volume,dims,step,renderer,width,height,threads,rep,seconds,samples,skipped\n";
     std::printf("%-10s %-10s %9s %3s %10s %10s\n", "volume", "renderer", "size", "j", "median ms", "Msamples/s");
     for (const auto& v : vols) {
       bt::RawDesc d;
@@ -82,7 +95,9 @@ int main(int argc, char** argv) {
               const double s = now_s() - t0;
               times[{renderer, threads}].push_back(s);
               stats[{renderer, threads}] = st;
-              out << std::thread::hardware_concurrency() << "," << v.name << "," << renderer << "," << w << "," << h << ","
+              out << rev << "," << std::thread::hardware_concurrency() << "," << v.name << "," << f.meta().dims[0] << "x"
+                  << f.meta().dims[1] << "x" << f.meta().dims[2] << "," << base.params.step << "," << renderer << "," << w
+                  << "," << h << ","
                   << threads << "," << r << "," << s << "," << st.samples << "," << st.skipped << "\n";
               out.flush();
             }

@@ -28,6 +28,8 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     forest = os.path.join(a.out, "render-bench.btf")
     subprocess.run([f"{a.bin}/bt-build", a.raw, "-o", forest, "--force", "-q"], check=True)
+    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() or "unknown"
+    machine = f"{os.uname().nodename} {os.cpu_count()} cores"
     rows = []
     for w, h in [(512, 512), (1024, 768)]:
         scene = os.path.join(a.out, f"render-bench-{w}x{h}.json")
@@ -44,14 +46,15 @@ def main():
             for name, cmd in configs.items():
                 ms = render_ms(cmd)
                 times[name].append(ms)
-                rows.append({"size": f"{w}x{h}", "renderer": name, "rep": r, "render_ms": ms})
+                rows.append({"git_rev": rev, "machine": machine, "volume": a.raw, "tf": a.tf, "size": f"{w}x{h}",
+                             "renderer": name, "rep": r, "render_ms": ms})
         med = {k: statistics.median(v) for k, v in times.items()}
         for k, v in med.items():
             print(f"{w}x{h}  {k:28s} {v:9.1f} ms")
         print(f"{w}x{h}  bricktree shader / dense shader frame time: {med['bricktree shader'] / med['dense shader']:.2f}x; "
               f"bricktree shader / cpu reference: {med['bricktree shader'] / med['cpu reference (bricktree)']:.2f}x")
     with open(a.csv, "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=["size", "renderer", "rep", "render_ms"])
+        wr = csv.DictWriter(f, fieldnames=["git_rev", "machine", "volume", "tf", "size", "renderer", "rep", "render_ms"])
         wr.writeheader()
         wr.writerows(rows)
     print(f"CSV: {a.csv}")
