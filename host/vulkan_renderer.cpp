@@ -104,8 +104,8 @@ void VulkanRenderer::load_forest(const Forest& f) {
   const size_t seg_bytes = size_t(4) << m.segment_shift;
   const size_t nseg = std::max<size_t>(1, (vals.size() + seg_bytes - 1) / seg_bytes);
   if (nseg > BT_POOL_SEGMENTS)
-    throw Error("Vulkan renderer: the forest's " + std::to_string(vals.size() >> 20) + " MiB of values need " +
-                std::to_string(nseg) + " pool segments of " + std::to_string(seg_bytes >> 20) + " MiB; at most " +
+    throw Error("Vulkan renderer: the forest's " + std::to_string((vals.size() + 1023) >> 10) + " KiB of values need " +
+                std::to_string(nseg) + " pool segments of " + std::to_string(seg_bytes >> 10) + " KiB; at most " +
                 std::to_string(BT_POOL_SEGMENTS) + " are supported");
   m.segments.clear();
   for (size_t i = 0; i < nseg; ++i) {
@@ -209,6 +209,17 @@ void VulkanRenderer::set_resident(int tree, uint32_t brick, bool resident) {
   const uint32_t id = m.tree_base[size_t(tree)] + brick;
   int32_t* pages = static_cast<int32_t*>(m.pages.data());
   pages[id] = resident ? int32_t(id) : -1;
+}
+
+void VulkanRenderer::write_brick(int tree, uint32_t brick, const std::byte* values) {
+  Impl& m = *impl_;
+  if (!m.is_forest || tree < 0 || size_t(tree) >= m.tree_base.size()) throw Error("Vulkan renderer: no such tree");
+  const int32_t slot = static_cast<const int32_t*>(m.pages.data())[m.tree_base[size_t(tree)] + brick];
+  if (slot < 0) throw Error("Vulkan renderer: brick " + std::to_string(brick) + " has no pool slot");
+  const size_t n = size_t(m.meta.brick_size) * m.meta.brick_size * m.meta.brick_size * dtype_size(m.meta.dtype);
+  const size_t seg_bytes = size_t(4) << m.segment_shift;
+  size_t at = size_t(slot) * n;  // bricks never straddle segments: a segment is 2^k words, a brick 2^j bytes
+  m.segments.at(at / seg_bytes).upload(values, n, at % seg_bytes);
 }
 
 std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {

@@ -30,6 +30,9 @@ class VulkanRenderer {
   // Residency of the loaded forest's Valuebricks (roots are always resident); all resident after
   // load_forest. A frame reads only resident bricks and records the missing ones it wanted.
   void set_resident(int tree, uint32_t brick, bool resident);
+  // Writes one Valuebrick's N^3 values (in the forest's type) into its pool slot: how streamed
+  // bricks arrive, and how a test perturbs the shader's copy only.
+  void write_brick(int tree, uint32_t brick, const std::byte* values);
   // The bricks the last frame asked for, as (tree, brick id within the tree), in id order.
   std::vector<std::pair<int, uint32_t>> requested() const;
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cstring>
 #include <filesystem>
 #include <random>
 
@@ -189,6 +190,35 @@ TEST(VulkanVsReferenceCamera, OrthographicInsideAndRealVolume) {
   s.camera.eye = {20, 21, 30};
   expect_close(r.render(s), ref::render_forest(fd, s), "inside");
   EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+// The form of the mutation test: the shader's copy of one brick is wrong, the reference's
+// is not.
+TEST(VulkanVsReferenceMutation, OneWrongBrickOnTheShaderSideIsCaught) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {32, 32, 32}, DType::Float32, 2);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  const Forest f = Forest::open(dir / "f.btf");
+  const ref::ForestData fd = ref::ForestData::load(f);
+  Scene s = scene_for(f.meta(), 48, 48);
+  const Image want = ref::render_forest(fd, s);
+  for (size_t seg : {size_t(0), size_t(32) << 10}) {  // one pool segment, and several
+    vk::RendererOptions o = test_options();
+    o.pool_segment_bytes = seg;
+    vk::VulkanRenderer r(o);
+    r.load_forest(f);
+    expect_close(r.render(s), want, "intact");
+    const int tree = f.tree_of_voxel(16, 16, 16);
+    const TreeData& t = fd.trees[size_t(tree)];
+    const uint32_t b = uint32_t(t.num_value_bricks() / 2);
+    std::vector<float> vals(64);
+    std::memcpy(vals.data(), t.values.data() + size_t(b) * 64 * 4, 64 * 4);
+    for (float& x : vals) x += 0.1f * float(f.meta().value_max - f.meta().value_min);
+    r.write_brick(tree, b, reinterpret_cast<const std::byte*>(vals.data()));
+    const ImageDiff d = compare_images(r.render(s), want, test::kShaderTolerance);
+    EXPECT_GT(d.over_tolerance, 0u) << "one wrong Valuebrick in the pool must fail the comparison";
+    EXPECT_EQ(r.context().validation_messages(), 0);
+  }
 }
 
 TEST(VulkanVsReferenceMutation, OneWrongBrickIsCaught) {
