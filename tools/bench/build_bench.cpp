@@ -17,13 +17,16 @@
 #include "file_io.h"
 #include "forest.h"
 #include "synth.h"
+#include "bench_common.h"
 #include "tool_main.h"
 
 namespace fs = std::filesystem;
 
 namespace {
+using bt::bench::git_rev;
+using bt::bench::median;
+using bt::bench::now_s;
 
-double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 // Sequential read of the whole file in 64 MiB preads: what the page cache (or disk) delivers.
 double read_bandwidth(const std::string& path) {
@@ -77,23 +80,6 @@ Run run_child(const std::vector<std::string>& args) {
   r.maxrss_kib = ru.ru_maxrss;
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw bt::Error(args[0] + " failed (status " + std::to_string(status) + ")");
   return r;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
-
-std::string git_rev() {
-  FILE* p = popen("git rev-parse --short HEAD 2>/dev/null", "r");
-  char b[64] = {0};
-  if (p) {
-    if (!fgets(b, sizeof b, p)) b[0] = 0;
-    pclose(p);
-  }
-  std::string s(b);
-  while (!s.empty() && (s.back() == '\n')) s.pop_back();
-  return s.empty() ? "unknown" : s;
 }
 
 struct Input {

@@ -13,28 +13,15 @@
 #include "dense_volume.h"
 #include "reference_renderer.h"
 #include "synth.h"
+#include "bench_common.h"
 #include "tool_main.h"
 
 namespace fs = std::filesystem;
 
 namespace {
-double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
-std::string git_rev() {
-  FILE* p = popen("git rev-parse --short HEAD 2>/dev/null", "r");
-  char b[64] = {0};
-  if (p) {
-    if (!fgets(b, sizeof b, p)) b[0] = 0;
-    pclose(p);
-  }
-  std::string s(b);
-  while (!s.empty() && s.back() == '\n') s.pop_back();
-  return s.empty() ? "unknown" : s;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
+using bt::bench::git_rev;
+using bt::bench::median;
+using bt::bench::now_s;
 }  // namespace
 
 int main(int argc, char** argv) {
