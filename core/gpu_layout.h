@@ -27,7 +27,7 @@ using uvec4 = glm::uvec4;
 #define BT_POOL_SEGMENTS 8     // at most 8 x maxStorageBufferRange (1 GiB on lavapipe)
 #define BT_BINDING_INDEX_OF 5
 #define BT_BINDING_INDEX 6
-#define BT_BINDING_RANGES 7
+#define BT_BINDING_CULL 7      // one bit per global brick id: its apron range is transparent under the TF
 #define BT_BINDING_PAGES 8     // per global brick id: pool slot, or -1 when not resident
 #define BT_BINDING_REQUESTS 9  // one bit per global brick id, set by the shader for missing bricks
 #define BT_BINDING_DENSE 3
@@ -53,8 +53,7 @@ struct FrameParams {       // size 256
   vec4 background;         // (176) rgb
   ivec4 forest;            // (192) N, log2 N, depth, log2 of the 32-bit words per pool segment
   ivec4 tree_grid;         // (208) xyz trees; w = log2 of the root cell size
-  vec4 culling;            // (224) x = 16 * FLT_EPSILON (range widening, as the reference)
-  vec4 reserved;           // (240)
+  vec4 reserved[2];        // (224) unused
 };
 
 #define BT_FLAG_SHADING 1
@@ -71,7 +70,7 @@ static_assert(sizeof(FrameParams) == 256);
 static_assert(offsetof(FrameParams, dims) == 96);
 static_assert(offsetof(FrameParams, march) == 128);
 static_assert(offsetof(FrameParams, forest) == 192);
-static_assert(offsetof(FrameParams, culling) == 224);
+static_assert(offsetof(FrameParams, reserved) == 224);
 static_assert(sizeof(TreeRecord) == 16);
 }  // namespace bt::gpu
 #endif

@@ -60,22 +60,6 @@ float Lod::projected_pixels(const Dims& org, int64_t span) const {
   return radius * float(camera.height) / (dist * std::tan(0.5f * glm::radians(camera.fov_y)));
 }
 
-TfCulling::TfCulling(const TransferFunction& tf) : tf_(&tf), nonzero_prefix_(tf.table.size() + 1, 0) {
-  for (size_t i = 0; i < tf.table.size(); ++i) nonzero_prefix_[i + 1] = nonzero_prefix_[i] + (tf.table[i].a > 0 ? 1 : 0);
-}
-
-bool TfCulling::transparent(float lo, float hi) const {
-  // A trilinear sample of values in [lo, hi] may round a few ulps (relative to the larger
-  // magnitude) outside it: widen by far more. Equal zero corners interpolate to exactly zero.
-  const float eps = 16.0f * std::numeric_limits<float>::epsilon() * std::max(std::fabs(lo), std::fabs(hi));
-  const int last = int(tf_->table.size()) - 1;
-  // Lookups read entries floor(x) and floor(x) + 1, the latter with weight x - floor(x), which
-  // is zero (and the entry irrelevant) exactly when x is an integer: hence ceil for the top.
-  const int a = std::clamp(int(std::floor(rm::tf_position(*tf_, lo - eps))), 0, last);
-  const int b = std::clamp(int(std::ceil(rm::tf_position(*tf_, hi + eps))), 0, last);
-  return nonzero_prefix_[size_t(b) + 1] - nonzero_prefix_[size_t(a)] == 0;
-}
-
 ForestSampler::ForestSampler(const ForestData& f, const Residency* residency, const Lod& lod, bool neighbour_reuse)
     : f_(f), res_(residency), lod_(lod), reuse_(neighbour_reuse), n_(f.meta.brick_size) {
   nlog_ = 0;
@@ -151,7 +135,9 @@ bool ForestSampler::skip_box(glm::vec3 p, const TfCulling& cull, SkipBox& box) c
   c.shift = (int(f_.meta.depth) - 1) * nlog_;
   for (;;) {
     const TreeData& t = f_.trees[size_t(c.tree)];
-    if (c.contains(i1[0], i1[1], i1[2], n_) && cull.transparent(t.ranges[2 * c.brick], t.ranges[2 * c.brick + 1])) {
+    // Bricks below one that misses a corner miss it too.
+    if (!c.contains(i1[0], i1[1], i1[2], n_)) return false;
+    if (cull.transparent(t.ranges[2 * c.brick], t.ranges[2 * c.brick + 1])) {
       const int64_t span = c.cs * n_;
       for (int a = 0; a < 3; ++a) box.lo[a] = c.org[a], box.hi[a] = std::min(c.org[a] + span, d[a]);
       return true;

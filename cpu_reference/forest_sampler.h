@@ -9,6 +9,7 @@
 
 #include "forest.h"
 #include "scene.h"
+#include "tf_culling.h"
 
 namespace bt::ref {
 
@@ -45,17 +46,6 @@ struct Lod {
   VolumeFrame frame;
   // Diameter in pixels of the bounding sphere of the voxel box [org, org + span).
   float projected_pixels(const Dims& org, int64_t span) const;
-};
-
-// Opacity-zero test of a value range under a transfer function, exact for interpolated entries.
-class TfCulling {
- public:
-  explicit TfCulling(const TransferFunction& tf);
-  bool transparent(float lo, float hi) const;
-
- private:
-  const TransferFunction* tf_;
-  std::vector<int> nonzero_prefix_;  // nonzero_prefix_[i] = entries with alpha > 0 below i
 };
 
 // A position in a tree: a brick and the voxel region it covers.

@@ -13,6 +13,7 @@
 #include "gpu_layout.h"
 #include "shaders/bricktree.spv.h"
 #include "shaders/dense.spv.h"
+#include "tf_culling.h"
 #include "vk_buffer.h"
 
 namespace bt::vk {
@@ -40,7 +41,9 @@ struct VulkanRenderer::Impl {
   bool is_forest = false, loaded = false;
   ForestMeta meta;
   VolumeFrame frame;
-  Buffer trees, index_of, index, ranges, voxels, pages, requests;
+  Buffer trees, index_of, index, cull, voxels, pages, requests;
+  std::vector<float> ranges;            // per global brick id: apron min, max
+  std::optional<TransferFunction> cull_tf;  // the TF the cull bits were made for
   std::vector<Buffer> segments;  // the pool
   int segment_shift = 0;         // log2 of 32-bit words per segment
   size_t segment_bytes_opt = 0;
@@ -115,7 +118,9 @@ void VulkanRenderer::load_forest(const Forest& f) {
   }
   make(m.index_of, idx_of.data(), idx_of.size() * sizeof(int32_t));
   make(m.index, idx.data(), idx.size() * sizeof(int32_t));
-  make(m.ranges, rng.data(), rng.size() * sizeof(float));
+  m.ranges = std::move(rng);
+  m.cull = Buffer(m.ctx, (m.ranges.size() / 2 + 31) / 32 * sizeof(uint32_t));
+  m.cull_tf.reset();
   // Every brick resident, each in the pool slot of its own id (the pool is the value array).
   std::vector<int32_t> pages(idx_of.size());
   for (size_t i = 0; i < pages.size(); ++i) pages[i] = int32_t(i);
@@ -171,7 +176,6 @@ Image VulkanRenderer::render(const Scene& s) {
     fp.tree_grid = glm::ivec4(int(m.meta.tree_grid[0]), int(m.meta.tree_grid[1]), int(m.meta.tree_grid[2]),
                               (int(m.meta.depth) - 1) * nlog);
   }
-  fp.culling = glm::vec4(16.0f * FLT_EPSILON, 0, 0, 0);
 
   Buffer frame(m.ctx, sizeof fp), tf(m.ctx, s.tf.table.size() * sizeof(glm::vec4)),
       image(m.ctx, size_t(c.width) * size_t(c.height) * sizeof(glm::vec4));
@@ -189,7 +193,15 @@ Image VulkanRenderer::render(const Scene& s) {
       pl.bind(BT_BINDING_VALUES, m.segments[i < m.segments.size() ? i : 0], i);
     pl.bind(BT_BINDING_INDEX_OF, m.index_of);
     pl.bind(BT_BINDING_INDEX, m.index);
-    pl.bind(BT_BINDING_RANGES, m.ranges);
+    if (p.culling && !(m.cull_tf && m.cull_tf->table == s.tf.table && m.cull_tf->lo == s.tf.lo && m.cull_tf->hi == s.tf.hi)) {
+      const TfCulling test(s.tf);
+      uint32_t* bits = static_cast<uint32_t*>(m.cull.data());
+      std::memset(bits, 0, m.cull.size());
+      for (size_t id = 0; id < m.ranges.size() / 2; ++id)
+        if (test.transparent(m.ranges[2 * id], m.ranges[2 * id + 1])) bits[id >> 5] |= 1u << (id & 31);
+      m.cull_tf = s.tf;
+    }
+    pl.bind(BT_BINDING_CULL, m.cull);
     pl.bind(BT_BINDING_PAGES, m.pages);
     std::memset(m.requests.data(), 0, m.requests.size());
     pl.bind(BT_BINDING_REQUESTS, m.requests);

@@ -39,10 +39,14 @@ layout(std430, binding = BT_BINDING_PAGES) restrict readonly buffer Pages { int 
 layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };
 layout(std430, binding = BT_BINDING_INDEX_OF) restrict readonly buffer IndexOf { int index_of[]; };
 layout(std430, binding = BT_BINDING_INDEX) restrict readonly buffer Index { int index_bricks[]; };
-layout(std430, binding = BT_BINDING_RANGES) restrict readonly buffer Ranges { vec2 ranges[]; };
+// Which bricks the transfer function makes invisible: the host evaluates the reference's own
+// test (core/tf_culling.h) per brick, so both renderers skip the same bricks, at one load here.
+layout(std430, binding = BT_BINDING_CULL) restrict readonly buffer Cull { uint transparent_bits[]; };
+bool transparent(int brick) { return (transparent_bits[brick >> 5] & (1u << (brick & 31))) != 0u; }
 
 // A position in a tree: id = (tree or -1, global brick id, log2 of the cell size, pool slot),
-// org = global voxel of the brick's first cell. Plain vectors, not a struct: lavapipe (Mesa
+// org = (global voxel of the brick's first cell, its index brick or -1): a walk that resumes in
+// a leaf brick then costs one load. Plain vectors, not a struct: lavapipe (Mesa
 // 22.3) computed wrong traversals when a struct holding an ivec3 was copied through loops.
 
 
@@ -67,7 +71,7 @@ void root_cursor(ivec3 v, out ivec4 id, out ivec4 org) {
   int tree = t.x + P.tree_grid.x * (t.y + P.tree_grid.y * t.z);
   int root = int(trees[tree].base.x);
   id = ivec4(tree, root, P.tree_grid.w, pages[root]);  // roots are always resident
-  org = ivec4(t << tree_shift, 0);
+  org = ivec4(t << tree_shift, index_of[root]);
 }
 
 bool contains(ivec4 id, ivec4 org, ivec3 v) {
@@ -77,57 +81,78 @@ bool contains(ivec4 id, ivec4 org, ivec3 v) {
 }
 
 // One step towards voxel v: true and the child if the walk may go on, else the cell's value.
-// Brick ids here are global (the host adds each tree's base on upload), so a step costs two
-// loads, and the value is loaded only where the walk stops: on lavapipe every load by a
-// per-lane address is a gather, and they, not arithmetic, set the price of a fetch.
+// Brick ids here are global (the host adds each tree's base on upload). On lavapipe every load
+// by a per-lane address is a loop over the lanes, and loads, not arithmetic, set the price of a
+// fetch: each load sits in an `if` so that only the lanes that need it pay for it (a `?:` would
+// become a select with both sides loaded).
 bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out float value) {
   int nlog = P.forest.y;
   int shift = id.z;
   ivec3 cc = (v - org.xyz) >> shift;
   int cell = (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
-  int ib = index_of[id.y];
-  int ch = ib < 0 ? -1 : index_bricks[(ib << (3 * nlog)) + cell];
-  int slot = ch < 0 ? -1 : pages[ch];
-  cid = ivec4(id.x, ch, shift - nlog, slot);
-  corg = ivec4(org.xyz + (cc << shift), 0);
+  int ch = -1;
+  if (org.w >= 0) ch = index_bricks[(org.w << (3 * nlog)) + cell];
+  int slot = -1;
+  if (ch >= 0) slot = pages[ch];
   bool go = ch >= 0;
+  ivec3 child_org = org.xyz + (cc << shift);
   if (go && slot < 0) {  // not in the pool: the parent's cell stands in, and the brick is asked for
     atomicOr(requests[ch >> 5], 1u << (ch & 31));
     go = false;
   }
-  if (kLod && go) go = !(projected_pixels(corg.xyz, 1 << shift) < P.march.z);
-  value = go ? 0.0 : pool_value((id.w << (3 * nlog)) + cell);
+  if (kLod && go) go = !(projected_pixels(child_org, 1 << shift) < P.march.z);
+  value = 0.0;
+  int child_index = -1;
+  if (go) child_index = index_of[ch];
+  else value = pool_value((id.w << (3 * nlog)) + cell);
+  cid = ivec4(id.x, ch, shift - nlog, slot);
+  corg = ivec4(child_org, child_index);
   return go;
 }
 
-// Starts where the previous corner's walk ended if this voxel lies in that brick: every
-// decision above it depends on the brick alone, so the result equals a walk from the root.
-float fetch(ivec3 v, inout ivec4 id, inout ivec4 org) {
+// The brick where this ray's last walk ended, and its parent. Neighbour reuse keeps them across
+// the corners of a sample and across consecutive samples (half a voxel apart, they mostly share
+// a brick): every decision on the path to a brick depends on that brick alone, so a walk that
+// starts at a brick holding the voxel ends where a walk from the root would. A corner that leaves
+// the brick usually stays in the parent: one step instead of a walk from the root, which matters
+// here because a SIMD group's loop runs as long as its longest walk.
+ivec4 g_id = ivec4(-1, 0, 0, 0), g_org = ivec4(0);
+ivec4 g_pid = ivec4(-1, 0, 0, 0), g_porg = ivec4(0);
+
+float fetch(ivec3 v) {
   ivec4 cid, corg;
-  if (!contains(id, org, v)) root_cursor(v, id, org);
+  bool here = contains(g_id, g_org, v);
+  if (here && g_org.w < 0) {  // a brick without children: the cell is the answer
+    int nlog = P.forest.y;
+    ivec3 cc = (v - g_org.xyz) >> g_id.z;
+    return pool_value((g_id.w << (3 * nlog)) + ((cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x));
+  }
+  if (!here) {
+    if (contains(g_pid, g_porg, v)) {
+      g_id = g_pid;
+      g_org = g_porg;
+    } else {
+      root_cursor(v, g_id, g_org);
+      g_pid = g_id;
+      g_porg = g_org;
+    }
+  }
   float value = 0.0;
   // At most depth steps, counted, with the cell value through a temporary: written as
   // `while (descend(..., value))` the walk gave wrong values on lavapipe (Mesa 22.3, with or
   // without LLVM optimisation) once it went past one level; this form matches the reference.
-  bool going = true;
   for (int l = 0; l < P.forest.z; ++l) {
-    if (going) {
-      float cell_value;
-      going = descend(id, org, v, cid, corg, cell_value);
-      value = cell_value;
-      if (going) {
-        id = cid;
-        org = corg;
-      }
-    }
+    float cell_value;
+    bool go = descend(g_id, g_org, v, cid, corg, cell_value);
+    value = cell_value;
+    if (!go) break;
+    g_pid = g_id;
+    g_porg = g_org;
+    g_id = cid;
+    g_org = corg;
   }
   return value;
 }
-
-// The brick where this ray's last walk ended. Neighbour reuse keeps it across the corners of a
-// sample and across consecutive samples (half a voxel apart, they mostly share a brick): the
-// argument that makes reuse exact does not depend on which voxel the walk was for.
-ivec4 g_id = ivec4(-1, 0, 0, 0), g_org = ivec4(0);
 
 float sample_at(vec3 p) {
   ivec3 i0, i1;
@@ -135,34 +160,47 @@ float sample_at(vec3 p) {
   bool reuse = (P.image.w & BT_FLAG_REUSE) != 0;
   float v[8];
   for (int i = 0; i < 8; ++i) {
-    if (!reuse) g_id.x = -1;
-    v[i] = fetch(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z), g_id, g_org);
+    if (!reuse) {
+      g_id.x = -1;
+      g_pid.x = -1;
+    }
+    v[i] = fetch(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   }
   return trilinear(v, p - floor(p));
 }
+
+// A leaf brick (no index brick) that held both corners of the last sample that could not be
+// skipped: every brick on the path to it was opaque, and there is nothing below it, so any
+// sample whose corners it holds cannot be skipped either, and needs no walk to find that out.
+ivec3 g_opaque_lo = ivec3(0), g_opaque_hi = ivec3(0);
 
 // The coarsest brick on floor(p)'s path that is transparent and holds all corners of p.
 bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   ivec3 i0, i1;
   corners(p, i0, i1);
+  lo = ivec3(0);
+  hi = ivec3(0);
+  if (all(greaterThanEqual(i0, g_opaque_lo)) && all(lessThan(i1, g_opaque_hi))) return false;
   ivec4 id, org, cid, corg;
   root_cursor(i0, id, org);
-  bool going = true;
-  for (int l = 0; l < P.forest.z && going; ++l) {  // counted, as in fetch()
-    if (contains(id, org, i1) && tf_transparent(ranges[id.y].x, ranges[id.y].y)) {
+  for (int l = 0; l < P.forest.z; ++l) {  // counted, as in fetch()
+    if (!contains(id, org, i1)) return false;  // bricks below miss that corner too
+    if (transparent(id.y)) {
       lo = org.xyz;
       hi = min(org.xyz + (1 << id.z) * P.forest.x, P.dims.xyz);
       return true;
     }
-    float cell_value;
-    going = descend(id, org, i0, cid, corg, cell_value);
-    if (going) {
-      id = cid;
-      org = corg;
+    if (org.w < 0) {
+      g_opaque_lo = org.xyz;
+      g_opaque_hi = org.xyz + (1 << id.z) * P.forest.x;
+      return false;
     }
+    float cell_value;
+    bool go = descend(id, org, i0, cid, corg, cell_value);
+    if (!go) return false;
+    id = cid;
+    org = corg;
   }
-  lo = ivec3(0);
-  hi = ivec3(0);
   return false;
 }
 

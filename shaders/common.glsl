@@ -40,17 +40,6 @@ vec4 tf_lookup(float v) {
   return vec4(lerp1(a.r, b.r, f), lerp1(a.g, b.g, f), lerp1(a.b, b.b, f), lerp1(a.a, b.a, f));
 }
 
-// Zero opacity everywhere on [lo, hi], as TfCulling::transparent in the reference.
-bool tf_transparent(float lo, float hi) {
-  float eps = P.culling.x * max(abs(lo), abs(hi));
-  int last = P.image.z - 1;
-  int a = clamp(int(floor(tf_position(lo - eps))), 0, last);
-  int b = clamp(int(ceil(tf_position(hi + eps))), 0, last);
-  for (int i = a; i <= b; ++i)
-    if (tf_table[i].a > 0.0) return false;
-  return true;
-}
-
 float correct_opacity(float a, float h) { return 1.0 - pow(1.0 - a, h); }
 
 vec3 shade(vec3 rgb, vec3 g, vec3 to_eye) {

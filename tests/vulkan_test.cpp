@@ -151,26 +151,29 @@ TEST(VulkanResidency, PartialPoolMatchesTheReferenceAndRequestsTheSameBricks) {
   EXPECT_EQ(r.context().validation_messages(), 0);
 }
 
-// KNOWN BUG, disabled so that main stays green: on a 170^3 sparse volume (one tree of 256^3,
-// N = 4, D = 4) seen at 96x96, about 9 pixels of the bricktree shader differ from the reference
-// by up to 0.25 in alpha, with shading on only; the dense shader, the bricktree shader without
-// shading, the same scene at 256x256, a C++ port of the shader's fetch (every voxel), and a C++
-// port of the shader's whole sample path for a failing ray (every sample and every gradient tap,
-// with the cursor carried as the shader carries it) all agree with the reference. The error is
-// the same with 4- and 8-wide lavapipe vectors, with GALLIVM_DEBUG=nopt, without the atomic,
-// with local instead of global cursors and with a branch-free walk. Suspected: Mesa 22.3's
-// compiler before LLVM (NIR). Run with --gtest_also_run_disabled_tests.
-TEST(VulkanVsReferenceKnownBug, DISABLED_ShadedSparse170At96) {
-  test::TempDir dir;
-  auto v = test::synth_volume(dir, SynthKind::Sparse, {170, 170, 170}, DType::Float32, 1);
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
-  const Forest f = Forest::open(dir / "f.btf");
-  Scene s;
-  s.camera = default_camera(frame_of(f.meta()), 96, 96);
-  s.tf = default_transfer_function(f.meta());
+// Formerly a known bug: on these sparse volumes (one tree of 256^3, N = 4, D = 4) at low
+// resolution, about 9-15 pixels of the shaded bricktree image differed from the reference by up
+// to 0.25 in alpha, while C++ ports of the shader's fetch and sample path agreed. It went away
+// when culling decisions moved to the host (one TfCulling for both renderers) and the walk's
+// loads moved under `if`s (no out-of-range loads under `?:`); which of the two fixed it was not
+// isolated, so these scenes stay in the suite.
+TEST(VulkanVsReferenceShadedSparse, FormerlyFailingScenes) {
   vk::VulkanRenderer r(test_options());
-  r.load_forest(f);
-  expect_close(r.render(s), ref::render_forest(ref::ForestData::load(f), s), "sparse 170^3 at 96x96");
+  for (int64_t size : {170, 200}) {
+    test::TempDir dir;
+    auto v = test::synth_volume(dir, SynthKind::Sparse, {size, size, size}, DType::Float32, 1);
+    build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
+    const Forest f = Forest::open(dir / "f.btf");
+    const ref::ForestData fd = ref::ForestData::load(f);
+    r.load_forest(f);
+    for (int px : {96, 128}) {
+      Scene s;
+      s.camera = default_camera(frame_of(f.meta()), px, px);
+      s.tf = default_transfer_function(f.meta());
+      expect_close(r.render(s), ref::render_forest(fd, s), "sparse " + std::to_string(size) + "^3 at " + std::to_string(px));
+    }
+  }
+  EXPECT_EQ(r.context().validation_messages(), 0);
 }
 
 TEST(VulkanVsReferenceCamera, OrthographicInsideAndRealVolume) {
