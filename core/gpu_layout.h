@@ -25,11 +25,13 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_TREES 3
 #define BT_BINDING_VALUES 4    // an array of BT_POOL_SEGMENTS buffers: the brick pool
 #define BT_POOL_SEGMENTS 8     // at most 8 x maxStorageBufferRange (1 GiB on lavapipe)
-#define BT_BINDING_INDEX_OF 5
-#define BT_BINDING_INDEX 6
-#define BT_BINDING_CULL 7      // one bit per global brick id: its apron range is transparent under the TF
-#define BT_BINDING_PAGES 8     // per global brick id: pool slot, or -1 when not resident
-#define BT_BINDING_REQUESTS 9  // one bit per global brick id, set by the shader for missing bricks
+#define BT_BINDING_SLOT_INDEX 5  // per value slot: its node's index slot, or -1 (no Indexbrick)
+#define BT_BINDING_CHILDREN 6    // per index slot cell: child value slot, BT_CHILD_MISSING or BT_CHILD_COLLAPSED
+#define BT_BINDING_CULL 7        // one bit per value slot: its apron range is transparent under the TF
+#define BT_BINDING_USED 8        // per value slot: the last frame whose walks entered it
+#define BT_BINDING_REQUESTS 9    // one bit per index slot cell, set by the shader for missing children
+#define BT_CHILD_COLLAPSED -1
+#define BT_CHILD_MISSING -2
 #define BT_BINDING_DENSE 3
 
 // Specialisation constant ids (booleans).
@@ -53,16 +55,17 @@ struct FrameParams {       // size 256
   vec4 background;         // (176) rgb
   ivec4 forest;            // (192) N, log2 N, depth, log2 of the 32-bit words per pool segment
   ivec4 tree_grid;         // (208) xyz trees; w = log2 of the root cell size
-  vec4 reserved[2];        // (224) unused
+  ivec4 stream;            // (224) x = frame number (stamped into BT_BINDING_USED)
+  vec4 reserved;           // (240) unused
 };
 
 #define BT_FLAG_SHADING 1
 #define BT_FLAG_CULLING 2
 #define BT_FLAG_REUSE 4
 
-// One tree's slice of the global arrays.
+// One tree: where its root sits in the pool.
 struct TreeRecord {        // size 16
-  uvec4 base;              // value bricks offset, index bricks offset, brick count, unused
+  uvec4 base;              // x = value slot of the root brick; yzw unused
 };
 
 #ifdef __cplusplus
@@ -70,7 +73,7 @@ static_assert(sizeof(FrameParams) == 256);
 static_assert(offsetof(FrameParams, dims) == 96);
 static_assert(offsetof(FrameParams, march) == 128);
 static_assert(offsetof(FrameParams, forest) == 192);
-static_assert(offsetof(FrameParams, reserved) == 224);
+static_assert(offsetof(FrameParams, stream) == 224);
 static_assert(sizeof(TreeRecord) == 16);
 }  // namespace bt::gpu
 #endif

@@ -13,7 +13,7 @@
 #include "gpu_layout.h"
 #include "shaders/bricktree.spv.h"
 #include "shaders/dense.spv.h"
-#include "tf_culling.h"
+#include "brick_pool.h"
 #include "vk_buffer.h"
 
 namespace bt::vk {
@@ -41,13 +41,12 @@ struct VulkanRenderer::Impl {
   bool is_forest = false, loaded = false;
   ForestMeta meta;
   VolumeFrame frame;
-  Buffer trees, index_of, index, cull, voxels, pages, requests;
-  std::vector<float> ranges;            // per global brick id: apron min, max
-  std::optional<TransferFunction> cull_tf;  // the TF the cull bits were made for
-  std::vector<Buffer> segments;  // the pool
-  int segment_shift = 0;         // log2 of 32-bit words per segment
+  Buffer voxels;
+  std::optional<Forest> forest;
+  std::unique_ptr<BrickReader> reader;
+  std::unique_ptr<BrickPool> pool;
   size_t segment_bytes_opt = 0;
-  std::vector<uint32_t> tree_base;  // first global brick id of each tree
+  uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes) {}
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg) {
@@ -75,62 +74,46 @@ VulkanRenderer::VulkanRenderer(const RendererOptions& o) : impl_(std::make_uniqu
 VulkanRenderer::~VulkanRenderer() = default;
 Context& VulkanRenderer::context() { return impl_->ctx; }
 
-void VulkanRenderer::load_forest(const Forest& f) {
+void VulkanRenderer::open_forest(const Forest& f, size_t budget_bytes) {
   Impl& m = *impl_;
+  m.pool.reset();
+  m.forest.emplace(f);
   m.meta = f.meta();
   m.frame = frame_of(m.meta);
-  const uint32_t cells = m.meta.brick_size * m.meta.brick_size * m.meta.brick_size;
-  std::vector<gpu::TreeRecord> recs;
-  std::vector<std::byte> vals;  // the trees' value arrays in their stored type, concatenated
-  std::vector<int32_t> idx_of, idx;
-  std::vector<float> rng;
-  vals.reserve(m.meta.num_value_bricks * cells * dtype_size(m.meta.dtype));
-  for (int t = 0; t < f.num_trees(); ++t) {
-    const TreeData d = f.load_tree(t);
-    recs.push_back({glm::uvec4(uint32_t(idx_of.size()), uint32_t(idx.size() / cells), uint32_t(d.num_value_bricks()), 0)});
-    vals.insert(vals.end(), d.values.begin(), d.values.end());
-    // Ids become global: the shader then needs no per-tree base on its hot path.
-    const int32_t vbase = int32_t(recs.back().base.x), ibase = int32_t(recs.back().base.y);
-    for (int32_t ib : d.index_brick_of) idx_of.push_back(ib < 0 ? ib : ib + ibase);
-    for (int32_t ch : d.index_bricks) idx.push_back(ch < 0 ? ch : ch + vbase);
-    rng.insert(rng.end(), d.ranges.begin(), d.ranges.end());
-  }
-  auto make = [&](Buffer& b, const void* p, size_t n) {
-    b = Buffer(m.ctx, n);
-    b.upload(p, n);
-  };
-  make(m.trees, recs.data(), recs.size() * sizeof(gpu::TreeRecord));
-  // The pool in segments of 2^k 32-bit words, each within one binding's range.
-  const size_t limit = m.segment_bytes_opt ? m.segment_bytes_opt : size_t(m.ctx.properties().limits.maxStorageBufferRange);
-  m.segment_shift = 0;
-  while ((size_t(4) << (m.segment_shift + 1)) <= limit) ++m.segment_shift;
-  const size_t seg_bytes = size_t(4) << m.segment_shift;
-  const size_t nseg = std::max<size_t>(1, (vals.size() + seg_bytes - 1) / seg_bytes);
-  if (nseg > BT_POOL_SEGMENTS)
-    throw Error("Vulkan renderer: the forest's " + std::to_string((vals.size() + 1023) >> 10) + " KiB of values need " +
-                std::to_string(nseg) + " pool segments of " + std::to_string(seg_bytes >> 10) + " KiB; at most " +
-                std::to_string(BT_POOL_SEGMENTS) + " are supported");
-  m.segments.clear();
-  for (size_t i = 0; i < nseg; ++i) {
-    const size_t at = i * seg_bytes, n = std::min(seg_bytes, vals.size() - at);
-    m.segments.emplace_back(m.ctx, n);
-    m.segments.back().upload(vals.data() + at, n);
-  }
-  make(m.index_of, idx_of.data(), idx_of.size() * sizeof(int32_t));
-  make(m.index, idx.data(), idx.size() * sizeof(int32_t));
-  m.ranges = std::move(rng);
-  m.cull = Buffer(m.ctx, (m.ranges.size() / 2 + 31) / 32 * sizeof(uint32_t));
-  m.cull_tf.reset();
-  // Every brick resident, each in the pool slot of its own id (the pool is the value array).
-  std::vector<int32_t> pages(idx_of.size());
-  for (size_t i = 0; i < pages.size(); ++i) pages[i] = int32_t(i);
-  make(m.pages, pages.data(), pages.size() * sizeof(int32_t));
-  m.requests = Buffer(m.ctx, (pages.size() + 31) / 32 * sizeof(uint32_t));
-  std::memset(m.requests.data(), 0, m.requests.size());
-  m.tree_base.clear();
-  for (const auto& r : recs) m.tree_base.push_back(r.base.x);
+  m.reader = std::make_unique<BrickReader>(*m.forest);
+  m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt);
   m.is_forest = true;
   m.loaded = true;
+  for (int t = 0; t < f.num_trees(); ++t) set_resident(t, 0, true);
+}
+
+void VulkanRenderer::load_forest(const Forest& f) {
+  open_forest(f, 0);
+  Impl& m = *impl_;
+  BrickPool& pool = *m.pool;
+  const size_t vb = pool.value_brick_bytes();
+  // Whole level blocks rather than one pread per brick; parents before children (ids are
+  // breadth first), so every commit links at once.
+  for (int t = 0; t < f.num_trees(); ++t) {
+    const TreeData d = f.load_tree(t);
+    for (uint32_t b = 1; b < d.num_value_bricks(); ++b) {
+      NodeData nd;
+      nd.level = d.levels[b];
+      nd.index_brick = d.index_brick_of[b];
+      nd.range[0] = d.ranges[2 * b];
+      nd.range[1] = d.ranges[2 * b + 1];
+      if (nd.index_brick >= 0)
+        nd.children.assign(d.index_bricks.begin() + ptrdiff_t(size_t(nd.index_brick) * pool.cells()),
+                           d.index_bricks.begin() + ptrdiff_t(size_t(nd.index_brick + 1) * pool.cells()));
+      int32_t vs, is;
+      if (!pool.reserve(nd.index_brick >= 0, vs, is))
+        throw Error("Vulkan renderer: " + f.dir() + " does not fit the device's brick pool (" + std::to_string(pool.value_slots()) +
+                    " slots for " + std::to_string(m.meta.num_value_bricks) + " bricks, at most " + std::to_string(BT_POOL_SEGMENTS) +
+                    " pool segments of " + std::to_string((size_t(4) << pool.segment_shift()) >> 10) + " KiB); open it with a budget to stream it");
+      std::memcpy(pool.value_ptr(vs), d.values.data() + size_t(b) * vb, vb);
+      pool.commit(NodeKey{t, b}, nd, vs, is);
+    }
+  }
 }
 
 void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxels, const VolumeFrame& frame) {
@@ -172,7 +155,9 @@ Image VulkanRenderer::render(const Scene& s) {
   fp.background = glm::vec4(p.background, 0);
   if (m.is_forest) {
     const int nlog = log2i(m.meta.brick_size);
-    fp.forest = glm::ivec4(int(m.meta.brick_size), nlog, int(m.meta.depth), m.segment_shift);
+    fp.forest = glm::ivec4(int(m.meta.brick_size), nlog, int(m.meta.depth), m.pool->segment_shift());
+    m.pool->set_frame(++m.frame_number);
+    fp.stream = glm::ivec4(int(m.frame_number), 0, 0, 0);
     fp.tree_grid = glm::ivec4(int(m.meta.tree_grid[0]), int(m.meta.tree_grid[1]), int(m.meta.tree_grid[2]),
                               (int(m.meta.depth) - 1) * nlog);
   }
@@ -183,28 +168,22 @@ Image VulkanRenderer::render(const Scene& s) {
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
   ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
                                    m.is_forest ? m.meta.dtype : DType::Float32,
-                                   m.is_forest ? uint32_t(m.segments.size()) : 1u);
+                                   m.is_forest ? uint32_t(m.pool->segments().size()) : 1u);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
   pl.bind(BT_BINDING_IMAGE, image);
   if (m.is_forest) {
-    pl.bind(BT_BINDING_TREES, m.trees);
+    BrickPool& pool = *m.pool;
+    pl.bind(BT_BINDING_TREES, pool.trees());
     for (uint32_t i = 0; i < BT_POOL_SEGMENTS; ++i)  // unused elements repeat segment 0: never read
-      pl.bind(BT_BINDING_VALUES, m.segments[i < m.segments.size() ? i : 0], i);
-    pl.bind(BT_BINDING_INDEX_OF, m.index_of);
-    pl.bind(BT_BINDING_INDEX, m.index);
-    if (p.culling && !(m.cull_tf && m.cull_tf->table == s.tf.table && m.cull_tf->lo == s.tf.lo && m.cull_tf->hi == s.tf.hi)) {
-      const TfCulling test(s.tf);
-      uint32_t* bits = static_cast<uint32_t*>(m.cull.data());
-      std::memset(bits, 0, m.cull.size());
-      for (size_t id = 0; id < m.ranges.size() / 2; ++id)
-        if (test.transparent(m.ranges[2 * id], m.ranges[2 * id + 1])) bits[id >> 5] |= 1u << (id & 31);
-      m.cull_tf = s.tf;
-    }
-    pl.bind(BT_BINDING_CULL, m.cull);
-    pl.bind(BT_BINDING_PAGES, m.pages);
-    std::memset(m.requests.data(), 0, m.requests.size());
-    pl.bind(BT_BINDING_REQUESTS, m.requests);
+      pl.bind(BT_BINDING_VALUES, pool.segments()[i < pool.segments().size() ? i : 0], i);
+    pl.bind(BT_BINDING_SLOT_INDEX, pool.slot_index());
+    pl.bind(BT_BINDING_CHILDREN, pool.children());
+    if (p.culling) pool.update_culling(s.tf);
+    pl.bind(BT_BINDING_CULL, pool.cull());
+    pl.bind(BT_BINDING_USED, pool.used());
+    pool.clear_requests();
+    pl.bind(BT_BINDING_REQUESTS, pool.requests_buffer());
   } else {
     pl.bind(BT_BINDING_DENSE, m.voxels);
   }
@@ -216,37 +195,44 @@ Image VulkanRenderer::render(const Scene& s) {
 
 void VulkanRenderer::set_resident(int tree, uint32_t brick, bool resident) {
   Impl& m = *impl_;
-  if (!m.is_forest || tree < 0 || size_t(tree) >= m.tree_base.size()) throw Error("Vulkan renderer: no such tree");
-  if (brick == 0) return;  // roots stay resident
-  const uint32_t id = m.tree_base[size_t(tree)] + brick;
-  int32_t* pages = static_cast<int32_t*>(m.pages.data());
-  pages[id] = resident ? int32_t(id) : -1;
+  if (!m.is_forest || tree < 0 || tree >= m.forest->num_trees()) throw Error("Vulkan renderer: no such tree");
+  BrickPool& pool = *m.pool;
+  const NodeKey k{tree, brick};
+  if (!resident) {
+    if (brick != 0) pool.evict(k);  // roots stay resident
+    return;
+  }
+  if (pool.resident(k)) return;
+  std::vector<std::byte> values(pool.value_brick_bytes());
+  const NodeData d = m.reader->read(tree, brick, values.data());
+  int32_t vs, is;
+  if (!pool.reserve(!d.children.empty(), vs, is)) throw Error("Vulkan renderer: the brick pool is full");
+  std::memcpy(pool.value_ptr(vs), values.data(), values.size());
+  pool.commit(k, d, vs, is);
 }
 
 void VulkanRenderer::write_brick(int tree, uint32_t brick, const std::byte* values) {
   Impl& m = *impl_;
-  if (!m.is_forest || tree < 0 || size_t(tree) >= m.tree_base.size()) throw Error("Vulkan renderer: no such tree");
-  const int32_t slot = static_cast<const int32_t*>(m.pages.data())[m.tree_base[size_t(tree)] + brick];
-  if (slot < 0) throw Error("Vulkan renderer: brick " + std::to_string(brick) + " has no pool slot");
-  const size_t n = size_t(m.meta.brick_size) * m.meta.brick_size * m.meta.brick_size * dtype_size(m.meta.dtype);
-  const size_t seg_bytes = size_t(4) << m.segment_shift;
-  size_t at = size_t(slot) * n;  // bricks never straddle segments: a segment is 2^k words, a brick 2^j bytes
-  m.segments.at(at / seg_bytes).upload(values, n, at % seg_bytes);
+  if (!m.is_forest || !m.pool->resident(NodeKey{tree, brick}))
+    throw Error("Vulkan renderer: brick " + std::to_string(brick) + " has no pool slot");
+  std::memcpy(m.pool->value_ptr(m.pool->value_slot(NodeKey{tree, brick})), values, m.pool->value_brick_bytes());
 }
 
 std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {
   const Impl& m = *impl_;
   std::vector<std::pair<int, uint32_t>> out;
   if (!m.is_forest) return out;
-  const uint32_t* bits = static_cast<const uint32_t*>(m.requests.data());
-  const size_t n = m.pages.size() / sizeof(int32_t);
-  size_t tree = 0;
-  for (uint32_t id = 0; id < n; ++id) {
-    if (!(bits[id >> 5] & (1u << (id & 31)))) continue;
-    while (tree + 1 < m.tree_base.size() && m.tree_base[tree + 1] <= id) ++tree;
-    out.emplace_back(int(tree), id - m.tree_base[tree]);
-  }
+  for (const auto& r : m.pool->requests()) out.emplace_back(r.key.tree, r.key.brick);
   return out;
+}
+
+BrickPool& VulkanRenderer::pool() {
+  if (!impl_->pool) throw Error("Vulkan renderer: no forest open");
+  return *impl_->pool;
+}
+const BrickReader& VulkanRenderer::reader() const {
+  if (!impl_->reader) throw Error("Vulkan renderer: no forest open");
+  return *impl_->reader;
 }
 
 }  // namespace bt::vk

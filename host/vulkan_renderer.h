@@ -10,7 +10,13 @@
 #include "scene.h"
 #include "vk_context.h"
 
+namespace bt {
+class BrickReader;
+}
+
 namespace bt::vk {
+
+class BrickPool;
 
 struct RendererOptions {
   ContextOptions context;
@@ -22,6 +28,10 @@ class VulkanRenderer {
  public:
   explicit VulkanRenderer(const RendererOptions& o);
   ~VulkanRenderer();
+  // Opens a forest with its metadata and root bricks only, in a pool of budget_bytes (0: the
+  // whole forest); streaming (host/streamer.h) or set_resident() brings in the rest.
+  void open_forest(const Forest& f, size_t budget_bytes);
+  // Opens a forest with every brick resident.
   void load_forest(const Forest& f);
   void load_dense(const Dims& dims, const std::vector<float>& voxels, const VolumeFrame& frame);
   Image render(const Scene& scene);
@@ -29,12 +39,15 @@ class VulkanRenderer {
 
   // Residency of the loaded forest's Valuebricks (roots are always resident); all resident after
   // load_forest. A frame reads only resident bricks and records the missing ones it wanted.
+  // Making a brick resident reads it from its tree file now.
   void set_resident(int tree, uint32_t brick, bool resident);
   // Writes one Valuebrick's N^3 values (in the forest's type) into its pool slot: how streamed
   // bricks arrive, and how a test perturbs the shader's copy only.
   void write_brick(int tree, uint32_t brick, const std::byte* values);
   // The bricks the last frame asked for, as (tree, brick id within the tree), in id order.
   std::vector<std::pair<int, uint32_t>> requested() const;
+  BrickPool& pool();
+  const BrickReader& reader() const;
 
  private:
   struct Impl;

@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 // Bricktree renderer: per-corner traversal of the tree (paper, Algorithms 2 and 4) with
 // neighbour reuse, level of detail by projected brick size, and transfer-function culling.
-// Every brick is resident in this version (no page table yet).
+// Bricks not in the pool are replaced by their parent's cell and requested (host/brick_pool.h).
 #include "common.glsl"
 
 layout(std430, binding = BT_BINDING_TREES) restrict readonly buffer Trees { TreeRecord trees[]; };
@@ -35,18 +35,18 @@ float pool_value(int i) {
   if (kDtype == 2) return float(bitfieldExtract(int(pool_word(i >> 1)), 16 * (i & 1), 16));
   return uintBitsToFloat(pool_word(i));
 }
-layout(std430, binding = BT_BINDING_PAGES) restrict readonly buffer Pages { int pages[]; };
+layout(std430, binding = BT_BINDING_SLOT_INDEX) restrict readonly buffer SlotIndex { int slot_index[]; };
+layout(std430, binding = BT_BINDING_CHILDREN) restrict readonly buffer Children { int children[]; };
+layout(std430, binding = BT_BINDING_USED) restrict writeonly buffer Used { uint used[]; };
 layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };
-layout(std430, binding = BT_BINDING_INDEX_OF) restrict readonly buffer IndexOf { int index_of[]; };
-layout(std430, binding = BT_BINDING_INDEX) restrict readonly buffer Index { int index_bricks[]; };
 // Which bricks the transfer function makes invisible: the host evaluates the reference's own
 // test (core/tf_culling.h) per brick, so both renderers skip the same bricks, at one load here.
 layout(std430, binding = BT_BINDING_CULL) restrict readonly buffer Cull { uint transparent_bits[]; };
 bool transparent(int brick) { return (transparent_bits[brick >> 5] & (1u << (brick & 31))) != 0u; }
 
-// A position in a tree: id = (tree or -1, global brick id, log2 of the cell size, pool slot),
-// org = (global voxel of the brick's first cell, its index brick or -1): a walk that resumes in
-// a leaf brick then costs one load. Plain vectors, not a struct: lavapipe (Mesa
+// A position in a tree: id = (tree or -1, the brick's value slot, log2 of the cell size, unused),
+// org = (global voxel of the brick's first cell, its index slot or -1). The walk reads pool
+// slots only (host/brick_pool.h): a step costs one load of the child table. Plain vectors, not a struct: lavapipe (Mesa
 // 22.3) computed wrong traversals when a struct holding an ivec3 was copied through loops.
 
 
@@ -69,9 +69,9 @@ void root_cursor(ivec3 v, out ivec4 id, out ivec4 org) {
   int tree_shift = P.tree_grid.w + P.forest.y;
   ivec3 t = v >> tree_shift;
   int tree = t.x + P.tree_grid.x * (t.y + P.tree_grid.y * t.z);
-  int root = int(trees[tree].base.x);
-  id = ivec4(tree, root, P.tree_grid.w, pages[root]);  // roots are always resident
-  org = ivec4(t << tree_shift, index_of[root]);
+  int root = int(trees[tree].base.x);  // roots are always resident
+  id = ivec4(tree, root, P.tree_grid.w, 0);
+  org = ivec4(t << tree_shift, slot_index[root]);
 }
 
 bool contains(ivec4 id, ivec4 org, ivec3 v) {
@@ -90,22 +90,23 @@ bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out fl
   int shift = id.z;
   ivec3 cc = (v - org.xyz) >> shift;
   int cell = (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
-  int ch = -1;
-  if (org.w >= 0) ch = index_bricks[(org.w << (3 * nlog)) + cell];
-  int slot = -1;
-  if (ch >= 0) slot = pages[ch];
+  int entry = (org.w << (3 * nlog)) + cell;
+  int ch = BT_CHILD_COLLAPSED;
+  if (org.w >= 0) ch = children[entry];
   bool go = ch >= 0;
   ivec3 child_org = org.xyz + (cc << shift);
-  if (go && slot < 0) {  // not in the pool: the parent's cell stands in, and the brick is asked for
-    atomicOr(requests[ch >> 5], 1u << (ch & 31));
-    go = false;
-  }
+  if (ch == BT_CHILD_MISSING)  // not in the pool: the parent's cell stands in, and the brick is asked for
+    atomicOr(requests[entry >> 5], 1u << (entry & 31));
   if (kLod && go) go = !(projected_pixels(child_org, 1 << shift) < P.march.z);
   value = 0.0;
   int child_index = -1;
-  if (go) child_index = index_of[ch];
-  else value = pool_value((id.w << (3 * nlog)) + cell);
-  cid = ivec4(id.x, ch, shift - nlog, slot);
+  if (go) {
+    child_index = slot_index[ch];
+    used[ch] = uint(P.stream.x);
+  } else {
+    value = pool_value((id.y << (3 * nlog)) + cell);
+  }
+  cid = ivec4(id.x, ch, shift - nlog, 0);
   corg = ivec4(child_org, child_index);
   return go;
 }
@@ -125,7 +126,7 @@ float fetch(ivec3 v) {
   if (here && g_org.w < 0) {  // a brick without children: the cell is the answer
     int nlog = P.forest.y;
     ivec3 cc = (v - g_org.xyz) >> g_id.z;
-    return pool_value((g_id.w << (3 * nlog)) + ((cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x));
+    return pool_value((g_id.y << (3 * nlog)) + ((cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x));
   }
   if (!here) {
     if (contains(g_pid, g_porg, v)) {

@@ -1,0 +1,257 @@
+#include "brick_pool.h"
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+
+#include "errors.h"
+#include "gpu_layout.h"
+#include "tf_culling.h"
+
+namespace bt::vk {
+
+namespace {
+constexpr uint64_t kFree = ~uint64_t(0), kReserved = ~uint64_t(0) - 1;
+
+Buffer make_buffer(const Context& ctx, size_t bytes, int fill) {
+  Buffer b(ctx, std::max<size_t>(bytes, 16));
+  std::memset(b.data(), fill, b.size());
+  return b;
+}
+}  // namespace
+
+BrickPool::BrickPool(const Context& ctx, const Forest& f, size_t budget, size_t segment_bytes) : meta_(f.meta()) {
+  for (int t = 0; t < f.num_trees(); ++t) trees_info_.push_back(f.tree(t));
+  const uint32_t n = meta_.brick_size;
+  cells_ = n * n * n;
+  vbytes_ = size_t(cells_) * dtype_size(meta_.dtype);
+  const size_t ntrees = size_t(meta_.num_trees());
+  const size_t all_v = meta_.num_value_bricks, all_i = meta_.num_index_bricks;
+  const double per_v = double(vbytes_) + 8.0 + 1.0 / 8.0, per_i = double(cells_) * (4.0 + 1.0 / 8.0);
+  const double fixed = 16.0 * double(ntrees);
+  size_t sv = all_v, si = all_i;
+  if (budget > 0 && double(budget) < fixed + per_v * double(all_v) + per_i * double(all_i)) {
+    // Inner nodes are a small share of a forest but a large one of a coarse, partly loaded
+    // view: index slots get four times the forest's own share, at most one per value slot.
+    const double r = std::min(1.0, 4.0 * double(all_i) / double(std::max<size_t>(all_v, 1)));
+    sv = size_t(std::max(0.0, (double(budget) - fixed) / (per_v + r * per_i)));
+    si = std::min(all_i, size_t(double(sv) * r + 0.999));
+    const size_t inner_roots = meta_.depth > 1 ? ntrees : 0;
+    si = std::max(si, std::min(all_i, inner_roots));
+    if (sv < ntrees || double(budget) < fixed + per_v * double(ntrees) + per_i * double(inner_roots))
+      throw Error("brick pool: a budget of " + std::to_string(budget) + " bytes cannot hold the " + std::to_string(ntrees) +
+                  " root bricks of " + f.dir() + " (they need " +
+                  std::to_string(size_t(fixed + per_v * double(ntrees) + per_i * double(inner_roots)) + 1) + " bytes)");
+  }
+  const VkPhysicalDeviceLimits& lim = ctx.properties().limits;
+  const size_t limit = segment_bytes ? segment_bytes : size_t(lim.maxStorageBufferRange);
+  segment_shift_ = 0;
+  while ((size_t(4) << (segment_shift_ + 1)) <= limit) ++segment_shift_;
+  const size_t seg = size_t(4) << segment_shift_;
+  // Device limits cap the pool whatever the budget: BT_POOL_SEGMENTS value segments, one
+  // binding for the child table.
+  sv = std::min(sv, BT_POOL_SEGMENTS * (seg / vbytes_));
+  si = std::min(si, size_t(lim.maxStorageBufferRange) / (size_t(cells_) * 4));
+  if (sv < ntrees) throw Error("brick pool: the device cannot hold the " + std::to_string(ntrees) + " root bricks of " + f.dir());
+  const size_t vals = sv * vbytes_;
+  for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) segments_.push_back(make_buffer(ctx, std::min(seg, vals - at), 0));
+  trees_ = make_buffer(ctx, ntrees * sizeof(gpu::TreeRecord), 0);
+  slot_index_ = make_buffer(ctx, sv * 4, 0xff);
+  children_ = make_buffer(ctx, si * cells_ * 4, 0xff);
+  cull_ = make_buffer(ctx, (sv + 31) / 32 * 4, 0);
+  used_ = make_buffer(ctx, sv * 4, 0);
+  requests_ = make_buffer(ctx, (si * cells_ + 31) / 32 * 4, 0);
+  bytes_ = vals + trees_.size() + slot_index_.size() + children_.size() + cull_.size() + used_.size() + requests_.size();
+  value_owner_.assign(sv, kFree);
+  index_owner_.assign(si, kFree);
+  for (size_t i = sv; i-- > 0;) free_values_.push_back(int32_t(i));
+  for (size_t i = si; i-- > 0;) free_index_.push_back(int32_t(i));
+  for (size_t t = 0; t < ntrees; ++t) org_[NodeKey{int(t), 0}.packed()] = trees_info_[t].origin;
+}
+
+bool BrickPool::reserve(bool inner, int32_t& value_slot, int32_t& index_slot) {
+  value_slot = index_slot = -1;
+  if (free_values_.empty() || (inner && free_index_.empty())) return false;
+  value_slot = free_values_.back();
+  free_values_.pop_back();
+  value_owner_[size_t(value_slot)] = kReserved;
+  if (inner) {
+    index_slot = free_index_.back();
+    free_index_.pop_back();
+    index_owner_[size_t(index_slot)] = kReserved;
+  }
+  return true;
+}
+
+void BrickPool::release(int32_t value_slot, int32_t index_slot) {
+  if (value_slot >= 0) {
+    value_owner_[size_t(value_slot)] = kFree;
+    free_values_.push_back(value_slot);
+  }
+  if (index_slot >= 0) {
+    index_owner_[size_t(index_slot)] = kFree;
+    free_index_.push_back(index_slot);
+  }
+}
+
+std::byte* BrickPool::value_ptr(int32_t slot) {
+  const size_t at = size_t(slot) * vbytes_, seg = size_t(4) << segment_shift_;
+  // Bricks never straddle segments: a segment is 2^k words, a brick 2^j bytes.
+  return static_cast<std::byte*>(segments_.at(at / seg).data()) + at % seg;
+}
+
+int32_t* BrickPool::child_entries(int32_t index_slot) {
+  return static_cast<int32_t*>(children_.data()) + size_t(index_slot) * cells_;
+}
+
+void BrickPool::set_cull_bit(int32_t slot, const float range[2]) {
+  uint32_t* bits = static_cast<uint32_t*>(cull_.data());
+  const uint32_t bit = 1u << (uint32_t(slot) & 31);
+  if (cull_test_ && cull_test_->transparent(range[0], range[1])) bits[slot >> 5] |= bit;
+  else bits[slot >> 5] &= ~bit;
+}
+
+void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is) {
+  if (nodes_.count(k.packed())) throw Error("brick pool: brick " + std::to_string(k.brick) + " committed twice");
+  if ((is >= 0) != !d.children.empty()) throw Error("brick pool: index slot does not match the node");
+  Node node;
+  node.value_slot = vs;
+  node.index_slot = is;
+  node.level = d.level;
+  node.range[0] = d.range[0];
+  node.range[1] = d.range[1];
+  node.children = d.children;
+  value_owner_[size_t(vs)] = k.packed();
+  static_cast<int32_t*>(slot_index_.data())[vs] = is;
+  set_cull_bit(vs, d.range);
+  static_cast<uint32_t*>(used_.data())[vs] = frame_;
+  if (is >= 0) {
+    index_owner_[size_t(is)] = k.packed();
+    int32_t* e = child_entries(is);
+    const int64_t cs = meta_.tree_size >> (uint32_t(std::countr_zero(meta_.brick_size)) * uint32_t(d.level + 1));
+    const Dims org = org_.at(k.packed());
+    const uint32_t n = meta_.brick_size;
+    for (uint32_t c = 0; c < cells_; ++c) {
+      const int32_t ch = d.children[c];
+      if (ch < 0) {
+        e[c] = kChildCollapsed;
+        continue;
+      }
+      const NodeKey ck{k.tree, uint32_t(ch)};
+      parent_of_[ck.packed()] = Link{k, int(c)};
+      org_[ck.packed()] = Dims{org[0] + int64_t(c % n) * cs, org[1] + int64_t(c / n % n) * cs, org[2] + int64_t(c / (n * n)) * cs};
+      auto it = nodes_.find(ck.packed());
+      if (it != nodes_.end()) {
+        e[c] = it->second.value_slot;
+        ++node.resident_children;
+      } else {
+        e[c] = kChildMissing;
+      }
+    }
+  }
+  if (k.brick == 0) {
+    auto* rec = static_cast<gpu::TreeRecord*>(trees_.data());
+    rec[k.tree].base = glm::uvec4(uint32_t(vs), 0, 0, 0);
+  } else if (auto l = parent_of_.find(k.packed()); l != parent_of_.end()) {
+    auto p = nodes_.find(l->second.parent.packed());
+    if (p != nodes_.end()) {
+      child_entries(p->second.index_slot)[l->second.cell] = vs;
+      ++p->second.resident_children;
+    }
+  }
+  nodes_.emplace(k.packed(), std::move(node));
+}
+
+void BrickPool::evict(NodeKey k) {
+  auto it = nodes_.find(k.packed());
+  if (it == nodes_.end()) return;
+  if (k.brick == 0) throw Error("brick pool: roots stay resident");
+  if (auto l = parent_of_.find(k.packed()); l != parent_of_.end()) {
+    auto p = nodes_.find(l->second.parent.packed());
+    if (p != nodes_.end()) {
+      child_entries(p->second.index_slot)[l->second.cell] = kChildMissing;
+      --p->second.resident_children;
+    }
+  }
+  const Node& n = it->second;
+  static_cast<int32_t*>(slot_index_.data())[n.value_slot] = -1;
+  release(n.value_slot, n.index_slot);
+  nodes_.erase(it);
+}
+
+bool BrickPool::has_resident_children(NodeKey k) const {
+  auto it = nodes_.find(k.packed());
+  return it != nodes_.end() && it->second.resident_children > 0;
+}
+
+std::vector<NodeKey> BrickPool::eviction_candidates(uint32_t frame, size_t max, bool inner_only) const {
+  const uint32_t* used = static_cast<const uint32_t*>(used_.data());
+  std::vector<std::pair<uint32_t, NodeKey>> c;
+  for (const auto& [packed, n] : nodes_) {
+    const NodeKey k{int(packed >> 32), uint32_t(packed)};
+    if (k.brick == 0 || n.resident_children > 0 || (inner_only && n.index_slot < 0)) continue;
+    const uint32_t u = used[n.value_slot];
+    if (u >= frame) continue;  // the last frame needed it
+    c.emplace_back(u, k);
+  }
+  const size_t m = std::min(max, c.size());
+  std::partial_sort(c.begin(), c.begin() + ptrdiff_t(m), c.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first < b.first : a.second.packed() < b.second.packed();
+  });
+  std::vector<NodeKey> out;
+  for (size_t i = 0; i < m; ++i) out.push_back(c[i].second);
+  return out;
+}
+
+std::vector<BrickPool::Request> BrickPool::requests() const {
+  std::vector<Request> out;
+  const uint32_t* bits = static_cast<const uint32_t*>(requests_.data());
+  const size_t words = requests_.size() / 4;
+  for (size_t w = 0; w < words; ++w) {
+    for (uint32_t b = bits[w]; b; b &= b - 1) {
+      const size_t at = w * 32 + size_t(std::countr_zero(b));
+      const size_t is = at / cells_, cell = at % cells_;
+      if (is >= index_owner_.size()) continue;
+      const uint64_t owner = index_owner_[is];
+      auto it = nodes_.find(owner);
+      if (it == nodes_.end()) continue;
+      const NodeKey parent{int(owner >> 32), uint32_t(owner)};
+      const int32_t ch = it->second.children[cell];
+      if (ch >= 0) out.push_back({NodeKey{parent.tree, uint32_t(ch)}, parent, int(cell)});
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const Request& a, const Request& b) { return a.key.packed() < b.key.packed(); });
+  return out;
+}
+
+void BrickPool::clear_requests() { std::memset(requests_.data(), 0, requests_.size()); }
+
+bool BrickPool::region(NodeKey k, Dims& org, int64_t& span) const {
+  auto o = org_.find(k.packed());
+  if (o == org_.end()) return false;
+  org = o->second;
+  int lvl = 0;
+  if (auto n = nodes_.find(k.packed()); n != nodes_.end()) lvl = n->second.level;
+  else if (auto l = parent_of_.find(k.packed()); l != parent_of_.end()) lvl = level(l->second.parent) + 1;
+  span = meta_.tree_size >> (uint32_t(std::countr_zero(meta_.brick_size)) * uint32_t(lvl));
+  return true;
+}
+
+int BrickPool::level(NodeKey k) const {
+  if (auto n = nodes_.find(k.packed()); n != nodes_.end()) return n->second.level;
+  if (auto l = parent_of_.find(k.packed()); l != parent_of_.end()) return level(l->second.parent) + 1;
+  return 0;
+}
+
+void BrickPool::update_culling(const TransferFunction& tf) {
+  if (cull_tf_ && cull_tf_->table == tf.table && cull_tf_->lo == tf.lo && cull_tf_->hi == tf.hi) return;
+  cull_tf_ = tf;
+  cull_test_ = std::make_unique<TfCulling>(*cull_tf_);
+  const TfCulling& test = *cull_test_;
+  uint32_t* bits = static_cast<uint32_t*>(cull_.data());
+  std::memset(bits, 0, cull_.size());
+  for (const auto& [packed, n] : nodes_)
+    if (test.transparent(n.range[0], n.range[1])) bits[n.value_slot >> 5] |= 1u << (uint32_t(n.value_slot) & 31);
+}
+
+}  // namespace bt::vk

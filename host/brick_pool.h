@@ -1,0 +1,126 @@
+#pragma once
+// The brick pool: a fixed number of Valuebrick slots and Indexbrick slots, allocated once within
+// a byte budget, and the slot-addressed tree the shader walks. A resident inner node's index slot
+// holds, per cell, the child's value slot (resident), -2 (exists, not resident: the shader
+// requests it) or -1 (collapsed). The shader therefore touches only pool memory, and opening a
+// forest of any size costs its metadata and one root brick per tree.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "brick_reader.h"
+#include "forest.h"
+#include "gpu_layout.h"
+#include "scene.h"
+#include "tf_culling.h"
+#include "vk_buffer.h"
+#include "vk_context.h"
+
+namespace bt::vk {
+
+inline constexpr int32_t kChildCollapsed = BT_CHILD_COLLAPSED;
+inline constexpr int32_t kChildMissing = BT_CHILD_MISSING;
+
+struct NodeKey {
+  int tree = 0;
+  uint32_t brick = 0;
+  bool operator==(const NodeKey&) const = default;
+  uint64_t packed() const { return (uint64_t(uint32_t(tree)) << 32) | brick; }
+};
+
+class BrickPool {
+ public:
+  // budget_bytes: all pool buffers together; 0 = room for the whole forest. segment_bytes: 0 =
+  // the device's maxStorageBufferRange. Throws bt::Error when the budget cannot hold the roots.
+  BrickPool(const Context& ctx, const Forest& f, size_t budget_bytes, size_t segment_bytes);
+
+  uint32_t value_slots() const { return uint32_t(value_owner_.size()); }
+  uint32_t index_slots() const { return uint32_t(index_owner_.size()); }
+  size_t bytes() const { return bytes_; }
+  size_t value_brick_bytes() const { return vbytes_; }
+  uint32_t cells() const { return cells_; }
+  int segment_shift() const { return segment_shift_; }
+  const ForestMeta& meta() const { return meta_; }
+
+  bool resident(NodeKey k) const { return nodes_.count(k.packed()) != 0; }
+  int32_t value_slot(NodeKey k) const { return nodes_.at(k.packed()).value_slot; }
+  size_t num_resident() const { return nodes_.size(); }
+  // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
+  // none is free; evict first. The slot is not visible to the shader until commit().
+  bool reserve(bool inner, int32_t& value_slot, int32_t& index_slot);
+  void release(int32_t value_slot, int32_t index_slot);  // a reservation that will not commit
+  std::byte* value_ptr(int32_t value_slot);               // where a loader writes the values
+  // Publishes a loaded node (its values already in its slot) between frames, linking it below
+  // its parent if that is resident and above its resident children.
+  void commit(NodeKey k, const NodeData& d, int32_t value_slot, int32_t index_slot);
+  // Unlinks and frees a node; its resident descendants stay in the pool, unreachable.
+  void evict(NodeKey k);
+  // Resident non-root nodes with no resident child and not used by the last `frame`, least
+  // recently used first, at most `max`.
+  std::vector<NodeKey> eviction_candidates(uint32_t frame, size_t max, bool inner_only) const;
+  bool has_resident_children(NodeKey k) const;
+
+  // The children the last frame asked for, sorted by (tree, brick), with their parent.
+  struct Request {
+    NodeKey key;
+    NodeKey parent;
+    int cell = 0;
+  };
+  std::vector<Request> requests() const;
+  void clear_requests();
+  // Voxel origin and cell size (voxels) of a node, from the tree structure seen so far.
+  bool region(NodeKey k, Dims& org, int64_t& span) const;
+  int level(NodeKey k) const;
+
+  // Re-derives the per-slot transparency bits when the transfer function changes.
+  void update_culling(const TransferFunction& tf);
+  // Frames are numbered from 1; the shader stamps every brick a walk enters with the number of
+  // the frame, and a commit stamps the new brick with the current one.
+  uint32_t frame() const { return frame_; }
+  void set_frame(uint32_t f) { frame_ = f; }
+
+  // Buffers the shader binds.
+  const std::vector<Buffer>& segments() const { return segments_; }
+  const Buffer& trees() const { return trees_; }
+  const Buffer& slot_index() const { return slot_index_; }
+  const Buffer& children() const { return children_; }
+  const Buffer& cull() const { return cull_; }
+  const Buffer& used() const { return used_; }
+  const Buffer& requests_buffer() const { return requests_; }
+
+ private:
+  struct Node {
+    int32_t value_slot = -1, index_slot = -1;
+    int level = 0;
+    float range[2] = {0, 0};
+    std::vector<int32_t> children;
+    int resident_children = 0;
+  };
+  struct Link {
+    NodeKey parent;
+    int cell = 0;
+  };
+  void set_cull_bit(int32_t slot, const float range[2]);
+  int32_t* child_entries(int32_t index_slot);
+
+  ForestMeta meta_;
+  std::vector<TreeInfo> trees_info_;
+  uint32_t cells_ = 0;
+  size_t vbytes_ = 0, bytes_ = 0;
+  int segment_shift_ = 0;
+  std::vector<Buffer> segments_;
+  Buffer trees_, slot_index_, children_, cull_, used_, requests_;
+  std::vector<uint64_t> value_owner_, index_owner_;  // packed key, or kFree / kReserved
+  std::vector<int32_t> free_values_, free_index_;
+  std::unordered_map<uint64_t, Node> nodes_;
+  std::unordered_map<uint64_t, Link> parent_of_;   // learnt from every inner node committed
+  std::unordered_map<uint64_t, Dims> org_;         // voxel origin of every node seen
+  std::optional<TransferFunction> cull_tf_;
+  std::unique_ptr<TfCulling> cull_test_;  // on cull_tf_
+  uint32_t frame_ = 1;
+};
+
+}  // namespace bt::vk
