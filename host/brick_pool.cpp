@@ -224,6 +224,20 @@ std::vector<BrickPool::Request> BrickPool::requests() const {
   return out;
 }
 
+std::vector<BrickPool::Request> BrickPool::missing_children(int tree) const {
+  std::vector<Request> out;
+  for (const auto& [packed, n] : nodes_) {
+    if (int(packed >> 32) != tree) continue;
+    const NodeKey parent{tree, uint32_t(packed)};
+    for (size_t c = 0; c < n.children.size(); ++c) {
+      const int32_t ch = n.children[c];
+      if (ch >= 0 && !nodes_.count(NodeKey{tree, uint32_t(ch)}.packed())) out.push_back({NodeKey{tree, uint32_t(ch)}, parent, int(c)});
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const Request& a, const Request& b) { return a.key.packed() < b.key.packed(); });
+  return out;
+}
+
 void BrickPool::clear_requests() { std::memset(requests_.data(), 0, requests_.size()); }
 
 bool BrickPool::region(NodeKey k, Dims& org, int64_t& span) const {

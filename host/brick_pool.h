@@ -70,6 +70,8 @@ class BrickPool {
     int cell = 0;
   };
   std::vector<Request> requests() const;
+  // Every child of a resident node of `tree` that is not resident itself.
+  std::vector<Request> missing_children(int tree) const;
   void clear_requests();
   // Voxel origin and cell size (voxels) of a node, from the tree structure seen so far.
   bool region(NodeKey k, Dims& org, int64_t& span) const;

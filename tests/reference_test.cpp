@@ -51,11 +51,6 @@ Scene ortho_down_z(const Dims& d, int px, float height) {
   return s;
 }
 
-bool identical(const Image& a, const Image& b) {
-  return a.width == b.width && a.height == b.height &&
-         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
-}
-
 TEST(ReferenceAnalytic, ConstantVolumeAlphaAfterDistanceL) {
   test::TempDir dir;
   const Dims d{20, 20, 20};
@@ -143,7 +138,7 @@ TEST_P(LosslessForestEqualsDense, BitIdenticalWithAndWithoutReuseAndCulling) {
         s.params.culling = cull;
         ref::RenderStats st;
         const Image img = ref::render_forest(fd, s, nullptr, &st);
-        EXPECT_TRUE(identical(img, dense)) << "N " << n << " reuse " << reuse << " cull " << cull << " max diff "
+        EXPECT_TRUE(test::identical(img, dense)) << "N " << n << " reuse " << reuse << " cull " << cull << " max diff "
                                            << compare_images(img, dense, 0).max_abs[0];
         if (cull && kind == SynthKind::Sparse) {
           EXPECT_GT(st.skipped, 0u) << "culling skipped nothing";
@@ -183,7 +178,7 @@ TEST(ReferenceCulling, ExactUnderLossyLodAndPartialResidency) {
         const Image on = ref::render_forest(fd, s, r, &on_st);
         s.params.culling = false;
         const Image off = ref::render_forest(fd, s, r);
-        EXPECT_TRUE(identical(on, off)) << "N " << n << " lod " << lod << " partial " << (r != nullptr) << " max diff "
+        EXPECT_TRUE(test::identical(on, off)) << "N " << n << " lod " << lod << " partial " << (r != nullptr) << " max diff "
                                         << compare_images(on, off, 0).max_abs[0];
         EXPECT_GT(on_st.skipped, 0u);
       }
@@ -212,7 +207,7 @@ TEST(ReferenceCulling, CornerInNeighbourTreeKeepsTheSample) {
   s.params.culling = true;
   ref::RenderStats st;
   const Image on = ref::render_forest(fd, s, &roots, &st);
-  EXPECT_TRUE(identical(on, off)) << "max diff " << compare_images(on, off, 0).max_abs[3];
+  EXPECT_TRUE(test::identical(on, off)) << "max diff " << compare_images(on, off, 0).max_abs[3];
   EXPECT_GT(st.skipped, 0u);
   EXPECT_GT(off.at(15, 16).a, 0.0f) << "x in (7, 8) sees the neighbour's mean";
 }
@@ -229,13 +224,13 @@ TEST(ReferenceProgressive, RootsOnlyEqualsVolumeOfRootAverages) {
     s.params.culling = cull;
     const Image progressive = ref::render_forest(fd, s, &roots);
     const Image coarse = ref::render_dense(ref::dense_from_forest(f, 0), frame_of(f.meta()), s);
-    EXPECT_TRUE(identical(progressive, coarse)) << "culling " << cull;
+    EXPECT_TRUE(test::identical(progressive, coarse)) << "culling " << cull;
   }
   EXPECT_GT(roots.num_requested(), 0u);
   // Everything resident again: back to the full-resolution image.
   ref::Residency all(fd, true);
   Scene s = test_scene(f.meta(), 40);
-  EXPECT_TRUE(identical(ref::render_forest(fd, s, &all), ref::render_forest(fd, s, nullptr)));
+  EXPECT_TRUE(test::identical(ref::render_forest(fd, s, &all), ref::render_forest(fd, s, nullptr)));
   EXPECT_EQ(all.num_requested(), 0u);
 }
 
@@ -259,7 +254,7 @@ TEST(ReferenceLod, ErrorFallsAsLodPixelsGoToZero) {
   EXPECT_GT(first, 2 * prev) << "LOD at 8 pixels must cost accuracy";
   s.params.lod_pixels = 0;
   Scene no_lod = s;
-  EXPECT_TRUE(identical(ref::render_forest(fd, s), ref::render_dense(ref::load_dense(v.desc), frame_of(f.meta()), no_lod)));
+  EXPECT_TRUE(test::identical(ref::render_forest(fd, s), ref::render_dense(ref::load_dense(v.desc), frame_of(f.meta()), no_lod)));
 }
 
 bool finite_image(const Image& img) {
@@ -310,7 +305,7 @@ TEST(ReferenceEdgeCases, CameraInsideGrazingRaysThinVolumeUniformVolumeTranspare
   const Forest of = Forest::open(dir / "one.btf");
   Scene u = test_scene(of.meta(), 16);
   u.tf.lo = 0, u.tf.hi = 4;
-  EXPECT_TRUE(identical(ref::render_forest(ref::ForestData::load(of), u),
+  EXPECT_TRUE(test::identical(ref::render_forest(ref::ForestData::load(of), u),
                         ref::render_dense(ref::load_dense(one.desc), frame_of(of.meta()), u)));
   // An all-transparent transfer function: exactly the background, alpha 0, and nothing sampled
   // with culling on.
@@ -322,7 +317,7 @@ TEST(ReferenceEdgeCases, CameraInsideGrazingRaysThinVolumeUniformVolumeTranspare
   for (int y = 0; y < 24; ++y)
     for (int x = 0; x < 24; ++x) ASSERT_EQ(img.at(x, y), glm::vec4(0.25f, 0.5f, 0.75f, 0.0f));
   s.params.culling = false;
-  EXPECT_TRUE(identical(ref::render_forest(fd, s, nullptr, &st_all), img));
+  EXPECT_TRUE(test::identical(ref::render_forest(fd, s, nullptr, &st_all), img));
   // Only samples whose corners straddle two trees cannot be skipped.
   EXPECT_LT(st.samples * 4, st_all.samples);
 }
@@ -370,7 +365,7 @@ TEST(ImageIo, ExrRoundTripIsExactAndPngIsClose) {
   Image img(7, 5);
   for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = float(i % 17) / 16.0f;
   write_image(dir / "a.exr", img);
-  EXPECT_TRUE(identical(read_image(dir / "a.exr"), img));
+  EXPECT_TRUE(test::identical(read_image(dir / "a.exr"), img));
   write_image(dir / "a.png", img);
   // PNG holds the composited colour only (8-bit sRGB, opaque).
   const ImageDiff d = compare_images(read_image(dir / "a.png"), img, 0);

@@ -91,3 +91,8 @@ BuildOptions quiet_options(uint32_t n, uint32_t depth, double threshold) {
 }
 
 }  // namespace bt::test
+
+bool bt::test::identical(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height &&
+         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
+}

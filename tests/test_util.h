@@ -4,6 +4,7 @@
 
 #include "builder.h"
 #include "forest.h"
+#include "image.h"
 #include "scene.h"
 #include "synth.h"
 
@@ -37,5 +38,7 @@ std::vector<std::byte> read_all(const std::string& path);
 // Default camera, a transfer function with a transparent lower half (so culling has work to do).
 Scene test_scene(const ForestMeta& m, int width, int height);
 void write_all(const std::string& path, const std::vector<std::byte>& bytes);
+// Same size and the same bits in every channel of every pixel.
+bool identical(const Image& a, const Image& b);
 
 }  // namespace bt::test

@@ -68,7 +68,6 @@ TEST_P(VulkanVsReference, BricktreeAndDenseMatchEveryPixel) {
 
 INSTANTIATE_TEST_SUITE_P(AllBrickSizes, VulkanVsReference, ::testing::Values(2u, 4u, 8u, 16u));
 
-bool identical(const Image& a, const Image& b) { return compare_images(a, b, 0).max_abs == std::array<float, 4>{}; }
 
 // On the shader itself: culling and neighbour reuse change nothing, bit for bit, and the
 // bricktree shader over a lossless, fully resident forest equals the dense shader, bit for bit;
@@ -94,13 +93,13 @@ TEST(VulkanExactness, CullingReuseAndDenseEqualBitForBit) {
         s.params.neighbour_reuse = false;
         const Image plain = r.render(s);
         s.params.culling = true;
-        EXPECT_TRUE(identical(r.render(s), plain)) << "culling, N " << n;
+        EXPECT_TRUE(test::identical(r.render(s), plain)) << "culling, N " << n;
         s.params.neighbour_reuse = true;
         const Image both = r.render(s);
-        EXPECT_TRUE(identical(both, plain)) << "culling + reuse, N " << n;
+        EXPECT_TRUE(test::identical(both, plain)) << "culling + reuse, N " << n;
         s.params.culling = false;
-        EXPECT_TRUE(identical(r.render(s), plain)) << "reuse, N " << n;
-        EXPECT_TRUE(identical(d.render(s), plain)) << "dense shader vs bricktree shader, N " << n;
+        EXPECT_TRUE(test::identical(r.render(s), plain)) << "reuse, N " << n;
+        EXPECT_TRUE(test::identical(d.render(s), plain)) << "dense shader vs bricktree shader, N " << n;
         // The pool keeps the forest's type; the shader widens to float exactly as the reference.
         expect_close(both, ref::render_forest(ref::ForestData::load(f), s),
                      std::string("vs reference, ") + std::string(dtype_name(type)));
@@ -287,7 +286,7 @@ TEST(VulkanPool, SegmentedPoolRendersTheSameImage) {
   ASSERT_LE(value_bytes, 8u * o.pool_segment_bytes);
   vk::VulkanRenderer seg(o);
   seg.load_forest(f);
-  EXPECT_TRUE(identical(seg.render(s), whole));
+  EXPECT_TRUE(test::identical(seg.render(s), whole));
   expect_close(seg.render(s), ref::render_forest(ref::ForestData::load(f), s), "segmented pool");
   o.pool_segment_bytes = 4 << 10;  // would need more than 8 segments
   vk::VulkanRenderer too_small(o);

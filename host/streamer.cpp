@@ -1,0 +1,217 @@
+#include "streamer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "errors.h"
+
+namespace bt::vk {
+
+Strategy parse_strategy(const std::string& s) {
+  if (s == "tree") return Strategy::Tree;
+  if (s == "brick") return Strategy::Brick;
+  if (s == "level") return Strategy::Level;
+  throw Error("unknown streaming strategy '" + s + "' (tree, brick or level)");
+}
+
+const char* strategy_name(Strategy s) {
+  switch (s) {
+    case Strategy::Tree: return "tree";
+    case Strategy::Brick: return "brick";
+    default: return "level";
+  }
+}
+
+Streamer::Streamer(VulkanRenderer& r, const StreamOptions& o) : r_(r), pool_(r.pool()), o_(o) {
+  const int n = std::max(1, o.loader_threads);
+  for (int i = 0; i < n; ++i) threads_.emplace_back([this] { worker(); });
+}
+
+Streamer::~Streamer() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+    queue_.clear();
+  }
+  work_cv_.notify_all();
+  for (auto& t : threads_) t.join();
+}
+
+void Streamer::worker() {
+  for (;;) {
+    Job j;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      work_cv_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+      if (stop_) return;
+      j = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    try {
+      // The slot is reserved and unlinked: no frame reads it until the commit.
+      j.data = r_.reader().read(j.key.tree, j.key.brick, pool_.value_ptr(j.value_slot));
+    } catch (const std::exception& e) {
+      j.error = e.what();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      done_.push_back(std::move(j));
+      --in_flight_;
+    }
+    done_cv_.notify_all();
+  }
+}
+
+void Streamer::wait_for_loads() {
+  std::unique_lock<std::mutex> lock(mu_);
+  done_cv_.wait(lock, [&] { return in_flight_ == 0; });
+}
+
+std::vector<std::string> Streamer::errors() const { return errors_; }
+
+void Streamer::commit_finished(FrameStats& st) {
+  std::vector<Job> done;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    done.swap(done_);
+  }
+  // Breadth-first ids: parents before children, so each commit links at once.
+  std::sort(done.begin(), done.end(), [](const Job& a, const Job& b) { return a.key.packed() < b.key.packed(); });
+  for (Job& j : done) {
+    pending_.erase(j.key.packed());
+    if (auto p = pending_parents_.find(j.parent.packed()); p != pending_parents_.end() && --p->second == 0) pending_parents_.erase(p);
+    if (!j.error.empty()) {
+      pool_.release(j.value_slot, j.index_slot);
+      failed_.insert(j.key.packed());
+      const std::string file = j.error.substr(0, j.error.find(':'));
+      if (error_files_.insert(file).second) errors_.push_back(j.error);
+      continue;
+    }
+    if (j.index_slot >= 0 && j.data.children.empty()) {  // reserved in case; not an inner node
+      pool_.release(-1, j.index_slot);
+      j.index_slot = -1;
+    }
+    if (j.index_slot < 0 && !j.data.children.empty()) {  // cannot happen: inner levels get one
+      pool_.release(j.value_slot, -1);
+      failed_.insert(j.key.packed());
+      continue;
+    }
+    pool_.commit(j.key, j.data, j.value_slot, j.index_slot);
+    ++load_counts_[j.key.packed()];
+    bytes_loaded_ += pool_.value_brick_bytes() + j.data.children.size() * sizeof(int32_t);
+    ++st.committed;
+  }
+}
+
+Image Streamer::frame(const Scene& s, FrameStats* out) {
+  using clock = std::chrono::steady_clock;
+  FrameStats st;
+  const uint64_t bytes_before = bytes_loaded_;
+  commit_finished(st);
+  const auto t0 = clock::now();
+  Image img = r_.render(s);
+  st.render_ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+  st.frame = pool_.frame();
+  schedule(s, st);
+  const double dt = std::chrono::duration<double>(clock::now() - last_frame_).count();
+  last_frame_ = clock::now();
+  st.load_mb_s = dt > 0 ? double(bytes_loaded_ - bytes_before) / dt / 1e6 : 0;
+  st.resident = pool_.num_resident();
+  st.resident_bytes = st.resident * pool_.value_brick_bytes();
+  st.pool_bytes = pool_.bytes();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    st.pending = pending_.size();
+  }
+  st.failed = failed_.size();
+  st.converged = st.requested == 0 && st.pending == 0;
+  if (out) *out = st;
+  return img;
+}
+
+void Streamer::schedule(const Scene& s, FrameStats& st) {
+  std::vector<BrickPool::Request> want;
+  const int last_level = int(pool_.meta().depth) - 1;
+  for (const auto& q : pool_.requests())
+    if (!pending_.count(q.key.packed()) && !failed_.count(q.key.packed())) want.push_back(q);
+  if (o_.strategy == Strategy::Tree) {
+    // Whole trees: every tree that asked for anything gets all its missing bricks, level by
+    // level as their parents arrive.
+    std::set<int> trees;
+    for (const auto& q : want) trees.insert(q.key.tree);
+    want.clear();
+    for (int t : trees)
+      for (const auto& q : pool_.missing_children(t))
+        if (!pending_.count(q.key.packed()) && !failed_.count(q.key.packed())) want.push_back(q);
+  } else if (o_.strategy == Strategy::Level) {
+    // Coarse to fine across all trees; within a level, nearest the screen centre first, then
+    // nearest the eye.
+    const VolumeFrame vf = frame_of(pool_.meta());
+    const glm::vec3 eye = s.camera.eye, fwd = glm::normalize(s.camera.center - s.camera.eye);
+    struct Key {
+      int level;
+      float off_axis, dist;
+    };
+    std::vector<std::pair<Key, BrickPool::Request>> keyed;
+    for (const auto& q : want) {
+      Dims org{};
+      int64_t span = 1;
+      pool_.region(q.key, org, span);
+      const glm::vec3 c = vf.to_world(glm::vec3(float(org[0]), float(org[1]), float(org[2])) + 0.5f * float(span));
+      const glm::vec3 d = c - eye;
+      const float len = std::sqrt(glm::dot(d, d));
+      keyed.push_back({Key{pool_.level(q.key), len > 0 ? 1.0f - glm::dot(d, fwd) / len : 0.0f, len}, q});
+    }
+    std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
+      if (a.first.level != b.first.level) return a.first.level < b.first.level;
+      if (a.first.off_axis != b.first.off_axis) return a.first.off_axis < b.first.off_axis;
+      return a.first.dist < b.first.dist;
+    });
+    want.clear();
+    for (auto& k : keyed) want.push_back(k.second);
+  }
+  // Strategy::Brick keeps the order the requests were read in.
+  st.requested = want.size();
+  if (o_.max_loads_per_frame) want.resize(std::min(want.size(), o_.max_loads_per_frame));
+  std::vector<NodeKey> victims;
+  size_t next_victim = 0;
+  bool victims_listed = false;
+  std::vector<Job> jobs;
+  for (const auto& q : want) {
+    const bool inner = pool_.level(q.key) < last_level;
+    int32_t vs, is;
+    bool ok = pool_.reserve(inner, vs, is);
+    while (!ok) {
+      if (!victims_listed) {
+        // Bricks the last frame used are never evicted: under a still camera the set of bricks
+        // in use only grows, so a budget too small settles instead of cycling.
+        victims = pool_.eviction_candidates(pool_.frame(), want.size() * 2 + 16, false);
+        victims_listed = true;
+      }
+      while (next_victim < victims.size() && (pending_parents_.count(victims[next_victim].packed()) ||
+                                              pool_.has_resident_children(victims[next_victim])))
+        ++next_victim;
+      if (next_victim >= victims.size()) break;
+      pool_.evict(victims[next_victim++]);
+      ++st.evicted;
+      ok = pool_.reserve(inner, vs, is);
+    }
+    if (!ok) {
+      st.budget_limited = true;
+      break;
+    }
+    pending_.insert(q.key.packed());
+    ++pending_parents_[q.parent.packed()];
+    jobs.push_back(Job{q.key, q.parent, vs, is, {}, {}});
+  }
+  if (jobs.empty()) return;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    in_flight_ += jobs.size();
+    for (auto& j : jobs) queue_.push_back(std::move(j));
+  }
+  work_cv_.notify_all();
+}
+
+}  // namespace bt::vk

@@ -1,0 +1,92 @@
+#pragma once
+// Ray-guided streaming (paper, Sec. 5): after each frame the host reads the shader's requests,
+// loader threads read those bricks from the tree files straight into free or evicted pool slots,
+// and the next frame sees them. The render thread only renders, commits finished loads and
+// schedules new ones; nothing a frame in flight reads is ever written.
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "brick_pool.h"
+#include "vulkan_renderer.h"
+
+namespace bt::vk {
+
+enum class Strategy { Tree, Brick, Level };
+Strategy parse_strategy(const std::string& s);  // "tree", "brick", "level"
+const char* strategy_name(Strategy s);
+
+struct StreamOptions {
+  Strategy strategy = Strategy::Level;
+  int loader_threads = 4;          // reads are I/O bound: more threads than cores is fine
+  size_t max_loads_per_frame = 0;  // 0: as many as there are free or evictable slots
+};
+
+struct FrameStats {
+  uint32_t frame = 0;
+  size_t resident = 0, resident_bytes = 0, pool_bytes = 0;
+  size_t requested = 0;  // new requests the frame made (not already pending or failed)
+  size_t pending = 0;    // loads scheduled and not yet visible to a frame
+  size_t committed = 0;  // loads the frame saw for the first time
+  size_t evicted = 0;
+  size_t failed = 0;     // bricks given up on after a read error
+  double render_ms = 0, load_mb_s = 0;
+  bool budget_limited = false;  // requests left unserved because every slot is in use
+  bool converged = false;       // nothing requested, nothing pending
+};
+
+class Streamer {
+ public:
+  Streamer(VulkanRenderer& r, const StreamOptions& o);
+  ~Streamer();
+  Streamer(const Streamer&) = delete;
+  Streamer& operator=(const Streamer&) = delete;
+
+  // Commits the loads that have finished, renders, and schedules loads for what it asked for.
+  Image frame(const Scene& s, FrameStats* stats = nullptr);
+  void wait_for_loads();  // blocks until every scheduled load has finished (not committed)
+  // Read errors, once per tree file: "path: problem".
+  std::vector<std::string> errors() const;
+  // How many times each brick was loaded (tests bound reloads).
+  const std::map<uint64_t, int>& load_counts() const { return load_counts_; }
+
+ private:
+  struct Job {
+    NodeKey key;
+    NodeKey parent;
+    int32_t value_slot = -1, index_slot = -1;
+    NodeData data;
+    std::string error;
+  };
+  void commit_finished(FrameStats& st);
+  void schedule(const Scene& s, FrameStats& st);
+  void worker();
+
+  VulkanRenderer& r_;
+  BrickPool& pool_;
+  StreamOptions o_;
+  std::set<uint64_t> pending_, failed_;
+  std::map<uint64_t, int> pending_parents_;  // parent -> children in flight: not evictable
+  std::map<uint64_t, int> load_counts_;
+  std::set<std::string> error_files_;
+  std::vector<std::string> errors_;
+  uint64_t bytes_loaded_ = 0;
+  std::chrono::steady_clock::time_point last_frame_ = std::chrono::steady_clock::now();
+
+  mutable std::mutex mu_;
+  std::condition_variable work_cv_, done_cv_;
+  std::deque<Job> queue_;
+  std::vector<Job> done_;
+  size_t in_flight_ = 0;
+  bool stop_ = false;
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace bt::vk

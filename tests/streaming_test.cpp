@@ -1,0 +1,198 @@
+// Streaming into a fixed pool (host/streamer.h): the converged image equals the preloaded one,
+// a small budget settles, only bricks the rays reach are loaded, read errors are survived.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <set>
+
+#include "brick_pool.h"
+#include "errors.h"
+#include "image_compare.h"
+#include "reference_renderer.h"
+#include "streamer.h"
+#include "test_util.h"
+#include "vulkan_renderer.h"
+
+using namespace bt;
+
+namespace {
+
+vk::RendererOptions options() {
+  vk::RendererOptions o;
+  o.context.validation = true;
+  o.pipeline_cache_dir = "-";
+  return o;
+}
+
+// Several trees (tree size 16) of depth 2, so that levels of different trees interleave.
+Forest small_forest(test::TempDir& dir, uint32_t n = 4, uint32_t depth = 2) {
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 21);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(n, depth));
+  return Forest::open(dir / "f.btf");
+}
+
+// Frames until nothing is requested or pending; waits for the loads after each frame so that
+// the sequence does not depend on timing.
+Image converge(vk::Streamer& st, const Scene& s, int max_frames, int* frames = nullptr) {
+  Image img;
+  vk::FrameStats fs;
+  for (int i = 0; i < max_frames; ++i) {
+    img = st.frame(s, &fs);
+    st.wait_for_loads();
+    if (fs.converged) {
+      if (frames) *frames = i + 1;
+      return img;
+    }
+  }
+  ADD_FAILURE() << "did not converge in " << max_frames << " frames";
+  return img;
+}
+
+}  // namespace
+
+TEST(Streaming, OpeningReadsRootsOnlyAndTheFirstFrameRenders) {
+  test::TempDir dir;
+  const Forest f = small_forest(dir);
+  vk::VulkanRenderer r(options());
+  r.open_forest(f, 0);
+  EXPECT_EQ(r.pool().num_resident(), size_t(f.num_trees()));
+  const Scene s = test::test_scene(f.meta(), 32, 32);
+  const Image first = r.render(s);
+  // The first frame is the roots' averages, exactly what the reference draws from roots alone.
+  const ref::ForestData fd = ref::ForestData::load(f);
+  ref::Residency roots(fd, false);
+  EXPECT_EQ(compare_images(first, ref::render_forest(fd, s, &roots), 2e-3f).over_tolerance, 0u);
+  EXPECT_FALSE(r.requested().empty());
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+TEST(Streaming, ConvergedImageEqualsThePreloadedOneForEveryStrategy) {
+  for (auto [n, depth] : {std::pair{4u, 2u}, std::pair{2u, 4u}}) {
+    test::TempDir dir;
+    const Forest f = small_forest(dir, n, depth);
+    Scene s = test::test_scene(f.meta(), 48, 40);
+    vk::VulkanRenderer pre(options());
+    pre.load_forest(f);
+    for (float lod : {0.0f, 3.0f}) {
+      s.params.lod_pixels = lod;
+      const Image want = pre.render(s);
+      for (auto strategy : {vk::Strategy::Tree, vk::Strategy::Brick, vk::Strategy::Level}) {
+        vk::VulkanRenderer r(options());
+        r.open_forest(f, 0);
+        vk::StreamOptions so;
+        so.strategy = strategy;
+        vk::Streamer st(r, so);
+        int frames = 0;
+        converge(st, s, 40, &frames);
+        const std::string what = std::string(vk::strategy_name(strategy)) + " N " + std::to_string(n) + " lod " + std::to_string(lod);
+        EXPECT_TRUE(test::identical(r.render(s), want)) << what;
+        // Each frame can reach one level deeper than the last: depth frames, and one to see
+        // that nothing more is asked for.
+        EXPECT_EQ(frames, int(depth)) << what;
+        EXPECT_TRUE(st.errors().empty());
+        EXPECT_EQ(r.context().validation_messages(), 0);
+      }
+    }
+  }
+}
+
+TEST(Streaming, LoadsExactlyTheBricksTheRaysReach) {
+  test::TempDir dir;
+  const Forest f = small_forest(dir);
+  Scene s = test::test_scene(f.meta(), 40, 40);
+  // Close to one corner, looking at it: most of the volume is outside the view.
+  s.camera.center = {4, 4, 4};
+  s.camera.eye = {-10, -8, -12};
+  s.camera.fov_y = 20;
+  // The reference, made resident brick by brick as it asks, gives the set the rays reach.
+  const ref::ForestData fd = ref::ForestData::load(f);
+  ref::Residency res(fd, false);
+  for (int i = 0; i < 20; ++i) {
+    res.clear_requests();
+    ref::render_forest(fd, s, &res);
+    if (res.num_requested() == 0) break;
+    for (size_t t = 0; t < fd.trees.size(); ++t)
+      for (uint32_t b = 0; b < fd.trees[t].num_value_bricks(); ++b)
+        if (res.requested(int(t), b)) res.set_resident(int(t), b, true);
+  }
+  std::set<uint64_t> want;
+  size_t all = 0;
+  for (size_t t = 0; t < fd.trees.size(); ++t)
+    for (uint32_t b = 0; b < fd.trees[t].num_value_bricks(); ++b, ++all)
+      if (res.resident(int(t), b)) want.insert(vk::NodeKey{int(t), b}.packed());
+  for (auto strategy : {vk::Strategy::Brick, vk::Strategy::Level}) {
+    vk::VulkanRenderer r(options());
+    r.open_forest(f, 0);
+    vk::StreamOptions so;
+    so.strategy = strategy;
+    vk::Streamer st(r, so);
+    converge(st, s, 40);
+    std::set<uint64_t> got;
+    for (size_t t = 0; t < fd.trees.size(); ++t)
+      for (uint32_t b = 0; b < fd.trees[t].num_value_bricks(); ++b)
+        if (r.pool().resident(vk::NodeKey{int(t), b})) got.insert(vk::NodeKey{int(t), b}.packed());
+    EXPECT_EQ(got, want) << vk::strategy_name(strategy);
+    EXPECT_LT(got.size() * 2, all) << "a corner view must need well under half the bricks";
+  }
+}
+
+TEST(Streaming, TooSmallABudgetSettlesWithoutCyclingOrOverspending) {
+  test::TempDir dir;
+  const Forest f = small_forest(dir, 2, 4);
+  const Scene s = test::test_scene(f.meta(), 48, 40);
+  vk::VulkanRenderer full(options());
+  full.open_forest(f, 0);
+  const size_t budget = full.pool().bytes() / 3;
+  vk::VulkanRenderer r(options());
+  r.open_forest(f, budget);
+  EXPECT_LE(r.pool().bytes(), budget);
+  EXPECT_LT(r.pool().value_slots(), f.meta().num_value_bricks);
+  vk::Streamer st(r, vk::StreamOptions{});
+  Image prev;
+  int same = 0, frames = 0;
+  bool limited = false;
+  for (; frames < 60 && same < 5; ++frames) {
+    vk::FrameStats fs;
+    Image img = st.frame(s, &fs);
+    st.wait_for_loads();
+    limited = limited || fs.budget_limited;
+    EXPECT_LE(fs.resident, r.pool().value_slots());
+    same = (frames > 0 && test::identical(img, prev)) ? same + 1 : 0;
+    prev = std::move(img);
+  }
+  EXPECT_EQ(same, 5) << "the image must stop changing";
+  EXPECT_TRUE(limited) << "the budget must be reported as limiting quality";
+  for (const auto& [key, count] : st.load_counts()) EXPECT_LE(count, 2) << "brick " << uint32_t(key) << " reloaded";
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+TEST(Streaming, ImpossibleBudgetIsAClearError) {
+  test::TempDir dir;
+  const Forest f = small_forest(dir);
+  vk::VulkanRenderer r(options());
+  try {
+    r.open_forest(f, 100);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot hold the"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Streaming, ATreeFileTruncatedAfterOpeningIsReportedAndRenderingGoesOn) {
+  test::TempDir dir;
+  const Forest f = small_forest(dir);
+  const Scene s = test::test_scene(f.meta(), 40, 40);
+  vk::VulkanRenderer r(options());
+  r.open_forest(f, 0);
+  const std::string victim = f.tree(0).bin_path;
+  std::filesystem::resize_file(victim, 200);  // header and level table survive, the bricks do not
+  vk::Streamer st(r, vk::StreamOptions{});
+  converge(st, s, 40);
+  ASSERT_EQ(st.errors().size(), 1u) << "one report per file";
+  EXPECT_NE(st.errors()[0].find(victim), std::string::npos) << st.errors()[0];
+  vk::FrameStats fs;
+  st.frame(s, &fs);
+  EXPECT_GT(fs.failed, 0u);
+  EXPECT_GT(fs.resident, size_t(f.num_trees())) << "the other trees still stream";
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
