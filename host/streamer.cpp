@@ -126,6 +126,7 @@ Image Streamer::frame(const Scene& s, FrameStats* out) {
   }
   st.failed = failed_.size();
   st.converged = st.requested == 0 && st.pending == 0;
+  st.settled = st.pending == 0 && st.scheduled == 0 && st.committed == 0;
   if (out) *out = st;
   return img;
 }
@@ -205,6 +206,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
     ++pending_parents_[q.parent.packed()];
     jobs.push_back(Job{q.key, q.parent, vs, is, {}, {}});
   }
+  st.scheduled = jobs.size();
   if (jobs.empty()) return;
   {
     std::lock_guard<std::mutex> lock(mu_);

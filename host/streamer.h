@@ -39,7 +39,11 @@ struct FrameStats {
   size_t failed = 0;     // bricks given up on after a read error
   double render_ms = 0, load_mb_s = 0;
   bool budget_limited = false;  // requests left unserved because every slot is in use
+  size_t scheduled = 0;         // loads started after this frame
   bool converged = false;       // nothing requested, nothing pending
+  // Nothing pending and nothing more can be loaded: converged, or held by the budget. Further
+  // frames of this view are identical.
+  bool settled = false;
 };
 
 class Streamer {

@@ -20,6 +20,15 @@ check "difference image written" '[ -s "$tmp/d.png" ]'
 check "tolerance accepts small differences" '"$bin/bt-compare" "$tmp/a.exr" "$tmp/c.exr" -t 1 >/dev/null'
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/p.png" --scene "$tmp/s.json" >/dev/null
 check "PNG written" '[ -s "$tmp/p.png" ]'
+# Streaming: from the roots to convergence, equal to a preloaded render; budget and strategy.
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/pre.exr" --scene "$tmp/s.json" --preload >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/st.exr" --scene "$tmp/s.json" --stats --strategy brick >"$tmp/st.log"
+check "streamed render converges" 'grep -q "converged$" "$tmp/st.log" && grep -q "^frame 1 .*resident 1 " "$tmp/st.log"'
+check "streamed image equals the preloaded one" '"$bin/bt-compare" "$tmp/pre.exr" "$tmp/st.exr" -t 0 >/dev/null'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/one.exr" --scene "$tmp/s.json" --frames 1 >"$tmp/one.log"
+check "first frame only: roots, not converged" 'grep -q "streamed 1 frames.*not converged" "$tmp/one.log" && ! "$bin/bt-compare" "$tmp/pre.exr" "$tmp/one.exr" -t 0 >/dev/null'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/lim.exr" --scene "$tmp/s.json" --budget 60K >"$tmp/lim.log"
+check "small budget settles and says so" 'grep -q "limited by the pool budget" "$tmp/lim.log" && [ -s "$tmp/lim.exr" ]'
 one_line_error() {  # CODE PATTERN CMD...
   local code=$1 pat=$2; shift 2
   "$@" >/dev/null 2>"$tmp/err"; local rc=$?
@@ -33,5 +42,8 @@ check "no partial image left" '! ls "$tmp" | grep -q "x\."'
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/small.png" --size 8 >/dev/null
 check "compare size mismatch" 'one_line_error 1 "differ in size" "$bin/bt-compare" "$tmp/a.exr" "$tmp/small.png"'
 check "missing forest" 'one_line_error 1 "no such file" "$bin/bt-render" "$tmp/none.btf/" -o "$tmp/x.png"'
+check "impossible budget" 'one_line_error 1 "cannot hold the" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --budget 100'
+check "bad budget" 'one_line_error 1 "not a size" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --budget lots'
+check "unknown strategy" 'one_line_error 2 "strategy" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --strategy random'
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]

@@ -8,26 +8,6 @@
 #include "builder.h"
 #include "tool_main.h"
 
-namespace {
-uint64_t parse_size(const std::string& s) {
-  if (s.empty()) throw bt::Error("--memory: empty size");
-  size_t pos = 0;
-  double v = 0;
-  try {
-    v = std::stod(s, &pos);
-  } catch (...) {
-    throw bt::Error("--memory: '" + s + "' is not a size (e.g. 512M, 4G)");
-  }
-  std::string suf = s.substr(pos);
-  double mul = 1;
-  if (suf == "K" || suf == "k" || suf == "KiB") mul = 1024.0;
-  else if (suf == "M" || suf == "m" || suf == "MiB") mul = 1024.0 * 1024;
-  else if (suf == "G" || suf == "g" || suf == "GiB") mul = 1024.0 * 1024 * 1024;
-  else if (!suf.empty()) throw bt::Error("--memory: unknown unit '" + suf + "' (use K, M or G)");
-  if (!(v > 0)) throw bt::Error("--memory must be positive");
-  return uint64_t(v * mul);
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Build a Bricktree forest from a headerless raw volume (x fastest, then y, then z).\n"
@@ -83,7 +63,7 @@ int main(int argc, char** argv) {
       if (!t) throw bt::Error("--out-type: unknown type '" + out_type + "'");
       o.out_type = *t;
     }
-    if (!memory.empty()) o.memory_limit = parse_size(memory);
+    if (!memory.empty()) o.memory_limit = bt::tool::parse_size("--memory", memory);
     if (nan_opt->count()) o.nan_value = nan_value;
     o.fsync = !no_fsync;
     bt::tool::ProgressBar bar("building");

@@ -1,5 +1,9 @@
 // bt-render: headless rendering of a forest (bricktree shader) or a raw volume (dense baseline
 // shader) to PNG or EXR, through Vulkan (lavapipe here) or, with --cpu, the CPU reference.
+// A forest streams into a brick pool from its roots, frame after frame, until it converges
+// (or --frames / --time-budget say stop); the last frame is written.
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +14,7 @@
 #include "image.h"
 #include "reference_renderer.h"
 #include "scene.h"
+#include "streamer.h"
 #include "tool_main.h"
 #include "vulkan_renderer.h"
 
@@ -37,6 +42,17 @@ int main(int argc, char** argv) {
   app.add_option("--device", device, "Vulkan device: index or name substring (default: a CPU device, lavapipe)");
   app.add_flag("--validation", validation, "enable the Khronos validation layer");
   app.add_option("--save-scene", save_scene, "write the scene used to this JSON file");
+  std::string budget_s, strategy_s = "level";
+  int frames = 0;
+  double time_budget = 0;
+  bool stats = false, preload = false;
+  app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most the forest)");
+  app.add_option("--strategy", strategy_s, "streaming order: level (coarse to fine), brick (request order), tree")
+      ->check(CLI::IsMember({"level", "brick", "tree"}));
+  app.add_option("--frames", frames, "stop after this many frames (default: when converged)")->check(CLI::Range(1, 1000000));
+  app.add_option("--time-budget", time_budget, "stop streaming after this many seconds")->check(CLI::PositiveNumber);
+  app.add_flag("--stats", stats, "print one line of streaming statistics per frame");
+  app.add_flag("--preload", preload, "load every brick before the first frame instead of streaming");
   return bt::tool::run("bt-render", app, argc, argv, [&]() -> int {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
@@ -92,6 +108,9 @@ int main(int argc, char** argv) {
     if (!save_scene.empty()) bt::save_scene(save_scene, scene);
     bt::ref::RenderStats st;
     bt::Image img;
+    int frames_done = 0;
+    double first_frame_ms = 0;
+    bool converged = false, limited = false;
     std::string backend;
     if (cpu || gold) {
       backend = "cpu reference";
@@ -102,9 +121,42 @@ int main(int argc, char** argv) {
       ro.context.validation = validation;
       bt::vk::VulkanRenderer vr(ro);
       backend = "vulkan: " + vr.context().device_name();
-      if (is_forest) vr.load_forest(*forest);
-      else vr.load_dense(dense.dims, dense.v, frame);
-      img = vr.render(scene);
+      if (is_forest && preload) {
+        vr.load_forest(*forest);
+        img = vr.render(scene);
+      } else if (is_forest) {
+        size_t budget = budget_s.empty() ? size_t(sysconf(_SC_PHYS_PAGES)) * size_t(sysconf(_SC_PAGESIZE)) / 4
+                                         : size_t(bt::tool::parse_size("--budget", budget_s));
+        vr.open_forest(*forest, budget);
+        bt::vk::StreamOptions so;
+        so.strategy = bt::vk::parse_strategy(strategy_s);
+        bt::vk::Streamer streamer(vr, so);
+        bt::vk::FrameStats fs;
+        const int max_frames = frames > 0 ? frames : 100000;
+        for (int f = 0; f < max_frames; ++f) {
+          bt::throw_if_interrupted();
+          img = streamer.frame(scene, &fs);
+          const double secs = std::chrono::duration<double>(clock::now() - t_load).count();
+          if (f == 0) first_frame_ms = secs * 1e3;
+          if (stats)
+            std::printf("frame %u  %.1f ms  resident %zu (%.1f MiB of a %.1f MiB pool)  requested %zu  pending %zu  "
+                        "loaded %zu  evicted %zu  failed %zu  %.1f MB/s%s%s\n",
+                        fs.frame, fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0, double(fs.pool_bytes) / 1048576.0,
+                        fs.requested, fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s,
+                        fs.budget_limited ? "  budget-limited" : "", fs.converged ? "  converged" : "");
+          ++frames_done;
+          if (fs.converged || fs.settled || (time_budget > 0 && secs >= time_budget)) break;
+          // The next frame should see what this one asked for: a converging render (not an
+          // interactive one) waits for the loads.
+          streamer.wait_for_loads();
+        }
+        converged = fs.converged;
+        limited = fs.budget_limited;
+        for (const auto& e : streamer.errors()) std::fprintf(stderr, "bt-render: warning: %s (those bricks stay coarse)\n", e.c_str());
+      } else {
+        vr.load_dense(dense.dims, dense.v, frame);
+        img = vr.render(scene);
+      }
       if (vr.context().validation_messages() > 0)
         throw bt::Error(std::to_string(vr.context().validation_messages()) + " Vulkan validation messages");
     }
@@ -118,6 +170,9 @@ int main(int argc, char** argv) {
     if (cpu || gold)
       std::printf("; %llu samples, %llu skipped by culling", (unsigned long long)st.samples, (unsigned long long)st.skipped);
     std::printf("\n");
+    if (frames_done > 0)
+      std::printf("  streamed %d frames (%s), first frame %.1f ms after opening; %s%s\n", frames_done, strategy_s.c_str(),
+                  first_frame_ms, converged ? "converged" : "not converged", limited ? ", quality limited by the pool budget" : "");
     return 0;
   });
 }

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <string>
@@ -34,6 +35,26 @@ inline int run(const char* name, CLI::App& app, int argc, char** argv, const std
     std::fprintf(stderr, "%s: %s\n", name, e.what());
     return 1;
   }
+}
+
+// "512M", "4G", "1.5GiB", or plain bytes; `opt` names the option in the error.
+inline uint64_t parse_size(const std::string& opt, const std::string& s) {
+  if (s.empty()) throw Error(opt + ": empty size");
+  size_t pos = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &pos);
+  } catch (...) {
+    throw Error(opt + ": '" + s + "' is not a size (e.g. 512M, 4G)");
+  }
+  const std::string suf = s.substr(pos);
+  double mul = 1;
+  if (suf == "K" || suf == "k" || suf == "KiB") mul = 1024.0;
+  else if (suf == "M" || suf == "m" || suf == "MiB") mul = 1024.0 * 1024;
+  else if (suf == "G" || suf == "g" || suf == "GiB") mul = 1024.0 * 1024 * 1024;
+  else if (!suf.empty()) throw Error(opt + ": unknown unit '" + suf + "' (use K, M or G)");
+  if (!(v > 0)) throw Error(opt + " must be positive");
+  return uint64_t(v * mul);
 }
 
 // Redraws at most ten times a second, and only when stderr is a terminal.
