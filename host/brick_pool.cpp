@@ -13,9 +13,10 @@ namespace bt::vk {
 namespace {
 constexpr uint64_t kFree = ~uint64_t(0), kReserved = ~uint64_t(0) - 1;
 
+// fill < 0: left as allocated (value slots are written before any frame can read them).
 Buffer make_buffer(const Context& ctx, size_t bytes, int fill) {
   Buffer b(ctx, std::max<size_t>(bytes, 16));
-  std::memset(b.data(), fill, b.size());
+  if (fill >= 0) std::memset(b.data(), fill, b.size());
   return b;
 }
 }  // namespace
@@ -54,7 +55,7 @@ BrickPool::BrickPool(const Context& ctx, const Forest& f, size_t budget, size_t 
   si = std::min(si, size_t(lim.maxStorageBufferRange) / (size_t(cells_) * 4));
   if (sv < ntrees) throw Error("brick pool: the device cannot hold the " + std::to_string(ntrees) + " root bricks of " + f.dir());
   const size_t vals = sv * vbytes_;
-  for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) segments_.push_back(make_buffer(ctx, std::min(seg, vals - at), 0));
+  for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) segments_.push_back(make_buffer(ctx, std::min(seg, vals - at), -1));
   trees_ = make_buffer(ctx, ntrees * sizeof(gpu::TreeRecord), 0);
   slot_index_ = make_buffer(ctx, sv * 4, 0xff);
   children_ = make_buffer(ctx, si * cells_ * 4, 0xff);

@@ -19,3 +19,6 @@ target_link_libraries(bt-bench-build PRIVATE bt_tool_common)
 
 add_executable(bt-bench-reference bench/reference_bench.cpp)
 target_link_libraries(bt-bench-reference PRIVATE bt_tool_common bt_reference)
+
+add_executable(bt-bench-stream bench/stream_bench.cpp)
+target_link_libraries(bt-bench-stream PRIVATE bt_tool_common bt_vulkan)

@@ -1,0 +1,104 @@
+#!/usr/bin/env python3
+"""Time to first frame: process start to first image written, bt-render streaming a forest from
+its roots (--frames 1) against the dense baseline, which must read the whole volume first.
+Runs are alternated within one run (BENCH.md); --cold drops the page cache before every run.
+
+The dense baseline is the Vulkan dense shader where the volume fits one storage buffer, and the
+CPU reference's dense renderer where it fits in memory as float; beyond that only its floor is
+measured: the time to read the raw file once (no renderer can show the volume sooner)."""
+import argparse
+import csv
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+SIZES = {"quick": [("256c_float32", 256, "float32"), ("512c_uint8", 512, "uint8"), ("512c_float32", 512, "float32"),
+                   ("1024c_uint8", 1024, "uint8")],
+         "big": [("1024c_float32", 1024, "float32"), ("2048c_uint8", 2048, "uint8")]}
+TYPE_BYTES = {"uint8": 1, "uint16": 2, "int16": 2, "float32": 4}
+
+
+def run(cmd, cold):
+    if cold:
+        subprocess.run(["sync"], check=True)
+        with open("/proc/sys/vm/drop_caches", "w") as f:
+            f.write("3\n")
+    t = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t
+
+
+def read_floor(path, cold):
+    if cold:
+        subprocess.run(["sync"], check=True)
+        with open("/proc/sys/vm/drop_caches", "w") as f:
+            f.write("3\n")
+    t = time.perf_counter()
+    with open(path, "rb", buffering=0) as f:
+        while f.read(64 << 20):
+            pass
+    return time.perf_counter() - t
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--bin", default="build/bin")
+    ap.add_argument("--data", default="out/bench-data")
+    ap.add_argument("--big", action="store_true", help="add the 4 GiB float32 and 8 GiB uint8 volumes")
+    ap.add_argument("--cold", action="store_true", help="drop the page cache before every run (needs root)")
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--size", type=int, default=256, help="image width and height")
+    ap.add_argument("--csv", default="out/bench/first_frame.csv")
+    a = ap.parse_args()
+    os.makedirs(a.data, exist_ok=True)
+    os.makedirs(os.path.dirname(a.csv), exist_ok=True)
+    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() or "unknown"
+    machine = f"{os.uname().nodename} {os.cpu_count()} cores"
+    mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    sizes = SIZES["quick"] + (SIZES["big"] if a.big else [])
+    rows, table = [], []
+    img = os.path.join(os.path.dirname(a.csv), "first_frame.png")
+    for name, n, dtype in sizes:
+        raw = os.path.join(a.data, f"turb{name}.raw")
+        forest = os.path.join(a.data, f"turb{name}.btf")
+        if not os.path.exists(raw):
+            print(f"generating {raw}", file=sys.stderr)
+            subprocess.run([f"{a.bin}/bt-synth", "-o", raw, "--dims", str(n), str(n), str(n), "--type", dtype], check=True)
+        if not os.path.exists(forest):
+            print(f"building {forest}", file=sys.stderr)
+            subprocess.run([f"{a.bin}/bt-build", raw, "-o", forest, "-q"], check=True)
+        raw_bytes = n ** 3 * TYPE_BYTES[dtype]
+        common = ["-o", img, "--size", str(a.size)]
+        configs = {"bricktree, first frame": [f"{a.bin}/bt-render", forest, "--frames", "1"] + common}
+        if n ** 3 * 4 <= 128 << 20:
+            configs["dense baseline (vulkan)"] = [f"{a.bin}/bt-render", raw] + common
+        elif n ** 3 * 4 <= mem // 3:
+            configs["dense baseline (cpu reference)"] = [f"{a.bin}/bt-render", raw, "--cpu"] + common
+        times = {k: [] for k in configs}
+        times["dense floor: read the raw file"] = []
+        for r in range(a.reps):
+            for k, cmd in configs.items():
+                times[k].append(run(cmd, a.cold))
+            times["dense floor: read the raw file"].append(read_floor(raw, a.cold))
+            for k in times:
+                rows.append({"git_rev": rev, "machine": machine, "volume": name, "raw_bytes": raw_bytes, "cold": int(a.cold),
+                             "image": f"{a.size}x{a.size}", "config": k, "rep": r, "seconds": f"{times[k][-1]:.4f}"})
+        med = {k: statistics.median(v) for k, v in times.items()}
+        bt = med["bricktree, first frame"]
+        dense_k = next((k for k in med if k.startswith("dense baseline")), "dense floor: read the raw file")
+        table.append((name, raw_bytes, bt, dense_k, med[dense_k], med["dense floor: read the raw file"]))
+    print(f"time to first frame ({'cold' if a.cold else 'warm'} page cache, {a.size}x{a.size}, median of {a.reps}, rev {rev})")
+    print(f"{'volume':16s} {'raw GiB':>8s} {'bricktree s':>12s} {'dense s':>9s} {'ratio':>7s} {'read-floor s':>13s} {'ratio':>7s}  dense is")
+    for name, b, bt, dk, d, fl in table:
+        print(f"{name:16s} {b / 2**30:8.3f} {bt:12.3f} {d:9.3f} {d / bt:6.1f}x {fl:13.3f} {fl / bt:6.1f}x  {dk}")
+    with open(a.csv, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"CSV: {a.csv}")
+
+
+if __name__ == "__main__":
+    main()
