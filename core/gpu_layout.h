@@ -55,7 +55,7 @@ struct FrameParams {       // size 256
   vec4 background;         // (176) rgb
   ivec4 forest;            // (192) N, log2 N, depth, log2 of the 32-bit words per pool segment
   ivec4 tree_grid;         // (208) xyz trees; w = log2 of the root cell size
-  ivec4 stream;            // (224) x = frame number (stamped into BT_BINDING_USED)
+  ivec4 stream;            // (224) x = frame number (stamped into BT_BINDING_USED), y = jitter frame
   vec4 reserved;           // (240) unused
 };
 

@@ -3,6 +3,7 @@
 // renderer. The GLSL shader mirrors them line for line (same operation order), so that the two
 // differ only by fused multiply-adds and transcendental approximations.
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <glm/glm.hpp>
 
@@ -60,6 +61,24 @@ inline glm::vec4 tf_lookup(const TransferFunction& tf, float v) {
 
 // Opacity of a step of h voxels for a table opacity a defined per 1 voxel.
 inline float correct_opacity(float a, float h) { return 1.0f - std::pow(1.0f - a, h); }
+
+// An integer hash with good avalanche; the shader has the same one (shaders/common.glsl).
+inline uint32_t mix32(uint32_t x) {
+  x ^= x >> 16;
+  x *= 0x7feb352du;
+  x ^= x >> 15;
+  x *= 0x846ca68bu;
+  x ^= x >> 16;
+  return x;
+}
+
+// Sample offset in [0, 1), in steps, of pixel (px, py) in accumulation frame `frame`; 0 when
+// frame is 0 (no jitter). 24 bits: exact in float on both sides.
+inline float jitter(int px, int py, uint32_t frame) {
+  if (frame == 0) return 0.0f;
+  const uint32_t h = mix32(uint32_t(px) ^ mix32(uint32_t(py) ^ mix32(frame)));
+  return float(h >> 8) * (1.0f / 16777216.0f);
+}
 
 // Headlight Blinn-Phong weighted by gradient magnitude (light = half vector = towards the eye).
 inline glm::vec3 shade(glm::vec3 rgb, glm::vec3 grad, glm::vec3 to_eye, const Shading& s, float window) {

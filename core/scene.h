@@ -41,6 +41,9 @@ struct RenderParams {
   bool culling = true;                    // skip regions the TF maps to zero opacity (exact)
   bool neighbour_reuse = true;            // reuse a corner's traversal for the others (exact)
   float termination = 0.99f;              // early ray termination at this accumulated alpha
+  // Progressive accumulation: frame k >= 1 jitters each pixel's samples by rm::jitter(x, y, k)
+  // steps; 0 = no jitter. Per frame, not part of a saved scene.
+  uint32_t jitter_frame = 0;
 };
 
 // What the scene was made for: the data and the collapse threshold of the forest in use, so that

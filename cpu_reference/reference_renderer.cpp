@@ -38,7 +38,7 @@ bool in_box(glm::vec3 p, const SkipBox& b, const Dims& d) {
 glm::vec3 point_at(const rm::Ray& r, float t) { return {r.o.x + t * r.d.x, r.o.y + t * r.d.y, r.o.z + t * r.d.z}; }
 
 template <class S>
-glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const TfCulling* cull, RenderStats& st) {
+glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const TfCulling* cull, float jitter, RenderStats& st) {
   const Dims& d = s.dims();
   const RenderParams& prm = sc.params;
   const glm::vec3 bg = prm.background;
@@ -50,8 +50,10 @@ glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const TfCulling* 
   const glm::vec3 to_eye = -r.d;
   glm::vec3 c(0.0f);
   float alpha_acc = 0.0f;
+  // Sample k at t0 + (k + jitter) * h; with jitter 0 that is exactly t0 + k * h.
+  const auto t_at = [&](int64_t k) { return t0 + (float(k) + jitter) * h; };
   for (int64_t k = 0;; ++k) {
-    const float t = t0 + float(k) * h;
+    const float t = t_at(k);
     if (t > t1) break;
     const glm::vec3 p = point_at(r, t);
     SkipBox box;
@@ -59,13 +61,13 @@ glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const TfCulling* 
       // Jump to the first sample outside the box; every sample before it has zero opacity.
       // Sample positions are monotone along the ray, so the samples inside form one run.
       int64_t lo = k, hi = k + 1;
-      while (t0 + float(hi) * h <= t1 && in_box(point_at(r, t0 + float(hi) * h), box, d)) {
+      while (t_at(hi) <= t1 && in_box(point_at(r, t_at(hi)), box, d)) {
         lo = hi;
         hi = k + 2 * (hi - k);
       }
       while (hi - lo > 1) {  // the last inside sample lies in [lo, hi)
         const int64_t mid = lo + (hi - lo) / 2;
-        const float tm = t0 + float(mid) * h;
+        const float tm = t_at(mid);
         if (tm <= t1 && in_box(point_at(r, tm), box, d)) lo = mid;
         else hi = mid;
       }
@@ -104,7 +106,8 @@ Image render(const S& s, const VolumeFrame& frame, const Scene& sc, bool culling
     RenderStats st;
     for (int y = r.rows().begin(); y < r.rows().end(); ++y)
       for (int x = r.cols().begin(); x < r.cols().end(); ++x)
-        img.set(x, y, march(s, rm::camera_ray(cam, frame, x, y), sc, culling ? &cull : nullptr, st));
+        img.set(x, y, march(s, rm::camera_ray(cam, frame, x, y), sc, culling ? &cull : nullptr,
+                            rm::jitter(x, y, sc.params.jitter_frame), st));
     samples += st.samples;
     skipped += st.skipped;
   });

@@ -109,11 +109,25 @@ Image Streamer::frame(const Scene& s, FrameStats* out) {
   FrameStats st;
   const uint64_t bytes_before = bytes_loaded_;
   commit_finished(st);
+  Scene fs = s;
+  if (o_.accumulate) {
+    const std::string view = scene_to_json(s);
+    if (view != acc_view_ || st.committed > 0) {
+      acc_.reset();
+      acc_view_ = view;
+    }
+    fs.params.jitter_frame = uint32_t(acc_.count() + 1);
+  }
   const auto t0 = clock::now();
-  Image img = r_.render(s);
+  Image img = r_.render(fs);
   st.render_ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+  if (o_.accumulate) {
+    acc_.add(img);
+    img = acc_.mean();
+    st.accumulated = acc_.count();
+  }
   st.frame = pool_.frame();
-  schedule(s, st);
+  schedule(fs, st);
   const double dt = std::chrono::duration<double>(clock::now() - last_frame_).count();
   last_frame_ = clock::now();
   st.load_mb_s = dt > 0 ? double(bytes_loaded_ - bytes_before) / dt / 1e6 : 0;

@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "accumulator.h"
 #include "brick_pool.h"
 #include "vulkan_renderer.h"
 
@@ -27,6 +28,9 @@ struct StreamOptions {
   Strategy strategy = Strategy::Level;
   int loader_threads = 4;          // reads are I/O bound: more threads than cores is fine
   size_t max_loads_per_frame = 0;  // 0: as many as there are free or evictable slots
+  // Progressive accumulation, a switch apart from streaming: while the view stays the same and
+  // no brick arrives, frames are jittered (rm::jitter) and averaged; anything else restarts it.
+  bool accumulate = false;
 };
 
 struct FrameStats {
@@ -44,6 +48,7 @@ struct FrameStats {
   // Nothing pending and nothing more can be loaded: converged, or held by the budget. Further
   // frames of this view are identical.
   bool settled = false;
+  int accumulated = 0;  // frames in the returned average (0: accumulation off)
 };
 
 class Streamer {
@@ -91,6 +96,9 @@ class Streamer {
   size_t in_flight_ = 0;
   bool stop_ = false;
   std::vector<std::thread> threads_;
+
+  Accumulator acc_;
+  std::string acc_view_;  // the scene the accumulation is for (JSON)
 };
 
 }  // namespace bt::vk

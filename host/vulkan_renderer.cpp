@@ -162,6 +162,7 @@ Image VulkanRenderer::render(const Scene& s) {
                               (int(m.meta.depth) - 1) * nlog);
   }
 
+  fp.stream.y = int(p.jitter_frame);
   Buffer frame(m.ctx, sizeof fp), tf(m.ctx, s.tf.table.size() * sizeof(glm::vec4)),
       image(m.ctx, size_t(c.width) * size_t(c.height) * sizeof(glm::vec4));
   frame.upload(&fp, sizeof fp);

@@ -42,6 +42,22 @@ vec4 tf_lookup(float v) {
 
 float correct_opacity(float a, float h) { return 1.0 - pow(1.0 - a, h); }
 
+uint mix32(uint x) {
+  x ^= x >> 16;
+  x *= 0x7feb352du;
+  x ^= x >> 15;
+  x *= 0x846ca68bu;
+  x ^= x >> 16;
+  return x;
+}
+
+// As rm::jitter: the sample offset of a pixel in accumulation frame `frame`, 0 for frame 0.
+float jitter(int px, int py, uint frame) {
+  if (frame == 0u) return 0.0;
+  uint h = mix32(uint(px) ^ mix32(uint(py) ^ mix32(frame)));
+  return float(h >> 8) * (1.0 / 16777216.0);
+}
+
 vec3 shade(vec3 rgb, vec3 g, vec3 to_eye) {
   float gm = sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
   if (!kShading || !(gm > 0.0)) return rgb;

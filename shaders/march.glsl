@@ -9,7 +9,7 @@ bool in_box(vec3 p, ivec3 lo, ivec3 hi) {
 
 vec3 point_at(vec3 o, vec3 d, float t) { return vec3(o.x + t * d.x, o.y + t * d.y, o.z + t * d.z); }
 
-vec4 march(vec3 o, vec3 d) {
+vec4 march(vec3 o, vec3 d, float j) {
   vec3 bg = P.background.rgb;
   float t0, t1;
   if (!clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), t0, t1)) return vec4(bg, 0.0);
@@ -19,19 +19,19 @@ vec4 march(vec3 o, vec3 d) {
   float acc = 0.0;
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
   for (int k = 0;; ++k) {
-    float t = t0 + float(k) * h;
+    float t = t0 + (float(k) + j) * h;
     if (t > t1) break;
     vec3 p = point_at(o, d, t);
     ivec3 blo, bhi;
     if (cull && skip_box(p, blo, bhi)) {
       int lo = k, hi = k + 1;
-      while (t0 + float(hi) * h <= t1 && in_box(point_at(o, d, t0 + float(hi) * h), blo, bhi)) {
+      while (t0 + (float(hi) + j) * h <= t1 && in_box(point_at(o, d, t0 + (float(hi) + j) * h), blo, bhi)) {
         lo = hi;
         hi = k + 2 * (hi - k);
       }
       while (hi - lo > 1) {
         int mid = lo + (hi - lo) / 2;
-        float tm = t0 + float(mid) * h;
+        float tm = t0 + (float(mid) + j) * h;
         if (tm <= t1 && in_box(point_at(o, d, tm), blo, bhi)) lo = mid;
         else hi = mid;
       }
@@ -63,5 +63,5 @@ void main() {
   if (px.x >= P.image.x || px.y >= P.image.y) return;
   vec3 o, d;
   camera_ray(px.x, px.y, o, d);
-  pixels[px.y * P.image.x + px.x] = march(o, d);
+  pixels[px.y * P.image.x + px.x] = march(o, d, jitter(px.x, px.y, uint(P.stream.y)));
 }

@@ -29,6 +29,8 @@ check "streamed image equals the preloaded one" '"$bin/bt-compare" "$tmp/pre.exr
 check "first frame only: roots, not converged" 'grep -q "streamed 1 frames.*not converged" "$tmp/one.log" && ! "$bin/bt-compare" "$tmp/pre.exr" "$tmp/one.exr" -t 0 >/dev/null'
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/lim.exr" --scene "$tmp/s.json" --budget 60K >"$tmp/lim.log"
 check "small budget settles and says so" 'grep -q "limited by the pool budget" "$tmp/lim.log" && [ -s "$tmp/lim.exr" ]'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/acc.exr" --scene "$tmp/s.json" --accumulate 3 --stats >"$tmp/acc.log"
+check "accumulation averages 3 jittered frames after convergence" 'grep -q "accumulated 3 .*converged" "$tmp/acc.log" && ! "$bin/bt-compare" "$tmp/pre.exr" "$tmp/acc.exr" -t 0 >/dev/null && "$bin/bt-compare" "$tmp/pre.exr" "$tmp/acc.exr" -t 0.2 >/dev/null'
 one_line_error() {  # CODE PATTERN CMD...
   local code=$1 pat=$2; shift 2
   "$@" >/dev/null 2>"$tmp/err"; local rc=$?

@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <set>
 
+#include "accumulator.h"
 #include "brick_pool.h"
+#include "dense_volume.h"
 #include "errors.h"
 #include "image_compare.h"
 #include "reference_renderer.h"
@@ -195,4 +197,56 @@ TEST(Streaming, ATreeFileTruncatedAfterOpeningIsReportedAndRenderingGoesOn) {
   EXPECT_GT(fs.failed, 0u);
   EXPECT_GT(fs.resident, size_t(f.num_trees())) << "the other trees still stream";
   EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+// Progressive accumulation: jittered frames averaged while the view is still, restarted when it
+// changes; each jittered frame matches the reference with the same jitter.
+TEST(Accumulation, JitteredFramesMatchTheReferenceAndAverageUntilTheViewChanges) {
+  test::TempDir dir;
+  const Forest f = small_forest(dir);
+  const ref::ForestData fd = ref::ForestData::load(f);
+  Scene s = test::test_scene(f.meta(), 40, 32);
+  vk::VulkanRenderer r(options());
+  r.load_forest(f);
+  vk::StreamOptions so;
+  so.accumulate = true;
+  vk::Streamer st(r, so);
+  Accumulator want;
+  Image plain_ref = ref::render_forest(fd, s);
+  for (uint32_t k = 1; k <= 3; ++k) {
+    vk::FrameStats fs;
+    const Image got = st.frame(s, &fs);
+    EXPECT_EQ(fs.accumulated, int(k));
+    Scene j = s;
+    j.params.jitter_frame = k;
+    const Image one = ref::render_forest(fd, j);
+    EXPECT_FALSE(test::identical(one, plain_ref)) << "jitter must move the samples";
+    want.add(one);
+    EXPECT_EQ(compare_images(got, want.mean(), 2e-3f).over_tolerance, 0u) << "frame " << k;
+  }
+  s.camera.eye.x += 1.0f;  // the view moves: the average starts again
+  vk::FrameStats fs;
+  st.frame(s, &fs);
+  EXPECT_EQ(fs.accumulated, 1);
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+TEST(Accumulation, AveragingJitteredFramesMovesTowardsGold) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 5);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
+  const Forest f = Forest::open(dir / "f.btf");
+  const ref::ForestData fd = ref::ForestData::load(f);
+  Scene s = test::test_scene(f.meta(), 48, 48);
+  s.params.step = 2.0f;  // coarse steps: the error accumulation averages away
+  const Image gold = ref::render_dense(ref::dense_from_forest(f), frame_of(f.meta()), ref::gold_scene(s));
+  const double single = compare_images(ref::render_forest(fd, s), gold, 0).rmse;
+  Accumulator acc;
+  for (uint32_t k = 1; k <= 16; ++k) {
+    Scene j = s;
+    j.params.jitter_frame = k;
+    acc.add(ref::render_forest(fd, j));
+  }
+  const double averaged = compare_images(acc.mean(), gold, 0).rmse;
+  EXPECT_LT(averaged, 0.7 * single) << "single " << single << " averaged " << averaged;
 }

@@ -53,6 +53,9 @@ int main(int argc, char** argv) {
   app.add_option("--time-budget", time_budget, "stop streaming after this many seconds")->check(CLI::PositiveNumber);
   app.add_flag("--stats", stats, "print one line of streaming statistics per frame");
   app.add_flag("--preload", preload, "load every brick before the first frame instead of streaming");
+  int accumulate = 0;
+  app.add_option("--accumulate", accumulate, "average this many jittered frames once streaming has settled")
+      ->check(CLI::Range(1, 100000));
   return bt::tool::run("bt-render", app, argc, argv, [&]() -> int {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
@@ -130,6 +133,7 @@ int main(int argc, char** argv) {
         vr.open_forest(*forest, budget);
         bt::vk::StreamOptions so;
         so.strategy = bt::vk::parse_strategy(strategy_s);
+        so.accumulate = accumulate > 0;
         bt::vk::Streamer streamer(vr, so);
         bt::vk::FrameStats fs;
         const int max_frames = frames > 0 ? frames : 100000;
@@ -140,12 +144,13 @@ int main(int argc, char** argv) {
           if (f == 0) first_frame_ms = secs * 1e3;
           if (stats)
             std::printf("frame %u  %.1f ms  resident %zu (%.1f MiB of a %.1f MiB pool)  requested %zu  pending %zu  "
-                        "loaded %zu  evicted %zu  failed %zu  %.1f MB/s%s%s\n",
+                        "loaded %zu  evicted %zu  failed %zu  %.1f MB/s  accumulated %d%s%s\n",
                         fs.frame, fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0, double(fs.pool_bytes) / 1048576.0,
-                        fs.requested, fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s,
+                        fs.requested, fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s, fs.accumulated,
                         fs.budget_limited ? "  budget-limited" : "", fs.converged ? "  converged" : "");
           ++frames_done;
-          if (fs.converged || fs.settled || (time_budget > 0 && secs >= time_budget)) break;
+          const bool done = (fs.converged || fs.settled) && fs.accumulated >= accumulate;
+          if (done || (time_budget > 0 && secs >= time_budget)) break;
           // The next frame should see what this one asked for: a converging render (not an
           // interactive one) waits for the loads.
           streamer.wait_for_loads();
