@@ -1,5 +1,8 @@
 #include "brick_reader.h"
 
+#include <algorithm>
+#include <cstring>
+
 #include "errors.h"
 
 namespace bt {
@@ -26,30 +29,59 @@ int BrickReader::level_of(int tree, uint32_t brick) const {
 }
 
 NodeData BrickReader::read(int tree, uint32_t brick, std::byte* values) const {
+  return std::move(read_run(tree, brick, 1, &values).front());
+}
+
+std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* const* values) const {
   const TreeInfo& t = f_.tree(tree);
-  NodeData d;
-  d.level = level_of(tree, brick);
-  const auto& e = t.levels[size_t(d.level)];
+  const int level = level_of(tree, first);
+  const auto& e = t.levels[size_t(level)];
+  if (count == 0 || first + uint64_t(count) > uint64_t(e.first_value_brick) + e.num_value_bricks)
+    throw Error(t.bin_path + ": bricks " + std::to_string(first) + ".." + std::to_string(first + count - 1) + " are not one level");
   const ForestMeta& m = f_.meta();
   const auto lay = format::level_layout(e.num_value_bricks, e.num_index_bricks, m.brick_size, dtype_size(m.dtype));
-  const uint64_t i = brick - e.first_value_brick;
+  const uint64_t i = first - e.first_value_brick;
   const File& fh = file(tree);
-  fh.pread_exact(values, value_bytes_, e.offset + lay.values + i * lay.value_brick_bytes);
-  fh.pread_exact(&d.index_brick, sizeof d.index_brick, e.offset + lay.index_ids + i * sizeof(int32_t));
-  fh.pread_exact(d.range, sizeof d.range, e.offset + lay.ranges + i * 2 * sizeof(float));
-  if (d.index_brick >= 0) {
-    // Indexbricks of level l's nodes are stored in level l's block.
-    if (uint32_t(d.index_brick) < e.first_index_brick || uint32_t(d.index_brick) - e.first_index_brick >= e.num_index_bricks)
-      throw Error(t.bin_path + ": brick " + std::to_string(brick) + " names index brick " + std::to_string(d.index_brick) +
-                  " outside its level");
-    d.children.resize(size_t(m.brick_size) * m.brick_size * m.brick_size);
-    fh.pread_exact(d.children.data(), lay.index_brick_bytes,
-                   e.offset + lay.index + uint64_t(uint32_t(d.index_brick) - e.first_index_brick) * lay.index_brick_bytes);
+  std::vector<NodeData> out(count);
+  std::vector<std::byte> vals(size_t(count) * value_bytes_);
+  std::vector<int32_t> ids(count);
+  std::vector<float> ranges(size_t(count) * 2);
+  fh.pread_exact(vals.data(), vals.size(), e.offset + lay.values + i * lay.value_brick_bytes);
+  fh.pread_exact(ids.data(), ids.size() * sizeof(int32_t), e.offset + lay.index_ids + i * sizeof(int32_t));
+  fh.pread_exact(ranges.data(), ranges.size() * sizeof(float), e.offset + lay.ranges + i * 2 * sizeof(float));
+  // The Indexbricks of a level's nodes are that level's, in the same order: one read from the
+  // first to the last one the run needs.
+  int32_t lo = -1, hi = -1;
+  for (int32_t ib : ids)
+    if (ib >= 0) {
+      if (uint32_t(ib) < e.first_index_brick || uint32_t(ib) - e.first_index_brick >= e.num_index_bricks)
+        throw Error(t.bin_path + ": a brick of level " + std::to_string(level) + " names index brick " + std::to_string(ib) +
+                    " outside its level");
+      lo = lo < 0 ? ib : std::min(lo, ib);
+      hi = std::max(hi, ib);
+    }
+  const size_t cells = size_t(m.brick_size) * m.brick_size * m.brick_size;
+  std::vector<int32_t> index;
+  if (lo >= 0) {
+    index.resize(size_t(hi - lo + 1) * cells);
+    fh.pread_exact(index.data(), index.size() * sizeof(int32_t),
+                   e.offset + lay.index + uint64_t(uint32_t(lo) - e.first_index_brick) * lay.index_brick_bytes);
+  }
+  for (uint32_t k = 0; k < count; ++k) {
+    NodeData& d = out[k];
+    d.level = level;
+    d.index_brick = ids[k];
+    d.range[0] = ranges[2 * k];
+    d.range[1] = ranges[2 * k + 1];
+    std::memcpy(values[k], vals.data() + size_t(k) * value_bytes_, value_bytes_);
+    if (d.index_brick < 0) continue;
+    const int32_t* src = index.data() + size_t(d.index_brick - lo) * cells;
+    d.children.assign(src, src + cells);
     for (int32_t c : d.children)
       if (c < -1 || (c >= 0 && uint64_t(c) >= t.num_value_bricks))
-        throw Error(t.bin_path + ": brick " + std::to_string(brick) + " has child id " + std::to_string(c) + " out of range");
+        throw Error(t.bin_path + ": brick " + std::to_string(first + k) + " has child id " + std::to_string(c) + " out of range");
   }
-  return d;
+  return out;
 }
 
 }  // namespace bt

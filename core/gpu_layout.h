@@ -25,13 +25,14 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_TREES 3
 #define BT_BINDING_VALUES 4    // an array of BT_POOL_SEGMENTS buffers: the brick pool
 #define BT_POOL_SEGMENTS 8     // at most 8 x maxStorageBufferRange (1 GiB on lavapipe)
-#define BT_BINDING_SLOT_INDEX 5  // per value slot: its node's index slot, or -1 (no Indexbrick)
-#define BT_BINDING_CHILDREN 6    // per index slot cell: child value slot, BT_CHILD_MISSING or BT_CHILD_COLLAPSED
-#define BT_BINDING_CULL 7        // one bit per value slot: its apron range is transparent under the TF
-#define BT_BINDING_USED 8        // per value slot: the last frame whose walks entered it
-#define BT_BINDING_REQUESTS 9    // one bit per index slot cell, set by the shader for missing children
+#define BT_BINDING_CHILDREN 5    // per index slot cell: ivec2(child value slot, BT_CHILD_MISSING or
+                                 // BT_CHILD_COLLAPSED; the child's index slot or -1)
+#define BT_BINDING_CULL 6        // one bit per value slot: its apron range is transparent under the TF
+#define BT_BINDING_USED 7        // per value slot: the last frame whose walks entered it
+#define BT_BINDING_REQUESTS 8    // one bit per index slot cell, set by the shader for missing children
 #define BT_CHILD_COLLAPSED -1
 #define BT_CHILD_MISSING -2
+#define BT_BINDING_COUNT 9       // bindings of the bricktree shader
 #define BT_BINDING_DENSE 3
 
 // Specialisation constant ids (booleans).
@@ -39,6 +40,7 @@ using uvec4 = glm::uvec4;
 #define BT_SPEC_SHADING 1
 #define BT_SPEC_DTYPE 2  // the pool's value type: bt::DType (0 uint8, 1 uint16, 2 int16, 3 float32)
 #define BT_SPEC_SEGMENTS 3  // pool segments in use, 1..BT_POOL_SEGMENTS
+#define BT_SPEC_MARK_USED 4 // stamp the bricks walks end in (BT_BINDING_USED): only when evicting
 
 struct FrameParams {       // size 256
   vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)
@@ -65,7 +67,7 @@ struct FrameParams {       // size 256
 
 // One tree: where its root sits in the pool.
 struct TreeRecord {        // size 16
-  uvec4 base;              // x = value slot of the root brick; yzw unused
+  uvec4 base;              // x = value slot of the root brick, y = its index slot (or -1); zw unused
 };
 
 #ifdef __cplusplus

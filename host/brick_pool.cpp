@@ -28,7 +28,7 @@ BrickPool::BrickPool(const Context& ctx, const Forest& f, size_t budget, size_t 
   vbytes_ = size_t(cells_) * dtype_size(meta_.dtype);
   const size_t ntrees = size_t(meta_.num_trees());
   const size_t all_v = meta_.num_value_bricks, all_i = meta_.num_index_bricks;
-  const double per_v = double(vbytes_) + 8.0 + 1.0 / 8.0, per_i = double(cells_) * (4.0 + 1.0 / 8.0);
+  const double per_v = double(vbytes_) + 4.0 + 1.0 / 8.0, per_i = double(cells_) * (8.0 + 1.0 / 8.0);
   const double fixed = 16.0 * double(ntrees);
   size_t sv = all_v, si = all_i;
   if (budget > 0 && double(budget) < fixed + per_v * double(all_v) + per_i * double(all_i)) {
@@ -44,6 +44,16 @@ BrickPool::BrickPool(const Context& ctx, const Forest& f, size_t budget, size_t 
                   " root bricks of " + f.dir() + " (they need " +
                   std::to_string(size_t(fixed + per_v * double(ntrees) + per_i * double(inner_roots)) + 1) + " bytes)");
   }
+  // Buffer sizes round up (bit arrays to words, 16-byte minimums): trim to the budget exactly.
+  const auto exact = [&](size_t v, size_t i) {
+    const auto at_least = [](size_t b) { return std::max<size_t>(b, 16); };
+    return v * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((v + 31) / 32 * 4) + at_least(v * 4) +
+           at_least((i * cells_ + 31) / 32 * 4);
+  };
+  while (budget > 0 && sv > ntrees && exact(sv, si) > budget) {
+    --sv;
+    if (si > sv) si = sv;
+  }
   const VkPhysicalDeviceLimits& lim = ctx.properties().limits;
   const size_t limit = segment_bytes ? segment_bytes : size_t(lim.maxStorageBufferRange);
   segment_shift_ = 0;
@@ -52,17 +62,16 @@ BrickPool::BrickPool(const Context& ctx, const Forest& f, size_t budget, size_t 
   // Device limits cap the pool whatever the budget: BT_POOL_SEGMENTS value segments, one
   // binding for the child table.
   sv = std::min(sv, BT_POOL_SEGMENTS * (seg / vbytes_));
-  si = std::min(si, size_t(lim.maxStorageBufferRange) / (size_t(cells_) * 4));
+  si = std::min(si, size_t(lim.maxStorageBufferRange) / (size_t(cells_) * 8));
   if (sv < ntrees) throw Error("brick pool: the device cannot hold the " + std::to_string(ntrees) + " root bricks of " + f.dir());
   const size_t vals = sv * vbytes_;
   for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) segments_.push_back(make_buffer(ctx, std::min(seg, vals - at), -1));
   trees_ = make_buffer(ctx, ntrees * sizeof(gpu::TreeRecord), 0);
-  slot_index_ = make_buffer(ctx, sv * 4, 0xff);
-  children_ = make_buffer(ctx, si * cells_ * 4, 0xff);
+  children_ = make_buffer(ctx, si * cells_ * 8, 0xff);
   cull_ = make_buffer(ctx, (sv + 31) / 32 * 4, 0);
   used_ = make_buffer(ctx, sv * 4, 0);
   requests_ = make_buffer(ctx, (si * cells_ + 31) / 32 * 4, 0);
-  bytes_ = vals + trees_.size() + slot_index_.size() + children_.size() + cull_.size() + used_.size() + requests_.size();
+  bytes_ = vals + trees_.size() + children_.size() + cull_.size() + used_.size() + requests_.size();
   value_owner_.assign(sv, kFree);
   index_owner_.assign(si, kFree);
   for (size_t i = sv; i-- > 0;) free_values_.push_back(int32_t(i));
@@ -102,7 +111,7 @@ std::byte* BrickPool::value_ptr(int32_t slot) {
 }
 
 int32_t* BrickPool::child_entries(int32_t index_slot) {
-  return static_cast<int32_t*>(children_.data()) + size_t(index_slot) * cells_;
+  return static_cast<int32_t*>(children_.data()) + size_t(index_slot) * cells_ * 2;
 }
 
 void BrickPool::set_cull_bit(int32_t slot, const float range[2]) {
@@ -123,7 +132,6 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is) {
   node.range[1] = d.range[1];
   node.children = d.children;
   value_owner_[size_t(vs)] = k.packed();
-  static_cast<int32_t*>(slot_index_.data())[vs] = is;
   set_cull_bit(vs, d.range);
   static_cast<uint32_t*>(used_.data())[vs] = frame_;
   if (is >= 0) {
@@ -134,8 +142,9 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is) {
     const uint32_t n = meta_.brick_size;
     for (uint32_t c = 0; c < cells_; ++c) {
       const int32_t ch = d.children[c];
+      e[2 * c + 1] = -1;
       if (ch < 0) {
-        e[c] = kChildCollapsed;
+        e[2 * c] = kChildCollapsed;
         continue;
       }
       const NodeKey ck{k.tree, uint32_t(ch)};
@@ -143,20 +152,23 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is) {
       org_[ck.packed()] = Dims{org[0] + int64_t(c % n) * cs, org[1] + int64_t(c / n % n) * cs, org[2] + int64_t(c / (n * n)) * cs};
       auto it = nodes_.find(ck.packed());
       if (it != nodes_.end()) {
-        e[c] = it->second.value_slot;
+        e[2 * c] = it->second.value_slot;
+        e[2 * c + 1] = it->second.index_slot;
         ++node.resident_children;
       } else {
-        e[c] = kChildMissing;
+        e[2 * c] = kChildMissing;
       }
     }
   }
   if (k.brick == 0) {
     auto* rec = static_cast<gpu::TreeRecord*>(trees_.data());
-    rec[k.tree].base = glm::uvec4(uint32_t(vs), 0, 0, 0);
+    rec[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(is), 0, 0);
   } else if (auto l = parent_of_.find(k.packed()); l != parent_of_.end()) {
     auto p = nodes_.find(l->second.parent.packed());
     if (p != nodes_.end()) {
-      child_entries(p->second.index_slot)[l->second.cell] = vs;
+      int32_t* e = child_entries(p->second.index_slot) + 2 * l->second.cell;
+      e[0] = vs;
+      e[1] = is;
       ++p->second.resident_children;
     }
   }
@@ -170,12 +182,13 @@ void BrickPool::evict(NodeKey k) {
   if (auto l = parent_of_.find(k.packed()); l != parent_of_.end()) {
     auto p = nodes_.find(l->second.parent.packed());
     if (p != nodes_.end()) {
-      child_entries(p->second.index_slot)[l->second.cell] = kChildMissing;
+      int32_t* e = child_entries(p->second.index_slot) + 2 * l->second.cell;
+      e[0] = kChildMissing;
+      e[1] = -1;
       --p->second.resident_children;
     }
   }
   const Node& n = it->second;
-  static_cast<int32_t*>(slot_index_.data())[n.value_slot] = -1;
   release(n.value_slot, n.index_slot);
   nodes_.erase(it);
 }

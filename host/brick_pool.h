@@ -83,11 +83,16 @@ class BrickPool {
   // the frame, and a commit stamps the new brick with the current one.
   uint32_t frame() const { return frame_; }
   void set_frame(uint32_t f) { frame_ = f; }
+  // Stamping costs the shader a store per walk, so frames stamp only once the streamer needs to
+  // evict; evictions then go by the stamps of the last frame that stamped.
+  bool marking() const { return marking_; }
+  void set_marking(bool on) { marking_ = on; }
+  uint32_t last_marked_frame() const { return last_marked_; }
+  void note_marked(uint32_t f) { last_marked_ = f; }
 
   // Buffers the shader binds.
   const std::vector<Buffer>& segments() const { return segments_; }
   const Buffer& trees() const { return trees_; }
-  const Buffer& slot_index() const { return slot_index_; }
   const Buffer& children() const { return children_; }
   const Buffer& cull() const { return cull_; }
   const Buffer& used() const { return used_; }
@@ -114,7 +119,7 @@ class BrickPool {
   size_t vbytes_ = 0, bytes_ = 0;
   int segment_shift_ = 0;
   std::vector<Buffer> segments_;
-  Buffer trees_, slot_index_, children_, cull_, used_, requests_;
+  Buffer trees_, children_, cull_, used_, requests_;
   std::vector<uint64_t> value_owner_, index_owner_;  // packed key, or kFree / kReserved
   std::vector<int32_t> free_values_, free_index_;
   std::unordered_map<uint64_t, Node> nodes_;
@@ -122,7 +127,8 @@ class BrickPool {
   std::unordered_map<uint64_t, Dims> org_;         // voxel origin of every node seen
   std::optional<TransferFunction> cull_tf_;
   std::unique_ptr<TfCulling> cull_test_;  // on cull_tf_
-  uint32_t frame_ = 1;
+  uint32_t frame_ = 1, last_marked_ = 0;
+  bool marking_ = false;
 };
 
 }  // namespace bt::vk

@@ -49,15 +49,18 @@ void Streamer::worker() {
       queue_.pop_front();
     }
     try {
-      // The slot is reserved and unlinked: no frame reads it until the commit.
-      j.data = r_.reader().read(j.key.tree, j.key.brick, pool_.value_ptr(j.value_slot));
+      // The slots are reserved and unlinked: no frame reads them until the commit.
+      std::vector<std::byte*> dst;
+      for (const Item& it : j.items) dst.push_back(pool_.value_ptr(it.value_slot));
+      auto data = r_.reader().read_run(j.items[0].key.tree, j.items[0].key.brick, uint32_t(j.items.size()), dst.data());
+      for (size_t i = 0; i < data.size(); ++i) j.items[i].data = std::move(data[i]);
     } catch (const std::exception& e) {
       j.error = e.what();
     }
     {
       std::lock_guard<std::mutex> lock(mu_);
+      in_flight_ -= j.items.size();
       done_.push_back(std::move(j));
-      --in_flight_;
     }
     done_cv_.notify_all();
   }
@@ -71,35 +74,38 @@ void Streamer::wait_for_loads() {
 std::vector<std::string> Streamer::errors() const { return errors_; }
 
 void Streamer::commit_finished(FrameStats& st) {
-  std::vector<Job> done;
+  std::vector<Job> jobs;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    done.swap(done_);
+    jobs.swap(done_);
   }
+  std::vector<std::pair<Item, const std::string*>> done;
+  for (Job& j : jobs)
+    for (Item& it : j.items) done.emplace_back(std::move(it), &j.error);
   // Breadth-first ids: parents before children, so each commit links at once.
-  std::sort(done.begin(), done.end(), [](const Job& a, const Job& b) { return a.key.packed() < b.key.packed(); });
-  for (Job& j : done) {
-    pending_.erase(j.key.packed());
-    if (auto p = pending_parents_.find(j.parent.packed()); p != pending_parents_.end() && --p->second == 0) pending_parents_.erase(p);
-    if (!j.error.empty()) {
-      pool_.release(j.value_slot, j.index_slot);
-      failed_.insert(j.key.packed());
-      const std::string file = j.error.substr(0, j.error.find(':'));
-      if (error_files_.insert(file).second) errors_.push_back(j.error);
+  std::sort(done.begin(), done.end(), [](const auto& a, const auto& b) { return a.first.key.packed() < b.first.key.packed(); });
+  for (auto& [it, error] : done) {
+    pending_.erase(it.key.packed());
+    if (auto p = pending_parents_.find(it.parent.packed()); p != pending_parents_.end() && --p->second == 0) pending_parents_.erase(p);
+    if (!error->empty()) {
+      pool_.release(it.value_slot, it.index_slot);
+      failed_.insert(it.key.packed());
+      const std::string file = error->substr(0, error->find(':'));
+      if (error_files_.insert(file).second) errors_.push_back(*error);
       continue;
     }
-    if (j.index_slot >= 0 && j.data.children.empty()) {  // reserved in case; not an inner node
-      pool_.release(-1, j.index_slot);
-      j.index_slot = -1;
+    if (it.index_slot >= 0 && it.data.children.empty()) {  // reserved in case; not an inner node
+      pool_.release(-1, it.index_slot);
+      it.index_slot = -1;
     }
-    if (j.index_slot < 0 && !j.data.children.empty()) {  // cannot happen: inner levels get one
-      pool_.release(j.value_slot, -1);
-      failed_.insert(j.key.packed());
+    if (it.index_slot < 0 && !it.data.children.empty()) {  // cannot happen: inner levels get one
+      pool_.release(it.value_slot, -1);
+      failed_.insert(it.key.packed());
       continue;
     }
-    pool_.commit(j.key, j.data, j.value_slot, j.index_slot);
-    ++load_counts_[j.key.packed()];
-    bytes_loaded_ += pool_.value_brick_bytes() + j.data.children.size() * sizeof(int32_t);
+    pool_.commit(it.key, it.data, it.value_slot, it.index_slot);
+    ++load_counts_[it.key.packed()];
+    bytes_loaded_ += pool_.value_brick_bytes() + it.data.children.size() * sizeof(int32_t);
     ++st.committed;
   }
 }
@@ -140,7 +146,7 @@ Image Streamer::frame(const Scene& s, FrameStats* out) {
   }
   st.failed = failed_.size();
   st.converged = st.requested == 0 && st.pending == 0;
-  st.settled = st.pending == 0 && st.scheduled == 0 && st.committed == 0;
+  st.settled = st.pending == 0 && st.scheduled == 0 && st.committed == 0 && !st.waiting_for_stamps;
   if (out) *out = st;
   return img;
 }
@@ -192,12 +198,18 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
   std::vector<NodeKey> victims;
   size_t next_victim = 0;
   bool victims_listed = false;
-  std::vector<Job> jobs;
+  std::vector<Item> items;
   for (const auto& q : want) {
     const bool inner = pool_.level(q.key) < last_level;
     int32_t vs, is;
     bool ok = pool_.reserve(inner, vs, is);
     while (!ok) {
+      if (pool_.last_marked_frame() != pool_.frame()) {
+        // No stamps from the frame just rendered: stamp the next one, and evict after it.
+        pool_.set_marking(true);
+        st.waiting_for_stamps = true;
+        break;
+      }
       if (!victims_listed) {
         // Bricks the last frame used are never evicted: under a still camera the set of bricks
         // in use only grows, so a budget too small settles instead of cycling.
@@ -213,18 +225,37 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
       ok = pool_.reserve(inner, vs, is);
     }
     if (!ok) {
-      st.budget_limited = true;
+      st.budget_limited = !st.waiting_for_stamps;
       break;
     }
     pending_.insert(q.key.packed());
     ++pending_parents_[q.parent.packed()];
-    jobs.push_back(Job{q.key, q.parent, vs, is, {}, {}});
+    items.push_back(Item{q.key, q.parent, vs, is, {}});
   }
-  st.scheduled = jobs.size();
-  if (jobs.empty()) return;
+  st.scheduled = items.size();
+  if (items.empty()) return;
+  // Siblings have consecutive ids: group each parent's children (groups in strategy order),
+  // and read each run of consecutive ids at once.
+  std::vector<std::vector<Item>> groups;
+  std::map<uint64_t, size_t> group_of;
+  for (Item& it : items) {
+    auto [g, fresh] = group_of.try_emplace(it.parent.packed(), groups.size());
+    if (fresh) groups.emplace_back();
+    groups[g->second].push_back(std::move(it));
+  }
+  std::vector<Job> jobs;
+  for (auto& g : groups) {
+    std::sort(g.begin(), g.end(), [](const Item& a, const Item& b) { return a.key.brick < b.key.brick; });
+    for (Item& it : g) {
+      if (jobs.empty() || jobs.back().items.back().key.tree != it.key.tree ||
+          jobs.back().items.back().key.brick + 1 != it.key.brick || jobs.back().items.back().parent.packed() != it.parent.packed())
+        jobs.emplace_back();
+      jobs.back().items.push_back(std::move(it));
+    }
+  }
   {
     std::lock_guard<std::mutex> lock(mu_);
-    in_flight_ += jobs.size();
+    in_flight_ += st.scheduled;
     for (auto& j : jobs) queue_.push_back(std::move(j));
   }
   work_cv_.notify_all();

@@ -43,6 +43,7 @@ struct FrameStats {
   size_t failed = 0;     // bricks given up on after a read error
   double render_ms = 0, load_mb_s = 0;
   bool budget_limited = false;  // requests left unserved because every slot is in use
+  bool waiting_for_stamps = false;  // the pool is full: the next frame records use, then evicts
   size_t scheduled = 0;         // loads started after this frame
   bool converged = false;       // nothing requested, nothing pending
   // Nothing pending and nothing more can be loaded: converged, or held by the budget. Further
@@ -67,11 +68,15 @@ class Streamer {
   const std::map<uint64_t, int>& load_counts() const { return load_counts_; }
 
  private:
-  struct Job {
+  struct Item {
     NodeKey key;
     NodeKey parent;
     int32_t value_slot = -1, index_slot = -1;
     NodeData data;
+  };
+  // A run of siblings with consecutive ids: one read per array (BrickReader::read_run).
+  struct Job {
+    std::vector<Item> items;
     std::string error;
   };
   void commit_finished(FrameStats& st);

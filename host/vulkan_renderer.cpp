@@ -49,13 +49,13 @@ struct VulkanRenderer::Impl {
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes) {}
-  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg) {
-    const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4);
+  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark) {
+    const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
-      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg};
-      if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), 10, cache_file(name), values,
+      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u};
+      if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), BT_BINDING_COUNT, cache_file(name), values,
                                              std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS});
       else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values);
     }
@@ -169,7 +169,8 @@ Image VulkanRenderer::render(const Scene& s) {
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
   ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
                                    m.is_forest ? m.meta.dtype : DType::Float32,
-                                   m.is_forest ? uint32_t(m.pool->segments().size()) : 1u);
+                                   m.is_forest ? uint32_t(m.pool->segments().size()) : 1u, m.is_forest && m.pool->marking());
+  if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
   pl.bind(BT_BINDING_IMAGE, image);
@@ -178,7 +179,6 @@ Image VulkanRenderer::render(const Scene& s) {
     pl.bind(BT_BINDING_TREES, pool.trees());
     for (uint32_t i = 0; i < BT_POOL_SEGMENTS; ++i)  // unused elements repeat segment 0: never read
       pl.bind(BT_BINDING_VALUES, pool.segments()[i < pool.segments().size() ? i : 0], i);
-    pl.bind(BT_BINDING_SLOT_INDEX, pool.slot_index());
     pl.bind(BT_BINDING_CHILDREN, pool.children());
     if (p.culling) pool.update_culling(s.tf);
     pl.bind(BT_BINDING_CULL, pool.cull());

@@ -35,10 +35,13 @@ float pool_value(int i) {
   if (kDtype == 2) return float(bitfieldExtract(int(pool_word(i >> 1)), 16 * (i & 1), 16));
   return uintBitsToFloat(pool_word(i));
 }
-layout(std430, binding = BT_BINDING_SLOT_INDEX) restrict readonly buffer SlotIndex { int slot_index[]; };
-layout(std430, binding = BT_BINDING_CHILDREN) restrict readonly buffer Children { int children[]; };
+// Per index-slot cell: (child value slot or BT_CHILD_MISSING / BT_CHILD_COLLAPSED, the child's
+// index slot or -1), one load for both: on lavapipe every memory access site costs a loop over
+// the lanes, taken or not, so the walk is written with as few sites as it can have.
+layout(std430, binding = BT_BINDING_CHILDREN) restrict readonly buffer Children { ivec2 children[]; };
 layout(std430, binding = BT_BINDING_USED) restrict writeonly buffer Used { uint used[]; };
 layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };
+layout(constant_id = BT_SPEC_MARK_USED) const bool kMarkUsed = false;
 // Which bricks the transfer function makes invisible: the host evaluates the reference's own
 // test (core/tf_culling.h) per brick, so both renderers skip the same bricks, at one load here.
 layout(std430, binding = BT_BINDING_CULL) restrict readonly buffer Cull { uint transparent_bits[]; };
@@ -69,9 +72,9 @@ void root_cursor(ivec3 v, out ivec4 id, out ivec4 org) {
   int tree_shift = P.tree_grid.w + P.forest.y;
   ivec3 t = v >> tree_shift;
   int tree = t.x + P.tree_grid.x * (t.y + P.tree_grid.y * t.z);
-  int root = int(trees[tree].base.x);  // roots are always resident
-  id = ivec4(tree, root, P.tree_grid.w, 0);
-  org = ivec4(t << tree_shift, slot_index[root]);
+  uvec4 rec = trees[tree].base;  // roots are always resident
+  id = ivec4(tree, int(rec.x), P.tree_grid.w, 0);
+  org = ivec4(t << tree_shift, int(rec.y));
 }
 
 bool contains(ivec4 id, ivec4 org, ivec3 v) {
@@ -85,29 +88,21 @@ bool contains(ivec4 id, ivec4 org, ivec3 v) {
 // by a per-lane address is a loop over the lanes, and loads, not arithmetic, set the price of a
 // fetch: each load sits in an `if` so that only the lanes that need it pay for it (a `?:` would
 // become a select with both sides loaded).
-bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out float value) {
+// One step towards voxel v from a brick with an index slot: the child if the walk may go on
+// (resident, and not stopped by LOD); otherwise false, and `missing` is the child-table entry of
+// a child that is not resident (else -1).
+bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out int missing) {
   int nlog = P.forest.y;
   int shift = id.z;
   ivec3 cc = (v - org.xyz) >> shift;
-  int cell = (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
-  int entry = (org.w << (3 * nlog)) + cell;
-  int ch = BT_CHILD_COLLAPSED;
-  if (org.w >= 0) ch = children[entry];
-  bool go = ch >= 0;
+  int entry = (org.w << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
+  ivec2 ch = children[entry];
+  bool go = ch.x >= 0;
+  missing = ch.x == BT_CHILD_MISSING ? entry : -1;
   ivec3 child_org = org.xyz + (cc << shift);
-  if (ch == BT_CHILD_MISSING)  // not in the pool: the parent's cell stands in, and the brick is asked for
-    atomicOr(requests[entry >> 5], 1u << (entry & 31));
   if (kLod && go) go = !(projected_pixels(child_org, 1 << shift) < P.march.z);
-  value = 0.0;
-  int child_index = -1;
-  if (go) {
-    child_index = slot_index[ch];
-    used[ch] = uint(P.stream.x);
-  } else {
-    value = pool_value((id.y << (3 * nlog)) + cell);
-  }
-  cid = ivec4(id.x, ch, shift - nlog, 0);
-  corg = ivec4(child_org, child_index);
+  cid = ivec4(id.x, ch.x, shift - nlog, 0);
+  corg = ivec4(child_org, ch.y);
   return go;
 }
 
@@ -119,16 +114,11 @@ bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out fl
 // here because a SIMD group's loop runs as long as its longest walk.
 ivec4 g_id = ivec4(-1, 0, 0, 0), g_org = ivec4(0);
 ivec4 g_pid = ivec4(-1, 0, 0, 0), g_porg = ivec4(0);
+int g_requested = -1;  // the child entry this invocation requested last
 
 float fetch(ivec3 v) {
   ivec4 cid, corg;
-  bool here = contains(g_id, g_org, v);
-  if (here && g_org.w < 0) {  // a brick without children: the cell is the answer
-    int nlog = P.forest.y;
-    ivec3 cc = (v - g_org.xyz) >> g_id.z;
-    return pool_value((g_id.y << (3 * nlog)) + ((cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x));
-  }
-  if (!here) {
+  if (!contains(g_id, g_org, v)) {
     if (contains(g_pid, g_porg, v)) {
       g_id = g_pid;
       g_org = g_porg;
@@ -138,21 +128,34 @@ float fetch(ivec3 v) {
       g_porg = g_org;
     }
   }
-  float value = 0.0;
-  // At most depth steps, counted, with the cell value through a temporary: written as
-  // `while (descend(..., value))` the walk gave wrong values on lavapipe (Mesa 22.3, with or
-  // without LLVM optimisation) once it went past one level; this form matches the reference.
+  int start = g_id.y;
+  int missing = -1;
+  // At most depth steps, counted: written as `while (descend(...))` the walk gave wrong values
+  // on lavapipe (Mesa 22.3) once it went past one level; this form matches the reference.
   for (int l = 0; l < P.forest.z; ++l) {
-    float cell_value;
-    bool go = descend(g_id, g_org, v, cid, corg, cell_value);
-    value = cell_value;
+    if (g_org.w < 0) break;  // no Indexbrick: every cell is final
+    bool go = descend(g_id, g_org, v, cid, corg, missing);
     if (!go) break;
     g_pid = g_id;
     g_porg = g_org;
     g_id = cid;
     g_org = corg;
   }
-  return value;
+  // Not in the pool: the parent's cell stands in, and the brick is asked for. Atomics are slow
+  // on lavapipe (one lane at a time) and every sample near a missing brick asks again: skip the
+  // entries this invocation just asked for, and the bits already set.
+  if (missing >= 0 && missing != g_requested) {
+    g_requested = missing;
+    uint bit = 1u << (missing & 31);
+    if ((requests[missing >> 5] & bit) == 0u) atomicOr(requests[missing >> 5], bit);
+  }
+  // Only the brick a walk ends in is stamped: a brick is evictable only when none of its
+  // children is resident, and then every walk through it ends in it. The host turns stamping on
+  // only when it needs to evict.
+  if (kMarkUsed && g_id.y != start) used[g_id.y] = uint(P.stream.x);
+  int nlog = P.forest.y;
+  ivec3 cc = (v - g_org.xyz) >> g_id.z;
+  return pool_value((g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x);
 }
 
 float sample_at(vec3 p) {
@@ -175,7 +178,9 @@ float sample_at(vec3 p) {
 // sample whose corners it holds cannot be skipped either, and needs no walk to find that out.
 ivec3 g_opaque_lo = ivec3(0), g_opaque_hi = ivec3(0);
 
-// The coarsest brick on floor(p)'s path that is transparent and holds all corners of p.
+// The coarsest brick on floor(p)'s path that is transparent and holds all corners of p. Its
+// walk asks for nothing: where it meets a missing brick it cannot skip, and the sample's own
+// walk then asks for the same brick.
 bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   ivec3 i0, i1;
   corners(p, i0, i1);
@@ -196,9 +201,8 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
       g_opaque_hi = org.xyz + (1 << id.z) * P.forest.x;
       return false;
     }
-    float cell_value;
-    bool go = descend(id, org, i0, cid, corg, cell_value);
-    if (!go) return false;
+    int missing;
+    if (!descend(id, org, i0, cid, corg, missing)) return false;
     id = cid;
     org = corg;
   }

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "dense_volume.h"
+#include "file_io.h"
 #include "forest.h"
 #include "image.h"
 #include "reference_renderer.h"
@@ -53,6 +54,8 @@ int main(int argc, char** argv) {
   app.add_option("--time-budget", time_budget, "stop streaming after this many seconds")->check(CLI::PositiveNumber);
   app.add_flag("--stats", stats, "print one line of streaming statistics per frame");
   app.add_flag("--preload", preload, "load every brick before the first frame instead of streaming");
+  std::string save_frames;
+  app.add_option("--save-frames", save_frames, "also write every streamed frame to this folder, with frames.csv (frame, seconds)");
   int accumulate = 0;
   app.add_option("--accumulate", accumulate, "average this many jittered frames once streaming has settled")
       ->check(CLI::Range(1, 100000));
@@ -137,11 +140,20 @@ int main(int argc, char** argv) {
         bt::vk::Streamer streamer(vr, so);
         bt::vk::FrameStats fs;
         const int max_frames = frames > 0 ? frames : 100000;
+        std::string frames_csv = "frame,seconds,resident,pending,image\n";
+        if (!save_frames.empty()) std::filesystem::create_directories(save_frames);
         for (int f = 0; f < max_frames; ++f) {
           bt::throw_if_interrupted();
           img = streamer.frame(scene, &fs);
           const double secs = std::chrono::duration<double>(clock::now() - t_load).count();
           if (f == 0) first_frame_ms = secs * 1e3;
+          if (!save_frames.empty()) {
+            char name[32];
+            std::snprintf(name, sizeof name, "frame_%05d.exr", f + 1);
+            bt::write_image(save_frames + "/" + name, img);
+            frames_csv += std::to_string(f + 1) + "," + std::to_string(secs) + "," + std::to_string(fs.resident) + "," +
+                          std::to_string(fs.pending) + "," + name + "\n";
+          }
           if (stats)
             std::printf("frame %u  %.1f ms  resident %zu (%.1f MiB of a %.1f MiB pool)  requested %zu  pending %zu  "
                         "loaded %zu  evicted %zu  failed %zu  %.1f MB/s  accumulated %d%s%s\n",
@@ -157,6 +169,7 @@ int main(int argc, char** argv) {
         }
         converged = fs.converged;
         limited = fs.budget_limited;
+        if (!save_frames.empty()) bt::write_text_file_atomic(save_frames + "/frames.csv", frames_csv);
         for (const auto& e : streamer.errors()) std::fprintf(stderr, "bt-render: warning: %s (those bricks stay coarse)\n", e.c_str());
       } else {
         vr.load_dense(dense.dims, dense.v, frame);
