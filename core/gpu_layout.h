@@ -32,7 +32,8 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_REQUESTS 8    // one bit per index slot cell, set by the shader for missing children
 #define BT_CHILD_COLLAPSED -1
 #define BT_CHILD_MISSING -2
-#define BT_BINDING_COUNT 9       // bindings of the bricktree shader
+#define BT_BINDING_RAYS 9        // per pixel: the next step of a ray marched in passes, -1 when finished
+#define BT_BINDING_COUNT 10      // bindings of the bricktree shader
 #define BT_BINDING_DENSE 3
 
 // Specialisation constant ids (booleans).
@@ -41,6 +42,8 @@ using uvec4 = glm::uvec4;
 #define BT_SPEC_DTYPE 2  // the pool's value type: bt::DType (0 uint8, 1 uint16, 2 int16, 3 float32)
 #define BT_SPEC_SEGMENTS 3  // pool segments in use, 1..BT_POOL_SEGMENTS
 #define BT_SPEC_MARK_USED 4 // stamp the bricks walks end in (BT_BINDING_USED): only when evicting
+#define BT_SPEC_PROBE 5     // tests: instead of rays, invocation (x, y + Y * z) writes voxel (x, y, z)'s
+                            // fetch and the sample at that voxel + 0.25 (VulkanRenderer::probe)
 
 struct FrameParams {       // size 256
   vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)
@@ -58,7 +61,7 @@ struct FrameParams {       // size 256
   ivec4 forest;            // (192) N, log2 N, depth, log2 of the 32-bit words per pool segment
   ivec4 tree_grid;         // (208) xyz trees; w = log2 of the root cell size
   ivec4 stream;            // (224) x = frame number (stamped into BT_BINDING_USED), y = jitter frame
-  vec4 reserved;           // (240) unused
+  ivec4 passes;            // (240) x = 1 on a frame's first pass; y = steps per pass (0: no limit)
 };
 
 #define BT_FLAG_SHADING 1
@@ -76,6 +79,7 @@ static_assert(offsetof(FrameParams, dims) == 96);
 static_assert(offsetof(FrameParams, march) == 128);
 static_assert(offsetof(FrameParams, forest) == 192);
 static_assert(offsetof(FrameParams, stream) == 224);
+static_assert(offsetof(FrameParams, passes) == 240);
 static_assert(sizeof(TreeRecord) == 16);
 }  // namespace bt::gpu
 #endif

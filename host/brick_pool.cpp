@@ -21,7 +21,8 @@ Buffer make_buffer(const Context& ctx, size_t bytes, int fill) {
 }
 }  // namespace
 
-BrickPool::BrickPool(const Context& ctx, const Forest& f, size_t budget, size_t segment_bytes) : meta_(f.meta()) {
+BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segment_bytes, bool staging)
+    : ctx_(ctx), meta_(f.meta()), staging_(staging) {
   for (int t = 0; t < f.num_trees(); ++t) trees_info_.push_back(f.tree(t));
   const uint32_t n = meta_.brick_size;
   cells_ = n * n * n;
@@ -45,9 +46,11 @@ BrickPool::BrickPool(const Context& ctx, const Forest& f, size_t budget, size_t 
                   std::to_string(size_t(fixed + per_v * double(ntrees) + per_i * double(inner_roots)) + 1) + " bytes)");
   }
   // Buffer sizes round up (bit arrays to words, 16-byte minimums): trim to the budget exactly.
+  // The staging ring: enough bricks for a few frames of loads, counted in the budget.
+  const auto ring_slots = [&](size_t v) { return staging ? std::min<size_t>(v, std::max<size_t>(64, (8u << 20) / vbytes_)) : 0; };
   const auto exact = [&](size_t v, size_t i) {
     const auto at_least = [](size_t b) { return std::max<size_t>(b, 16); };
-    return v * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((v + 31) / 32 * 4) + at_least(v * 4) +
+    return (v + ring_slots(v)) * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((v + 31) / 32 * 4) + at_least(v * 4) +
            at_least((i * cells_ + 31) / 32 * 4);
   };
   while (budget > 0 && sv > ntrees && exact(sv, si) > budget) {
@@ -65,13 +68,21 @@ BrickPool::BrickPool(const Context& ctx, const Forest& f, size_t budget, size_t 
   si = std::min(si, size_t(lim.maxStorageBufferRange) / (size_t(cells_) * 8));
   if (sv < ntrees) throw Error("brick pool: the device cannot hold the " + std::to_string(ntrees) + " root bricks of " + f.dir());
   const size_t vals = sv * vbytes_;
-  for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) segments_.push_back(make_buffer(ctx, std::min(seg, vals - at), -1));
+  for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) {
+    if (staging) segments_.emplace_back(ctx, std::min(seg, vals - at), Buffer::Memory::DeviceLocal);
+    else segments_.push_back(make_buffer(ctx, std::min(seg, vals - at), -1));
+  }
+  if (staging) {
+    const size_t r = ring_slots(sv);
+    ring_ = make_buffer(ctx, r * vbytes_, -1);
+    for (size_t i = r; i-- > 0;) free_ring_.push_back(int32_t(i));
+  }
   trees_ = make_buffer(ctx, ntrees * sizeof(gpu::TreeRecord), 0);
   children_ = make_buffer(ctx, si * cells_ * 8, 0xff);
   cull_ = make_buffer(ctx, (sv + 31) / 32 * 4, 0);
   used_ = make_buffer(ctx, sv * 4, 0);
   requests_ = make_buffer(ctx, (si * cells_ + 31) / 32 * 4, 0);
-  bytes_ = vals + trees_.size() + children_.size() + cull_.size() + used_.size() + requests_.size();
+  bytes_ = vals + (staging ? ring_.size() : 0) + trees_.size() + children_.size() + cull_.size() + used_.size() + requests_.size();
   value_owner_.assign(sv, kFree);
   index_owner_.assign(si, kFree);
   for (size_t i = sv; i-- > 0;) free_values_.push_back(int32_t(i));
@@ -81,10 +92,14 @@ BrickPool::BrickPool(const Context& ctx, const Forest& f, size_t budget, size_t 
 
 bool BrickPool::reserve(bool inner, int32_t& value_slot, int32_t& index_slot) {
   value_slot = index_slot = -1;
-  if (free_values_.empty() || (inner && free_index_.empty())) return false;
+  if (free_values_.empty() || (inner && free_index_.empty()) || !can_stage()) return false;
   value_slot = free_values_.back();
   free_values_.pop_back();
   value_owner_[size_t(value_slot)] = kReserved;
+  if (staging_) {
+    ring_of_[value_slot] = free_ring_.back();
+    free_ring_.pop_back();
+  }
   if (inner) {
     index_slot = free_index_.back();
     free_index_.pop_back();
@@ -94,6 +109,11 @@ bool BrickPool::reserve(bool inner, int32_t& value_slot, int32_t& index_slot) {
 }
 
 void BrickPool::release(int32_t value_slot, int32_t index_slot) {
+  if (auto r = ring_of_.find(value_slot); value_slot >= 0 && r != ring_of_.end()) {
+    free_ring_.push_back(r->second);
+    std::erase_if(copies_, [&](const auto& c) { return c.second == value_slot; });
+    ring_of_.erase(r);
+  }
   if (value_slot >= 0) {
     value_owner_[size_t(value_slot)] = kFree;
     free_values_.push_back(value_slot);
@@ -105,9 +125,57 @@ void BrickPool::release(int32_t value_slot, int32_t index_slot) {
 }
 
 std::byte* BrickPool::value_ptr(int32_t slot) {
+  if (staging_) return static_cast<std::byte*>(ring_.data()) + size_t(ring_of_.at(slot)) * vbytes_;
   const size_t at = size_t(slot) * vbytes_, seg = size_t(4) << segment_shift_;
   // Bricks never straddle segments: a segment is 2^k words, a brick 2^j bytes.
   return static_cast<std::byte*>(segments_.at(at / seg).data()) + at % seg;
+}
+
+void BrickPool::write_values(int32_t slot, const std::byte* values) {
+  if (!staging_) {
+    std::memcpy(value_ptr(slot), values, vbytes_);
+    return;
+  }
+  if (!ring_of_.count(slot)) {
+    if (free_ring_.empty()) flush_uploads();
+    if (free_ring_.empty()) throw Error("brick pool: the staging ring is full");
+    ring_of_[slot] = free_ring_.back();
+    free_ring_.pop_back();
+    copies_.emplace_back(ring_of_[slot], slot);  // a committed slot: copied at the next flush
+  }
+  std::memcpy(value_ptr(slot), values, vbytes_);
+}
+
+void BrickPool::flush_uploads() {
+  if (copies_.empty()) return;
+  const size_t seg = size_t(4) << segment_shift_;
+  std::vector<std::vector<VkBufferCopy>> per_segment(segments_.size());
+  // Consecutive ring slots to consecutive pool slots (the usual case) become one region.
+  std::sort(copies_.begin(), copies_.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  for (const auto& [ring, slot] : copies_) {
+    const size_t at = size_t(slot) * vbytes_;
+    auto& regions = per_segment[at / seg];
+    VkBufferCopy* last = regions.empty() ? nullptr : &regions.back();
+    if (last && last->srcOffset + last->size == size_t(ring) * vbytes_ && last->dstOffset + last->size == at % seg)
+      last->size += vbytes_;
+    else
+      regions.push_back(VkBufferCopy{size_t(ring) * vbytes_, at % seg, vbytes_});
+  }
+  ctx_.run_once([&](VkCommandBuffer cb) {
+    for (size_t s = 0; s < per_segment.size(); ++s)
+      if (!per_segment[s].empty())
+        vkCmdCopyBuffer(cb, ring_.handle(), segments_[s].handle(), uint32_t(per_segment[s].size()), per_segment[s].data());
+    // The copies before any later dispatch's reads.
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+  });
+  for (const auto& [ring, slot] : copies_) {
+    free_ring_.push_back(ring);
+    ring_of_.erase(slot);
+  }
+  copies_.clear();
 }
 
 int32_t* BrickPool::child_entries(int32_t index_slot) {
@@ -132,6 +200,7 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is) {
   node.range[1] = d.range[1];
   node.children = d.children;
   value_owner_[size_t(vs)] = k.packed();
+  if (staging_) copies_.emplace_back(ring_of_.at(vs), vs);
   set_cull_bit(vs, d.range);
   static_cast<uint32_t*>(used_.data())[vs] = frame_;
   if (is >= 0) {

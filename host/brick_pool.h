@@ -35,7 +35,9 @@ class BrickPool {
  public:
   // budget_bytes: all pool buffers together; 0 = room for the whole forest. segment_bytes: 0 =
   // the device's maxStorageBufferRange. Throws bt::Error when the budget cannot hold the roots.
-  BrickPool(const Context& ctx, const Forest& f, size_t budget_bytes, size_t segment_bytes);
+  // staging: value segments in device-local memory the host never maps, filled by copies from a
+  // mapped ring (for devices whose device-local memory is not host-visible; forced in tests).
+  BrickPool(Context& ctx, const Forest& f, size_t budget_bytes, size_t segment_bytes, bool staging = false);
 
   uint32_t value_slots() const { return uint32_t(value_owner_.size()); }
   uint32_t index_slots() const { return uint32_t(index_owner_.size()); }
@@ -52,7 +54,16 @@ class BrickPool {
   // none is free; evict first. The slot is not visible to the shader until commit().
   bool reserve(bool inner, int32_t& value_slot, int32_t& index_slot);
   void release(int32_t value_slot, int32_t index_slot);  // a reservation that will not commit
-  std::byte* value_ptr(int32_t value_slot);               // where a loader writes the values
+  // Where a loader writes a reserved slot's values: the slot itself, or its staging ring slot.
+  std::byte* value_ptr(int32_t value_slot);
+  // Staging only: a reservation needs a free ring slot too; false when all are in flight.
+  bool can_stage() const { return !staging_ || !free_ring_.empty(); }
+  bool staging() const { return staging_; }
+  // Writes a committed or reserved slot's values now (preloading, tests), staged if need be.
+  void write_values(int32_t value_slot, const std::byte* values);
+  // Staging: copies every committed ring slot into its pool slot and frees the ring slots;
+  // called before each frame. No-op without staging.
+  void flush_uploads();
   // Publishes a loaded node (its values already in its slot) between frames, linking it below
   // its parent if that is resident and above its resident children.
   void commit(NodeKey k, const NodeData& d, int32_t value_slot, int32_t index_slot);
@@ -113,8 +124,14 @@ class BrickPool {
   void set_cull_bit(int32_t slot, const float range[2]);
   int32_t* child_entries(int32_t index_slot);
 
+  Context& ctx_;
   ForestMeta meta_;
   std::vector<TreeInfo> trees_info_;
+  bool staging_ = false;
+  Buffer ring_;
+  std::vector<int32_t> free_ring_;
+  std::unordered_map<int32_t, int32_t> ring_of_;         // value slot -> ring slot, until flushed
+  std::vector<std::pair<int32_t, int32_t>> copies_;    // (ring slot, value slot) committed
   uint32_t cells_ = 0;
   size_t vbytes_ = 0, bytes_ = 0;
   int segment_shift_ = 0;

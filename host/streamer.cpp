@@ -60,6 +60,7 @@ void Streamer::worker() {
     {
       std::lock_guard<std::mutex> lock(mu_);
       in_flight_ -= j.items.size();
+      if (in_flight_ == 0) busy_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - busy_since_).count();
       done_.push_back(std::move(j));
     }
     done_cv_.notify_all();
@@ -72,6 +73,13 @@ void Streamer::wait_for_loads() {
 }
 
 std::vector<std::string> Streamer::errors() const { return errors_; }
+
+double Streamer::load_seconds() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  double s = busy_seconds_;
+  if (in_flight_ > 0) s += std::chrono::duration<double>(std::chrono::steady_clock::now() - busy_since_).count();
+  return s;
+}
 
 void Streamer::commit_finished(FrameStats& st) {
   std::vector<Job> jobs;
@@ -105,6 +113,7 @@ void Streamer::commit_finished(FrameStats& st) {
     }
     pool_.commit(it.key, it.data, it.value_slot, it.index_slot);
     ++load_counts_[it.key.packed()];
+    ++bricks_loaded_;
     bytes_loaded_ += pool_.value_brick_bytes() + it.data.children.size() * sizeof(int32_t);
     ++st.committed;
   }
@@ -200,6 +209,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
   bool victims_listed = false;
   std::vector<Item> items;
   for (const auto& q : want) {
+    if (!pool_.can_stage()) break;  // the staging ring is busy: the rest waits a frame
     const bool inner = pool_.level(q.key) < last_level;
     int32_t vs, is;
     bool ok = pool_.reserve(inner, vs, is);
@@ -255,6 +265,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
   }
   {
     std::lock_guard<std::mutex> lock(mu_);
+    if (in_flight_ == 0) busy_since_ = std::chrono::steady_clock::now();
     in_flight_ += st.scheduled;
     for (auto& j : jobs) queue_.push_back(std::move(j));
   }

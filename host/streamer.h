@@ -64,6 +64,9 @@ class Streamer {
   void wait_for_loads();  // blocks until every scheduled load has finished (not committed)
   // Read errors, once per tree file: "path: problem".
   std::vector<std::string> errors() const;
+  // Wall-clock seconds during which at least one load was in flight, and bricks committed.
+  double load_seconds() const;
+  uint64_t bricks_loaded() const { return bricks_loaded_; }
   // How many times each brick was loaded (tests bound reloads).
   const std::map<uint64_t, int>& load_counts() const { return load_counts_; }
 
@@ -91,7 +94,9 @@ class Streamer {
   std::map<uint64_t, int> load_counts_;
   std::set<std::string> error_files_;
   std::vector<std::string> errors_;
-  uint64_t bytes_loaded_ = 0;
+  uint64_t bytes_loaded_ = 0, bricks_loaded_ = 0;
+  double busy_seconds_ = 0;  // under mu_
+  std::chrono::steady_clock::time_point busy_since_;
   std::chrono::steady_clock::time_point last_frame_ = std::chrono::steady_clock::now();
 
   mutable std::mutex mu_;

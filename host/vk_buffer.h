@@ -1,6 +1,7 @@
 #pragma once
-// A host-visible, coherent storage buffer, mapped for its lifetime. On lavapipe (and any device
-// whose memory is host-visible and device-local) this is the device's own memory.
+// A storage buffer: host-visible, coherent and mapped for its lifetime (on lavapipe, and any
+// device whose memory is host-visible and device-local, this is the device's own memory), or
+// device-local and unmapped, filled by transfers from a mapped one (host/brick_pool.h staging).
 #include <vulkan/vulkan.h>
 
 #include <cstddef>
@@ -12,7 +13,8 @@ namespace bt::vk {
 class Buffer {
  public:
   Buffer() = default;
-  Buffer(const Context& ctx, size_t bytes);
+  enum class Memory { Mapped, DeviceLocal };
+  Buffer(const Context& ctx, size_t bytes, Memory memory = Memory::Mapped);
   Buffer(Buffer&& o) noexcept { *this = std::move(o); }
   Buffer& operator=(Buffer&& o) noexcept;
   Buffer(const Buffer&) = delete;
@@ -21,7 +23,7 @@ class Buffer {
 
   VkBuffer handle() const { return buffer_; }
   size_t size() const { return size_; }
-  void* data() const { return mapped_; }
+  void* data() const { return mapped_; }  // null for Memory::DeviceLocal
   void upload(const void* src, size_t bytes, size_t offset = 0);
 
  private:

@@ -46,15 +46,25 @@ struct VulkanRenderer::Impl {
   std::unique_ptr<BrickReader> reader;
   std::unique_ptr<BrickPool> pool;
   size_t segment_bytes_opt = 0;
+  bool staging = false;
+  bool probe = false;  // the next render() is a probe()
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
-      : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes) {}
-  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark) {
-    const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u);
+      : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes), staging(o.staging) {
+    VkPhysicalDeviceMemoryProperties mp;
+    vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
+    bool shared = false;
+    const VkMemoryPropertyFlags both = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT;
+    for (uint32_t i = 0; i < mp.memoryTypeCount; ++i) shared = shared || (mp.memoryTypes[i].propertyFlags & both) == both;
+    staging = staging || !shared;
+  }
+  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe = false) {
+    const uint32_t spec =
+        (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) | (probe ? 1u << 9 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
-      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u};
+      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u};
       if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), BT_BINDING_COUNT, cache_file(name), values,
                                              std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS});
       else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values);
@@ -81,7 +91,7 @@ void VulkanRenderer::open_forest(const Forest& f, size_t budget_bytes) {
   m.meta = f.meta();
   m.frame = frame_of(m.meta);
   m.reader = std::make_unique<BrickReader>(*m.forest);
-  m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt);
+  m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt, m.staging);
   m.is_forest = true;
   m.loaded = true;
   for (int t = 0; t < f.num_trees(); ++t) set_resident(t, 0, true);
@@ -106,6 +116,7 @@ void VulkanRenderer::load_forest(const Forest& f) {
         nd.children.assign(d.index_bricks.begin() + ptrdiff_t(size_t(nd.index_brick) * pool.cells()),
                            d.index_bricks.begin() + ptrdiff_t(size_t(nd.index_brick + 1) * pool.cells()));
       int32_t vs, is;
+      if (!pool.can_stage()) pool.flush_uploads();
       if (!pool.reserve(nd.index_brick >= 0, vs, is))
         throw Error("Vulkan renderer: " + f.dir() + " does not fit the device's brick pool (" + std::to_string(pool.value_slots()) +
                     " slots for " + std::to_string(m.meta.num_value_bricks) + " bricks, at most " + std::to_string(BT_POOL_SEGMENTS) +
@@ -157,25 +168,28 @@ Image VulkanRenderer::render(const Scene& s) {
     const int nlog = log2i(m.meta.brick_size);
     fp.forest = glm::ivec4(int(m.meta.brick_size), nlog, int(m.meta.depth), m.pool->segment_shift());
     m.pool->set_frame(++m.frame_number);
-    fp.stream = glm::ivec4(int(m.frame_number), 0, 0, 0);
+    fp.stream.x = int(m.frame_number);
     fp.tree_grid = glm::ivec4(int(m.meta.tree_grid[0]), int(m.meta.tree_grid[1]), int(m.meta.tree_grid[2]),
                               (int(m.meta.depth) - 1) * nlog);
   }
 
   fp.stream.y = int(p.jitter_frame);
+  const bool probe = m.probe && m.is_forest;
+  const int out_w = probe ? int(d[0]) : c.width, out_h = probe ? int(d[1] * d[2]) : c.height;
   Buffer frame(m.ctx, sizeof fp), tf(m.ctx, s.tf.table.size() * sizeof(glm::vec4)),
-      image(m.ctx, size_t(c.width) * size_t(c.height) * sizeof(glm::vec4));
+      image(m.ctx, size_t(out_w) * size_t(out_h) * sizeof(glm::vec4));
   frame.upload(&fp, sizeof fp);
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
   ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
                                    m.is_forest ? m.meta.dtype : DType::Float32,
-                                   m.is_forest ? uint32_t(m.pool->segments().size()) : 1u, m.is_forest && m.pool->marking());
+                                   m.is_forest ? uint32_t(m.pool->segments().size()) : 1u, m.is_forest && m.pool->marking(), probe);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
   pl.bind(BT_BINDING_IMAGE, image);
   if (m.is_forest) {
     BrickPool& pool = *m.pool;
+    pool.flush_uploads();
     pl.bind(BT_BINDING_TREES, pool.trees());
     for (uint32_t i = 0; i < BT_POOL_SEGMENTS; ++i)  // unused elements repeat segment 0: never read
       pl.bind(BT_BINDING_VALUES, pool.segments()[i < pool.segments().size() ? i : 0], i);
@@ -188,8 +202,30 @@ Image VulkanRenderer::render(const Scene& s) {
   } else {
     pl.bind(BT_BINDING_DENSE, m.voxels);
   }
-  pl.dispatch(uint32_t((c.width + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE), uint32_t((c.height + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE));
-  Image out(c.width, c.height);
+  const uint32_t gx = uint32_t((out_w + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE), gy = uint32_t((out_h + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE);
+  if (!m.is_forest) {
+    pl.dispatch(gx, gy);
+  } else {
+    // Passes that keep each invocation under lavapipe's 65535 loop iterations (march.glsl). A
+    // step costs at most: the march loop, a skip's two searches, and 7 samples x 8 corners x a
+    // walk of at most depth iterations (the corner and tap loops are unrolled), and skip_box's
+    // walk; counted with a margin (one more per walk, 50000 of the 65535).
+    const double diag = std::sqrt(double(d[0]) * double(d[0]) + double(d[1]) * double(d[1]) + double(d[2]) * double(d[2]));
+    const int max_steps = int(std::ceil(diag / double(p.step))) + 2;
+    int per_step = 3 + 2 * (log2i(max_steps) + 1) + 57 * (int(m.meta.depth) + 1);
+    if (probe) per_step = 0;
+    const int steps = per_step ? std::max(1, 50000 / per_step) : 0;
+    const bool cpu = m.ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+    const int passes = (cpu && steps && max_steps > steps) ? (max_steps + steps - 1) / steps : 1;
+    Buffer rays(m.ctx, size_t(out_w) * size_t(out_h) * sizeof(int32_t));
+    pl.bind(BT_BINDING_RAYS, rays);
+    for (int i = 0; i < passes; ++i) {
+      fp.passes = glm::ivec4(i == 0 ? 1 : 0, passes > 1 ? steps : 0, 0, 0);
+      frame.upload(&fp, sizeof fp);
+      pl.dispatch(gx, gy);
+    }
+  }
+  Image out(out_w, out_h);
   std::memcpy(out.rgba.data(), image.data(), out.rgba.size() * sizeof(float));
   return out;
 }
@@ -207,6 +243,7 @@ void VulkanRenderer::set_resident(int tree, uint32_t brick, bool resident) {
   std::vector<std::byte> values(pool.value_brick_bytes());
   const NodeData d = m.reader->read(tree, brick, values.data());
   int32_t vs, is;
+  if (!pool.can_stage()) pool.flush_uploads();
   if (!pool.reserve(!d.children.empty(), vs, is)) throw Error("Vulkan renderer: the brick pool is full");
   std::memcpy(pool.value_ptr(vs), values.data(), values.size());
   pool.commit(k, d, vs, is);
@@ -216,7 +253,7 @@ void VulkanRenderer::write_brick(int tree, uint32_t brick, const std::byte* valu
   Impl& m = *impl_;
   if (!m.is_forest || !m.pool->resident(NodeKey{tree, brick}))
     throw Error("Vulkan renderer: brick " + std::to_string(brick) + " has no pool slot");
-  std::memcpy(m.pool->value_ptr(m.pool->value_slot(NodeKey{tree, brick})), values, m.pool->value_brick_bytes());
+  m.pool->write_values(m.pool->value_slot(NodeKey{tree, brick}), values);
 }
 
 std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {
@@ -224,6 +261,23 @@ std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {
   std::vector<std::pair<int, uint32_t>> out;
   if (!m.is_forest) return out;
   for (const auto& r : m.pool->requests()) out.emplace_back(r.key.tree, r.key.brick);
+  return out;
+}
+
+std::vector<glm::vec3> VulkanRenderer::probe(const Scene& s) {
+  Impl& m = *impl_;
+  if (!m.is_forest) throw Error("Vulkan renderer: probe needs a forest");
+  m.probe = true;
+  Image img;
+  try {
+    img = render(s);
+  } catch (...) {
+    m.probe = false;
+    throw;
+  }
+  m.probe = false;
+  std::vector<glm::vec3> out(size_t(img.width) * size_t(img.height));
+  for (size_t i = 0; i < out.size(); ++i) out[i] = {img.rgba[4 * i], img.rgba[4 * i + 1], img.rgba[4 * i + 2]};
   return out;
 }
 

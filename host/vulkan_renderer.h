@@ -22,6 +22,9 @@ struct RendererOptions {
   ContextOptions context;
   std::string pipeline_cache_dir;  // "": $XDG_CACHE_HOME/bricktree or ~/.cache/bricktree; "-": none
   size_t pool_segment_bytes = 0;   // 0: the device's maxStorageBufferRange; rounded down to 2^k words
+  // Upload bricks through a staging ring and copies; automatic when the device has no memory
+  // that is both device-local and host-visible (lavapipe has), forced by this for tests.
+  bool staging = false;
 };
 
 class VulkanRenderer {
@@ -46,6 +49,10 @@ class VulkanRenderer {
   void write_brick(int tree, uint32_t brick, const std::byte* values);
   // The bricks the last frame asked for, as (tree, brick id within the tree), in id order.
   std::vector<std::pair<int, uint32_t>> requested() const;
+  // Tests: per voxel (x fastest) the shader's fetch, its sample at voxel + 0.25 and at voxel +
+  // (0.25, -0.75, 1.25) (outside the box at the borders), with the scene's LOD and the pool as
+  // it is; no rays.
+  std::vector<glm::vec3> probe(const Scene& s);
   BrickPool& pool();
   const BrickReader& reader() const;
 

@@ -163,6 +163,7 @@ float sample_at(vec3 p) {
   corners(p, i0, i1);
   bool reuse = (P.image.w & BT_FLAG_REUSE) != 0;
   float v[8];
+  // A constant bound: unrolled, so that it adds nothing to lavapipe's loop-iteration budget.
   for (int i = 0; i < 8; ++i) {
     if (!reuse) {
       g_id.x = -1;
@@ -209,4 +210,7 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   return false;
 }
 
+layout(constant_id = BT_SPEC_PROBE) const bool kProbe = false;
+#define BT_PROBE
+#define BT_PASSES
 #include "march.glsl"

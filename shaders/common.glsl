@@ -12,7 +12,7 @@ layout(constant_id = BT_SPEC_SHADING) const bool kShading = true;
 
 layout(std430, binding = BT_BINDING_FRAME) restrict readonly buffer FrameBuf { FrameParams P; };
 layout(std430, binding = BT_BINDING_TF) restrict readonly buffer TfBuf { vec4 tf_table[]; };
-layout(std430, binding = BT_BINDING_IMAGE) restrict writeonly buffer ImageBuf { vec4 pixels[]; };
+layout(std430, binding = BT_BINDING_IMAGE) restrict buffer ImageBuf { vec4 pixels[]; };
 
 #define BT_INF uintBitsToFloat(0x7F800000u)
 

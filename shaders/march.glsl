@@ -9,18 +9,48 @@ bool in_box(vec3 p, ivec3 lo, ivec3 hi) {
 
 vec3 point_at(vec3 o, vec3 d, float t) { return vec3(o.x + t * d.x, o.y + t * d.y, o.z + t * d.z); }
 
-vec4 march(vec3 o, vec3 d, float j) {
+// Lavapipe ends every loop of an invocation once all its loops together have run 65535
+// iterations (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS, one counter per shader invocation): long
+// rays whose samples each walk a tree ran into it and came back wrong. The bricktree shader
+// therefore marches in passes of at most P.passes.y steps (0: no limit), keeping each ray's
+// colour and opacity in its pixel and its next step in rays[] (-1: finished) between passes.
+#ifdef BT_PASSES
+layout(std430, binding = BT_BINDING_RAYS) restrict buffer Rays { int rays[]; };
+#endif
+
+vec4 march(vec3 o, vec3 d, float j, int idx) {
   vec3 bg = P.background.rgb;
   float t0, t1;
-  if (!clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), t0, t1)) return vec4(bg, 0.0);
+  if (!clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), t0, t1)) {
+#ifdef BT_PASSES
+    rays[idx] = -1;
+#endif
+    return vec4(bg, 0.0);
+  }
   float h = P.march.x;
   vec3 to_eye = -d;
   vec3 c = vec3(0.0);
   float acc = 0.0;
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
-  for (int k = 0;; ++k) {
+  int k_first = 0, k_end = 1 << 30;
+#ifdef BT_PASSES
+  if (P.passes.x == 0) {  // a later pass: go on where the last one stopped
+    k_first = rays[idx];
+    vec4 s = pixels[idx];
+    c = s.rgb;
+    acc = s.a;
+  }
+  if (P.passes.y > 0) k_end = k_first + P.passes.y;
+#endif
+  for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;
     if (t > t1) break;
+#ifdef BT_PASSES
+    if (k >= k_end) {
+      rays[idx] = k;
+      return vec4(c, acc);
+    }
+#endif
     vec3 p = point_at(o, d, t);
     ivec3 blo, bhi;
     if (cull && skip_box(p, blo, bhi)) {
@@ -54,14 +84,34 @@ vec4 march(vec3 o, vec3 d, float j) {
     acc += w;
     if (acc >= P.march.y) break;
   }
+#ifdef BT_PASSES
+  rays[idx] = -1;
+#endif
   float rest = 1.0 - acc;
   return vec4(c.r + rest * bg.r, c.g + rest * bg.g, c.b + rest * bg.b, acc);
 }
 
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+#ifdef BT_PROBE
+  if (kProbe) {
+    if (px.x >= P.dims.x || px.y >= P.dims.y * P.dims.z) return;
+    ivec3 v = ivec3(px.x, px.y % P.dims.y, px.y / P.dims.y);
+    float f = fetch(v);
+    g_id.x = -1;
+    g_pid.x = -1;
+    float s1 = sample_at(vec3(v) + vec3(0.25));
+    pixels[px.y * P.dims.x + px.x] = vec4(f, s1, sample_at(vec3(v) + vec3(0.25, -0.75, 1.25)), 0.0);
+    return;
+  }
+#endif
   if (px.x >= P.image.x || px.y >= P.image.y) return;
+  int idx = px.y * P.image.x + px.x;
+#ifdef BT_PASSES
+  if (P.passes.x == 0 && rays[idx] < 0) return;  // finished in an earlier pass
+#endif
   vec3 o, d;
   camera_ray(px.x, px.y, o, d);
-  pixels[px.y * P.image.x + px.x] = march(o, d, jitter(px.x, px.y, uint(P.stream.y)));
+  vec4 r = march(o, d, jitter(px.x, px.y, uint(P.stream.y)), idx);
+  pixels[idx] = r;
 }

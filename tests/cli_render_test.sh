@@ -24,6 +24,8 @@ check "PNG written" '[ -s "$tmp/p.png" ]'
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/pre.exr" --scene "$tmp/s.json" --preload >/dev/null
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/st.exr" --scene "$tmp/s.json" --stats --strategy brick >"$tmp/st.log"
 check "streamed render converges" 'grep -q "converged$" "$tmp/st.log" && grep -q "^frame 1 .*resident 1 " "$tmp/st.log"'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/stg.exr" --scene "$tmp/s.json" --staging --validation >/dev/null
+check "staged upload gives the same image" '"$bin/bt-compare" "$tmp/pre.exr" "$tmp/stg.exr" -t 0 >/dev/null'
 check "streamed image equals the preloaded one" '"$bin/bt-compare" "$tmp/pre.exr" "$tmp/st.exr" -t 0 >/dev/null'
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/one.exr" --scene "$tmp/s.json" --frames 1 >"$tmp/one.log"
 check "first frame only: roots, not converged" 'grep -q "streamed 1 frames.*not converged" "$tmp/one.log" && ! "$bin/bt-compare" "$tmp/pre.exr" "$tmp/one.exr" -t 0 >/dev/null'

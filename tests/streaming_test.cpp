@@ -250,3 +250,32 @@ TEST(Accumulation, AveragingJitteredFramesMovesTowardsGold) {
   const double averaged = compare_images(acc.mean(), gold, 0).rmse;
   EXPECT_LT(averaged, 0.7 * single) << "single " << single << " averaged " << averaged;
 }
+
+// The upload path for devices without host-visible device memory, forced on lavapipe: value
+// segments the host never maps, filled by copies from a staging ring. Same images, bit for bit.
+TEST(Streaming, StagingPathGivesTheSameImages) {
+  test::TempDir dir;
+  const Forest f = small_forest(dir, 2, 4);
+  const Scene s = test::test_scene(f.meta(), 40, 36);
+  vk::VulkanRenderer direct(options());
+  direct.load_forest(f);
+  const Image want = direct.render(s);
+  vk::RendererOptions o = options();
+  o.staging = true;
+  vk::VulkanRenderer pre(o);
+  pre.load_forest(f);
+  ASSERT_TRUE(pre.pool().staging());
+  EXPECT_EQ(pre.pool().segments()[0].data(), nullptr) << "staged segments are not mapped";
+  EXPECT_TRUE(test::identical(pre.render(s), want)) << "preloaded through the ring";
+  vk::VulkanRenderer streamed(o);
+  streamed.open_forest(f, 0);
+  vk::Streamer st(streamed, vk::StreamOptions{});
+  converge(st, s, 40);
+  EXPECT_TRUE(test::identical(streamed.render(s), want)) << "streamed through the ring";
+  // A brick written after commit (the mutation path) reaches the device too.
+  std::vector<std::byte> zeros(pre.pool().value_brick_bytes());
+  for (uint32_t b = 1; b < f.tree(0).num_value_bricks; ++b) pre.write_brick(0, b, zeros.data());
+  EXPECT_FALSE(test::identical(pre.render(s), want));
+  EXPECT_EQ(pre.context().validation_messages(), 0);
+  EXPECT_EQ(streamed.context().validation_messages(), 0);
+}

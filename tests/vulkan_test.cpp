@@ -152,10 +152,8 @@ TEST(VulkanResidency, PartialPoolMatchesTheReferenceAndRequestsTheSameBricks) {
 
 // Formerly a known bug: on these sparse volumes (one tree of 256^3, N = 4, D = 4) at low
 // resolution, about 9-15 pixels of the shaded bricktree image differed from the reference by up
-// to 0.25 in alpha, while C++ ports of the shader's fetch and sample path agreed. It went away
-// when culling decisions moved to the host (one TfCulling for both renderers) and the walk's
-// loads moved under `if`s (no out-of-range loads under `?:`); which of the two fixed it was not
-// isolated, so these scenes stay in the suite.
+// to 0.25 in alpha, while C++ ports of the shader's fetch and sample path agreed. The cause was
+// lavapipe's shared loop-iteration limit (see VulkanVsReferenceLongRays); these scenes stay.
 TEST(VulkanVsReferenceShadedSparse, FormerlyFailingScenes) {
   vk::VulkanRenderer r(test_options());
   for (int64_t size : {170, 200}) {
@@ -311,3 +309,56 @@ TEST(VulkanDevice, UnknownDeviceListsTheDevices) {
 }
 
 }  // namespace
+
+// The shader's walk on its own, every voxel of volumes large enough for several hundred
+// thousand bricks: fetch must return the voxel exactly (lossless), and the sample at voxel + 0.25
+// must match the reference's sample.
+TEST(VulkanProbe, FetchReturnsEveryVoxelExactly) {
+  for (int64_t edge : {64, 128}) {
+    test::TempDir dir;
+    auto v = test::synth_volume(dir, SynthKind::Turbulence, {edge, edge, edge}, DType::Float32, 3);
+    build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
+    const Forest f = Forest::open(dir / "f.btf");
+    const ref::ForestData fd = ref::ForestData::load(f);
+    const ref::ForestSampler sampler(fd, nullptr, ref::Lod{}, true);
+    vk::VulkanRenderer r(test_options());
+    r.load_forest(f);
+    const auto got = r.probe(scene_for(f.meta(), 8, 8));
+    const auto raw = test::read_all(v.desc.path);
+    const float* want = reinterpret_cast<const float*>(raw.data());
+    size_t bad_fetch = 0, bad_sample = 0, first_bad = 0;
+    for (size_t i = 0; i < got.size(); ++i) {
+      const int64_t x = int64_t(i) % edge, y = int64_t(i) / edge % edge, z = int64_t(i) / (edge * edge);
+      if (got[i].x != want[i] && bad_fetch++ == 0) first_bad = i;
+      const glm::vec3 vx = glm::vec3(float(x), float(y), float(z));
+      const float s = sampler.sample(vx + glm::vec3(0.25f)), s2 = sampler.sample(vx + glm::vec3(0.25f, -0.75f, 1.25f));
+      if (std::fabs(got[i].y - s) > 1e-5f * std::max(1.0f, std::fabs(s))) ++bad_sample;
+      if (std::fabs(got[i].z - s2) > 1e-5f * std::max(1.0f, std::fabs(s2))) ++bad_sample;
+    }
+    EXPECT_EQ(bad_fetch, 0u) << edge << "^3: first wrong voxel " << first_bad << " got " << got[first_bad].x << " want "
+                             << want[first_bad];
+    EXPECT_EQ(bad_sample, 0u) << edge << "^3";
+    EXPECT_EQ(r.context().validation_messages(), 0);
+  }
+}
+
+// Long rays: lavapipe ends all loops of an invocation after 65535 iterations in total, which
+// rays of a few hundred shaded steps through a tree exceed; the shader marches in passes
+// (shaders/march.glsl). Before that, these scenes differed in 72-258 of 4096 pixels.
+TEST(VulkanVsReferenceLongRays, ShadedTurbulence128MatchesWithAndWithoutReuse) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {128, 128, 128}, DType::Float32, 1);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
+  const Forest f = Forest::open(dir / "f.btf");
+  const ref::ForestData fd = ref::ForestData::load(f);
+  vk::VulkanRenderer r(test_options());
+  r.load_forest(f);
+  Scene s;
+  s.camera = default_camera(frame_of(f.meta()), 64, 64);
+  s.tf = default_transfer_function(f.meta());
+  for (bool reuse : {true, false}) {
+    s.params.neighbour_reuse = reuse;
+    expect_close(r.render(s), ref::render_forest(fd, s), std::string("reuse ") + (reuse ? "on" : "off"));
+  }
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}

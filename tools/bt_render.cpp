@@ -42,6 +42,8 @@ int main(int argc, char** argv) {
   bool validation = false;
   app.add_option("--device", device, "Vulkan device: index or name substring (default: a CPU device, lavapipe)");
   app.add_flag("--validation", validation, "enable the Khronos validation layer");
+  bool staging = false;
+  app.add_flag("--staging", staging, "upload bricks through a staging ring (automatic where device memory is not host-visible)");
   app.add_option("--save-scene", save_scene, "write the scene used to this JSON file");
   std::string budget_s, strategy_s = "level";
   int frames = 0;
@@ -125,6 +127,7 @@ int main(int argc, char** argv) {
       bt::vk::RendererOptions ro;
       ro.context.device = device;
       ro.context.validation = validation;
+      ro.staging = staging;
       bt::vk::VulkanRenderer vr(ro);
       backend = "vulkan: " + vr.context().device_name();
       if (is_forest && preload) {

@@ -1,7 +1,7 @@
 // bt-bench-stream: streaming cost, seconds per 1000 Valuebricks, per strategy and brick size,
 // against the raw read bandwidth of the same tree files in the same run (BENCH.md). A forest is
 // streamed from its roots to convergence; only the time the loaders take (from scheduling to
-// the last load of a frame finishing) counts, not rendering. --cold drops the page cache
+// the last load of a frame finishing: Streamer::load_seconds) counts, not rendering. --cold drops the page cache
 // before each run and before the bandwidth read. Writes CSV.
 #include <fcntl.h>
 #include <unistd.h>
@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
     std::printf("%-3s %-7s %9s %12s %14s %10s %10s %7s\n", "N", "strategy", "bricks", "load s", "s/1000 bricks", "load MB/s",
                 "read MB/s", "ratio");
     for (uint32_t n : {4u, 16u}) {
-      const std::string forest = data + "/stream-bench-N" + std::to_string(n) + ".btf";
+      const std::string forest = data + "/" + fs::path(raw).stem().string() + "-N" + std::to_string(n) + ".btf";
       if (!fs::exists(forest)) {
         bt::BuildOptions o;
         o.brick_size = n;
@@ -98,18 +98,17 @@ int main(int argc, char** argv) {
           bt::vk::StreamOptions so;
           so.strategy = strategy;
           bt::vk::Streamer st(vr, so);
-          double load_s = 0;
-          size_t bricks = 0;
           bt::vk::FrameStats fs;
           for (int frame = 0; frame < 64; ++frame) {
             st.frame(s, &fs);
-            bricks += fs.committed;
-            const double t0 = bt::bench::now_s();
             st.wait_for_loads();
-            load_s += bt::bench::now_s() - t0;
             if (fs.converged) break;
             bt::throw_if_interrupted();
           }
+          // Loader wall time: while any load was in flight (they overlap nothing here, since
+          // each frame waits for its loads).
+          const double load_s = st.load_seconds();
+          const size_t bricks = st.bricks_loaded();
           const double bytes = double(bricks) * double(vr.pool().value_brick_bytes());
           const double s1000 = bricks ? load_s / double(bricks) * 1000.0 : 0;
           spk.push_back(s1000);

@@ -30,8 +30,15 @@ def main():
     ap.add_argument("--budget", default="", help="pool budget for bt-render (default: its own)")
     ap.add_argument("--tf", default="", help="transfer function JSON")
     ap.add_argument("--strategies", default="level,brick,tree")
+    ap.add_argument("--plot-only", action="store_true", help="chart an existing convergence.csv")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
+    if a.plot_only:
+        with open(os.path.join(a.out, "convergence.csv")) as f:
+            rows = [{"strategy": r["strategy"], "frame": int(r["frame"]), "seconds": float(r["seconds"]),
+                     "resident": int(r["resident"]), "rmse": float(r["rmse"])} for r in csv.DictReader(f)]
+        plot(a, rows)
+        return
     scene = os.path.join(a.out, "scene.json")
     gold = os.path.join(a.out, "gold.exr")
     base = [f"{a.bin}/bt-render", a.forest, "--size", str(a.size)] + (["--tf", a.tf] if a.tf else [])
@@ -55,6 +62,10 @@ def main():
         w.writeheader()
         w.writerows(rows)
     print(f"CSV: {out_csv}")
+    plot(a, rows)
+
+
+def plot(a, rows):
     try:
         import matplotlib
         matplotlib.use("Agg")
