@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the bundled sample: install what is missing, build, build the forest, validate
-# it, render it through Vulkan (lavapipe) to PNG and EXR, check that against the CPU reference
+# it, render it through Vulkan (lavapipe) to PNG and EXR, streaming bricks from the roots (one
+# line of statistics per frame), check that against the CPU reference
 # and the reference against the dense volume, and print the timings.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,7 +17,8 @@ t1=$(date +%s.%N)
 "$bin/bt-info" "$out/sample.btf" --validate --no-histogram
 t2=$(date +%s.%N)
 "$bin/bt-render" "$out/sample.btf" -o "$out/sample.png" --tf assets/tf/water_density.json --size 512 --save-scene "$out/sample_scene.json"
-"$bin/bt-render" "$out/sample.btf" -o "$out/sample.exr" --scene "$out/sample_scene.json"
+# Streams from the roots (metadata and one root brick), frame by frame, until converged.
+"$bin/bt-render" "$out/sample.btf" -o "$out/sample.exr" --scene "$out/sample_scene.json" --stats
 t3=$(date +%s.%N)
 "$bin/bt-render" "$out/sample.btf" -o "$out/sample_cpu.exr" --scene "$out/sample_scene.json" --cpu
 t4=$(date +%s.%N)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Frame time of the bricktree shader, the dense shader and the CPU reference on one scene,
+"""Frame time of the bricktree shader (every brick preloaded), the dense shader and the CPU reference on one scene,
 alternated within one run (BENCH.md). Times are bt-render's own 'render' figure (upload and
 dispatch, or the reference's loop), median of --reps. Writes CSV and prints the ratios."""
 import argparse
@@ -36,7 +36,7 @@ def main():
         subprocess.run([f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--tf", a.tf, "--size", str(w),
                         "--height", str(h), "--save-scene", scene, "--cpu"], check=True, capture_output=True)
         configs = {
-            "bricktree shader": [f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene],
+            "bricktree shader": [f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--preload"],
             "dense shader": [f"{a.bin}/bt-render", a.raw, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene],
             "cpu reference (bricktree)": [f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--cpu"],
             "cpu reference (dense)": [f"{a.bin}/bt-render", a.raw, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--cpu"],
