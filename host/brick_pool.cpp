@@ -65,7 +65,14 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   // Device limits cap the pool whatever the budget: BT_POOL_SEGMENTS value segments, one
   // binding for the child table.
   sv = std::min(sv, BT_POOL_SEGMENTS * (seg / vbytes_));
-  si = std::min(si, size_t(lim.maxStorageBufferRange) / (size_t(cells_) * 8));
+  const size_t si_device = size_t(lim.maxStorageBufferRange) / (size_t(cells_) * 8);
+  if (si > si_device) {
+    // The child table is one binding: with fewer index slots, fewer value slots are useful
+    // (the same share as above), and the budget is not spent on slots that cannot fill.
+    const double r = std::min(1.0, 4.0 * double(all_i) / double(std::max<size_t>(all_v, 1)));
+    si = si_device;
+    if (r > 0) sv = std::min(sv, std::max(ntrees, size_t(double(si) / r)));
+  }
   if (sv < ntrees) throw Error("brick pool: the device cannot hold the " + std::to_string(ntrees) + " root bricks of " + f.dir());
   const size_t vals = sv * vbytes_;
   for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) {
@@ -87,7 +94,6 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   index_owner_.assign(si, kFree);
   for (size_t i = sv; i-- > 0;) free_values_.push_back(int32_t(i));
   for (size_t i = si; i-- > 0;) free_index_.push_back(int32_t(i));
-  for (size_t t = 0; t < ntrees; ++t) org_[NodeKey{int(t), 0}.packed()] = trees_info_[t].origin;
 }
 
 bool BrickPool::reserve(bool inner, int32_t& value_slot, int32_t& index_slot) {
@@ -189,7 +195,13 @@ void BrickPool::set_cull_bit(int32_t slot, const float range[2]) {
   else bits[slot >> 5] &= ~bit;
 }
 
-void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is) {
+Dims BrickPool::child_org(const Node& parent, int cell) const {
+  const int64_t cs = meta_.tree_size >> (uint32_t(std::countr_zero(meta_.brick_size)) * uint32_t(parent.level + 1));
+  const uint32_t n = meta_.brick_size, c = uint32_t(cell);
+  return Dims{parent.org[0] + int64_t(c % n) * cs, parent.org[1] + int64_t(c / n % n) * cs, parent.org[2] + int64_t(c / (n * n)) * cs};
+}
+
+void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, const Link* link) {
   if (nodes_.count(k.packed())) throw Error("brick pool: brick " + std::to_string(k.brick) + " committed twice");
   if ((is >= 0) != !d.children.empty()) throw Error("brick pool: index slot does not match the node");
   Node node;
@@ -199,6 +211,29 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is) {
   node.range[0] = d.range[0];
   node.range[1] = d.range[1];
   node.children = d.children;
+  if (k.brick == 0) {
+    node.org = trees_info_.at(size_t(k.tree)).origin;
+  } else if (link) {
+    node.parent = *link;
+    node.has_parent = true;
+  } else {
+    // No parent given (set_resident in tests): find it among the resident nodes, if there.
+    for (const auto& [packed, n] : nodes_)
+      if (int(packed >> 32) == k.tree)
+        for (size_t c = 0; c < n.children.size(); ++c)
+          if (n.children[c] == int32_t(k.brick)) {
+            node.parent = Link{NodeKey{k.tree, uint32_t(packed)}, int(c)};
+            node.has_parent = true;
+          }
+  }
+  Node* parent = nullptr;
+  if (node.has_parent) {
+    auto p = nodes_.find(node.parent.parent.packed());
+    if (p != nodes_.end()) {
+      parent = &p->second;
+      node.org = child_org(*parent, node.parent.cell);
+    }
+  }
   value_owner_[size_t(vs)] = k.packed();
   if (staging_) copies_.emplace_back(ring_of_.at(vs), vs);
   set_cull_bit(vs, d.range);
@@ -206,9 +241,6 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is) {
   if (is >= 0) {
     index_owner_[size_t(is)] = k.packed();
     int32_t* e = child_entries(is);
-    const int64_t cs = meta_.tree_size >> (uint32_t(std::countr_zero(meta_.brick_size)) * uint32_t(d.level + 1));
-    const Dims org = org_.at(k.packed());
-    const uint32_t n = meta_.brick_size;
     for (uint32_t c = 0; c < cells_; ++c) {
       const int32_t ch = d.children[c];
       e[2 * c + 1] = -1;
@@ -216,13 +248,13 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is) {
         e[2 * c] = kChildCollapsed;
         continue;
       }
-      const NodeKey ck{k.tree, uint32_t(ch)};
-      parent_of_[ck.packed()] = Link{k, int(c)};
-      org_[ck.packed()] = Dims{org[0] + int64_t(c % n) * cs, org[1] + int64_t(c / n % n) * cs, org[2] + int64_t(c / (n * n)) * cs};
-      auto it = nodes_.find(ck.packed());
-      if (it != nodes_.end()) {
+      auto it = nodes_.find(NodeKey{k.tree, uint32_t(ch)}.packed());
+      if (it != nodes_.end()) {  // resident before its parent (set_resident): link it now
         e[2 * c] = it->second.value_slot;
         e[2 * c + 1] = it->second.index_slot;
+        it->second.parent = Link{k, int(c)};
+        it->second.has_parent = true;
+        it->second.org = child_org(node, int(c));
         ++node.resident_children;
       } else {
         e[2 * c] = kChildMissing;
@@ -232,14 +264,11 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is) {
   if (k.brick == 0) {
     auto* rec = static_cast<gpu::TreeRecord*>(trees_.data());
     rec[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(is), 0, 0);
-  } else if (auto l = parent_of_.find(k.packed()); l != parent_of_.end()) {
-    auto p = nodes_.find(l->second.parent.packed());
-    if (p != nodes_.end()) {
-      int32_t* e = child_entries(p->second.index_slot) + 2 * l->second.cell;
-      e[0] = vs;
-      e[1] = is;
-      ++p->second.resident_children;
-    }
+  } else if (parent) {
+    int32_t* e = child_entries(parent->index_slot) + 2 * node.parent.cell;
+    e[0] = vs;
+    e[1] = is;
+    ++parent->resident_children;
   }
   nodes_.emplace(k.packed(), std::move(node));
 }
@@ -248,10 +277,10 @@ void BrickPool::evict(NodeKey k) {
   auto it = nodes_.find(k.packed());
   if (it == nodes_.end()) return;
   if (k.brick == 0) throw Error("brick pool: roots stay resident");
-  if (auto l = parent_of_.find(k.packed()); l != parent_of_.end()) {
-    auto p = nodes_.find(l->second.parent.packed());
+  if (it->second.has_parent) {
+    auto p = nodes_.find(it->second.parent.parent.packed());
     if (p != nodes_.end()) {
-      int32_t* e = child_entries(p->second.index_slot) + 2 * l->second.cell;
+      int32_t* e = child_entries(p->second.index_slot) + 2 * it->second.parent.cell;
       e[0] = kChildMissing;
       e[1] = -1;
       --p->second.resident_children;
@@ -323,21 +352,17 @@ std::vector<BrickPool::Request> BrickPool::missing_children(int tree) const {
 
 void BrickPool::clear_requests() { std::memset(requests_.data(), 0, requests_.size()); }
 
-bool BrickPool::region(NodeKey k, Dims& org, int64_t& span) const {
-  auto o = org_.find(k.packed());
-  if (o == org_.end()) return false;
-  org = o->second;
-  int lvl = 0;
-  if (auto n = nodes_.find(k.packed()); n != nodes_.end()) lvl = n->second.level;
-  else if (auto l = parent_of_.find(k.packed()); l != parent_of_.end()) lvl = level(l->second.parent) + 1;
-  span = meta_.tree_size >> (uint32_t(std::countr_zero(meta_.brick_size)) * uint32_t(lvl));
+bool BrickPool::region(const Request& q, Dims& org, int64_t& span) const {
+  auto p = nodes_.find(q.parent.packed());
+  if (p == nodes_.end()) return false;
+  org = child_org(p->second, q.cell);
+  span = meta_.tree_size >> (uint32_t(std::countr_zero(meta_.brick_size)) * uint32_t(p->second.level + 1));
   return true;
 }
 
-int BrickPool::level(NodeKey k) const {
-  if (auto n = nodes_.find(k.packed()); n != nodes_.end()) return n->second.level;
-  if (auto l = parent_of_.find(k.packed()); l != parent_of_.end()) return level(l->second.parent) + 1;
-  return 0;
+int BrickPool::level(const Request& q) const {
+  auto p = nodes_.find(q.parent.packed());
+  return p == nodes_.end() ? 0 : p->second.level + 1;
 }
 
 void BrickPool::update_culling(const TransferFunction& tf) {

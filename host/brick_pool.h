@@ -64,9 +64,13 @@ class BrickPool {
   // Staging: copies every committed ring slot into its pool slot and frees the ring slots;
   // called before each frame. No-op without staging.
   void flush_uploads();
+  struct Link {
+    NodeKey parent;
+    int cell = 0;
+  };
   // Publishes a loaded node (its values already in its slot) between frames, linking it below
-  // its parent if that is resident and above its resident children.
-  void commit(NodeKey k, const NodeData& d, int32_t value_slot, int32_t index_slot);
+  // its parent (given, or found among the resident nodes) and above its resident children.
+  void commit(NodeKey k, const NodeData& d, int32_t value_slot, int32_t index_slot, const Link* parent = nullptr);
   // Unlinks and frees a node; its resident descendants stay in the pool, unreachable.
   void evict(NodeKey k);
   // Resident non-root nodes with no resident child and not used by the last `frame`, least
@@ -84,9 +88,9 @@ class BrickPool {
   // Every child of a resident node of `tree` that is not resident itself.
   std::vector<Request> missing_children(int tree) const;
   void clear_requests();
-  // Voxel origin and cell size (voxels) of a node, from the tree structure seen so far.
-  bool region(NodeKey k, Dims& org, int64_t& span) const;
-  int level(NodeKey k) const;
+  // Voxel origin and edge (voxels) of a requested node, and its level, from its parent.
+  bool region(const Request& q, Dims& org, int64_t& span) const;
+  int level(const Request& q) const;
 
   // Re-derives the per-slot transparency bits when the transfer function changes.
   void update_culling(const TransferFunction& tf);
@@ -116,11 +120,11 @@ class BrickPool {
     float range[2] = {0, 0};
     std::vector<int32_t> children;
     int resident_children = 0;
+    Link parent;
+    bool has_parent = false;
+    Dims org{};  // voxel origin; known once the parent is
   };
-  struct Link {
-    NodeKey parent;
-    int cell = 0;
-  };
+  Dims child_org(const Node& parent, int cell) const;
   void set_cull_bit(int32_t slot, const float range[2]);
   int32_t* child_entries(int32_t index_slot);
 
@@ -140,8 +144,6 @@ class BrickPool {
   std::vector<uint64_t> value_owner_, index_owner_;  // packed key, or kFree / kReserved
   std::vector<int32_t> free_values_, free_index_;
   std::unordered_map<uint64_t, Node> nodes_;
-  std::unordered_map<uint64_t, Link> parent_of_;   // learnt from every inner node committed
-  std::unordered_map<uint64_t, Dims> org_;         // voxel origin of every node seen
   std::optional<TransferFunction> cull_tf_;
   std::unique_ptr<TfCulling> cull_test_;  // on cull_tf_
   uint32_t frame_ = 1, last_marked_ = 0;

@@ -111,7 +111,8 @@ void Streamer::commit_finished(FrameStats& st) {
       failed_.insert(it.key.packed());
       continue;
     }
-    pool_.commit(it.key, it.data, it.value_slot, it.index_slot);
+    const BrickPool::Link link{it.parent, it.cell};
+    pool_.commit(it.key, it.data, it.value_slot, it.index_slot, &link);
     ++load_counts_[it.key.packed()];
     ++bricks_loaded_;
     bytes_loaded_ += pool_.value_brick_bytes() + it.data.children.size() * sizeof(int32_t);
@@ -187,11 +188,11 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
     for (const auto& q : want) {
       Dims org{};
       int64_t span = 1;
-      pool_.region(q.key, org, span);
+      pool_.region(q, org, span);
       const glm::vec3 c = vf.to_world(glm::vec3(float(org[0]), float(org[1]), float(org[2])) + 0.5f * float(span));
       const glm::vec3 d = c - eye;
       const float len = std::sqrt(glm::dot(d, d));
-      keyed.push_back({Key{pool_.level(q.key), len > 0 ? 1.0f - glm::dot(d, fwd) / len : 0.0f, len}, q});
+      keyed.push_back({Key{pool_.level(q), len > 0 ? 1.0f - glm::dot(d, fwd) / len : 0.0f, len}, q});
     }
     std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
       if (a.first.level != b.first.level) return a.first.level < b.first.level;
@@ -210,7 +211,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
   std::vector<Item> items;
   for (const auto& q : want) {
     if (!pool_.can_stage()) break;  // the staging ring is busy: the rest waits a frame
-    const bool inner = pool_.level(q.key) < last_level;
+    const bool inner = pool_.level(q) < last_level;
     int32_t vs, is;
     bool ok = pool_.reserve(inner, vs, is);
     while (!ok) {
@@ -240,7 +241,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
     }
     pending_.insert(q.key.packed());
     ++pending_parents_[q.parent.packed()];
-    items.push_back(Item{q.key, q.parent, vs, is, {}});
+    items.push_back(Item{q.key, q.parent, q.cell, vs, is, {}});
   }
   st.scheduled = items.size();
   if (items.empty()) return;

@@ -74,6 +74,7 @@ class Streamer {
   struct Item {
     NodeKey key;
     NodeKey parent;
+    int cell = 0;
     int32_t value_slot = -1, index_slot = -1;
     NodeData data;
   };

@@ -106,6 +106,12 @@ void VulkanRenderer::load_forest(const Forest& f) {
   // breadth first), so every commit links at once.
   for (int t = 0; t < f.num_trees(); ++t) {
     const TreeData d = f.load_tree(t);
+    std::vector<BrickPool::Link> parent(d.num_value_bricks());
+    for (uint32_t b = 0; b < d.num_value_bricks(); ++b)
+      if (d.index_brick_of[b] >= 0)
+        for (uint32_t c = 0; c < pool.cells(); ++c)
+          if (const int32_t ch = d.index_bricks[size_t(d.index_brick_of[b]) * pool.cells() + c]; ch > 0)
+            parent[size_t(ch)] = BrickPool::Link{NodeKey{t, b}, int(c)};
     for (uint32_t b = 1; b < d.num_value_bricks(); ++b) {
       NodeData nd;
       nd.level = d.levels[b];
@@ -122,7 +128,7 @@ void VulkanRenderer::load_forest(const Forest& f) {
                     " slots for " + std::to_string(m.meta.num_value_bricks) + " bricks, at most " + std::to_string(BT_POOL_SEGMENTS) +
                     " pool segments of " + std::to_string((size_t(4) << pool.segment_shift()) >> 10) + " KiB); open it with a budget to stream it");
       std::memcpy(pool.value_ptr(vs), d.values.data() + size_t(b) * vb, vb);
-      pool.commit(NodeKey{t, b}, nd, vs, is);
+      pool.commit(NodeKey{t, b}, nd, vs, is, &parent[b]);
     }
   }
 }
