@@ -42,7 +42,10 @@ def main():
     scene = os.path.join(a.out, "scene.json")
     gold = os.path.join(a.out, "gold.exr")
     base = [f"{a.bin}/bt-render", a.forest, "--size", str(a.size)] + (["--tf", a.tf] if a.tf else [])
-    subprocess.run(base + ["-o", gold, "--gold", "--save-scene", scene], check=True, stdout=subprocess.DEVNULL)
+    # The view at the default step; gold is the same view at step / 4, dense, no LOD.
+    subprocess.run(base + ["-o", os.path.join(a.out, "first.exr"), "--frames", "1", "--save-scene", scene], check=True,
+                   stdout=subprocess.DEVNULL)
+    subprocess.run([f"{a.bin}/bt-render", a.forest, "-o", gold, "--scene", scene, "--gold"], check=True, stdout=subprocess.DEVNULL)
     rows = []
     for strategy in a.strategies.split(","):
         frames = os.path.join(a.out, strategy)
