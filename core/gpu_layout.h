@@ -28,7 +28,7 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_CHILDREN 5    // per index slot cell: ivec2(child value slot, BT_CHILD_MISSING or
                                  // BT_CHILD_COLLAPSED; the child's index slot or -1)
 #define BT_BINDING_CULL 6        // one bit per value slot: its apron range is transparent under the TF
-#define BT_BINDING_USED 7        // per value slot: the last frame whose walks entered it
+#define BT_BINDING_USED 7        // per value slot: the last stamping frame whose walks ended in it
 #define BT_BINDING_REQUESTS 8    // one bit per index slot cell, set by the shader for missing children
 #define BT_CHILD_COLLAPSED -1
 #define BT_CHILD_MISSING -2

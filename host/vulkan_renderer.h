@@ -1,7 +1,8 @@
 #pragma once
-// The Vulkan compute renderer: uploads a forest (every brick resident, for now) or a dense
-// volume into storage buffers and runs the GLSL ray marcher of shaders/. On lavapipe here, on a
-// GPU unchanged. Implements SEMANTICS.md as the CPU reference does.
+// The Vulkan compute renderer: a forest in a brick pool (host/brick_pool.h; streamed by
+// host/streamer.h, or preloaded) or a dense volume in storage buffers, and the GLSL ray marcher
+// of shaders/. On lavapipe here, on a GPU unchanged. Implements SEMANTICS.md as the CPU
+// reference does.
 #include <memory>
 #include <string>
 
