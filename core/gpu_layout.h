@@ -25,7 +25,8 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_TREES 3
 #define BT_BINDING_VALUES 4    // an array of BT_POOL_SEGMENTS buffers: the brick pool
 #define BT_POOL_SEGMENTS 8     // at most 8 x maxStorageBufferRange (1 GiB on lavapipe)
-#define BT_BINDING_CHILDREN 5    // per index slot cell: ivec2(child value slot, BT_CHILD_MISSING or
+#define BT_CHILD_SEGMENTS 8      // the child table in at most 8 bindings
+#define BT_BINDING_CHILDREN 5    // array of BT_CHILD_SEGMENTS: per index slot cell ivec2(child value slot, BT_CHILD_MISSING or
                                  // BT_CHILD_COLLAPSED; the child's index slot or -1)
 #define BT_BINDING_CULL 6        // one bit per value slot: its apron range is transparent under the TF
 #define BT_BINDING_USED 7        // per value slot: the last stamping frame whose walks ended in it
@@ -44,6 +45,7 @@ using uvec4 = glm::uvec4;
 #define BT_SPEC_MARK_USED 4 // stamp the bricks walks end in (BT_BINDING_USED): only when evicting
 #define BT_SPEC_PROBE 5     // tests: instead of rays, invocation (x, y + Y * z) writes voxel (x, y, z)'s
                             // fetch and the sample at that voxel + 0.25 (VulkanRenderer::probe)
+#define BT_SPEC_CHILD_SEGMENTS 6  // child-table segments in use, 1..BT_CHILD_SEGMENTS
 
 struct FrameParams {       // size 256
   vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)
@@ -60,7 +62,8 @@ struct FrameParams {       // size 256
   vec4 background;         // (176) rgb
   ivec4 forest;            // (192) N, log2 N, depth, log2 of the 32-bit words per pool segment
   ivec4 tree_grid;         // (208) xyz trees; w = log2 of the root cell size
-  ivec4 stream;            // (224) x = frame number (stamped into BT_BINDING_USED), y = jitter frame
+  ivec4 stream;            // (224) x = frame number (stamped into BT_BINDING_USED), y = jitter frame,
+                           //       z = log2 of the entries per child-table segment
   ivec4 passes;            // (240) x = 1 on a frame's first pass; y = steps per pass (0: no limit)
 };
 

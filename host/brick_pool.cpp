@@ -21,7 +21,7 @@ Buffer make_buffer(const Context& ctx, size_t bytes, int fill) {
 }
 }  // namespace
 
-BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segment_bytes, bool staging)
+BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segment_bytes, bool staging, size_t child_segment_bytes)
     : ctx_(ctx), meta_(f.meta()), staging_(staging) {
   for (int t = 0; t < f.num_trees(); ++t) trees_info_.push_back(f.tree(t));
   const uint32_t n = meta_.brick_size;
@@ -62,13 +62,17 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   segment_shift_ = 0;
   while ((size_t(4) << (segment_shift_ + 1)) <= limit) ++segment_shift_;
   const size_t seg = size_t(4) << segment_shift_;
-  // Device limits cap the pool whatever the budget: BT_POOL_SEGMENTS value segments, one
-  // binding for the child table.
+  // Device limits cap the pool whatever the budget: BT_POOL_SEGMENTS value segments and
+  // BT_CHILD_SEGMENTS child-table segments, each within one binding.
   sv = std::min(sv, BT_POOL_SEGMENTS * (seg / vbytes_));
-  const size_t si_device = size_t(lim.maxStorageBufferRange) / (size_t(cells_) * 8);
+  const size_t child_limit = child_segment_bytes ? child_segment_bytes : size_t(lim.maxStorageBufferRange);
+  child_shift_ = 0;  // log2 of the ivec2 entries per child segment, at least one index slot
+  while ((size_t(8) << (child_shift_ + 1)) <= child_limit || (size_t(1) << child_shift_) < cells_) ++child_shift_;
+  const size_t child_seg_entries = size_t(1) << child_shift_;
+  const size_t si_device = BT_CHILD_SEGMENTS * (child_seg_entries / cells_);
   if (si > si_device) {
-    // The child table is one binding: with fewer index slots, fewer value slots are useful
-    // (the same share as above), and the budget is not spent on slots that cannot fill.
+    // With fewer index slots, fewer value slots are useful (the same share as above), and the
+    // budget is not spent on slots that cannot fill.
     const double r = std::min(1.0, 4.0 * double(all_i) / double(std::max<size_t>(all_v, 1)));
     si = si_device;
     if (r > 0) sv = std::min(sv, std::max(ntrees, size_t(double(si) / r)));
@@ -85,11 +89,14 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
     for (size_t i = r; i-- > 0;) free_ring_.push_back(int32_t(i));
   }
   trees_ = make_buffer(ctx, ntrees * sizeof(gpu::TreeRecord), 0);
-  children_ = make_buffer(ctx, si * cells_ * 8, 0xff);
+  const size_t entries = std::max<size_t>(si, 1) * cells_;
+  for (size_t at = 0; at < entries; at += child_seg_entries)
+    children_.push_back(make_buffer(ctx, std::min(child_seg_entries, entries - at) * 8, 0xff));
   cull_ = make_buffer(ctx, (sv + 31) / 32 * 4, 0);
   used_ = make_buffer(ctx, sv * 4, 0);
   requests_ = make_buffer(ctx, (si * cells_ + 31) / 32 * 4, 0);
-  bytes_ = vals + (staging ? ring_.size() : 0) + trees_.size() + children_.size() + cull_.size() + used_.size() + requests_.size();
+  bytes_ = vals + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + used_.size() + requests_.size();
+  for (const Buffer& b : children_) bytes_ += b.size();
   value_owner_.assign(sv, kFree);
   index_owner_.assign(si, kFree);
   for (size_t i = sv; i-- > 0;) free_values_.push_back(int32_t(i));
@@ -185,7 +192,9 @@ void BrickPool::flush_uploads() {
 }
 
 int32_t* BrickPool::child_entries(int32_t index_slot) {
-  return static_cast<int32_t*>(children_.data()) + size_t(index_slot) * cells_ * 2;
+  // Index slots never straddle segments: a segment holds 2^k entries, an index slot 2^j.
+  const size_t at = size_t(index_slot) * cells_;
+  return static_cast<int32_t*>(children_.at(at >> child_shift_).data()) + (at & ((size_t(1) << child_shift_) - 1)) * 2;
 }
 
 void BrickPool::set_cull_bit(int32_t slot, const float range[2]) {

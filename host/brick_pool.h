@@ -37,7 +37,8 @@ class BrickPool {
   // the device's maxStorageBufferRange. Throws bt::Error when the budget cannot hold the roots.
   // staging: value segments in device-local memory the host never maps, filled by copies from a
   // mapped ring (for devices whose device-local memory is not host-visible; forced in tests).
-  BrickPool(Context& ctx, const Forest& f, size_t budget_bytes, size_t segment_bytes, bool staging = false);
+  BrickPool(Context& ctx, const Forest& f, size_t budget_bytes, size_t segment_bytes, bool staging = false,
+            size_t child_segment_bytes = 0);
 
   uint32_t value_slots() const { return uint32_t(value_owner_.size()); }
   uint32_t index_slots() const { return uint32_t(index_owner_.size()); }
@@ -108,7 +109,8 @@ class BrickPool {
   // Buffers the shader binds.
   const std::vector<Buffer>& segments() const { return segments_; }
   const Buffer& trees() const { return trees_; }
-  const Buffer& children() const { return children_; }
+  const std::vector<Buffer>& children() const { return children_; }
+  int child_shift() const { return child_shift_; }
   const Buffer& cull() const { return cull_; }
   const Buffer& used() const { return used_; }
   const Buffer& requests_buffer() const { return requests_; }
@@ -140,7 +142,9 @@ class BrickPool {
   size_t vbytes_ = 0, bytes_ = 0;
   int segment_shift_ = 0;
   std::vector<Buffer> segments_;
-  Buffer trees_, children_, cull_, used_, requests_;
+  Buffer trees_, cull_, used_, requests_;
+  std::vector<Buffer> children_;  // the child table in segments of 2^child_shift_ entries
+  int child_shift_ = 0;
   std::vector<uint64_t> value_owner_, index_owner_;  // packed key, or kFree / kReserved
   std::vector<int32_t> free_values_, free_index_;
   std::unordered_map<uint64_t, Node> nodes_;

@@ -45,12 +45,13 @@ struct VulkanRenderer::Impl {
   std::optional<Forest> forest;
   std::unique_ptr<BrickReader> reader;
   std::unique_ptr<BrickPool> pool;
-  size_t segment_bytes_opt = 0;
+  size_t segment_bytes_opt = 0, child_segment_bytes_opt = 0;
   bool staging = false;
   bool probe = false;  // the next render() is a probe()
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
-      : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes), staging(o.staging) {
+      : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
     bool shared = false;
@@ -58,15 +59,15 @@ struct VulkanRenderer::Impl {
     for (uint32_t i = 0; i < mp.memoryTypeCount; ++i) shared = shared || (mp.memoryTypes[i].propertyFlags & both) == both;
     staging = staging || !shared;
   }
-  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe = false) {
-    const uint32_t spec =
-        (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) | (probe ? 1u << 9 : 0u);
+  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild) {
+    const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
+                          (probe ? 1u << 9 : 0u) | (nchild << 10);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
-      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u};
+      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild};
       if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), BT_BINDING_COUNT, cache_file(name), values,
-                                             std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS});
+                                             std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS});
       else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values);
     }
     return *p;
@@ -91,7 +92,7 @@ void VulkanRenderer::open_forest(const Forest& f, size_t budget_bytes) {
   m.meta = f.meta();
   m.frame = frame_of(m.meta);
   m.reader = std::make_unique<BrickReader>(*m.forest);
-  m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt, m.staging);
+  m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt, m.staging, m.child_segment_bytes_opt);
   m.is_forest = true;
   m.loaded = true;
   for (int t = 0; t < f.num_trees(); ++t) set_resident(t, 0, true);
@@ -175,6 +176,7 @@ Image VulkanRenderer::render(const Scene& s) {
     fp.forest = glm::ivec4(int(m.meta.brick_size), nlog, int(m.meta.depth), m.pool->segment_shift());
     m.pool->set_frame(++m.frame_number);
     fp.stream.x = int(m.frame_number);
+    fp.stream.z = m.pool->child_shift();
     fp.tree_grid = glm::ivec4(int(m.meta.tree_grid[0]), int(m.meta.tree_grid[1]), int(m.meta.tree_grid[2]),
                               (int(m.meta.depth) - 1) * nlog);
   }
@@ -188,7 +190,8 @@ Image VulkanRenderer::render(const Scene& s) {
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
   ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
                                    m.is_forest ? m.meta.dtype : DType::Float32,
-                                   m.is_forest ? uint32_t(m.pool->segments().size()) : 1u, m.is_forest && m.pool->marking(), probe);
+                                   m.is_forest ? uint32_t(m.pool->segments().size()) : 1u, m.is_forest && m.pool->marking(), probe,
+                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
@@ -199,7 +202,8 @@ Image VulkanRenderer::render(const Scene& s) {
     pl.bind(BT_BINDING_TREES, pool.trees());
     for (uint32_t i = 0; i < BT_POOL_SEGMENTS; ++i)  // unused elements repeat segment 0: never read
       pl.bind(BT_BINDING_VALUES, pool.segments()[i < pool.segments().size() ? i : 0], i);
-    pl.bind(BT_BINDING_CHILDREN, pool.children());
+    for (uint32_t i = 0; i < BT_CHILD_SEGMENTS; ++i)  // as the value segments
+      pl.bind(BT_BINDING_CHILDREN, pool.children()[i < pool.children().size() ? i : 0], i);
     if (p.culling) pool.update_culling(s.tf);
     pl.bind(BT_BINDING_CULL, pool.cull());
     pl.bind(BT_BINDING_USED, pool.used());

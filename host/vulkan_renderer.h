@@ -23,6 +23,7 @@ struct RendererOptions {
   ContextOptions context;
   std::string pipeline_cache_dir;  // "": $XDG_CACHE_HOME/bricktree or ~/.cache/bricktree; "-": none
   size_t pool_segment_bytes = 0;   // 0: the device's maxStorageBufferRange; rounded down to 2^k words
+  size_t child_segment_bytes = 0;  // the same for the child table's segments
   // Upload bricks through a staging ring and copies; automatic when the device has no memory
   // that is both device-local and host-visible (lavapipe has), forced by this for tests.
   bool staging = false;

@@ -38,7 +38,25 @@ float pool_value(int i) {
 // Per index-slot cell: (child value slot or BT_CHILD_MISSING / BT_CHILD_COLLAPSED, the child's
 // index slot or -1), one load for both: on lavapipe every memory access site costs a loop over
 // the lanes, taken or not, so the walk is written with as few sites as it can have.
-layout(std430, binding = BT_BINDING_CHILDREN) restrict readonly buffer Children { ivec2 children[]; };
+layout(std430, binding = BT_BINDING_CHILDREN) restrict readonly buffer Children { ivec2 e[]; } children[BT_CHILD_SEGMENTS];
+layout(constant_id = BT_SPEC_CHILD_SEGMENTS) const int kChildSegments = 1;
+
+// As pool_word(): constant indices into the descriptor array, the segment picked by a switch.
+ivec2 child_entry(int i) {
+  if (kChildSegments == 1) return children[0].e[i];
+  int seg = i >> P.stream.z;
+  int at = i & ((1 << P.stream.z) - 1);
+  switch (seg) {
+    case 0: return children[0].e[at];
+    case 1: return children[1].e[at];
+    case 2: return children[2].e[at];
+    case 3: return children[3].e[at];
+    case 4: return children[4].e[at];
+    case 5: return children[5].e[at];
+    case 6: return children[6].e[at];
+    default: return children[7].e[at];
+  }
+}
 layout(std430, binding = BT_BINDING_USED) restrict writeonly buffer Used { uint used[]; };
 layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };
 layout(constant_id = BT_SPEC_MARK_USED) const bool kMarkUsed = false;
@@ -96,7 +114,7 @@ bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out in
   int shift = id.z;
   ivec3 cc = (v - org.xyz) >> shift;
   int entry = (org.w << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
-  ivec2 ch = children[entry];
+  ivec2 ch = child_entry(entry);
   bool go = ch.x >= 0;
   missing = ch.x == BT_CHILD_MISSING ? entry : -1;
   ivec3 child_org = org.xyz + (cc << shift);

@@ -7,7 +7,9 @@
 #include <filesystem>
 #include <random>
 
+#include "brick_pool.h"
 #include "errors.h"
+#include "gpu_layout.h"
 #include "image_compare.h"
 #include "reference_renderer.h"
 #include "test_util.h"
@@ -360,5 +362,29 @@ TEST(VulkanVsReferenceLongRays, ShadedTurbulence128MatchesWithAndWithoutReuse) {
     s.params.neighbour_reuse = reuse;
     expect_close(r.render(s), ref::render_forest(fd, s), std::string("reuse ") + (reuse ? "on" : "off"));
   }
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+// The child table in several segments (forced small), with the pool's values in one: the same
+// image, bit for bit, preloaded and streamed.
+TEST(VulkanPool, SegmentedChildTableRendersTheSameImage) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 4);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(2, 4));
+  const Forest f = Forest::open(dir / "f.btf");
+  const Scene s = scene_for(f.meta(), 40, 40);
+  vk::VulkanRenderer one(test_options());
+  one.load_forest(f);
+  const Image whole = one.render(s);
+  vk::RendererOptions o = test_options();
+  // 8 cells x 8 bytes per index slot: a segment of a quarter of the table, rounded to 2^k.
+  size_t seg = 64;
+  while (seg * 4 < f.meta().num_index_bricks * 64) seg *= 2;
+  o.child_segment_bytes = seg;
+  vk::VulkanRenderer r(o);
+  r.load_forest(f);
+  ASSERT_GE(r.pool().children().size(), 3u) << "the child table must span several segments";
+  ASSERT_LE(r.pool().children().size(), size_t(BT_CHILD_SEGMENTS));
+  EXPECT_TRUE(test::identical(r.render(s), whole));
   EXPECT_EQ(r.context().validation_messages(), 0);
 }
