@@ -204,7 +204,15 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
   }
   // Strategy::Brick keeps the order the requests were read in.
   st.requested = want.size();
-  if (o_.max_loads_per_frame) want.resize(std::min(want.size(), o_.max_loads_per_frame));
+  if (o_.max_loads_per_frame) {
+    size_t in_flight;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      in_flight = in_flight_;
+    }
+    const size_t room = o_.max_loads_per_frame > in_flight ? o_.max_loads_per_frame - in_flight : 0;
+    want.resize(std::min(want.size(), room));
+  }
   std::vector<NodeKey> victims;
   size_t next_victim = 0;
   bool victims_listed = false;

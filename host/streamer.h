@@ -27,7 +27,9 @@ const char* strategy_name(Strategy s);
 struct StreamOptions {
   Strategy strategy = Strategy::Level;
   int loader_threads = 4;          // reads are I/O bound: more threads than cores is fine
-  size_t max_loads_per_frame = 0;  // 0: as many as there are free or evictable slots
+  // Loads in flight at most (0: no limit): bounds the memory of pending loads, which a view of a
+  // huge volume can ask for by the million in one frame.
+  size_t max_loads_per_frame = 65536;
   // Progressive accumulation, a switch apart from streaming: while the view stays the same and
   // no brick arrives, frames are jittered (rm::jitter) and averaged; anything else restarts it.
   bool accumulate = false;
