@@ -19,12 +19,7 @@ using namespace bt;
 
 namespace {
 
-vk::RendererOptions options() {
-  vk::RendererOptions o;
-  o.context.validation = true;
-  o.pipeline_cache_dir = "-";
-  return o;
-}
+vk::RendererOptions options() { return test::vulkan_options(); }
 
 // Several trees (tree size 16) of depth 2, so that levels of different trees interleave.
 Forest small_forest(test::TempDir& dir, uint32_t n = 4, uint32_t depth = 2) {

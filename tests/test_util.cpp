@@ -96,3 +96,10 @@ bool bt::test::identical(const Image& a, const Image& b) {
   return a.width == b.width && a.height == b.height &&
          std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
 }
+
+bt::vk::RendererOptions bt::test::vulkan_options() {
+  vk::RendererOptions o;
+  o.context.validation = true;
+  o.pipeline_cache_dir.assign(1, '-');  // "-": no disk cache (GCC 12 warns, wrongly, on = "-" here)
+  return o;
+}

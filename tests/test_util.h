@@ -7,6 +7,7 @@
 #include "image.h"
 #include "scene.h"
 #include "synth.h"
+#include "vulkan_renderer.h"
 
 namespace bt::test {
 
@@ -38,6 +39,8 @@ std::vector<std::byte> read_all(const std::string& path);
 // Default camera, a transfer function with a transparent lower half (so culling has work to do).
 Scene test_scene(const ForestMeta& m, int width, int height);
 void write_all(const std::string& path, const std::vector<std::byte>& bytes);
+// Vulkan renderer options for tests: validation layer on (and required silent), no disk cache.
+vk::RendererOptions vulkan_options();
 // Same size and the same bits in every channel of every pixel.
 bool identical(const Image& a, const Image& b);
 

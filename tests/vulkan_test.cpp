@@ -20,12 +20,7 @@ using namespace bt;
 
 namespace {
 
-vk::RendererOptions test_options() {
-  vk::RendererOptions o;
-  o.context.validation = true;
-  o.pipeline_cache_dir = "-";
-  return o;
-}
+vk::RendererOptions test_options() { return test::vulkan_options(); }
 
 Scene scene_for(const ForestMeta& m, int w, int h) { return test::test_scene(m, w, h); }
 

@@ -20,21 +20,22 @@ SIZES = {"quick": [("256c_float32", 256, "float32"), ("512c_uint8", 512, "uint8"
 TYPE_BYTES = {"uint8": 1, "uint16": 2, "int16": 2, "float32": 4}
 
 
-def run(cmd, cold):
+def drop_caches(cold):
     if cold:
         subprocess.run(["sync"], check=True)
         with open("/proc/sys/vm/drop_caches", "w") as f:
             f.write("3\n")
+
+
+def run(cmd, cold):
+    drop_caches(cold)
     t = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t
 
 
 def read_floor(path, cold):
-    if cold:
-        subprocess.run(["sync"], check=True)
-        with open("/proc/sys/vm/drop_caches", "w") as f:
-            f.write("3\n")
+    drop_caches(cold)
     t = time.perf_counter()
     with open(path, "rb", buffering=0) as f:
         while f.read(64 << 20):
