@@ -35,7 +35,7 @@ using uvec4 = glm::uvec4;
 #define BT_CHILD_MISSING -2
 #define BT_BINDING_RAYS 9        // per pixel: the next step of a ray marched in passes, -1 when finished
 #define BT_BINDING_COUNT 10      // bindings of the bricktree shader
-#define BT_BINDING_DENSE 3
+#define BT_BINDING_DENSE 3       // dense shader: an array of BT_POOL_SEGMENTS buffers of float
 
 // Specialisation constant ids (booleans).
 #define BT_SPEC_LOD 0
@@ -60,7 +60,7 @@ struct FrameParams {       // size 256
   vec4 shading;            // (144) ambient, diffuse, specular, shininess
   vec4 shading2;           // (160) gradient_scale, window (hi - lo), tf lo, tf hi
   vec4 background;         // (176) rgb
-  ivec4 forest;            // (192) N, log2 N, depth, log2 of the 32-bit words per pool segment
+  ivec4 forest;            // (192) N, log2 N, depth, log2 of the 32-bit words per pool (or dense) segment
   ivec4 tree_grid;         // (208) xyz trees; w = log2 of the root cell size
   ivec4 stream;            // (224) x = frame number (stamped into BT_BINDING_USED), y = jitter frame,
                            //       z = log2 of the entries per child-table segment

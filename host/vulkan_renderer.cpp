@@ -41,7 +41,8 @@ struct VulkanRenderer::Impl {
   bool is_forest = false, loaded = false;
   ForestMeta meta;
   VolumeFrame frame;
-  Buffer voxels;
+  std::vector<Buffer> voxels;  // the dense volume in segments
+  int dense_shift = 0;          // log2 of floats per dense segment
   std::optional<Forest> forest;
   std::unique_ptr<BrickReader> reader;
   std::unique_ptr<BrickPool> pool;
@@ -68,7 +69,8 @@ struct VulkanRenderer::Impl {
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild};
       if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), BT_BINDING_COUNT, cache_file(name), values,
                                              std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS});
-      else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values);
+      else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values,
+                                                 std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS});
     }
     return *p;
   }
@@ -140,8 +142,22 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
   m.meta.dims = dims;
   m.frame = frame;
   m.frame.dims = dims;
-  m.voxels = Buffer(m.ctx, voxels.size() * sizeof(float));
-  m.voxels.upload(voxels.data(), voxels.size() * sizeof(float));
+  // Segments of 2^k floats, each within one binding, as the brick pool's values.
+  const size_t limit = m.segment_bytes_opt ? m.segment_bytes_opt : size_t(m.ctx.properties().limits.maxStorageBufferRange);
+  m.dense_shift = 0;
+  while ((size_t(4) << (m.dense_shift + 1)) <= limit) ++m.dense_shift;
+  const size_t seg = size_t(1) << m.dense_shift;
+  const size_t nseg = std::max<size_t>(1, (voxels.size() + seg - 1) / seg);
+  if (nseg > BT_POOL_SEGMENTS || voxels.size() > size_t(INT32_MAX))
+    throw Error("Vulkan renderer: a dense volume of " + std::to_string(voxels.size() * 4 >> 20) + " MiB as float needs " +
+                std::to_string(nseg) + " segments of " + std::to_string(seg * 4 >> 20) + " MiB; at most " +
+                std::to_string(BT_POOL_SEGMENTS) + " (use a forest)");
+  m.voxels.clear();
+  for (size_t i = 0; i < nseg; ++i) {
+    const size_t at = i * seg, n = std::min(seg, voxels.size() - at);
+    m.voxels.emplace_back(m.ctx, n * sizeof(float));
+    m.voxels.back().upload(voxels.data() + at, n * sizeof(float));
+  }
   m.is_forest = false;
   m.loaded = true;
 }
@@ -179,6 +195,8 @@ Image VulkanRenderer::render(const Scene& s) {
     fp.stream.z = m.pool->child_shift();
     fp.tree_grid = glm::ivec4(int(m.meta.tree_grid[0]), int(m.meta.tree_grid[1]), int(m.meta.tree_grid[2]),
                               (int(m.meta.depth) - 1) * nlog);
+  } else {
+    fp.forest.w = m.dense_shift;  // floats per dense segment, log2
   }
 
   fp.stream.y = int(p.jitter_frame);
@@ -190,7 +208,7 @@ Image VulkanRenderer::render(const Scene& s) {
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
   ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
                                    m.is_forest ? m.meta.dtype : DType::Float32,
-                                   m.is_forest ? uint32_t(m.pool->segments().size()) : 1u, m.is_forest && m.pool->marking(), probe,
+                                   uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
@@ -210,7 +228,8 @@ Image VulkanRenderer::render(const Scene& s) {
     pool.clear_requests();
     pl.bind(BT_BINDING_REQUESTS, pool.requests_buffer());
   } else {
-    pl.bind(BT_BINDING_DENSE, m.voxels);
+    for (uint32_t i = 0; i < BT_POOL_SEGMENTS; ++i)  // unused elements repeat segment 0: never read
+      pl.bind(BT_BINDING_DENSE, m.voxels[i < m.voxels.size() ? i : 0], i);
   }
   const uint32_t gx = uint32_t((out_w + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE), gy = uint32_t((out_h + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE);
   if (!m.is_forest) {

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "brick_pool.h"
+#include "dense_volume.h"
 #include "errors.h"
 #include "gpu_layout.h"
 #include "image_compare.h"
@@ -382,4 +383,32 @@ TEST(VulkanPool, SegmentedChildTableRendersTheSameImage) {
   ASSERT_LE(r.pool().children().size(), size_t(BT_CHILD_SEGMENTS));
   EXPECT_TRUE(test::identical(r.render(s), whole));
   EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+// The dense baseline in several segments (forced small): the same image, bit for bit; too many
+// segments is a clear error.
+TEST(VulkanPool, SegmentedDenseVolumeRendersTheSameImage) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {30, 26, 22}, DType::Float32, 8);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  const Forest f = Forest::open(dir / "f.btf");
+  const ref::DenseVolume dv = ref::dense_from_forest(f);
+  const Scene s = scene_for(f.meta(), 40, 40);
+  vk::VulkanRenderer one(test_options());
+  one.load_dense(dv.dims, dv.v, frame_of(f.meta()));
+  const Image whole = one.render(s);
+  vk::RendererOptions o = test_options();
+  o.pool_segment_bytes = 16 << 10;  // 17160 floats: 5 segments of 4096
+  vk::VulkanRenderer seg(o);
+  seg.load_dense(dv.dims, dv.v, frame_of(f.meta()));
+  EXPECT_TRUE(test::identical(seg.render(s), whole));
+  o.pool_segment_bytes = 4 << 10;  // would need 17
+  vk::VulkanRenderer too_small(o);
+  try {
+    too_small.load_dense(dv.dims, dv.v, frame_of(f.meta()));
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("segments"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(seg.context().validation_messages(), 0);
 }

@@ -3,7 +3,7 @@
 its roots (--frames 1) against the dense baseline, which must read the whole volume first.
 Runs are alternated within one run (BENCH.md); --cold drops the page cache before every run.
 
-The dense baseline is the Vulkan dense shader where the volume fits one storage buffer, and the
+The dense baseline is the Vulkan dense shader where the volume fits its 8 storage buffers, and the
 CPU reference's dense renderer where it fits in memory as float; beyond that only its floor is
 measured: the time to read the raw file once (no renderer can show the volume sooner)."""
 import argparse
@@ -73,7 +73,7 @@ def main():
         raw_bytes = n ** 3 * TYPE_BYTES[dtype]
         common = ["-o", img, "--size", str(a.size)]
         configs = {"bricktree, first frame": [f"{a.bin}/bt-render", forest, "--frames", "1"] + common}
-        if n ** 3 * 4 <= 128 << 20:
+        if n ** 3 * 4 <= 8 * (128 << 20):  # eight segments of one binding each
             configs["dense baseline (vulkan)"] = [f"{a.bin}/bt-render", raw] + common
         elif n ** 3 * 4 <= mem // 3:
             configs["dense baseline (cpu reference)"] = [f"{a.bin}/bt-render", raw, "--cpu"] + common
