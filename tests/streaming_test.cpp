@@ -23,9 +23,7 @@ vk::RendererOptions options() { return test::vulkan_options(); }
 
 // Several trees (tree size 16) of depth 2, so that levels of different trees interleave.
 Forest small_forest(test::TempDir& dir, uint32_t n = 4, uint32_t depth = 2) {
-  auto v = test::synth_volume(dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 21);
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(n, depth));
-  return Forest::open(dir / "f.btf");
+  return test::synth_forest(dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 21, test::quiet_options(n, depth));
 }
 
 // Frames until nothing is requested or pending; waits for the loads after each frame so that
@@ -228,9 +226,7 @@ TEST(Accumulation, JitteredFramesMatchTheReferenceAndAverageUntilTheViewChanges)
 
 TEST(Accumulation, AveragingJitteredFramesMovesTowardsGold) {
   test::TempDir dir;
-  auto v = test::synth_volume(dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 5);
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
-  const Forest f = Forest::open(dir / "f.btf");
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 5, test::quiet_options(4));
   const ref::ForestData fd = ref::ForestData::load(f);
   Scene s = test::test_scene(f.meta(), 48, 48);
   s.params.step = 2.0f;  // coarse steps: the error accumulation averages away

@@ -103,3 +103,10 @@ bt::vk::RendererOptions bt::test::vulkan_options() {
   o.pipeline_cache_dir.assign(1, '-');  // "-": no disk cache (GCC 12 warns, wrongly, on = "-" here)
   return o;
 }
+
+bt::Forest bt::test::synth_forest(TempDir& dir, SynthKind k, const Dims& dims, DType t, uint64_t seed, BuildOptions o) {
+  const Volume v = synth_volume(dir, k, dims, t, seed);
+  o.force = true;
+  build_forest(v.desc, dir / "f.btf", o);
+  return Forest::open(dir / "f.btf");
+}

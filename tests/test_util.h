@@ -30,6 +30,8 @@ struct Volume {
 };
 
 Volume synth_volume(TempDir& dir, SynthKind k, const Dims& dims, DType t, uint64_t seed = 7);
+// A synthetic volume built into dir/f.btf (replacing it) and opened.
+Forest synth_forest(TempDir& dir, SynthKind k, const Dims& dims, DType t, uint64_t seed, BuildOptions o);
 // Reads a raw volume from disk with its sidecar (the ../shared/data layout).
 Volume load_raw(const std::string& raw_path);
 std::string shared_data(const std::string& name);  // path of ../shared/data/<name>/<name>.raw or ""

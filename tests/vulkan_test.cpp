@@ -156,9 +156,7 @@ TEST(VulkanVsReferenceShadedSparse, FormerlyFailingScenes) {
   vk::VulkanRenderer r(test_options());
   for (int64_t size : {170, 200}) {
     test::TempDir dir;
-    auto v = test::synth_volume(dir, SynthKind::Sparse, {size, size, size}, DType::Float32, 1);
-    build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
-    const Forest f = Forest::open(dir / "f.btf");
+    const Forest f = test::synth_forest(dir, SynthKind::Sparse, {size, size, size}, DType::Float32, 1, test::quiet_options(4));
     const ref::ForestData fd = ref::ForestData::load(f);
     r.load_forest(f);
     for (int px : {96, 128}) {
@@ -194,9 +192,7 @@ TEST(VulkanVsReferenceCamera, OrthographicInsideAndRealVolume) {
 // is not.
 TEST(VulkanVsReferenceMutation, OneWrongBrickOnTheShaderSideIsCaught) {
   test::TempDir dir;
-  auto v = test::synth_volume(dir, SynthKind::Turbulence, {32, 32, 32}, DType::Float32, 2);
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
-  const Forest f = Forest::open(dir / "f.btf");
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {32, 32, 32}, DType::Float32, 2, test::quiet_options(4, 2));
   const ref::ForestData fd = ref::ForestData::load(f);
   Scene s = scene_for(f.meta(), 48, 48);
   const Image want = ref::render_forest(fd, s);
@@ -221,9 +217,7 @@ TEST(VulkanVsReferenceMutation, OneWrongBrickOnTheShaderSideIsCaught) {
 
 TEST(VulkanVsReferenceMutation, OneWrongBrickIsCaught) {
   test::TempDir dir;
-  auto v = test::synth_volume(dir, SynthKind::Turbulence, {32, 32, 32}, DType::Float32, 2);
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
-  const Forest f = Forest::open(dir / "f.btf");
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {32, 32, 32}, DType::Float32, 2, test::quiet_options(4, 2));
   ref::ForestData fd = ref::ForestData::load(f);
   Scene s = scene_for(f.meta(), 48, 48);
   vk::VulkanRenderer r(test_options());
@@ -241,9 +235,7 @@ TEST(VulkanVsReferenceMutation, OneWrongBrickIsCaught) {
 
 TEST(VulkanPipelineCache, WrittenOnFirstStartAndReused) {
   test::TempDir dir;
-  auto v = test::synth_volume(dir, SynthKind::Turbulence, {12, 12, 12}, DType::Float32);
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
-  const Forest f = Forest::open(dir / "f.btf");
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {12, 12, 12}, DType::Float32, 7, test::quiet_options(4));
   vk::RendererOptions o = test_options();
   o.pipeline_cache_dir = dir / "cache";
   Image first;
@@ -268,9 +260,7 @@ TEST(VulkanPipelineCache, WrittenOnFirstStartAndReused) {
 // A pool in several segments (forced small) renders exactly as a pool in one.
 TEST(VulkanPool, SegmentedPoolRendersTheSameImage) {
   test::TempDir dir;
-  auto v = test::synth_volume(dir, SynthKind::Turbulence, {30, 26, 22}, DType::Float32, 8);
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
-  const Forest f = Forest::open(dir / "f.btf");
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {30, 26, 22}, DType::Float32, 8, test::quiet_options(4, 2));
   const uint64_t value_bytes = f.meta().num_value_bricks * 64 * 4;
   Scene s = scene_for(f.meta(), 40, 40);
   vk::VulkanRenderer one(test_options());
@@ -345,9 +335,7 @@ TEST(VulkanProbe, FetchReturnsEveryVoxelExactly) {
 // (shaders/march.glsl). Before that, these scenes differed in 72-258 of 4096 pixels.
 TEST(VulkanVsReferenceLongRays, ShadedTurbulence128MatchesWithAndWithoutReuse) {
   test::TempDir dir;
-  auto v = test::synth_volume(dir, SynthKind::Turbulence, {128, 128, 128}, DType::Float32, 1);
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
-  const Forest f = Forest::open(dir / "f.btf");
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {128, 128, 128}, DType::Float32, 1, test::quiet_options(4));
   const ref::ForestData fd = ref::ForestData::load(f);
   vk::VulkanRenderer r(test_options());
   r.load_forest(f);
@@ -365,9 +353,7 @@ TEST(VulkanVsReferenceLongRays, ShadedTurbulence128MatchesWithAndWithoutReuse) {
 // image, bit for bit, preloaded and streamed.
 TEST(VulkanPool, SegmentedChildTableRendersTheSameImage) {
   test::TempDir dir;
-  auto v = test::synth_volume(dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 4);
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(2, 4));
-  const Forest f = Forest::open(dir / "f.btf");
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 4, test::quiet_options(2, 4));
   const Scene s = scene_for(f.meta(), 40, 40);
   vk::VulkanRenderer one(test_options());
   one.load_forest(f);
@@ -389,9 +375,7 @@ TEST(VulkanPool, SegmentedChildTableRendersTheSameImage) {
 // segments is a clear error.
 TEST(VulkanPool, SegmentedDenseVolumeRendersTheSameImage) {
   test::TempDir dir;
-  auto v = test::synth_volume(dir, SynthKind::Turbulence, {30, 26, 22}, DType::Float32, 8);
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
-  const Forest f = Forest::open(dir / "f.btf");
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {30, 26, 22}, DType::Float32, 8, test::quiet_options(4, 2));
   const ref::DenseVolume dv = ref::dense_from_forest(f);
   const Scene s = scene_for(f.meta(), 40, 40);
   vk::VulkanRenderer one(test_options());
