@@ -43,6 +43,43 @@ inline float trilinear(const float v[8], glm::vec3 f) {
   return lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z);
 }
 
+// The gradient of SEMANTICS.md, central differences of s at p +- e_a, from the voxels around
+// floor(p): s(p +- e_a) interpolates the corners floor(p) +- e_a + {0,1}^3 (clamped) with p's own
+// fraction f, so it shares four corners with s(p) (c, as trilinear() orders them) and fetches
+// four more per sample: 24 fetches per gradient instead of 48. fetch(x, y, z) returns a voxel.
+// The shader has the same code (shaders/common.glsl gradient_at), in the same fetch order.
+template <class Fetch>
+glm::vec3 gradient(const Corners& k, const float c[8], glm::vec3 f, const Dims& d, Fetch&& fetch) {
+  int64_t lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::clamp<int64_t>(int64_t(k.floor_p[a]) - 1, 0, d[a] - 1);
+    hi[a] = std::clamp<int64_t>(int64_t(k.floor_p[a]) + 2, 0, d[a] - 1);
+  }
+  glm::vec3 g;
+  for (int a = 0; a < 3; ++a) {
+    const int b = 1 << a;
+    float plus[8], minus[8];
+    for (int i = 0; i < 8; ++i) {
+      int64_t v[3] = {k.x(i), k.y(i), k.z(i)};
+      if (i & b) {
+        v[a] = hi[a];
+        plus[i] = fetch(v[0], v[1], v[2]);
+        minus[i] = c[i & ~b];
+      } else {
+        plus[i] = c[i | b];
+      }
+    }
+    for (int i = 0; i < 8; ++i) {
+      if (i & b) continue;
+      int64_t v[3] = {k.x(i), k.y(i), k.z(i)};
+      v[a] = lo[a];
+      minus[i] = fetch(v[0], v[1], v[2]);
+    }
+    g[a] = 0.5f * (trilinear(plus, f) - trilinear(minus, f));
+  }
+  return g;
+}
+
 // Table position of value v: [0, K-1], clamped.
 inline float tf_position(const TransferFunction& tf, float v) {
   const float u = std::clamp((v - tf.lo) / (tf.hi - tf.lo), 0.0f, 1.0f);

@@ -112,13 +112,19 @@ float ForestSampler::fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor) cons
   return value;
 }
 
-float ForestSampler::sample(glm::vec3 p) const {
+float ForestSampler::sample(glm::vec3 p, float c[8]) const {
   const rm::Corners k = rm::corners_of(p, dims());
-  float v[8];
   Cursor cur;
   Cursor* cp = reuse_ ? &cur : nullptr;
-  for (int i = 0; i < 8; ++i) v[i] = fetch(k.x(i), k.y(i), k.z(i), cp);
-  return rm::trilinear(v, p - k.floor_p);
+  for (int i = 0; i < 8; ++i) c[i] = fetch(k.x(i), k.y(i), k.z(i), cp);
+  return rm::trilinear(c, p - k.floor_p);
+}
+
+glm::vec3 ForestSampler::gradient(glm::vec3 p, const float c[8]) const {
+  const rm::Corners k = rm::corners_of(p, dims());
+  Cursor cur;
+  Cursor* cp = reuse_ ? &cur : nullptr;
+  return rm::gradient(k, c, p - k.floor_p, dims(), [&](int64_t x, int64_t y, int64_t z) { return fetch(x, y, z, cp); });
 }
 
 bool ForestSampler::skip_box(glm::vec3 p, const TfCulling& cull, SkipBox& box) const {

@@ -71,7 +71,13 @@ class ForestSampler {
   ForestSampler(const ForestData& f, const Residency* residency, const Lod& lod, bool neighbour_reuse);
   const Dims& dims() const { return f_.meta.dims; }
   float fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor) const;
-  float sample(glm::vec3 p) const;
+  float sample(glm::vec3 p) const {
+    float c[8];
+    return sample(p, c);
+  }
+  // The sample, and its 8 corner values (rm::trilinear order) for gradient().
+  float sample(glm::vec3 p, float c[8]) const;
+  glm::vec3 gradient(glm::vec3 p, const float c[8]) const;
   // The coarsest brick on floor(p)'s path whose range is transparent and holds all 8 corners of p.
   bool skip_box(glm::vec3 p, const TfCulling& cull, SkipBox& box) const;
 

@@ -15,11 +15,14 @@ class DenseSampler {
  public:
   explicit DenseSampler(const DenseVolume& v) : v_(v) {}
   const Dims& dims() const { return v_.dims; }
-  float sample(glm::vec3 p) const {
+  float sample(glm::vec3 p, float c[8]) const {
     const rm::Corners k = rm::corners_of(p, v_.dims);
-    float c[8];
     for (int i = 0; i < 8; ++i) c[i] = v_.at(k.x(i), k.y(i), k.z(i));
     return rm::trilinear(c, p - k.floor_p);
+  }
+  glm::vec3 gradient(glm::vec3 p, const float c[8]) const {
+    const rm::Corners k = rm::corners_of(p, v_.dims);
+    return rm::gradient(k, c, p - k.floor_p, v_.dims, [&](int64_t x, int64_t y, int64_t z) { return v_.at(x, y, z); });
   }
   bool skip_box(glm::vec3, const TfCulling&, SkipBox&) const { return false; }
 
@@ -76,15 +79,14 @@ glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const TfCulling* 
       continue;
     }
     ++st.samples;
-    const float v = s.sample(p);
+    float corner[8];
+    const float v = s.sample(p, corner);
     const glm::vec4 tf = rm::tf_lookup(sc.tf, v);
     if (!(tf.a > 0.0f)) continue;
     const float a = rm::correct_opacity(tf.a, h);
     glm::vec3 rgb(tf.r, tf.g, tf.b);
     if (prm.shading.enabled) {
-      const glm::vec3 g(0.5f * (s.sample(p + glm::vec3(1, 0, 0)) - s.sample(p - glm::vec3(1, 0, 0))),
-                        0.5f * (s.sample(p + glm::vec3(0, 1, 0)) - s.sample(p - glm::vec3(0, 1, 0))),
-                        0.5f * (s.sample(p + glm::vec3(0, 0, 1)) - s.sample(p - glm::vec3(0, 0, 1))));
+      const glm::vec3 g = s.gradient(p, corner);
       rgb = rm::shade(rgb, g, to_eye, prm.shading, window);
     }
     const float w = (1.0f - alpha_acc) * a;

@@ -236,12 +236,12 @@ Image VulkanRenderer::render(const Scene& s) {
     pl.dispatch(gx, gy);
   } else {
     // Passes that keep each invocation under lavapipe's 65535 loop iterations (march.glsl). A
-    // step costs at most: the march loop, a skip's two searches, and 7 samples x 8 corners x a
-    // walk of at most depth iterations (the corner and tap loops are unrolled), and skip_box's
-    // walk; counted with a margin (one more per walk, 50000 of the 65535).
+    // step costs at most: the march loop, a skip's two searches, and 32 corner fetches (a sample's
+    // 8 and its gradient's 24) x a walk of at most depth iterations (the corner and tap loops are
+    // unrolled), and skip_box's walk; counted with a margin (one more per walk, 50000 of 65535).
     const double diag = std::sqrt(double(d[0]) * double(d[0]) + double(d[1]) * double(d[1]) + double(d[2]) * double(d[2]));
     const int max_steps = int(std::ceil(diag / double(p.step))) + 2;
-    int per_step = 3 + 2 * (log2i(max_steps) + 1) + 57 * (int(m.meta.depth) + 1);
+    int per_step = 3 + 2 * (log2i(max_steps) + 1) + 33 * (int(m.meta.depth) + 1);
     if (probe) per_step = 0;
     const int steps = per_step ? std::max(1, 50000 / per_step) : 0;
     const bool cpu = m.ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;

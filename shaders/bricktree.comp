@@ -176,19 +176,20 @@ float fetch(ivec3 v) {
   return pool_value((g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x);
 }
 
-float sample_at(vec3 p) {
+float voxel_at(ivec3 v) {
+  if ((P.image.w & BT_FLAG_REUSE) == 0) {
+    g_id.x = -1;
+    g_pid.x = -1;
+  }
+  return fetch(v);
+}
+
+float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
   corners(p, i0, i1);
-  bool reuse = (P.image.w & BT_FLAG_REUSE) != 0;
-  float v[8];
   // A constant bound: unrolled, so that it adds nothing to lavapipe's loop-iteration budget.
-  for (int i = 0; i < 8; ++i) {
-    if (!reuse) {
-      g_id.x = -1;
-      g_pid.x = -1;
-    }
-    v[i] = fetch(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
-  }
+  for (int i = 0; i < 8; ++i)
+    v[i] = voxel_at(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
 }
 

@@ -23,10 +23,11 @@ float voxel(int x, int y, int z) {
   }
 }
 
-float sample_at(vec3 p) {
+float voxel_at(ivec3 v) { return voxel(v.x, v.y, v.z); }
+
+float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
   corners(p, i0, i1);
-  float v[8];
   for (int i = 0; i < 8; ++i)
     v[i] = voxel((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z);
   return trilinear(v, p - floor(p));

@@ -1,5 +1,40 @@
 // The ray marcher of SEMANTICS.md, as reference_renderer.cpp's march(). Each render shader
-// defines sample_at(p) and skip_box(p, lo, hi) before including this file.
+// defines voxel_at(v), sample_at(p, corners) and skip_box(p, lo, hi) before including this file.
+
+// As rm::gradient (core/render_math.h): s(p +- e_a) from p's corners c and four more voxels
+// each, with p's fraction. Constant loop bounds: unrolled, nothing added to lavapipe's
+// loop-iteration budget.
+vec3 gradient_at(vec3 p, float c[8]) {
+  ivec3 i0, i1;
+  corners(p, i0, i1);
+  ivec3 fl = ivec3(floor(p));
+  vec3 f = p - floor(p);
+  ivec3 lo = clamp(fl - 1, ivec3(0), P.dims.xyz - 1);
+  ivec3 hi = clamp(fl + 2, ivec3(0), P.dims.xyz - 1);
+  vec3 g;
+  for (int a = 0; a < 3; ++a) {
+    int b = 1 << a;
+    float plus[8], minus[8];
+    for (int i = 0; i < 8; ++i) {
+      ivec3 v = ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z);
+      if ((i & b) != 0) {
+        v[a] = hi[a];
+        plus[i] = voxel_at(v);
+        minus[i] = c[i & ~b];
+      } else {
+        plus[i] = c[i | b];
+      }
+    }
+    for (int i = 0; i < 8; ++i) {
+      if ((i & b) != 0) continue;
+      ivec3 v = ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z);
+      v[a] = lo[a];
+      minus[i] = voxel_at(v);
+    }
+    g[a] = 0.5 * (trilinear(plus, f) - trilinear(minus, f));
+  }
+  return g;
+}
 
 bool in_box(vec3 p, ivec3 lo, ivec3 hi) {
   ivec3 i0, i1;
@@ -68,16 +103,14 @@ vec4 march(vec3 o, vec3 d, float j, int idx) {
       k = lo;
       continue;
     }
-    float v = sample_at(p);
+    float cv[8];
+    float v = sample_at(p, cv);
     vec4 tf = tf_lookup(v);
     if (!(tf.a > 0.0)) continue;
     float a = correct_opacity(tf.a, h);
     vec3 rgb = tf.rgb;
     if (kShading) {
-      vec3 g = vec3(0.5 * (sample_at(p + vec3(1, 0, 0)) - sample_at(p - vec3(1, 0, 0))),
-                    0.5 * (sample_at(p + vec3(0, 1, 0)) - sample_at(p - vec3(0, 1, 0))),
-                    0.5 * (sample_at(p + vec3(0, 0, 1)) - sample_at(p - vec3(0, 0, 1))));
-      rgb = shade(rgb, g, to_eye);
+      rgb = shade(rgb, gradient_at(p, cv), to_eye);
     }
     float w = (1.0 - acc) * a;
     c += w * rgb;
@@ -100,8 +133,9 @@ void main() {
     float f = fetch(v);
     g_id.x = -1;
     g_pid.x = -1;
-    float s1 = sample_at(vec3(v) + vec3(0.25));
-    pixels[px.y * P.dims.x + px.x] = vec4(f, s1, sample_at(vec3(v) + vec3(0.25, -0.75, 1.25)), 0.0);
+    float cv[8];
+    float s1 = sample_at(vec3(v) + vec3(0.25), cv);
+    pixels[px.y * P.dims.x + px.x] = vec4(f, s1, sample_at(vec3(v) + vec3(0.25, -0.75, 1.25), cv), 0.0);
     return;
   }
 #endif

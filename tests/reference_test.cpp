@@ -95,6 +95,39 @@ TEST(ReferenceAnalytic, LinearRampIsReproducedExactlyByBothSamplers) {
   (void)dense;
 }
 
+// rm::gradient shares corners between the six taps; it must be SEMANTICS.md's central
+// difference of s at p +- e_a, clamping included (points within a voxel of every face).
+TEST(ReferenceAnalytic, SharedCornerGradientIsTheCentralDifferenceOfSamples) {
+  test::TempDir dir;
+  const Dims d{9, 12, 7};
+  auto v = make_volume(dir, "g", d, [](auto x, auto y, auto z) { return float(std::sin(0.9 * double(x)) + 0.3 * double(y * z) + 0.1 * double(x * x)); });
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  const ref::ForestData fd = ref::ForestData::load(Forest::open(dir / "f.btf"));
+  const ref::DenseVolume dense = ref::load_dense(v.desc);
+  ref::ForestSampler fs(fd, nullptr, ref::Lod{}, true);
+  const auto s = [&](glm::vec3 p) {
+    const rm::Corners k = rm::corners_of(p, d);
+    float c[8];
+    for (int i = 0; i < 8; ++i) c[i] = dense.at(k.x(i), k.y(i), k.z(i));
+    return rm::trilinear(c, p - k.floor_p);
+  };
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> ux(-0.5f, 8.5f), uy(-0.5f, 11.5f), uz(-0.5f, 6.5f);
+  for (int i = 0; i < 3000; ++i) {
+    const glm::vec3 p(ux(rng), uy(rng), uz(rng));
+    glm::vec3 want;
+    for (int a = 0; a < 3; ++a) {
+      glm::vec3 e(0.0f);
+      e[a] = 1.0f;
+      want[a] = 0.5f * (s(p + e) - s(p - e));
+    }
+    float c[8];
+    fs.sample(p, c);
+    const glm::vec3 got = fs.gradient(p, c);
+    for (int a = 0; a < 3; ++a) ASSERT_NEAR(got[a], want[a], 1e-4f * (1.0f + std::fabs(want[a]))) << "axis " << a << " at " << p.x << "," << p.y << "," << p.z;
+  }
+}
+
 TEST(ReferenceAnalytic, SingleBrightVoxelGivesASymmetricImage) {
   test::TempDir dir;
   const Dims d{21, 21, 21};
