@@ -25,5 +25,10 @@ struct Image {
 // name and renamed, so a failed write never leaves a valid-looking image.
 void write_image(const std::string& path, const Image& img);
 Image read_image(const std::string& path);  // PNG is decoded from sRGB to linear
+// The bytes a PNG of img holds: the composited colour in sRGB, 8 bits, opaque (RGBA, row 0 at
+// the top). The viewer shows exactly these, so a screenshot equals bt-render's PNG.
+std::vector<unsigned char> to_srgb8(const Image& img);
+// Writes RGBA8 pixels (as to_srgb8 makes them; alpha dropped) as a PNG, via a temporary file.
+void write_png8(const std::string& path, int width, int height, const std::vector<unsigned char>& rgba);
 
 }  // namespace bt

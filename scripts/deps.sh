@@ -14,10 +14,12 @@
 #   glslang-tools         - GLSL -> SPIR-V at build time (shaders/)
 #   vulkan-validationlayers - the Khronos validation layer, on in the tests
 #   python3-numpy         - test-data tooling
+#   libglfw3-dev          - bt-view's window and input (GLFW 3.3)
+#   xvfb, xauth           - a virtual X display for the viewer's tests (xvfb-run)
 set -euo pipefail
 pkgs=(cmake ninja-build g++ pkg-config libtbb-dev libxxhash-dev nlohmann-json3-dev libgtest-dev
       libglm-dev libopenimageio-dev libcli11-dev python3-numpy
-      libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-validationlayers)
+      libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-validationlayers libglfw3-dev xvfb xauth)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -29,6 +29,15 @@ check "staged upload gives the same image" '"$bin/bt-compare" "$tmp/pre.exr" "$t
 check "streamed image equals the preloaded one" '"$bin/bt-compare" "$tmp/pre.exr" "$tmp/st.exr" -t 0 >/dev/null'
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/one.exr" --scene "$tmp/s.json" --frames 1 >"$tmp/one.log"
 check "first frame only: roots, not converged" 'grep -q "streamed 1 frames.*not converged" "$tmp/one.log" && ! "$bin/bt-compare" "$tmp/pre.exr" "$tmp/one.exr" -t 0 >/dev/null'
+# Turntable: K numbered views, streaming carried across them; view 1 is the plain render, view 3
+# (half a turn) is not; each view equals the CPU reference of the same view.
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/turn.exr" --scene "$tmp/s.json" --orbit 4 >"$tmp/turn.log"
+check "orbit writes exactly K numbered views" '[ "$(ls "$tmp" | grep -c "^turn_000[1-4].exr$")" -eq 4 ] && [ ! -e "$tmp/turn_0005.exr" ] && [ ! -e "$tmp/turn.exr" ]'
+check "orbit view 1 is the unturned view" '"$bin/bt-compare" "$tmp/turn_0001.exr" "$tmp/pre.exr" -t 0 >/dev/null'
+check "orbit view 3 is turned" '! "$bin/bt-compare" "$tmp/turn_0003.exr" "$tmp/pre.exr" -t 2e-3 >/dev/null'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/turncpu.exr" --scene "$tmp/s.json" --orbit 4 --cpu >/dev/null
+views_match() { for v in 1 2 3 4; do "$bin/bt-compare" "$tmp/turn_000$v.exr" "$tmp/turncpu_000$v.exr" -t 2e-3 >/dev/null || return 1; done; }
+check "orbit views equal the CPU reference's" views_match
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/lim.exr" --scene "$tmp/s.json" --budget 60K >"$tmp/lim.log"
 check "small budget settles and says so" 'grep -q "limited by the pool budget" "$tmp/lim.log" && [ -s "$tmp/lim.exr" ]'
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/acc.exr" --scene "$tmp/s.json" --accumulate 3 --stats >"$tmp/acc.log"
@@ -49,5 +58,6 @@ check "missing forest" 'one_line_error 1 "no such file" "$bin/bt-render" "$tmp/n
 check "impossible budget" 'one_line_error 1 "cannot hold the" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --budget 100'
 check "bad budget" 'one_line_error 1 "not a size" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --budget lots'
 check "unknown strategy" 'one_line_error 2 "strategy" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --strategy random'
+check "bad orbit count" 'one_line_error 2 "orbit" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --orbit 0'
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]

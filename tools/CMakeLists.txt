@@ -22,3 +22,10 @@ target_link_libraries(bt-bench-reference PRIVATE bt_tool_common bt_reference)
 
 add_executable(bt-bench-stream bench/stream_bench.cpp)
 target_link_libraries(bt-bench-stream PRIVATE bt_tool_common bt_vulkan)
+
+# The windowed viewer: GLFW for the window and input, presenting through a Vulkan swapchain.
+find_package(glfw3 3.3 REQUIRED)
+add_executable(bt-view viewer/bt_view.cpp viewer/presenter.cpp)
+target_include_directories(bt-view PRIVATE viewer)
+target_link_libraries(bt-view PRIVATE bt_tool_common bt_image bt_vulkan glfw)
+target_compile_options(bt-view PRIVATE -Wno-missing-field-initializers)

@@ -7,12 +7,14 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <optional>
 
 #include "dense_volume.h"
 #include "file_io.h"
 #include "forest.h"
 #include "image.h"
+#include "orbit.h"
 #include "reference_renderer.h"
 #include "scene.h"
 #include "streamer.h"
@@ -59,6 +61,9 @@ int main(int argc, char** argv) {
   std::string save_frames;
   app.add_option("--save-frames", save_frames, "also write every streamed frame to this folder, with frames.csv (frame, seconds)");
   int accumulate = 0;
+  int orbit = 0;
+  app.add_option("--orbit", orbit, "turntable: K views in equal steps around the volume, written as OUTPUT_0001.png ... (streaming carries on between views)")
+      ->check(CLI::Range(1, 100000));
   app.add_option("--accumulate", accumulate, "average this many jittered frames once streaming has settled")
       ->check(CLI::Range(1, 100000));
   return bt::tool::run("bt-render", app, argc, argv, [&]() -> int {
@@ -115,79 +120,105 @@ int main(int argc, char** argv) {
     scene.source.threshold = threshold;
     if (!save_scene.empty()) bt::save_scene(save_scene, scene);
     bt::ref::RenderStats st;
-    bt::Image img;
     int frames_done = 0;
     double first_frame_ms = 0;
     bool converged = false, limited = false;
-    std::string backend;
-    if (cpu || gold) {
-      backend = "cpu reference";
-      img = (is_forest && !gold) ? bt::ref::render_forest(fd, scene, nullptr, &st) : bt::ref::render_dense(dense, frame, scene, &st);
-    } else {
+    std::string backend = (cpu || gold) ? "cpu reference" : "";
+    // The Vulkan side lives across the views of a turntable: the pool keeps what earlier views
+    // loaded, and each view streams only what it adds.
+    std::optional<bt::vk::VulkanRenderer> vr;
+    std::unique_ptr<bt::vk::Streamer> streamer;
+    if (!cpu && !gold) {
       bt::vk::RendererOptions ro;
       ro.context.device = device;
       ro.context.validation = validation;
       ro.staging = staging;
-      bt::vk::VulkanRenderer vr(ro);
-      backend = "vulkan: " + vr.context().device_name();
+      vr.emplace(ro);
+      backend = "vulkan: " + vr->context().device_name();
       if (is_forest && preload) {
-        vr.load_forest(*forest);
-        img = vr.render(scene);
+        vr->load_forest(*forest);
       } else if (is_forest) {
         size_t budget = budget_s.empty() ? size_t(sysconf(_SC_PHYS_PAGES)) * size_t(sysconf(_SC_PAGESIZE)) / 4
                                          : size_t(bt::tool::parse_size("--budget", budget_s));
-        vr.open_forest(*forest, budget);
+        vr->open_forest(*forest, budget);
         bt::vk::StreamOptions so;
         so.strategy = bt::vk::parse_strategy(strategy_s);
         so.accumulate = accumulate > 0;
-        bt::vk::Streamer streamer(vr, so);
-        bt::vk::FrameStats fs;
-        const int max_frames = frames > 0 ? frames : 100000;
-        std::string frames_csv = "frame,seconds,resident,pending,image\n";
-        if (!save_frames.empty()) std::filesystem::create_directories(save_frames);
-        for (int f = 0; f < max_frames; ++f) {
-          bt::throw_if_interrupted();
-          img = streamer.frame(scene, &fs);
-          const double secs = std::chrono::duration<double>(clock::now() - t_load).count();
-          if (f == 0) first_frame_ms = secs * 1e3;
-          if (!save_frames.empty()) {
-            char name[32];
-            std::snprintf(name, sizeof name, "frame_%05d.exr", f + 1);
-            bt::write_image(save_frames + "/" + name, img);
-            frames_csv += std::to_string(f + 1) + "," + std::to_string(secs) + "," + std::to_string(fs.resident) + "," +
-                          std::to_string(fs.pending) + "," + name + "\n";
-          }
-          if (stats)
-            std::printf("frame %u  %.1f ms  resident %zu (%.1f MiB of a %.1f MiB pool)  requested %zu  pending %zu  "
-                        "loaded %zu  evicted %zu  failed %zu  %.1f MB/s  accumulated %d%s%s\n",
-                        fs.frame, fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0, double(fs.pool_bytes) / 1048576.0,
-                        fs.requested, fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s, fs.accumulated,
-                        fs.budget_limited ? "  budget-limited" : "", fs.converged ? "  converged" : "");
-          ++frames_done;
-          const bool done = (fs.converged || fs.settled) && fs.accumulated >= accumulate;
-          if (done || (time_budget > 0 && secs >= time_budget)) break;
-          // The next frame should see what this one asked for: a converging render (not an
-          // interactive one) waits for the loads.
-          streamer.wait_for_loads();
-        }
-        converged = fs.converged;
-        limited = fs.budget_limited;
-        if (!save_frames.empty()) bt::write_text_file_atomic(save_frames + "/frames.csv", frames_csv);
-        for (const auto& e : streamer.errors()) std::fprintf(stderr, "bt-render: warning: %s (those bricks stay coarse)\n", e.c_str());
+        streamer = std::make_unique<bt::vk::Streamer>(*vr, so);
       } else {
-        vr.load_dense(dense.dims, dense.v, frame);
-        img = vr.render(scene);
+        vr->load_dense(dense.dims, dense.v, frame);
       }
-      if (vr.context().validation_messages() > 0)
-        throw bt::Error(std::to_string(vr.context().validation_messages()) + " Vulkan validation messages");
     }
-    const auto t_render = clock::now();
-    bt::write_image(output, img);
+    std::string frames_csv = "frame,seconds,resident,pending,image\n";
+    if (!save_frames.empty()) std::filesystem::create_directories(save_frames);
+    const auto render_view = [&](const bt::Scene& view, int view_no) -> bt::Image {
+      if (!vr) return (is_forest && !gold) ? bt::ref::render_forest(fd, view, nullptr, &st) : bt::ref::render_dense(dense, frame, view, &st);
+      if (!streamer) return vr->render(view);
+      bt::Image img;
+      bt::vk::FrameStats fs;
+      const int max_frames = frames > 0 ? frames : 100000;
+      const auto t_view = view_no == 0 ? t_load : clock::now();  // the first view counts from opening
+      for (int f = 0; f < max_frames; ++f) {
+        bt::throw_if_interrupted();
+        img = streamer->frame(view, &fs);
+        const double secs = std::chrono::duration<double>(clock::now() - t_load).count();
+        if (frames_done == 0) first_frame_ms = secs * 1e3;
+        ++frames_done;
+        if (!save_frames.empty()) {
+          char name[48];
+          if (orbit > 0) std::snprintf(name, sizeof name, "view_%04d_frame_%05d.exr", view_no + 1, f + 1);
+          else std::snprintf(name, sizeof name, "frame_%05d.exr", f + 1);
+          bt::write_image(save_frames + "/" + name, img);
+          frames_csv += std::to_string(frames_done) + "," + std::to_string(secs) + "," + std::to_string(fs.resident) + "," +
+                        std::to_string(fs.pending) + "," + name + "\n";
+        }
+        if (stats)
+          std::printf("frame %u  %.1f ms  resident %zu (%.1f MiB of a %.1f MiB pool)  requested %zu  pending %zu  "
+                      "loaded %zu  evicted %zu  failed %zu  %.1f MB/s  accumulated %d%s%s\n",
+                      fs.frame, fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0, double(fs.pool_bytes) / 1048576.0,
+                      fs.requested, fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s, fs.accumulated,
+                      fs.budget_limited ? "  budget-limited" : "", fs.converged ? "  converged" : "");
+        const bool done = (fs.converged || fs.settled) && fs.accumulated >= accumulate;
+        const double view_secs = std::chrono::duration<double>(clock::now() - t_view).count();
+        if (done || (time_budget > 0 && view_secs >= time_budget)) break;
+        // The next frame should see what this one asked for: a converging render (not an
+        // interactive one) waits for the loads.
+        streamer->wait_for_loads();
+      }
+      converged = fs.converged;
+      limited = limited || fs.budget_limited;
+      return img;
+    };
+    // Turntable views: the camera turned about its up axis through the centre, K equal steps.
+    const auto view_output = [&](int v) {
+      if (orbit == 0) return output;
+      const std::filesystem::path p(output);
+      char num[16];
+      std::snprintf(num, sizeof num, "_%04d", v + 1);
+      return (p.parent_path() / (p.stem().string() + num + p.extension().string())).string();
+    };
+    double write_ms = 0;
+    bt::Image img;
+    for (int v = 0; v < std::max(orbit, 1); ++v) {
+      bt::Scene view = scene;
+      if (orbit > 0) bt::view::orbit(view.camera, 360.0f * float(v) / float(orbit), 0.0f);
+      img = render_view(view, v);
+      const auto t_w = clock::now();
+      bt::write_image(view_output(v), img);
+      write_ms += std::chrono::duration<double, std::milli>(clock::now() - t_w).count();
+      if (orbit > 0 && stats) std::printf("view %d of %d -> %s\n", v + 1, orbit, view_output(v).c_str());
+    }
+    if (!save_frames.empty()) bt::write_text_file_atomic(save_frames + "/frames.csv", frames_csv);
+    if (streamer)
+      for (const auto& e : streamer->errors()) std::fprintf(stderr, "bt-render: warning: %s (those bricks stay coarse)\n", e.c_str());
+    streamer.reset();
+    if (vr && vr->context().validation_messages() > 0)
+      throw bt::Error(std::to_string(vr->context().validation_messages()) + " Vulkan validation messages");
     const auto t_end = clock::now();
     auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
-    std::printf("bt-render: %s -> %s (%dx%d, %s, %s)\n", input.c_str(), output.c_str(), img.width, img.height,
-                backend.c_str(), (is_forest && !gold) ? "bricktree" : "dense");
-    std::printf("  load %.1f ms, render %.1f ms, write %.1f ms", ms(t0, t_load), ms(t_load, t_render), ms(t_render, t_end));
+    std::printf("bt-render: %s -> %s (%dx%d, %s, %s)\n", input.c_str(), orbit ? (view_output(0) + " ...").c_str() : output.c_str(),
+                img.width, img.height, backend.c_str(), (is_forest && !gold) ? "bricktree" : "dense");
+    std::printf("  load %.1f ms, render %.1f ms, write %.1f ms", ms(t0, t_load), ms(t_load, t_end) - write_ms, write_ms);
     if (cpu || gold)
       std::printf("; %llu samples, %llu skipped by culling", (unsigned long long)st.samples, (unsigned long long)st.skipped);
     std::printf("\n");

@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# bt-view under a virtual X display that this test starts and stops: a scripted camera (orbits,
+# a pan, a zoom and a window resize), then a screenshot of the window's content, which must equal
+# bt-render's image of the scene saved with it, every pixel, within the differential tolerance
+# (tests/tolerance.h, 2e-3 linear); both run the same shader on the same device, so in practice
+# the bytes are identical. A view that is off by one orbit step must fail the same comparison.
+# Then the viewer's one-line errors. Exit 77 (skipped) when Xvfb is not installed.
+set -u
+bin=$1 raw=$2 tf=$3
+command -v Xvfb >/dev/null || { echo "SKIP: Xvfb is not installed (scripts/deps.sh installs it)"; exit 77; }
+tmp=$(mktemp -d)
+xpid=
+cleanup() { [ -n "$xpid" ] && kill "$xpid" 2>/dev/null; wait 2>/dev/null; rm -rf "$tmp"; }
+trap cleanup EXIT
+fails=0; passes=0
+check() { if eval "$2"; then passes=$((passes+1)); else echo "FAIL: $1"; fails=$((fails+1)); fi; }
+
+# A free display number: the first without a lock file.
+n=90
+while [ -e "/tmp/.X$n-lock" ] || [ -e "/tmp/.X11-unix/X$n" ]; do n=$((n+1)); done
+Xvfb ":$n" -screen 0 1280x1024x24 -nolisten tcp >"$tmp/xvfb.log" 2>&1 &
+xpid=$!
+for _ in $(seq 100); do [ -e "/tmp/.X11-unix/X$n" ] && break; sleep 0.1; done
+[ -e "/tmp/.X11-unix/X$n" ] || { echo "FAIL: Xvfb did not start"; cat "$tmp/xvfb.log"; exit 1; }
+export DISPLAY=":$n"
+
+"$bin/bt-build" "$raw" -o "$tmp/f.btf" -q
+cat >"$tmp/script.txt" <<'EOF'
+# motion at reduced resolution, then a resize while streaming goes on
+orbit 25 10
+pan 0.05 -0.03
+zoom 0.9
+still 2
+resize 200 150
+orbit -12 4
+EOF
+validation=
+[ -n "$(ls /usr/share/vulkan/explicit_layer.d/*validation* 2>/dev/null)" ] && validation=--validation
+"$bin/bt-view" "$tmp/f.btf" --tf "$tf" --size 160 --height 120 --script "$tmp/script.txt" --accumulate 0 $validation \
+  --screenshot "$tmp/shot.png" --screenshot-after 2 --quit --bench "$tmp/bench.csv" >"$tmp/view.log" 2>&1
+rc=$?
+check "viewer exits cleanly (status 0, no validation messages)" '[ $rc -eq 0 ] || { cat "$tmp/view.log"; false; }'
+check "screenshot and its scene written" '[ -s "$tmp/shot.png" ] && [ -s "$tmp/shot.json" ]'
+check "screenshot has the resized window's size" 'grep -q "screenshot .* (200x150)" "$tmp/view.log"'
+check "first image reported" 'grep -q "first image" "$tmp/view.log"'
+check "motion frames ran at reduced resolution" 'awk -F, "NR>1 && \$7==1 && \$6<1 {f=1} END {exit !f}" "$tmp/bench.csv"'
+"$bin/bt-render" "$tmp/f.btf" --scene "$tmp/shot.json" -o "$tmp/ref.png" >/dev/null
+check "window content equals bt-render of the saved scene, every pixel" '"$bin/bt-compare" "$tmp/shot.png" "$tmp/ref.png" -t 2e-3 >"$tmp/cmp.log" || { cat "$tmp/cmp.log"; false; }'
+# The same scene one scripted orbit step back: the comparison has to see that.
+python3 - "$tmp/shot.json" "$tmp/off.json" <<'EOF'
+import json, math, sys
+s = json.load(open(sys.argv[1]))
+c, e = s["camera"]["center"], s["camera"]["eye"]
+up = s["camera"]["up"]
+a = math.radians(4)  # about the up axis (z here)
+dx, dy = e[0] - c[0], e[1] - c[1]
+assert up == [0.0, 0.0, 1.0], up
+s["camera"]["eye"] = [c[0] + dx * math.cos(a) - dy * math.sin(a), c[1] + dx * math.sin(a) + dy * math.cos(a), e[2]]
+json.dump(s, open(sys.argv[2], "w"))
+EOF
+"$bin/bt-render" "$tmp/f.btf" --scene "$tmp/off.json" -o "$tmp/off.png" >/dev/null
+check "a view 4 degrees off fails the comparison" '! "$bin/bt-compare" "$tmp/shot.png" "$tmp/off.png" -t 2e-3 >/dev/null'
+
+# One-line errors, non-zero status, no window needed for them.
+"$bin/bt-view" "$raw" >"$tmp/e1" 2>&1; rc=$?
+check "raw input: one-line error" '[ $rc -eq 1 ] && [ $(wc -l <"$tmp/e1") -eq 1 ] && grep -q "not a forest folder" "$tmp/e1"'
+printf 'orbit 1\n' >"$tmp/bad.txt"
+"$bin/bt-view" "$tmp/f.btf" --script "$tmp/bad.txt" >"$tmp/e2" 2>&1; rc=$?
+check "bad script line named" '[ $rc -eq 1 ] && grep -q "bad.txt:1: orbit needs two numbers" "$tmp/e2"'
+"$bin/bt-view" "$tmp/f.btf" --quit >"$tmp/e3" 2>&1; rc=$?
+check "--quit without --screenshot-after" '[ $rc -eq 1 ] && grep -q "needs --screenshot-after" "$tmp/e3"'
+"$bin/bt-view" "$tmp/f.btf" --frobnicate >"$tmp/e4" 2>&1; rc=$?
+check "unknown option is a usage error" '[ $rc -eq 2 ]'
+DISPLAY= "$bin/bt-view" "$tmp/f.btf" >"$tmp/e5" 2>&1; rc=$?
+check "no display: one-line error" '[ $rc -eq 1 ] && [ $(wc -l <"$tmp/e5") -eq 1 ] && grep -q "cannot open a window" "$tmp/e5" || { cat "$tmp/e5"; false; }'
+
+echo "viewer: $passes passed, $fails failed"
+[ $fails -eq 0 ]

@@ -1,0 +1,323 @@
+// bt-view: a window on a forest. It opens with metadata and root bricks only, shows a first image
+// at once and refines it as bricks stream in (host/streamer.h); while the camera moves it renders
+// at reduced resolution, sized so a frame takes about --motion-ms, and scales the image up; when
+// still it renders at full resolution and accumulates jittered frames. The renderer is the
+// library bt-render uses; this file only turns input into scenes and hands images to the window.
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "forest.h"
+#include "image.h"
+#include "orbit.h"
+#include "presenter.h"
+#include "scene.h"
+#include "script.h"
+#include "streamer.h"
+#include "tool_main.h"
+#include "vulkan_renderer.h"
+
+namespace {
+
+struct Input {
+  bool orbiting = false, panning = false;
+  double x = 0, y = 0;
+  float yaw = 0, pitch = 0, pan_x = 0, pan_y = 0, zoom = 1;
+  std::vector<int> keys;
+  bool any() const { return yaw != 0 || pitch != 0 || pan_x != 0 || pan_y != 0 || zoom != 1; }
+  void clear_motion() { yaw = pitch = pan_x = pan_y = 0, zoom = 1; }
+};
+
+std::string glfw_error;
+
+Input& input_of(GLFWwindow* w) { return *static_cast<Input*>(glfwGetWindowUserPointer(w)); }
+
+void install_callbacks(GLFWwindow* w) {
+  glfwSetMouseButtonCallback(w, [](GLFWwindow* win, int button, int action, int) {
+    Input& in = input_of(win);
+    if (button == GLFW_MOUSE_BUTTON_LEFT) in.orbiting = action == GLFW_PRESS;
+    if (button == GLFW_MOUSE_BUTTON_RIGHT || button == GLFW_MOUSE_BUTTON_MIDDLE) in.panning = action == GLFW_PRESS;
+    glfwGetCursorPos(win, &in.x, &in.y);
+  });
+  glfwSetCursorPosCallback(w, [](GLFWwindow* win, double x, double y) {
+    Input& in = input_of(win);
+    int ww = 1, wh = 1;
+    glfwGetWindowSize(win, &ww, &wh);
+    const float dx = float(x - in.x), dy = float(y - in.y);
+    if (in.orbiting) {
+      in.yaw += dx * 0.4f;
+      in.pitch += dy * 0.4f;
+    } else if (in.panning) {
+      in.pan_x += dx / float(std::max(wh, 1));
+      in.pan_y += dy / float(std::max(wh, 1));
+    }
+    in.x = x, in.y = y;
+  });
+  glfwSetScrollCallback(w, [](GLFWwindow* win, double, double dy) { input_of(win).zoom *= std::pow(0.9f, float(dy)); });
+  glfwSetKeyCallback(w, [](GLFWwindow* win, int key, int, int action, int) {
+    if (action == GLFW_PRESS || action == GLFW_REPEAT) input_of(win).keys.push_back(key);
+  });
+}
+
+const float kLodSteps[] = {0.0f, 1.0f, 2.0f, 4.0f, 8.0f};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Look at a Bricktree forest in a window, streaming bricks as the view asks for them.\n"
+               "Mouse: left drag orbits, right or middle drag pans, the wheel zooms.\n"
+               "Keys: S screenshot (+ scene for bt-render), H shading, C culling, L level of detail (0/1/2/4/8 px),\n"
+               "[ ] step size, - = opacity, T streaming strategy, P next transfer function (--tf-dir), R reset view, Q or Esc quit."};
+  std::string input, scene_path, tf_path, tf_dir, budget_s, strategy_s = "level", device, script_path, shot_path, bench_csv;
+  int width = 1024, height = 768, accumulate = 16, shot_after = 0;
+  double motion_ms = 100;
+  bool validation = false, quit = false, stats = false;
+  app.add_option("input", input, "forest folder (bt-build makes one from a raw volume)")->required();
+  app.add_option("--scene", scene_path, "scene JSON to start from (camera, transfer function, params)");
+  app.add_option("--tf", tf_path, "transfer function JSON (overrides the scene's)");
+  app.add_option("--tf-dir", tf_dir, "folder of transfer-function JSON files that P cycles through");
+  app.add_option("--size", width, "window width")->check(CLI::Range(16, 8192));
+  app.add_option("--height", height, "window height")->check(CLI::Range(16, 8192));
+  app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most the forest)");
+  app.add_option("--strategy", strategy_s, "streaming order: level, brick, tree")->check(CLI::IsMember({"level", "brick", "tree"}));
+  app.add_option("--device", device, "Vulkan device for rendering and presenting: index or name substring (default: lavapipe)");
+  app.add_flag("--validation", validation, "enable the Khronos validation layer (a message makes the exit status 1)");
+  app.add_option("--accumulate", accumulate, "jittered frames averaged while the view is still (0: off)")->check(CLI::Range(0, 100000));
+  app.add_option("--motion-ms", motion_ms, "target frame time while the camera moves")->check(CLI::Range(5.0, 10000.0));
+  app.add_option("--script", script_path, "camera script, one command per frame (tools/viewer/script.h)");
+  app.add_option("--screenshot", shot_path, "screenshot file (.png); its scene is written beside it as .json");
+  app.add_option("--screenshot-after", shot_after, "take a screenshot K frames after the script has ended and streaming has settled")
+      ->check(CLI::Range(1, 1000000));
+  app.add_flag("--quit", quit, "quit after the --screenshot-after screenshot");
+  app.add_option("--bench", bench_csv, "write one CSV row per frame: time, frame ms, resolution scale, motion, bricks");
+  app.add_flag("--stats", stats, "print one line per frame");
+  return bt::tool::run("bt-view", app, argc, argv, [&]() -> int {
+    using clock = std::chrono::steady_clock;
+    const auto t_open = clock::now();
+    if (!std::filesystem::exists(input)) throw bt::Error(input + ": no such file or folder");
+    if (!std::filesystem::is_directory(input))
+      throw bt::Error(input + ": not a forest folder; build one first with bt-build (building in the background is not implemented yet)");
+    if (quit && !shot_after) throw bt::Error("--quit needs --screenshot-after");
+    if (!shot_path.empty() && std::filesystem::path(shot_path).extension() != ".png") throw bt::Error(shot_path + ": screenshots are .png");
+    const std::vector<bt::view::ScriptStep> script = script_path.empty() ? std::vector<bt::view::ScriptStep>{} : bt::view::load_script(script_path);
+    std::vector<std::string> tf_files;
+    if (!tf_dir.empty()) {
+      if (!std::filesystem::is_directory(tf_dir)) throw bt::Error(tf_dir + ": not a folder");
+      for (const auto& e : std::filesystem::directory_iterator(tf_dir))
+        if (e.path().extension() == ".json") tf_files.push_back(e.path().string());
+      std::sort(tf_files.begin(), tf_files.end());
+      if (tf_files.empty()) throw bt::Error(tf_dir + ": no .json transfer functions");
+    }
+    bt::Forest forest = bt::Forest::open(input);
+    const bt::VolumeFrame frame = bt::frame_of(forest.meta());
+    bt::Scene scene;
+    if (!scene_path.empty()) {
+      scene = bt::load_scene(scene_path);
+    } else {
+      scene.camera = bt::default_camera(frame, width, height);
+      scene.tf = bt::default_transfer_function(forest.meta());
+    }
+    if (!tf_path.empty()) scene.tf = bt::load_transfer_function(tf_path);
+    scene.source.path = input;
+    scene.source.threshold = forest.meta().threshold;
+    const bt::Camera home = scene.camera;
+    const bt::TransferFunction base_tf = scene.tf;
+    float opacity = 1.0f;
+
+    glfwSetErrorCallback([](int, const char* msg) { glfw_error = msg; });
+    if (!glfwInit()) throw bt::Error("cannot open a window (" + glfw_error + "); is DISPLAY set? Headless: use bt-render, or run under Xvfb");
+    struct GlfwGuard {
+      ~GlfwGuard() { glfwTerminate(); }
+    } glfw_guard;
+    glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
+    GLFWwindow* window = glfwCreateWindow(width, height, "bt-view", nullptr, nullptr);
+    if (!window) throw bt::Error("cannot create a window (" + glfw_error + ")");
+    Input in;
+    glfwSetWindowUserPointer(window, &in);
+    install_callbacks(window);
+
+    bt::view::Presenter presenter(window, device, validation);
+    bt::vk::RendererOptions ro;
+    ro.context.device = device;
+    ro.context.validation = validation;
+    bt::vk::VulkanRenderer vr(ro);
+    const size_t budget = budget_s.empty() ? size_t(sysconf(_SC_PHYS_PAGES)) * size_t(sysconf(_SC_PAGESIZE)) / 4
+                                           : size_t(bt::tool::parse_size("--budget", budget_s));
+    vr.open_forest(forest, budget);
+    bt::vk::StreamOptions so;
+    so.strategy = bt::vk::parse_strategy(strategy_s);
+    so.accumulate = accumulate > 0;
+    auto streamer = std::make_unique<bt::vk::Streamer>(vr, so);
+    std::printf("bt-view: %s (%s, renderer %s, window %s)\n", input.c_str(), bt::vk::strategy_name(so.strategy),
+                vr.context().device_name().c_str(), presenter.device_name().c_str());
+
+    std::FILE* bench = nullptr;
+    if (!bench_csv.empty()) {
+      bench = std::fopen((bench_csv + ".partial").c_str(), "w");
+      if (!bench) throw bt::Error(bench_csv + ": cannot write");
+      std::fprintf(bench, "seconds,frame,frame_ms,width,height,scale,moving,resident,pending,settled,converged,accumulated\n");
+    }
+    size_t step_at = 0;
+    int still_left = 0;
+    float scale = 0.5f;
+    auto last_input = clock::now() - std::chrono::hours(1);
+    int settled_frames = 0, shots = 0;
+    bool want_shot = false, done = false, shown_first = false;
+    bt::vk::FrameStats fs;
+    bool has_stats = false;
+    const auto save_shot = [&](const std::vector<unsigned char>& px, int w, int h) {
+      std::string path = shot_path;
+      if (path.empty()) {
+        char name[32];
+        std::snprintf(name, sizeof name, "bt-view-%03d.png", ++shots);
+        path = name;
+      }
+      bt::write_png8(path, w, h, px);
+      bt::Scene saved = scene;
+      saved.camera.width = w;
+      saved.camera.height = h;
+      const std::string scene_out = std::filesystem::path(path).replace_extension(".json").string();
+      bt::save_scene(scene_out, saved);
+      std::printf("bt-view: screenshot %s (%dx%d), scene %s\n", path.c_str(), w, h, scene_out.c_str());
+    };
+
+    while (!done && !glfwWindowShouldClose(window)) {
+      bt::throw_if_interrupted();
+      glfwPollEvents();
+      bool scripted_motion = false;
+      if (still_left > 0) {
+        --still_left;
+      } else if (step_at < script.size()) {
+        const auto& s = script[step_at++];
+        if (s.op == "orbit") in.yaw += s.a, in.pitch += s.b, scripted_motion = true;
+        else if (s.op == "pan") in.pan_x += s.a, in.pan_y += s.b, scripted_motion = true;
+        else if (s.op == "zoom") in.zoom *= s.a, scripted_motion = true;
+        else if (s.op == "resize") glfwSetWindowSize(window, int(s.a), int(s.b));
+        else if (s.op == "still") still_left = s.n - 1;
+      }
+      bool changed = in.any();
+      if (in.any()) {
+        bt::view::orbit(scene.camera, in.yaw, in.pitch);
+        bt::view::pan(scene.camera, in.pan_x, in.pan_y);
+        bt::view::zoom(scene.camera, in.zoom);
+        in.clear_motion();
+        last_input = clock::now();
+      }
+      for (int key : in.keys) {
+        changed = true;
+        switch (key) {
+          case GLFW_KEY_ESCAPE:
+          case GLFW_KEY_Q: glfwSetWindowShouldClose(window, GLFW_TRUE); break;
+          case GLFW_KEY_S: want_shot = true; break;
+          case GLFW_KEY_H: scene.params.shading.enabled = !scene.params.shading.enabled; break;
+          case GLFW_KEY_C: scene.params.culling = !scene.params.culling; break;
+          case GLFW_KEY_L: {
+            size_t i = 0;
+            while (i < std::size(kLodSteps) && kLodSteps[i] <= scene.params.lod_pixels) ++i;
+            scene.params.lod_pixels = kLodSteps[i % std::size(kLodSteps)];
+            break;
+          }
+          case GLFW_KEY_LEFT_BRACKET: scene.params.step = std::max(0.125f, scene.params.step * 0.5f); break;
+          case GLFW_KEY_RIGHT_BRACKET: scene.params.step = std::min(4.0f, scene.params.step * 2.0f); break;
+          case GLFW_KEY_MINUS:
+          case GLFW_KEY_EQUAL: {
+            opacity = std::clamp(opacity * (key == GLFW_KEY_MINUS ? 0.8f : 1.25f), 0.01f, 100.0f);
+            scene.tf = base_tf;
+            for (auto& e : scene.tf.table) e.a = std::min(1.0f, e.a * opacity);
+            break;
+          }
+          case GLFW_KEY_T: {
+            so.strategy = so.strategy == bt::vk::Strategy::Level ? bt::vk::Strategy::Brick
+                          : so.strategy == bt::vk::Strategy::Brick ? bt::vk::Strategy::Tree
+                                                                    : bt::vk::Strategy::Level;
+            streamer.reset();  // joins its loaders; the pool keeps what they brought
+            streamer = std::make_unique<bt::vk::Streamer>(vr, so);
+            break;
+          }
+          case GLFW_KEY_P:
+            if (!tf_files.empty()) {
+              static size_t next = 0;
+              scene.tf = bt::load_transfer_function(tf_files[next++ % tf_files.size()]);
+            }
+            break;
+          case GLFW_KEY_R: scene.camera = home; break;
+          default: changed = false;
+        }
+      }
+      in.keys.clear();
+      int fw = 0, fh = 0;
+      glfwGetFramebufferSize(window, &fw, &fh);
+      if (fw == 0 || fh == 0) {  // minimised
+        glfwWaitEventsTimeout(0.1);
+        continue;
+      }
+      const bool moving = scripted_motion || clock::now() - last_input < std::chrono::milliseconds(250);
+      const bool script_done = step_at >= script.size() && still_left == 0;
+      // Still, settled and averaged: the image cannot improve, so wait for input.
+      if (!moving && !changed && !want_shot && has_stats && fs.settled && fs.accumulated >= accumulate && shown_first &&
+          scene.camera.width == fw && scene.camera.height == fh && !(shot_after && script_done)) {
+        glfwWaitEventsTimeout(0.05);
+        continue;
+      }
+      const float s = moving ? scale : 1.0f;
+      scene.camera.width = std::max(8, int(std::lround(float(fw) * s)));
+      scene.camera.height = std::max(8, int(std::lround(float(fh) * s)));
+      const auto t0 = clock::now();
+      const bt::Image img = streamer->frame(scene, &fs);
+      has_stats = true;
+      const double ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+      if (moving) {
+        // Pixels cost about the same each: aim the next motion frame at the target time.
+        scale = std::clamp(s * float(std::sqrt(motion_ms / std::max(ms, 1.0))), 1.0f / 16.0f, 1.0f);
+      }
+      if (!moving && script_done && fs.settled && fs.accumulated >= std::min(accumulate, 1)) ++settled_frames;
+      const bool auto_shot = shot_after && settled_frames == shot_after;
+      const bool capture = want_shot || auto_shot;
+      const std::vector<unsigned char> px = bt::to_srgb8(img);
+      const bool shown = presenter.present(px.data(), img.width, img.height, capture);
+      if (shown && !shown_first) {
+        shown_first = true;
+        std::printf("bt-view: first image %.0f ms after opening\n", std::chrono::duration<double, std::milli>(clock::now() - t_open).count());
+      }
+      if (capture && shown && img.width == fw && img.height == fh) {
+        int cw = 0, ch = 0;
+        const auto& cap = presenter.last_capture(cw, ch);
+        if (!cap.empty() && cw == fw && ch == fh) save_shot(cap, cw, ch);
+        else save_shot(px, img.width, img.height);  // the swapchain cannot be read back: the bytes it was given
+        want_shot = false;
+        if (auto_shot && quit) done = true;
+      } else if (auto_shot) {
+        --settled_frames;  // not shown at full size (resize or minimise in between): next frame
+      }
+      char title[256];
+      std::snprintf(title, sizeof title, "bt-view  %.0f ms  %dx%d (x%.2f)  resident %zu  pending %zu  %.1f MB/s%s%s", ms, img.width,
+                    img.height, double(s), fs.resident, fs.pending, fs.load_mb_s, fs.converged ? "  converged" : "",
+                    fs.accumulated > 1 ? ("  avg " + std::to_string(fs.accumulated)).c_str() : "");
+      glfwSetWindowTitle(window, title);
+      const double secs = std::chrono::duration<double>(clock::now() - t_open).count();
+      if (stats) std::printf("%s\n", title + 9);
+      if (bench)
+        std::fprintf(bench, "%.3f,%u,%.2f,%d,%d,%.3f,%d,%zu,%zu,%d,%d,%d\n", secs, fs.frame, ms, img.width, img.height, double(s), moving ? 1 : 0,
+                     fs.resident, fs.pending, fs.settled ? 1 : 0, fs.converged ? 1 : 0, fs.accumulated);
+    }
+    streamer.reset();
+    if (bench) {
+      std::fclose(bench);
+      std::filesystem::rename(bench_csv + ".partial", bench_csv);
+    }
+    const int msgs = vr.context().validation_messages() + presenter.validation_messages();
+    if (msgs > 0) throw bt::Error(std::to_string(msgs) + " Vulkan validation messages");
+    return 0;
+  });
+}
