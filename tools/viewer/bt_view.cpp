@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
                "[ ] step size, - = opacity, T streaming strategy, P next transfer function (--tf-dir), R reset view, Q or Esc quit."};
   std::string input, scene_path, tf_path, tf_dir, budget_s, strategy_s = "level", device, script_path, shot_path, bench_csv;
   int width = 1024, height = 768, accumulate = 16, shot_after = 0;
-  double motion_ms = 100;
+  double motion_ms = 100, exit_after = 0;
   bool validation = false, quit = false, stats = false;
   app.add_option("input", input, "forest folder (bt-build makes one from a raw volume)")->required();
   app.add_option("--scene", scene_path, "scene JSON to start from (camera, transfer function, params)");
@@ -100,6 +100,7 @@ int main(int argc, char** argv) {
   app.add_option("--screenshot-after", shot_after, "take a screenshot K frames after the script has ended and streaming has settled")
       ->check(CLI::Range(1, 1000000));
   app.add_flag("--quit", quit, "quit after the --screenshot-after screenshot");
+  app.add_option("--exit-after", exit_after, "close after this many seconds (benchmarks, demos)")->check(CLI::PositiveNumber);
   app.add_option("--bench", bench_csv, "write one CSV row per frame: time, frame ms, resolution scale, motion, bricks");
   app.add_flag("--stats", stats, "print one line per frame");
   return bt::tool::run("bt-view", app, argc, argv, [&]() -> int {
@@ -307,6 +308,7 @@ int main(int argc, char** argv) {
       glfwSetWindowTitle(window, title);
       const double secs = std::chrono::duration<double>(clock::now() - t_open).count();
       if (stats) std::printf("%s\n", title + 9);
+      if (exit_after > 0 && secs >= exit_after) done = true;
       if (bench)
         std::fprintf(bench, "%.3f,%u,%.2f,%d,%d,%.3f,%d,%zu,%zu,%d,%d,%d\n", secs, fs.frame, ms, img.width, img.height, double(s), moving ? 1 : 0,
                      fs.resident, fs.pending, fs.settled ? 1 : 0, fs.converged ? 1 : 0, fs.accumulated);
