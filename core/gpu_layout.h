@@ -46,6 +46,7 @@ using uvec4 = glm::uvec4;
 #define BT_SPEC_PROBE 5     // tests: instead of rays, invocation (x, y + Y * z) writes voxel (x, y, z)'s
                             // fetch and the sample at that voxel + 0.25 (VulkanRenderer::probe)
 #define BT_SPEC_CHILD_SEGMENTS 6  // child-table segments in use, 1..BT_CHILD_SEGMENTS
+#define BT_SPEC_RUNS 7      // composite runs of samples inside one final cell without fetching (exact)
 
 struct FrameParams {       // size 256
   vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)

@@ -37,7 +37,11 @@ inline Corners corners_of(glm::vec3 p, const Dims& d) {
 }
 
 // v[i], i = x + 2y + 4z, the corners floor(p) + {0,1}^3; f = p - floor(p).
+// Eight equal corners give that value exactly (the lerps would round it): a constant region
+// samples to its own value, which lets the bricktree shader composite a run of samples inside
+// one final cell without fetching them (RENDERING.md "Runs").
 inline float trilinear(const float v[8], glm::vec3 f) {
+  if (v[0] == v[1] && v[0] == v[2] && v[0] == v[3] && v[0] == v[4] && v[0] == v[5] && v[0] == v[6] && v[0] == v[7]) return v[0];
   const float c00 = lerp(v[0], v[1], f.x), c10 = lerp(v[2], v[3], f.x);
   const float c01 = lerp(v[4], v[5], f.x), c11 = lerp(v[6], v[7], f.x);
   return lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z);

@@ -48,11 +48,12 @@ struct VulkanRenderer::Impl {
   std::unique_ptr<BrickPool> pool;
   size_t segment_bytes_opt = 0, child_segment_bytes_opt = 0;
   bool staging = false;
+  bool runs = true;
   bool probe = false;  // the next render() is a probe()
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging) {
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
     bool shared = false;
@@ -62,11 +63,12 @@ struct VulkanRenderer::Impl {
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild) {
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
-                          (probe ? 1u << 9 : 0u) | (nchild << 10);
+                          (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
-      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild};
+      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
+                                           runs ? 1u : 0u};
       if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), BT_BINDING_COUNT, cache_file(name), values,
                                              std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS});
       else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values,
@@ -236,12 +238,14 @@ Image VulkanRenderer::render(const Scene& s) {
     pl.dispatch(gx, gy);
   } else {
     // Passes that keep each invocation under lavapipe's 65535 loop iterations (march.glsl). A
-    // step costs at most: the march loop, a skip's two searches, and 32 corner fetches (a sample's
-    // 8 and its gradient's 24) x a walk of at most depth iterations (the corner and tap loops are
-    // unrolled), and skip_box's walk; counted with a margin (one more per walk, 50000 of 65535).
+    // step costs at most: the march loop, a skip's two searches (or a transparent cell's), and
+    // 32 corner fetches (a sample's 8 and its gradient's 24) x a walk of at most depth
+    // iterations (the corner and tap loops are unrolled), and skip_box's walk; a step inside a
+    // run costs one iteration of its loop. Counted with a margin (one more per walk, 50000 of
+    // 65535).
     const double diag = std::sqrt(double(d[0]) * double(d[0]) + double(d[1]) * double(d[1]) + double(d[2]) * double(d[2]));
     const int max_steps = int(std::ceil(diag / double(p.step))) + 2;
-    int per_step = 3 + 2 * (log2i(max_steps) + 1) + 33 * (int(m.meta.depth) + 1);
+    int per_step = 4 + 4 * (log2i(max_steps) + 1) + 33 * (int(m.meta.depth) + 1);
     if (probe) per_step = 0;
     const int steps = per_step ? std::max(1, 50000 / per_step) : 0;
     const bool cpu = m.ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;

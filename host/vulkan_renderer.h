@@ -27,6 +27,9 @@ struct RendererOptions {
   // Upload bricks through a staging ring and copies; automatic when the device has no memory
   // that is both device-local and host-visible (lavapipe has), forced by this for tests.
   bool staging = false;
+  // Runs of samples inside one final cell are composited without fetching (march.glsl); off
+  // only to test that they change nothing.
+  bool runs = true;
 };
 
 class VulkanRenderer {

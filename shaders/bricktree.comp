@@ -184,13 +184,29 @@ float voxel_at(ivec3 v) {
   return fetch(v);
 }
 
+layout(constant_id = BT_SPEC_RUNS) const bool kRuns = true;
+// The final cell that corner 0 of the last sample came from: every voxel in it fetches the same
+// value (the walk to any of them takes the same path and stops at the same decision).
+ivec3 g_cell_lo = ivec3(0);
+int g_cell_log = 0;
+
 float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
   corners(p, i0, i1);
+  v[0] = voxel_at(i0);
+  g_cell_log = g_id.z;
+  g_cell_lo = g_org.xyz + (((i0 - g_org.xyz) >> g_id.z) << g_id.z);
   // A constant bound: unrolled, so that it adds nothing to lavapipe's loop-iteration budget.
-  for (int i = 0; i < 8; ++i)
+  for (int i = 1; i < 8; ++i)
     v[i] = voxel_at(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
+}
+
+// False for voxel-sized cells: no second sample can have all its corners in one voxel.
+bool sample_cell(out ivec3 lo, out ivec3 hi) {
+  lo = g_cell_lo;
+  hi = g_cell_lo + (1 << g_cell_log);
+  return kRuns && g_cell_log > 0;
 }
 
 // A leaf brick (no index brick) that held both corners of the last sample that could not be
@@ -232,4 +248,5 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
 layout(constant_id = BT_SPEC_PROBE) const bool kProbe = false;
 #define BT_PROBE
 #define BT_PASSES
+#define BT_RUNS
 #include "march.glsl"

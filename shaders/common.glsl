@@ -20,6 +20,8 @@ float lerp1(float a, float b, float f) { return a * (1.0 - f) + b * f; }
 
 // v[i], i = x + 2y + 4z, the corners floor(p) + {0,1}^3.
 float trilinear(float v[8], vec3 f) {
+  // As rm::trilinear: eight equal corners give that value exactly.
+  if (v[0] == v[1] && v[0] == v[2] && v[0] == v[3] && v[0] == v[4] && v[0] == v[5] && v[0] == v[6] && v[0] == v[7]) return v[0];
   float c00 = lerp1(v[0], v[1], f.x), c10 = lerp1(v[2], v[3], f.x);
   float c01 = lerp1(v[4], v[5], f.x), c11 = lerp1(v[6], v[7], f.x);
   return lerp1(lerp1(c00, c10, f.y), lerp1(c01, c11, f.y), f.z);

@@ -1,5 +1,7 @@
 // The ray marcher of SEMANTICS.md, as reference_renderer.cpp's march(). Each render shader
-// defines voxel_at(v), sample_at(p, corners) and skip_box(p, lo, hi) before including this file.
+// defines voxel_at(v), sample_at(p, corners) and skip_box(p, lo, hi) before including this file;
+// with BT_RUNS also sample_cell(lo, hi), the box of the final cell the last sample's first corner
+// was fetched from.
 
 // As rm::gradient (core/render_math.h): s(p +- e_a) from p's corners c and four more voxels
 // each, with p's fraction. Constant loop bounds: unrolled, nothing added to lavapipe's
@@ -106,16 +108,55 @@ vec4 march(vec3 o, vec3 d, float j, int idx) {
     float cv[8];
     float v = sample_at(p, cv);
     vec4 tf = tf_lookup(v);
-    if (!(tf.a > 0.0)) continue;
-    float a = correct_opacity(tf.a, h);
-    vec3 rgb = tf.rgb;
-    if (kShading) {
-      rgb = shade(rgb, gradient_at(p, cv), to_eye);
+    if (tf.a > 0.0) {
+      float a = correct_opacity(tf.a, h);
+      vec3 rgb = tf.rgb;
+      if (kShading) rgb = shade(rgb, gradient_at(p, cv), to_eye);
+      float w = (1.0 - acc) * a;
+      c += w * rgb;
+      acc += w;
+      if (acc >= P.march.y) break;
     }
-    float w = (1.0 - acc) * a;
-    c += w * rgb;
-    acc += w;
-    if (acc >= P.march.y) break;
+#ifdef BT_RUNS
+    // A run: the next samples whose corners all lie in the final cell that this sample's first
+    // corner came from have that cell's value (cv[0]); shaded, with their taps one voxel further
+    // in the cell too, zero gradient. Transparent, they are jumped over (searched as a skip is);
+    // otherwise composited one step at a time as the full path would (bit for bit), in a loop of
+    // their own: lavapipe runs all code of a loop body for every lane, masked or not, so the
+    // fetches must not sit in the loop that walks through a run.
+    ivec3 clo, chi;
+    if (sample_cell(clo, chi)) {
+      vec4 tc = tf_lookup(cv[0]);
+      if (!(tc.a > 0.0)) {
+        int lo = k, hi = k + 1;
+        while (t0 + (float(hi) + j) * h <= t1 && in_box(point_at(o, d, t0 + (float(hi) + j) * h), clo, chi)) {
+          lo = hi;
+          hi = k + 2 * (hi - k);
+        }
+        while (hi - lo > 1) {
+          int mid = lo + (hi - lo) / 2;
+          float tm = t0 + (float(mid) + j) * h;
+          if (tm <= t1 && in_box(point_at(o, d, tm), clo, chi)) lo = mid;
+          else hi = mid;
+        }
+        k = lo;
+      } else {
+        float a = correct_opacity(tc.a, h);
+        ivec3 run_lo = kShading ? clo + 1 : clo, run_hi = kShading ? chi - 1 : chi;
+        for (;;) {
+          int kn = k + 1;
+          float tn = t0 + (float(kn) + j) * h;
+          if (tn > t1 || kn >= k_end || !in_box(point_at(o, d, tn), run_lo, run_hi)) break;
+          k = kn;
+          float w = (1.0 - acc) * a;
+          c += w * tc.rgb;
+          acc += w;
+          if (acc >= P.march.y) break;
+        }
+        if (acc >= P.march.y) break;
+      }
+    }
+#endif
   }
 #ifdef BT_PASSES
   rays[idx] = -1;

@@ -349,6 +349,55 @@ TEST(VulkanVsReferenceLongRays, ShadedTurbulence128MatchesWithAndWithoutReuse) {
   EXPECT_EQ(r.context().validation_messages(), 0);
 }
 
+// Runs (march.glsl): samples inside one final cell composited without fetching must give the
+// image of the full path bit for bit, and ask for the same bricks. Coarse cells are where runs
+// happen: roots only, a random half of the pool, a lossy forest (collapsed cells that are not
+// constant), LOD, shading on and off, and rays long enough for several passes.
+TEST(VulkanExactness, RunsChangeNothing) {
+  test::TempDir dir;
+  vk::RendererOptions off = test_options();
+  off.runs = false;
+  vk::VulkanRenderer with(test_options()), without(off);
+  struct Case {
+    Dims dims;
+    uint32_t n;
+    double threshold;
+    int w;
+  };
+  for (const Case& c : {Case{{34, 30, 27}, 2, 0.0, 40}, Case{{60, 52, 47}, 4, 0.15, 36}, Case{{128, 128, 128}, 4, 0.0, 24}}) {
+    auto o = test::quiet_options(c.n);
+    o.threshold = c.threshold;
+    o.force = true;
+    const Forest f = test::synth_forest(dir, SynthKind::Turbulence, c.dims, DType::Float32, 3, o);
+    for (int pattern = 0; pattern < 3; ++pattern) {
+      for (vk::VulkanRenderer* r : {&with, &without}) {
+        if (pattern == 2) {
+          r->load_forest(f);
+          continue;
+        }
+        r->open_forest(f, 0);
+        std::mt19937 rng(7);
+        if (pattern == 1)
+          for (int t = 0; t < f.num_trees(); ++t)
+            for (uint32_t b = 1; b < f.tree(t).num_value_bricks; ++b)
+              if (rng() % 2) r->set_resident(t, b, true);
+      }
+      for (bool shading : {true, false})
+        for (bool lod : {false, true}) {
+          Scene s = scene_for(f.meta(), c.w, c.w - 4);
+          s.params.shading.enabled = shading;
+          s.params.lod_pixels = lod ? 2.0f : 0.0f;
+          const std::string what = "N " + std::to_string(c.n) + " dims " + std::to_string(c.dims[0]) + " pattern " +
+                                   std::to_string(pattern) + (shading ? " shaded" : "") + (lod ? " lod" : "");
+          EXPECT_TRUE(test::identical(with.render(s), without.render(s))) << what;
+          EXPECT_EQ(with.requested(), without.requested()) << what;
+        }
+    }
+  }
+  EXPECT_EQ(with.context().validation_messages(), 0);
+  EXPECT_EQ(without.context().validation_messages(), 0);
+}
+
 // The child table in several segments (forced small), with the pool's values in one: the same
 // image, bit for bit, preloaded and streamed.
 TEST(VulkanPool, SegmentedChildTableRendersTheSameImage) {
