@@ -36,6 +36,9 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_RAYS 9        // per pixel: the next step of a ray marched in passes, -1 when finished
 #define BT_BINDING_COUNT 10      // bindings of the bricktree shader
 #define BT_BINDING_DENSE 3       // dense shader: an array of BT_POOL_SEGMENTS buffers of float
+#define BT_BINDING_MACROCELLS 4  // dense shader: one bit per macrocell, its voxels are transparent under the TF
+#define BT_DENSE_BINDING_COUNT 5
+#define BT_MACROCELL_LOG 3       // dense macrocells of 8^3 cells (their range: 9^3 voxels, the apron included)
 
 // Specialisation constant ids (booleans).
 #define BT_SPEC_LOD 0

@@ -8,12 +8,15 @@
 #include <map>
 #include <optional>
 
+#include <tbb/parallel_for.h>
+
 #include "compute_pipeline.h"
 #include "errors.h"
 #include "gpu_layout.h"
 #include "shaders/bricktree.spv.h"
 #include "shaders/dense.spv.h"
 #include "brick_pool.h"
+#include "tf_culling.h"
 #include "vk_buffer.h"
 
 namespace bt::vk {
@@ -42,6 +45,9 @@ struct VulkanRenderer::Impl {
   ForestMeta meta;
   VolumeFrame frame;
   std::vector<Buffer> voxels;  // the dense volume in segments
+  // Dense macrocells: per macrocell the min and max of its 9^3 voxels, and the grid's size.
+  std::vector<float> macro_range;
+  Dims macro_grid{0, 0, 0};
   int dense_shift = 0;          // log2 of floats per dense segment
   std::optional<Forest> forest;
   std::unique_ptr<BrickReader> reader;
@@ -49,11 +55,12 @@ struct VulkanRenderer::Impl {
   size_t segment_bytes_opt = 0, child_segment_bytes_opt = 0;
   bool staging = false;
   bool runs = true;
+  bool cull_everything = false;
   bool probe = false;  // the next render() is a probe()
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs) {
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), cull_everything(o.debug_cull_everything) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
     bool shared = false;
@@ -71,8 +78,8 @@ struct VulkanRenderer::Impl {
                                            runs ? 1u : 0u};
       if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), BT_BINDING_COUNT, cache_file(name), values,
                                              std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS});
-      else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), 4, cache_file(name), values,
-                                                 std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS});
+      else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), BT_DENSE_BINDING_COUNT, cache_file(name), values,
+                                                 std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS, 1});
     }
     return *p;
   }
@@ -160,6 +167,27 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
     m.voxels.emplace_back(m.ctx, n * sizeof(float));
     m.voxels.back().upload(voxels.data() + at, n * sizeof(float));
   }
+  // The macrocell ranges, computed once; which of them the TF makes transparent, per frame.
+  const int64_t mc = int64_t(1) << BT_MACROCELL_LOG;
+  for (int a = 0; a < 3; ++a) m.macro_grid[a] = (dims[a] + mc - 1) / mc;
+  m.macro_range.assign(size_t(m.macro_grid[0] * m.macro_grid[1] * m.macro_grid[2]) * 2, 0.0f);
+  tbb::parallel_for(int64_t(0), m.macro_grid[2], [&](int64_t kz) {
+    for (int64_t ky = 0; ky < m.macro_grid[1]; ++ky)
+      for (int64_t kx = 0; kx < m.macro_grid[0]; ++kx) {
+        float lo = FLT_MAX, hi = -FLT_MAX;
+        for (int64_t z = kz * mc; z <= std::min(kz * mc + mc, dims[2] - 1); ++z)
+          for (int64_t y = ky * mc; y <= std::min(ky * mc + mc, dims[1] - 1); ++y) {
+            const float* row = voxels.data() + size_t((z * dims[1] + y) * dims[0]);
+            for (int64_t x = kx * mc; x <= std::min(kx * mc + mc, dims[0] - 1); ++x) {
+              lo = std::min(lo, row[x]);
+              hi = std::max(hi, row[x]);
+            }
+          }
+        const size_t id = size_t((kz * m.macro_grid[1] + ky) * m.macro_grid[0] + kx);
+        m.macro_range[2 * id] = lo;
+        m.macro_range[2 * id + 1] = hi;
+      }
+  });
   m.is_forest = false;
   m.loaded = true;
 }
@@ -182,7 +210,7 @@ Image VulkanRenderer::render(const Scene& s) {
   fp.origin = glm::vec4(m.frame.origin, 0);
   const Dims& d = m.meta.dims;
   fp.dims = glm::ivec4(int(d[0]), int(d[1]), int(d[2]), c.orthographic ? 1 : 0);
-  int flags = (p.shading.enabled ? BT_FLAG_SHADING : 0) | (p.culling && m.is_forest ? BT_FLAG_CULLING : 0) |
+  int flags = (p.shading.enabled ? BT_FLAG_SHADING : 0) | (p.culling ? BT_FLAG_CULLING : 0) |
               (p.neighbour_reuse ? BT_FLAG_REUSE : 0);
   fp.image = glm::ivec4(c.width, c.height, int(s.tf.table.size()), flags);
   fp.march = glm::vec4(p.step, p.termination, m.is_forest ? p.lod_pixels : 0.0f, c.ortho_height);
@@ -199,6 +227,7 @@ Image VulkanRenderer::render(const Scene& s) {
                               (int(m.meta.depth) - 1) * nlog);
   } else {
     fp.forest.w = m.dense_shift;  // floats per dense segment, log2
+    fp.tree_grid = glm::ivec4(int(m.macro_grid[0]), int(m.macro_grid[1]), int(m.macro_grid[2]), BT_MACROCELL_LOG);
   }
 
   fp.stream.y = int(p.jitter_frame);
@@ -229,9 +258,22 @@ Image VulkanRenderer::render(const Scene& s) {
     pl.bind(BT_BINDING_USED, pool.used());
     pool.clear_requests();
     pl.bind(BT_BINDING_REQUESTS, pool.requests_buffer());
-  } else {
+  }
+  std::optional<Buffer> macro_bits;
+  if (!m.is_forest) {
     for (uint32_t i = 0; i < BT_POOL_SEGMENTS; ++i)  // unused elements repeat segment 0: never read
       pl.bind(BT_BINDING_DENSE, m.voxels[i < m.voxels.size() ? i : 0], i);
+    // The reference's own test (core/tf_culling.h) per macrocell, as the pool does per brick.
+    const size_t cells = m.macro_range.size() / 2;
+    std::vector<uint32_t> bits((cells + 31) / 32, 0u);
+    if (p.culling) {
+      const TfCulling test(s.tf);
+      for (size_t i = 0; i < cells; ++i)
+        if (m.cull_everything || test.transparent(m.macro_range[2 * i], m.macro_range[2 * i + 1])) bits[i >> 5] |= 1u << (i & 31);
+    }
+    macro_bits.emplace(m.ctx, std::max<size_t>(bits.size(), 1) * 4);
+    macro_bits->upload(bits.data(), bits.size() * 4);
+    pl.bind(BT_BINDING_MACROCELLS, *macro_bits);
   }
   const uint32_t gx = uint32_t((out_w + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE), gy = uint32_t((out_h + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE);
   if (!m.is_forest) {

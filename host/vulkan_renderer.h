@@ -30,6 +30,9 @@ struct RendererOptions {
   // Runs of samples inside one final cell are composited without fetching (march.glsl); off
   // only to test that they change nothing.
   bool runs = true;
+  // Tests only: mark every dense macrocell transparent, whatever the TF, to show that the dense
+  // shader skips by those marks (its image must then be the background).
+  bool debug_cull_everything = false;
 };
 
 class VulkanRenderer {

@@ -1,7 +1,9 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Dense baseline: the whole volume in storage buffers (segments of at most one binding each,
-// as the brick pool), plain trilinear sampling.
+// as the brick pool), plain trilinear sampling, and a macrocell grid for empty-space skipping
+// (the host marks the macrocells whose voxel range the TF maps to zero opacity), as OSPRay's
+// structured volume has, so that the bricktree is compared with a fair baseline.
 #include "common.glsl"
 
 layout(std430, binding = BT_BINDING_DENSE) restrict readonly buffer Dense { float v[]; } voxels[BT_POOL_SEGMENTS];
@@ -33,10 +35,19 @@ float sample_at(vec3 p, out float v[8]) {
   return trilinear(v, p - floor(p));
 }
 
+layout(std430, binding = BT_BINDING_MACROCELLS) restrict readonly buffer Macrocells { uint transparent_bits[]; };
+
+// Macrocell m covers the samples whose corners lie in voxels [8m, 8m + 8]; P.tree_grid.xyz is
+// the macrocell grid here.
 bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
-  lo = ivec3(0);
-  hi = ivec3(0);
-  return false;
+  ivec3 i0, i1;
+  corners(p, i0, i1);
+  ivec3 mc = i0 >> BT_MACROCELL_LOG;
+  lo = mc << BT_MACROCELL_LOG;
+  hi = min(lo + (1 << BT_MACROCELL_LOG) + 1, P.dims.xyz);
+  if (!all(lessThan(i1, hi))) return false;
+  int id = mc.x + P.tree_grid.x * (mc.y + P.tree_grid.y * mc.z);
+  return (transparent_bits[id >> 5] & (1u << (id & 31))) != 0u;
 }
 
 #include "march.glsl"

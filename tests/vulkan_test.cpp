@@ -2,6 +2,7 @@
 // layer on and required to stay silent.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstring>
 #include <filesystem>
@@ -347,6 +348,50 @@ TEST(VulkanVsReferenceLongRays, ShadedTurbulence128MatchesWithAndWithoutReuse) {
     expect_close(r.render(s), ref::render_forest(fd, s), std::string("reuse ") + (reuse ? "on" : "off"));
   }
   EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+// The dense baseline's macrocell skipping: exact (culling on == off, bit for bit), and it must
+// actually skip: with every macrocell marked (a test switch), an opaque TF shows only the
+// background.
+TEST(VulkanExactness, DenseMacrocellSkippingIsExact) {
+  test::TempDir dir;
+  vk::VulkanRenderer d(test_options());
+  for (const Dims& dims : {Dims{41, 35, 30}, Dims{70, 33, 57}}) {
+    auto v = test::synth_volume(dir, SynthKind::Sparse, dims, DType::Float32, 9);
+    const ref::DenseVolume dense = ref::load_dense(v.desc);
+    VolumeFrame fr;
+    fr.dims = dims;
+    d.load_dense(dense.dims, dense.v, fr);
+    ForestMeta m;
+    m.dims = dims;
+    m.value_min = *std::min_element(dense.v.begin(), dense.v.end());
+    m.value_max = *std::max_element(dense.v.begin(), dense.v.end());
+    for (bool shading : {true, false}) {
+      Scene s = scene_for(m, 44, 38);
+      s.tf = default_transfer_function(m);
+      s.params.shading.enabled = shading;
+      s.params.culling = false;
+      const Image plain = d.render(s);
+      s.params.culling = true;
+      EXPECT_TRUE(test::identical(d.render(s), plain)) << "dims " << dims[0] << (shading ? " shaded" : "");
+      expect_close(plain, ref::render_dense(dense, fr, s), "dense shader vs reference");
+    }
+    // Every macrocell marked: an opaque TF must show only the background, so the marks are read.
+    vk::RendererOptions all = test_options();
+    all.debug_cull_everything = true;
+    vk::VulkanRenderer skipper(all);
+    skipper.load_dense(dense.dims, dense.v, fr);
+    Scene s = scene_for(m, 20, 20);
+    s.tf = default_transfer_function(m);
+    for (auto& e : s.tf.table) e.a = 1.0f;
+    s.params.background = glm::vec3(0.25f, 0.5f, 0.75f);
+    EXPECT_FALSE(test::identical(skipper.render(s), d.render(s)));
+    const Image bg = skipper.render(s);
+    for (int y = 0; y < bg.height; ++y)
+      for (int x = 0; x < bg.width; ++x) ASSERT_EQ(bg.at(x, y), glm::vec4(0.25f, 0.5f, 0.75f, 0.0f)) << x << "," << y;
+    EXPECT_EQ(skipper.context().validation_messages(), 0);
+  }
+  EXPECT_EQ(d.context().validation_messages(), 0);
 }
 
 // Runs (march.glsl): samples inside one final cell composited without fetching must give the
