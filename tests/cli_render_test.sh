@@ -58,6 +58,9 @@ check "missing forest" 'one_line_error 1 "no such file" "$bin/bt-render" "$tmp/n
 check "impossible budget" 'one_line_error 1 "cannot hold the" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --budget 100'
 check "bad budget" 'one_line_error 1 "not a size" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --budget lots'
 check "unknown strategy" 'one_line_error 2 "strategy" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --strategy random'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/uc.exr" --scene "$tmp/s.json" --until-converged >"$tmp/uc.log"
+check "--until-converged converges to the preloaded image" 'grep -q "; converged" "$tmp/uc.log" && "$bin/bt-compare" "$tmp/pre.exr" "$tmp/uc.exr" -t 0 >/dev/null'
+check "--until-converged with --frames is a usage error" 'one_line_error 2 "excludes" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --until-converged --frames 2'
 check "bad orbit count" 'one_line_error 2 "orbit" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --orbit 0'
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]

@@ -54,7 +54,9 @@ int main(int argc, char** argv) {
   app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most the forest)");
   app.add_option("--strategy", strategy_s, "streaming order: level (coarse to fine), brick (request order), tree")
       ->check(CLI::IsMember({"level", "brick", "tree"}));
-  app.add_option("--frames", frames, "stop after this many frames (default: when converged)")->check(CLI::Range(1, 1000000));
+  auto* frames_opt = app.add_option("--frames", frames, "stop after this many frames (default: when converged)")->check(CLI::Range(1, 1000000));
+  bool until_converged = false;
+  app.add_flag("--until-converged", until_converged, "stream until nothing is pending (the default; says so in scripts)")->excludes(frames_opt);
   app.add_option("--time-budget", time_budget, "stop streaming after this many seconds")->check(CLI::PositiveNumber);
   app.add_flag("--stats", stats, "print one line of streaming statistics per frame");
   app.add_flag("--preload", preload, "load every brick before the first frame instead of streaming");

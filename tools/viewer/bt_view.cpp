@@ -22,6 +22,7 @@
 #include "image.h"
 #include "orbit.h"
 #include "presenter.h"
+#include "render_loop.h"
 #include "scene.h"
 #include "script.h"
 #include "streamer.h"
@@ -82,6 +83,7 @@ int main(int argc, char** argv) {
   std::string input, scene_path, tf_path, tf_dir, budget_s, strategy_s = "level", device, script_path, shot_path, bench_csv;
   int width = 1024, height = 768, accumulate = 16, shot_after = 0;
   double motion_ms = 100, exit_after = 0;
+  float motion_step = 4.0f;
   bool validation = false, quit = false, stats = false;
   app.add_option("input", input, "forest folder (bt-build makes one from a raw volume)")->required();
   app.add_option("--scene", scene_path, "scene JSON to start from (camera, transfer function, params)");
@@ -95,6 +97,7 @@ int main(int argc, char** argv) {
   app.add_flag("--validation", validation, "enable the Khronos validation layer (a message makes the exit status 1)");
   app.add_option("--accumulate", accumulate, "jittered frames averaged while the view is still (0: off)")->check(CLI::Range(0, 100000));
   app.add_option("--motion-ms", motion_ms, "target frame time while the camera moves")->check(CLI::Range(5.0, 10000.0));
+  app.add_option("--motion-step", motion_step, "step size multiplier while the camera moves (1: the still step)")->check(CLI::Range(1.0, 64.0));
   app.add_option("--script", script_path, "camera script, one command per frame (tools/viewer/script.h)");
   app.add_option("--screenshot", shot_path, "screenshot file (.png); its scene is written beside it as .json");
   app.add_option("--screenshot-after", shot_after, "take a screenshot K frames after the script has ended and streaming has settled")
@@ -159,7 +162,6 @@ int main(int argc, char** argv) {
     bt::vk::StreamOptions so;
     so.strategy = bt::vk::parse_strategy(strategy_s);
     so.accumulate = accumulate > 0;
-    auto streamer = std::make_unique<bt::vk::Streamer>(vr, so);
     std::printf("bt-view: %s (%s, renderer %s, window %s)\n", input.c_str(), bt::vk::strategy_name(so.strategy),
                 vr.context().device_name().c_str(), presenter.device_name().c_str());
 
@@ -175,9 +177,8 @@ int main(int argc, char** argv) {
     auto last_input = clock::now() - std::chrono::hours(1);
     int settled_frames = 0, shots = 0;
     bool want_shot = false, done = false, shown_first = false;
-    bt::vk::FrameStats fs;
-    bool has_stats = false;
-    const auto save_shot = [&](const std::vector<unsigned char>& px, int w, int h) {
+    bool script_waits = false;  // a script command was applied: the next one waits for a frame
+    const auto save_shot = [&](const std::vector<unsigned char>& px, int w, int h, const bt::Scene& rendered) {
       std::string path = shot_path;
       if (path.empty()) {
         char name[32];
@@ -185,29 +186,44 @@ int main(int argc, char** argv) {
         path = name;
       }
       bt::write_png8(path, w, h, px);
-      bt::Scene saved = scene;
+      bt::Scene saved = rendered;
       saved.camera.width = w;
       saved.camera.height = h;
+      saved.params.jitter_frame = 0;
       const std::string scene_out = std::filesystem::path(path).replace_extension(".json").string();
       bt::save_scene(scene_out, saved);
       std::printf("bt-view: screenshot %s (%dx%d), scene %s\n", path.c_str(), w, h, scene_out.c_str());
     };
 
+    // The render thread; the window thread below handles input, presents and never waits for a
+    // frame. Declared last among the things it uses, so it is stopped (joined) first.
+    bt::view::RenderLoop loop(vr, so, accumulate);
+    uint64_t want_version = 0;
+    bt::Scene requested;
+    bool requested_moving = false;
+    bool have_request = false;
+    std::optional<bt::view::Frame> last;  // the frame on screen
+
     while (!done && !glfwWindowShouldClose(window)) {
       bt::throw_if_interrupted();
-      glfwPollEvents();
+      glfwWaitEventsTimeout(0.02);
       bool scripted_motion = false;
-      if (still_left > 0) {
-        --still_left;
-      } else if (step_at < script.size()) {
-        const auto& s = script[step_at++];
-        if (s.op == "orbit") in.yaw += s.a, in.pitch += s.b, scripted_motion = true;
-        else if (s.op == "pan") in.pan_x += s.a, in.pan_y += s.b, scripted_motion = true;
-        else if (s.op == "zoom") in.zoom *= s.a, scripted_motion = true;
-        else if (s.op == "resize") glfwSetWindowSize(window, int(s.a), int(s.b));
-        else if (s.op == "still") still_left = s.n - 1;
+      // A settled view renders no more frames: the script goes on without one.
+      if (script_waits && last && last->version == want_version && loop.idle()) script_waits = false;
+      if (!script_waits) {
+        if (still_left > 0) {
+          --still_left;
+          script_waits = true;
+        } else if (step_at < script.size()) {
+          const auto& s = script[step_at++];
+          if (s.op == "orbit") in.yaw += s.a, in.pitch += s.b, scripted_motion = true;
+          else if (s.op == "pan") in.pan_x += s.a, in.pan_y += s.b, scripted_motion = true;
+          else if (s.op == "zoom") in.zoom *= s.a, scripted_motion = true;
+          else if (s.op == "resize") glfwSetWindowSize(window, int(s.a), int(s.b));
+          else if (s.op == "still") still_left = s.n - 1;
+          script_waits = true;
+        }
       }
-      bool changed = in.any();
       if (in.any()) {
         bt::view::orbit(scene.camera, in.yaw, in.pitch);
         bt::view::pan(scene.camera, in.pan_x, in.pan_y);
@@ -216,7 +232,6 @@ int main(int argc, char** argv) {
         last_input = clock::now();
       }
       for (int key : in.keys) {
-        changed = true;
         switch (key) {
           case GLFW_KEY_ESCAPE:
           case GLFW_KEY_Q: glfwSetWindowShouldClose(window, GLFW_TRUE); break;
@@ -238,14 +253,12 @@ int main(int argc, char** argv) {
             for (auto& e : scene.tf.table) e.a = std::min(1.0f, e.a * opacity);
             break;
           }
-          case GLFW_KEY_T: {
+          case GLFW_KEY_T:
             so.strategy = so.strategy == bt::vk::Strategy::Level ? bt::vk::Strategy::Brick
                           : so.strategy == bt::vk::Strategy::Brick ? bt::vk::Strategy::Tree
                                                                     : bt::vk::Strategy::Level;
-            streamer.reset();  // joins its loaders; the pool keeps what they brought
-            streamer = std::make_unique<bt::vk::Streamer>(vr, so);
+            loop.set_strategy(so.strategy);
             break;
-          }
           case GLFW_KEY_P:
             if (!tf_files.empty()) {
               static size_t next = 0;
@@ -253,67 +266,80 @@ int main(int argc, char** argv) {
             }
             break;
           case GLFW_KEY_R: scene.camera = home; break;
-          default: changed = false;
+          default: break;
         }
       }
       in.keys.clear();
       int fw = 0, fh = 0;
       glfwGetFramebufferSize(window, &fw, &fh);
-      if (fw == 0 || fh == 0) {  // minimised
-        glfwWaitEventsTimeout(0.1);
-        continue;
-      }
+      if (fw == 0 || fh == 0) continue;  // minimised: nothing to render for
+
+      // What should be on screen now: at reduced resolution and longer steps while moving.
       const bool moving = scripted_motion || clock::now() - last_input < std::chrono::milliseconds(250);
-      const bool script_done = step_at >= script.size() && still_left == 0;
-      // Still, settled and averaged: the image cannot improve, so wait for input.
-      if (!moving && !changed && !want_shot && has_stats && fs.settled && fs.accumulated >= accumulate && shown_first &&
-          scene.camera.width == fw && scene.camera.height == fh && !(shot_after && script_done)) {
-        glfwWaitEventsTimeout(0.05);
-        continue;
-      }
+      bt::Scene want = scene;
       const float s = moving ? scale : 1.0f;
-      scene.camera.width = std::max(8, int(std::lround(float(fw) * s)));
-      scene.camera.height = std::max(8, int(std::lround(float(fh) * s)));
-      const auto t0 = clock::now();
-      const bt::Image img = streamer->frame(scene, &fs);
-      has_stats = true;
-      const double ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
-      if (moving) {
-        // Pixels cost about the same each: aim the next motion frame at the target time.
-        scale = std::clamp(s * float(std::sqrt(motion_ms / std::max(ms, 1.0))), 1.0f / 16.0f, 1.0f);
+      want.camera.width = std::max(8, int(std::lround(float(fw) * s)));
+      want.camera.height = std::max(8, int(std::lround(float(fh) * s)));
+      // A ray's cost grows with its steps, not with the pixels: in motion, longer steps too (the
+      // opacity correction keeps the look); still frames use the scene's own step.
+      if (moving) want.params.step = std::min(8.0f, scene.params.step * motion_step);
+      if (!have_request || bt::scene_to_json(want) != bt::scene_to_json(requested) || moving != requested_moving) {
+        requested = want;
+        requested_moving = moving;
+        have_request = true;
+        want_version = loop.request(want, moving);
       }
-      if (!moving && script_done && fs.settled && fs.accumulated >= std::min(accumulate, 1)) ++settled_frames;
-      const bool auto_shot = shot_after && settled_frames == shot_after;
-      const bool capture = want_shot || auto_shot;
-      const std::vector<unsigned char> px = bt::to_srgb8(img);
-      const bool shown = presenter.present(px.data(), img.width, img.height, capture);
+
+      std::optional<bt::view::Frame> f = loop.take();
+      const bool script_done = step_at >= script.size() && still_left == 0;
+      if (!f) {
+        // Nothing new. A pending screenshot of a settled view that can no longer change is taken
+        // from the frame on screen.
+        if (last && shot_after && script_done && !script_waits && last->version == want_version && loop.idle() &&
+            last->stats.settled && last->image.width == fw && last->image.height == fh && settled_frames < shot_after) {
+          settled_frames = shot_after;
+          f = std::move(last);
+        } else {
+          continue;
+        }
+      } else {
+        script_waits = false;
+        if (f->moving) scale = std::clamp(float(f->scene.camera.width) / float(std::max(fw, 1)) * float(std::sqrt(motion_ms / std::max(f->ms, 1.0))),
+                                          1.0f / 16.0f, 1.0f);
+        if (!f->moving && script_done && f->version == want_version && f->stats.settled) ++settled_frames;
+      }
+      const bt::vk::FrameStats& fs = f->stats;
+      const bool full = f->image.width == fw && f->image.height == fh && !f->moving;
+      const bool auto_shot = shot_after && settled_frames >= shot_after && full && f->version == want_version;
+      const bool capture = (want_shot && full) || auto_shot;
+      const std::vector<unsigned char> px = bt::to_srgb8(f->image);
+      const bool shown = presenter.present(px.data(), f->image.width, f->image.height, capture);
       if (shown && !shown_first) {
         shown_first = true;
         std::printf("bt-view: first image %.0f ms after opening\n", std::chrono::duration<double, std::milli>(clock::now() - t_open).count());
       }
-      if (capture && shown && img.width == fw && img.height == fh) {
+      if (capture && shown) {
         int cw = 0, ch = 0;
         const auto& cap = presenter.last_capture(cw, ch);
-        if (!cap.empty() && cw == fw && ch == fh) save_shot(cap, cw, ch);
-        else save_shot(px, img.width, img.height);  // the swapchain cannot be read back: the bytes it was given
+        if (!cap.empty() && cw == fw && ch == fh) save_shot(cap, cw, ch, f->scene);
+        else save_shot(px, f->image.width, f->image.height, f->scene);  // the swapchain cannot be read back: the bytes it was given
         want_shot = false;
         if (auto_shot && quit) done = true;
-      } else if (auto_shot) {
-        --settled_frames;  // not shown at full size (resize or minimise in between): next frame
       }
+      const double sc = double(f->image.width) / double(std::max(fw, 1));
       char title[256];
-      std::snprintf(title, sizeof title, "bt-view  %.0f ms  %dx%d (x%.2f)  resident %zu  pending %zu  %.1f MB/s%s%s", ms, img.width,
-                    img.height, double(s), fs.resident, fs.pending, fs.load_mb_s, fs.converged ? "  converged" : "",
+      std::snprintf(title, sizeof title, "bt-view  %.0f ms  %dx%d (x%.2f)  resident %zu  pending %zu  %.1f MB/s%s%s", f->ms, f->image.width,
+                    f->image.height, sc, fs.resident, fs.pending, fs.load_mb_s, fs.converged ? "  converged" : "",
                     fs.accumulated > 1 ? ("  avg " + std::to_string(fs.accumulated)).c_str() : "");
       glfwSetWindowTitle(window, title);
       const double secs = std::chrono::duration<double>(clock::now() - t_open).count();
       if (stats) std::printf("%s\n", title + 9);
-      if (exit_after > 0 && secs >= exit_after) done = true;
       if (bench)
-        std::fprintf(bench, "%.3f,%u,%.2f,%d,%d,%.3f,%d,%zu,%zu,%d,%d,%d\n", secs, fs.frame, ms, img.width, img.height, double(s), moving ? 1 : 0,
-                     fs.resident, fs.pending, fs.settled ? 1 : 0, fs.converged ? 1 : 0, fs.accumulated);
+        std::fprintf(bench, "%.3f,%u,%.2f,%d,%d,%.3f,%d,%zu,%zu,%d,%d,%d\n", secs, fs.frame, f->ms, f->image.width, f->image.height, sc,
+                     f->moving ? 1 : 0, fs.resident, fs.pending, fs.settled ? 1 : 0, fs.converged ? 1 : 0, fs.accumulated);
+      if (exit_after > 0 && secs >= exit_after) done = true;
+      last = std::move(f);
     }
-    streamer.reset();
     if (bench) {
       std::fclose(bench);
       std::filesystem::rename(bench_csv + ".partial", bench_csv);
