@@ -1,5 +1,7 @@
 #include "raw_volume.h"
 
+#include <regex>
+
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
@@ -76,6 +78,37 @@ void RawVolume::read_rows(int64_t z, int64_t y0, int64_t y1, void* dst) const {
     auto* b = static_cast<unsigned char*>(dst);
     for (size_t i = 0; i < n; i += es) std::reverse(b + i, b + i + es);
   }
+}
+
+bool raw_desc_from_name(const std::string& raw_path, RawDesc& d) {
+  static const std::regex pattern(R"(_(\d+)x(\d+)x(\d+)_([a-z0-9]+)\.raw$)", std::regex::icase);
+  const std::string name = std::filesystem::path(raw_path).filename().string();
+  std::smatch m;
+  if (!std::regex_search(name, m, pattern)) return false;
+  std::string type = m[4].str();
+  for (char& c : type) c = char(std::tolower(static_cast<unsigned char>(c)));
+  const auto t = parse_dtype(type);
+  if (!t) return false;
+  Dims dims{};
+  for (int a = 0; a < 3; ++a) {
+    const std::string v = m[size_t(a) + 1].str();
+    if (v.size() > 9) return false;  // a dimension above 10^9: not this convention
+    dims[a] = std::stoll(v);
+    if (dims[a] <= 0) return false;
+  }
+  d.dims = dims;
+  d.dtype = *t;
+  return true;
+}
+
+RawDesc describe_raw(const std::string& raw_path) {
+  RawDesc d;
+  d.path = raw_path;
+  const std::string sc = sidecar_path_for(raw_path);
+  if (std::filesystem::exists(sc)) read_sidecar(sc, d);
+  else if (!raw_desc_from_name(raw_path, d))
+    fail(raw_path, "dims and type unknown: no sidecar " + sc + " and no NAME_XxYxZ_TYPE.raw file name");
+  return d;
 }
 
 }  // namespace bt

@@ -27,6 +27,12 @@ std::string sidecar_path_for(const std::string& raw_path);  // a.raw -> a.json
 // Fills dims/dtype/spacing/origin/byte order from a sidecar; raw path stays the caller's.
 void read_sidecar(const std::string& json_path, RawDesc& d);
 void write_sidecar(const std::string& json_path, const RawDesc& d);
+// The naming convention of public scientific-visualization datasets, NAME_XxYxZ_TYPE.raw (e.g.
+// bonsai_256x256x256_uint8.raw): fills dims and dtype and returns true when the file name has it.
+bool raw_desc_from_name(const std::string& raw_path, RawDesc& d);
+// A raw input's description: its sidecar if there is one, else its file name; else an error
+// naming both.
+RawDesc describe_raw(const std::string& raw_path);
 
 // An open raw input whose size has been checked against its dims and type.
 class RawVolume {

@@ -109,8 +109,72 @@ TransferFunction default_transfer_function(const ForestMeta& m) {
   return tf;
 }
 
+namespace {
+// Piecewise-linear value of (x, v...) control points with `stride` numbers per point, component c.
+float piecewise(const std::vector<float>& pts, size_t stride, size_t c, float x) {
+  const size_t n = pts.size() / stride;
+  if (x <= pts[0]) return pts[c];
+  for (size_t i = 1; i < n; ++i) {
+    const float x0 = pts[(i - 1) * stride], x1 = pts[i * stride];
+    if (x <= x1) {
+      const float f = x1 > x0 ? (x - x0) / (x1 - x0) : 1.0f;
+      return pts[(i - 1) * stride + c] * (1.0f - f) + pts[i * stride + c] * f;
+    }
+  }
+  return pts[(n - 1) * stride + c];
+}
+
+std::vector<float> numbers(const json& j, const char* key, size_t stride, const std::string& path) {
+  const auto& a = j[key];
+  if (!a.is_array() || a.size() < 2 * stride || a.size() % stride != 0)
+    fail(path, std::string("'") + key + "' must hold at least two points of " + std::to_string(stride) + " numbers");
+  std::vector<float> v;
+  for (const auto& e : a) {
+    if (!e.is_number()) fail(path, std::string("'") + key + "' must hold numbers");
+    v.push_back(e.get<float>());
+  }
+  for (size_t i = stride; i < v.size(); i += stride)
+    if (!(v[i] >= v[i - stride])) fail(path, std::string("'") + key + "' positions must not decrease");
+  return v;
+}
+}  // namespace
+
+// A ParaView colour-map preset (File > Save as preset, or its bundled presets): "RGBPoints" as
+// x, r, g, b quadruples and optional "Points" as x, opacity, midpoint, sharpness. The window is
+// the RGBPoints' x range; colours are interpolated linearly in RGB (ParaView's Lab or diverging
+// spaces are approximated), opacity linearly between Points (midpoint and sharpness ignored),
+// or a ramp from 0 to 1 over the window when there are none. 256 table entries.
+TransferFunction tf_from_paraview(const json& all, const std::string& path) {
+  if (all.is_array() && all.empty()) fail(path, "empty ParaView preset list");
+  const json& j = all.is_array() ? all[0] : all;
+  if (!j.is_object() || !j.contains("RGBPoints")) fail(path, "a ParaView preset needs 'RGBPoints'");
+  const std::vector<float> rgb = numbers(j, "RGBPoints", 4, path);
+  for (size_t i = 0; i < rgb.size(); ++i)
+    if (i % 4 != 0 && !(rgb[i] >= 0 && rgb[i] <= 1)) fail(path, "'RGBPoints' colours must lie in [0, 1]");
+  std::vector<float> alpha;
+  if (j.contains("Points")) {
+    alpha = numbers(j, "Points", 4, path);
+    for (size_t i = 1; i < alpha.size(); i += 4)
+      if (!(alpha[i] >= 0 && alpha[i] <= 1)) fail(path, "'Points' opacities must lie in [0, 1]");
+  }
+  TransferFunction tf;
+  tf.lo = rgb.front();
+  tf.hi = rgb[rgb.size() - 4];
+  if (!(tf.hi > tf.lo) || !std::isfinite(tf.lo) || !std::isfinite(tf.hi)) fail(path, "'RGBPoints' must span a range of values");
+  const int n = 256;
+  tf.table.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const float x = tf.lo + (tf.hi - tf.lo) * float(i) / float(n - 1);
+    const float a = alpha.empty() ? float(i) / float(n - 1) : piecewise(alpha, 4, 1, x);
+    tf.table[size_t(i)] = glm::vec4(piecewise(rgb, 4, 1, x), piecewise(rgb, 4, 2, x), piecewise(rgb, 4, 3, x), a);
+  }
+  return tf;
+}
+
 TransferFunction load_transfer_function(const std::string& path) {
-  return tf_from_json(parse_json(read_text_file(path), path), path);
+  const json j = parse_json(read_text_file(path), path);
+  if (j.is_array() || (j.is_object() && j.contains("RGBPoints"))) return tf_from_paraview(j, path);
+  return tf_from_json(j, path);
 }
 
 Scene scene_from_json(const std::string& text, const std::string& path) {

@@ -18,4 +18,17 @@ for spec in "0 3,3,5" "1 12,12,20"; do
   "$bin/bt-extract" "$tmp/c.btf" -o "$tmp/c$1.raw" --level "$1" >/dev/null
   python3 -c "import json,sys; d=json.load(open('$tmp/c$1.json'))['dims']; sys.exit(0 if d==[$2] else 1)"
 done
-echo "1 passed, 0 failed"
+# The NAME_XxYxZ_TYPE.raw convention: no sidecar needed, the same forest as with it; a name
+# whose dims disagree with the file's size is refused with the file named.
+cp "$raw" "$tmp/water_46x46x78_float32.raw"
+"$bin/bt-build" "$tmp/water_46x46x78_float32.raw" -o "$tmp/named.btf" -N 4 | grep -q "46 x 46 x 78 float32, from the file name"
+"$bin/bt-extract" "$tmp/named.btf" -o "$tmp/named_x.raw" >/dev/null
+cmp "$raw" "$tmp/named_x.raw"
+"$bin/bt-render" "$tmp/water_46x46x78_float32.raw" -o "$tmp/named_dense.exr" --size 16 >/dev/null
+cp "$raw" "$tmp/water_46x46x77_float32.raw"
+if "$bin/bt-build" "$tmp/water_46x46x77_float32.raw" -o "$tmp/bad.btf" -q 2>"$tmp/err"; then echo "FAIL: wrong dims in the name accepted"; exit 1; fi
+grep -q "water_46x46x77_float32.raw" "$tmp/err"
+cp "$raw" "$tmp/plain.raw"
+if "$bin/bt-build" "$tmp/plain.raw" -o "$tmp/bad2.btf" -q 2>"$tmp/err2"; then echo "FAIL: no dims accepted"; exit 1; fi
+grep -q "NAME_XxYxZ_TYPE.raw" "$tmp/err2"
+echo "2 passed, 0 failed"

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "format.h"
+#include "raw_volume.h"
 #include "test_util.h"
 
 using namespace bt;
@@ -60,4 +61,26 @@ TEST(Format, SingleBrickReadsMatchTheLevelBlock) {
     auto one = f.read_index_brick(0, i);
     EXPECT_EQ(std::memcmp(one.data(), t.index_bricks.data() + i * 64, 64 * 4), 0) << "index brick " << i;
   }
+}
+
+TEST(RawName, DimsAndTypeFromTheScivisNamingConvention) {
+  RawDesc d;
+  ASSERT_TRUE(raw_desc_from_name("/data/bonsai_256x256x256_uint8.raw", d));
+  EXPECT_EQ(d.dims, (Dims{256, 256, 256}));
+  EXPECT_EQ(d.dtype, DType::UInt8);
+  ASSERT_TRUE(raw_desc_from_name("richtmyer_meshkov_2048x2048x1920_UINT16.RAW", d));
+  EXPECT_EQ(d.dims, (Dims{2048, 2048, 1920}));
+  EXPECT_EQ(d.dtype, DType::UInt16);
+  ASSERT_TRUE(raw_desc_from_name("miranda_1024x1024x1024_float32.raw", d));
+  EXPECT_EQ(d.dtype, DType::Float32);
+  ASSERT_TRUE(raw_desc_from_name("x_3x4x5_float64.raw", d));
+  EXPECT_EQ(d.dims, (Dims{3, 4, 5}));
+  RawDesc none;
+  EXPECT_FALSE(raw_desc_from_name("bonsai.raw", none));
+  EXPECT_FALSE(raw_desc_from_name("bonsai_256x256_uint8.raw", none));
+  EXPECT_FALSE(raw_desc_from_name("bonsai_256x256x256_int7.raw", none));
+  EXPECT_FALSE(raw_desc_from_name("bonsai_0x256x256_uint8.raw", none));
+  EXPECT_FALSE(raw_desc_from_name("bonsai_256x256x256_uint8.raw.gz", none));
+  EXPECT_FALSE(raw_desc_from_name("bonsai_99999999999x2x2_uint8.raw", none));
+  EXPECT_EQ(none.dims, (Dims{0, 0, 0}));
 }

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "errors.h"
+#include "file_io.h"
 #include "image_compare.h"
 #include "reference_renderer.h"
 #include "render_math.h"
@@ -371,6 +372,45 @@ TEST(ReferenceMutation, OneWrongValuebrickIsCaught) {
   fd.refresh_values();
   const ImageDiff d = compare_images(ref::render_forest(fd, s), good, 2e-3f);
   EXPECT_GT(d.over_tolerance, 0u) << "a wrong brick must show in the image";
+}
+
+// ParaView colour-map presets: window from the RGBPoints' range, colours and opacities
+// interpolated between their points, a ramp when there are no opacity points; bad presets refused.
+TEST(Scene, ParaViewPresetImport) {
+  test::TempDir dir;
+  const std::string p = dir / "pv.json";
+  write_text_file_atomic(p, R"([{"Name": "test", "ColorSpace": "RGB",
+    "RGBPoints": [10, 0, 0, 1,  20, 0, 1, 0,  30, 1, 0, 0],
+    "Points": [10, 0, 0.5, 0,  30, 0.8, 0.5, 0]}])");
+  const TransferFunction tf = load_transfer_function(p);
+  EXPECT_EQ(tf.lo, 10.0f);
+  EXPECT_EQ(tf.hi, 30.0f);
+  ASSERT_EQ(tf.table.size(), 256u);
+  EXPECT_EQ(tf.table.front(), glm::vec4(0, 0, 1, 0));
+  EXPECT_EQ(tf.table.back(), glm::vec4(1, 0, 0, 0.8f));
+  // Value 20 lies between entries 127 and 128 (x = 10 + 20 i / 255), so the table misses the
+  // green peak by up to half an entry of its slope (1 per 10 values, entries 20/255 apart).
+  const glm::vec4 mid = rm::tf_lookup(tf, 20.0f);
+  const float tol = 0.5f * (20.0f / 255.0f) / 10.0f + 1e-6f;
+  EXPECT_NEAR(mid.g, 1.0f, 2 * tol);
+  EXPECT_NEAR(mid.r, 0.0f, tol);
+  EXPECT_NEAR(mid.b, 0.0f, tol);
+  EXPECT_NEAR(mid.a, 0.4f, 1e-5f);  // one straight ramp: exact up to rounding
+  write_text_file_atomic(p, R"({"RGBPoints": [0, 0, 0, 0, 2, 1, 1, 1]})");
+  const TransferFunction ramp = load_transfer_function(p);
+  EXPECT_NEAR(rm::tf_lookup(ramp, 1.0f).a, 0.5f, 1e-5f);
+  EXPECT_NEAR(rm::tf_lookup(ramp, 1.0f).r, 0.5f, 1e-5f);
+  for (const char* bad : {R"([])", R"([{"RGBPoints": [0, 0, 0, 0]}])", R"({"RGBPoints": [1, 0, 0, 0, 0, 1, 1, 1]})",
+                          R"({"RGBPoints": [0, 0, 0, 0, 1, 2, 1, 1]})", R"({"RGBPoints": [0, 0, 0, 0, 0, 1, 1, 1]})",
+                          R"({"RGBPoints": [0, 0, 0, 0, 1, 1, 1, 1], "Points": [0, 1.5, 0.5, 0, 1, 0, 0.5, 0]})"}) {
+    write_text_file_atomic(p, bad);
+    try {
+      load_transfer_function(p);
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("pv.json"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(Scene, JsonRoundTrip) {

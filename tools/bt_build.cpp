@@ -47,9 +47,16 @@ int main(int argc, char** argv) {
     if (!std::filesystem::exists(input)) throw bt::Error(input + ": no such file");
     const std::string sc = sidecar.empty() ? bt::sidecar_path_for(input) : sidecar;
     const bool have_cli = !dims.empty() || !type.empty();
-    if (!sidecar.empty() || (!have_cli && std::filesystem::exists(sc))) bt::read_sidecar(sc, d);
-    else if (!have_cli || dims.empty() || type.empty())
-      throw bt::Error(input + ": dims and type unknown: give --dims X Y Z and --type T, or a sidecar " + sc);
+    if (!sidecar.empty() || (!have_cli && std::filesystem::exists(sc))) {
+      bt::read_sidecar(sc, d);
+    } else if (!have_cli && bt::raw_desc_from_name(input, d)) {
+      if (!quiet)
+        std::printf("bt-build: %s: %lld x %lld x %lld %s, from the file name\n", input.c_str(), (long long)d.dims[0], (long long)d.dims[1],
+                    (long long)d.dims[2], std::string(bt::dtype_name(d.dtype)).c_str());
+    } else if (!have_cli || dims.empty() || type.empty()) {
+      throw bt::Error(input + ": dims and type unknown: give --dims X Y Z and --type T, a sidecar " + sc +
+                      ", or a NAME_XxYxZ_TYPE.raw file name");
+    }
     if (!dims.empty()) d.dims = {dims[0], dims[1], dims[2]};
     if (!type.empty()) {
       auto t = bt::parse_dtype(type);

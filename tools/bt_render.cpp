@@ -86,9 +86,7 @@ int main(int argc, char** argv) {
       if (gold) dense = bt::ref::dense_from_forest(*forest);
       else if (cpu) fd = bt::ref::ForestData::load(*forest);
     } else {
-      bt::RawDesc d;
-      d.path = input;
-      bt::read_sidecar(bt::sidecar_path_for(input), d);
+      const bt::RawDesc d = bt::describe_raw(input);
       dense = bt::ref::load_dense(d);
       frame.dims = d.dims;
       frame.spacing = {float(d.spacing[0]), float(d.spacing[1]), float(d.spacing[2])};
