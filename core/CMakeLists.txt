@@ -7,3 +7,5 @@ target_link_libraries(bt_core PUBLIC TBB::tbb glm::glm PRIVATE nlohmann_json::nl
 # Image files through OpenImageIO, kept apart so the builder tools do not link it.
 add_library(bt_image STATIC image_io.cpp)
 target_link_libraries(bt_image PUBLIC bt_core PRIVATE PkgConfig::OIIO)
+# Bundled transfer-function presets (load_transfer_function("NAME")); BT_PRESET_DIR overrides.
+target_compile_definitions(bt_core PRIVATE BT_PRESET_DIR="${PROJECT_SOURCE_DIR}/assets/tf/presets")

@@ -1,6 +1,9 @@
 #include "scene.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "errors.h"
@@ -21,7 +24,12 @@ json vec3_json(glm::vec3 v) { return json::array({v.x, v.y, v.z}); }
 TransferFunction tf_from_json(const json& j, const std::string& path) {
   TransferFunction tf;
   if (!j.is_object()) fail(path, "transfer function must be a JSON object");
-  if (j.contains("window")) {
+  if (j.contains("window") && j["window"].is_string()) {
+    const std::string w = j["window"].get<std::string>();
+    if (w == "data") tf.window = TransferFunction::Window::Data;
+    else if (w == "percentiles") tf.window = TransferFunction::Window::Percentiles;
+    else fail(path, "'window' must be [lo, hi], \"data\" or \"percentiles\"");
+  } else if (j.contains("window")) {
     auto w = j["window"].get<std::array<float, 2>>();
     tf.lo = w[0], tf.hi = w[1];
   }
@@ -43,7 +51,8 @@ TransferFunction tf_from_json(const json& j, const std::string& path) {
 json tf_json(const TransferFunction& tf) {
   json t = json::array();
   for (auto v : tf.table) t.push_back({v.r, v.g, v.b, v.a});
-  return {{"window", {tf.lo, tf.hi}}, {"rgba", t}};
+  if (tf.window == TransferFunction::Window::Given) return {{"window", {tf.lo, tf.hi}}, {"rgba", t}};
+  return {{"window", tf.window == TransferFunction::Window::Data ? "data" : "percentiles"}, {"rgba", t}};
 }
 
 json parse_json(const std::string& text, const std::string& path) {
@@ -171,7 +180,49 @@ TransferFunction tf_from_paraview(const json& all, const std::string& path) {
   return tf;
 }
 
-TransferFunction load_transfer_function(const std::string& path) {
+#ifndef BT_PRESET_DIR
+#define BT_PRESET_DIR "assets/tf/presets"
+#endif
+
+std::string preset_dir() {
+  const char* env = std::getenv("BT_PRESET_DIR");
+  return env && *env ? env : BT_PRESET_DIR;
+}
+
+std::vector<std::string> preset_names() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(preset_dir(), ec))
+    if (e.path().extension() == ".json") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+void resolve_window(TransferFunction& tf, const ForestMeta& m) {
+  if (tf.window == TransferFunction::Window::Given) return;
+  double lo = m.value_min, hi = m.value_max;
+  if (tf.window == TransferFunction::Window::Percentiles && !m.histogram.counts.empty()) {
+    lo = histogram_quantile(m.histogram, 0.02);
+    hi = histogram_quantile(m.histogram, 0.998);
+    if (!(hi > lo)) lo = m.value_min, hi = m.value_max;
+  }
+  if (!(hi > lo)) hi = lo + 1;
+  tf.lo = float(lo);
+  tf.hi = float(hi);
+  tf.window = TransferFunction::Window::Given;
+}
+
+TransferFunction load_transfer_function(const std::string& path_or_preset) {
+  std::string path = path_or_preset;
+  // A bare name (no folder, no extension) that is not a file: a bundled preset.
+  if (path.find('/') == std::string::npos && std::filesystem::path(path).extension().empty() && !std::filesystem::exists(path)) {
+    path = preset_dir() + "/" + path_or_preset + ".json";
+    if (!std::filesystem::exists(path)) {
+      std::string list;
+      for (const auto& n : preset_names()) list += (list.empty() ? "" : ", ") + n;
+      fail(path_or_preset, "no such transfer function file or preset (presets: " + (list.empty() ? "none found in " + preset_dir() : list) + ")");
+    }
+  }
   const json j = parse_json(read_text_file(path), path);
   if (j.is_array() || (j.is_object() && j.contains("RGBPoints"))) return tf_from_paraview(j, path);
   return tf_from_json(j, path);

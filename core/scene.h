@@ -23,6 +23,9 @@ struct Camera {
 struct TransferFunction {
   float lo = 0, hi = 1;
   std::vector<glm::vec4> table{{0, 0, 0, 0}, {1, 1, 1, 1}};
+  // Where [lo, hi] comes from: given, or (presets) the data's value range or its 2nd..99.8th
+  // percentiles, filled in by resolve_window() once the data is known.
+  enum class Window { Given, Data, Percentiles } window = Window::Given;
 };
 
 struct Shading {
@@ -72,7 +75,12 @@ VolumeFrame frame_of(const ForestMeta& m);
 // A perspective view from the front-right-top that makes the volume fill about 3/4 of the frame.
 Camera default_camera(const VolumeFrame& f, int width, int height);
 
-TransferFunction load_transfer_function(const std::string& path);
+// A JSON file (ours, or a ParaView colour-map preset), or the name of a bundled preset
+// (preset_names(); assets/tf/presets/NAME.json).
+TransferFunction load_transfer_function(const std::string& path_or_preset);
+std::vector<std::string> preset_names();
+// Fills a data-relative window from the forest's (or volume's) value range and histogram.
+void resolve_window(TransferFunction& tf, const ForestMeta& m);
 // Value at quantile q in [0, 1] of a forest's histogram (bin-resolution).
 double histogram_quantile(const Histogram& h, double q);
 // A semi-transparent perceptual ramp over the 2nd..99.8th percentile, transparent at the bottom:

@@ -61,6 +61,9 @@ check "unknown strategy" 'one_line_error 2 "strategy" "$bin/bt-render" "$tmp/f.b
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/uc.exr" --scene "$tmp/s.json" --until-converged >"$tmp/uc.log"
 check "--until-converged converges to the preloaded image" 'grep -q "; converged" "$tmp/uc.log" && "$bin/bt-compare" "$tmp/pre.exr" "$tmp/uc.exr" -t 0 >/dev/null'
 check "--until-converged with --frames is a usage error" 'one_line_error 2 "excludes" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --until-converged --frames 2'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/preset.png" --tf perceptual --size 24 >/dev/null
+check "a bundled preset by name" '[ -s "$tmp/preset.png" ]'
+check "unknown preset lists the presets" 'one_line_error 1 "presets: ct-bone-skin" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --tf nosuch'
 check "bad orbit count" 'one_line_error 2 "orbit" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --orbit 0'
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]

@@ -3,6 +3,7 @@
 // fallback, LOD, and the corner cases that break ray marchers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -411,6 +412,42 @@ TEST(Scene, ParaViewPresetImport) {
       EXPECT_NE(std::string(e.what()).find("pv.json"), std::string::npos) << e.what();
     }
   }
+}
+
+// Bundled presets by name, with windows relative to the data; an unknown name lists the presets.
+TEST(Scene, PresetsResolveTheirWindowFromTheData) {
+  const auto names = preset_names();
+  for (const char* want : {"grayscale", "perceptual", "ct-bone-skin", "ct-hu"})
+    EXPECT_NE(std::find(names.begin(), names.end(), want), names.end()) << want;
+  ForestMeta m;
+  m.value_min = -5;
+  m.value_max = 95;
+  m.histogram.lo = -5;
+  m.histogram.hi = 95;
+  m.histogram.counts.assign(100, 10);  // uniform: percentiles at 2 and 99.8 of the range
+  TransferFunction g = load_transfer_function("grayscale");
+  EXPECT_EQ(g.window, TransferFunction::Window::Percentiles);
+  resolve_window(g, m);
+  EXPECT_EQ(g.window, TransferFunction::Window::Given);
+  EXPECT_NEAR(g.lo, -5 + 2.0, 1e-4);
+  EXPECT_NEAR(g.hi, 95.0, 1e-4);  // 99.8 % falls in the last bin, whose top is the range's end
+  TransferFunction c = load_transfer_function("ct-bone-skin");
+  resolve_window(c, m);
+  EXPECT_EQ(c.lo, -5.0f);
+  EXPECT_EQ(c.hi, 95.0f);
+  TransferFunction hu = load_transfer_function("ct-hu");
+  resolve_window(hu, m);
+  EXPECT_EQ(hu.lo, -1000.0f);  // a given window stays
+  try {
+    load_transfer_function("no-such-preset");
+    ADD_FAILURE() << "unknown preset accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("grayscale"), std::string::npos) << e.what();
+  }
+  // Saved unresolved, a scene keeps the relative window.
+  Scene s;
+  s.tf = load_transfer_function("perceptual");
+  EXPECT_EQ(scene_from_json(scene_to_json(s), "x").tf.window, TransferFunction::Window::Percentiles);
 }
 
 TEST(Scene, JsonRoundTrip) {

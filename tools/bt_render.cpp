@@ -107,6 +107,12 @@ int main(int argc, char** argv) {
       scene.tf = bt::default_transfer_function(m);
     }
     if (!tf_path.empty()) scene.tf = bt::load_transfer_function(tf_path);
+    {
+      bt::ForestMeta data;
+      data.value_min = vmin, data.value_max = vmax;
+      if (is_forest) data = forest->meta();
+      bt::resolve_window(scene.tf, data);  // presets' data-relative windows
+    }
     if (step > 0) scene.params.step = step;
     if (lod >= 0) scene.params.lod_pixels = lod;
     if (no_shading) scene.params.shading.enabled = false;

@@ -133,6 +133,7 @@ int main(int argc, char** argv) {
       scene.tf = bt::default_transfer_function(forest.meta());
     }
     if (!tf_path.empty()) scene.tf = bt::load_transfer_function(tf_path);
+    bt::resolve_window(scene.tf, forest.meta());
     scene.source.path = input;
     scene.source.threshold = forest.meta().threshold;
     const bt::Camera home = scene.camera;
@@ -263,6 +264,7 @@ int main(int argc, char** argv) {
             if (!tf_files.empty()) {
               static size_t next = 0;
               scene.tf = bt::load_transfer_function(tf_files[next++ % tf_files.size()]);
+              bt::resolve_window(scene.tf, forest.meta());
             }
             break;
           case GLFW_KEY_R: scene.camera = home; break;
