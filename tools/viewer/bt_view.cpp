@@ -179,6 +179,7 @@ int main(int argc, char** argv) {
     int settled_frames = 0, shots = 0;
     bool want_shot = false, done = false, shown_first = false;
     bool script_waits = false;  // a script command was applied: the next one waits for a frame
+    bool script_moving = false;  // a scripted move whose frame has not arrived yet
     const auto save_shot = [&](const std::vector<unsigned char>& px, int w, int h, const bt::Scene& rendered) {
       std::string path = shot_path;
       if (path.empty()) {
@@ -277,7 +278,10 @@ int main(int argc, char** argv) {
       if (fw == 0 || fh == 0) continue;  // minimised: nothing to render for
 
       // What should be on screen now: at reduced resolution and longer steps while moving.
-      const bool moving = scripted_motion || clock::now() - last_input < std::chrono::milliseconds(250);
+      // A scripted move stays a move until its frame is on screen (a step per frame, whatever the
+      // frame time); a user's input counts for 250 ms.
+      if (scripted_motion) script_moving = true;
+      const bool moving = script_moving || clock::now() - last_input < std::chrono::milliseconds(250);
       bt::Scene want = scene;
       const float s = moving ? scale : 1.0f;
       want.camera.width = std::max(8, int(std::lround(float(fw) * s)));
@@ -306,6 +310,7 @@ int main(int argc, char** argv) {
         }
       } else {
         script_waits = false;
+        if (f->version == want_version) script_moving = false;
         if (f->moving) scale = std::clamp(float(f->scene.camera.width) / float(std::max(fw, 1)) * float(std::sqrt(motion_ms / std::max(f->ms, 1.0))),
                                           1.0f / 16.0f, 1.0f);
         if (!f->moving && script_done && f->version == want_version && f->stats.settled) ++settled_frames;
