@@ -56,6 +56,7 @@ struct VulkanRenderer::Impl {
   bool staging = false;
   bool runs = true;
   bool cull_everything = false;
+  const std::atomic<bool>* cancel = nullptr;
   bool probe = false;  // the next render() is a probe()
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
@@ -95,6 +96,7 @@ struct VulkanRenderer::Impl {
 VulkanRenderer::VulkanRenderer(const RendererOptions& o) : impl_(std::make_unique<Impl>(o)) {}
 VulkanRenderer::~VulkanRenderer() = default;
 Context& VulkanRenderer::context() { return impl_->ctx; }
+void VulkanRenderer::set_cancel_flag(const std::atomic<bool>* flag) { impl_->cancel = flag; }
 
 void VulkanRenderer::open_forest(const Forest& f, size_t budget_bytes) {
   Impl& m = *impl_;
@@ -295,6 +297,7 @@ Image VulkanRenderer::render(const Scene& s) {
     Buffer rays(m.ctx, size_t(out_w) * size_t(out_h) * sizeof(int32_t));
     pl.bind(BT_BINDING_RAYS, rays);
     for (int i = 0; i < passes; ++i) {
+      if (i > 0 && m.cancel && m.cancel->load()) throw FrameCancelled();
       fp.passes = glm::ivec4(i == 0 ? 1 : 0, passes > 1 ? steps : 0, 0, 0);
       frame.upload(&fp, sizeof fp);
       pl.dispatch(gx, gy);

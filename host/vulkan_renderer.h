@@ -3,6 +3,8 @@
 // host/streamer.h, or preloaded) or a dense volume in storage buffers, and the GLSL ray marcher
 // of shaders/. On lavapipe here, on a GPU unchanged. Implements SEMANTICS.md as the CPU
 // reference does.
+#include <atomic>
+#include <exception>
 #include <memory>
 #include <string>
 
@@ -35,6 +37,11 @@ struct RendererOptions {
   bool debug_cull_everything = false;
 };
 
+// Thrown by render() when its cancel flag is set between two passes of a frame.
+struct FrameCancelled : std::exception {
+  const char* what() const noexcept override { return "frame cancelled"; }
+};
+
 class VulkanRenderer {
  public:
   explicit VulkanRenderer(const RendererOptions& o);
@@ -46,6 +53,9 @@ class VulkanRenderer {
   void load_forest(const Forest& f);
   void load_dense(const Dims& dims, const std::vector<float>& voxels, const VolumeFrame& frame);
   Image render(const Scene& scene);
+  // A flag that, once set, ends a frame at its next pass boundary with FrameCancelled (frames
+  // march in passes on CPU devices; a one-pass frame runs to its end). nullptr: none.
+  void set_cancel_flag(const std::atomic<bool>* flag);
   Context& context();
 
   // Residency of the loaded forest's Valuebricks (roots are always resident); all resident after

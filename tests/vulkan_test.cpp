@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cstring>
 #include <filesystem>
 #include <random>
@@ -441,6 +442,26 @@ TEST(VulkanExactness, RunsChangeNothing) {
   }
   EXPECT_EQ(with.context().validation_messages(), 0);
   EXPECT_EQ(without.context().validation_messages(), 0);
+}
+
+// A cancel flag ends a multi-pass frame between passes, and the renderer stays usable: the
+// next frame equals one from a fresh renderer.
+TEST(VulkanRenderer, CancelledFrameLeavesTheRendererUsable) {
+  test::TempDir dir;
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {128, 128, 128}, DType::Float32, 2, test::quiet_options(4));
+  Scene s;
+  s.camera = default_camera(frame_of(f.meta()), 24, 20);
+  s.tf = default_transfer_function(f.meta());
+  vk::VulkanRenderer r(test_options()), fresh(test_options());
+  r.load_forest(f);
+  fresh.load_forest(f);
+  std::atomic<bool> cancel{true};
+  r.set_cancel_flag(&cancel);
+  EXPECT_THROW(r.render(s), vk::FrameCancelled);  // 128^3 shaded rays need more than one pass here
+  cancel = false;
+  EXPECT_TRUE(test::identical(r.render(s), fresh.render(s)));
+  r.set_cancel_flag(nullptr);
+  EXPECT_EQ(r.context().validation_messages(), 0);
 }
 
 // The child table in several segments (forced small), with the pool's values in one: the same

@@ -209,6 +209,7 @@ int main(int argc, char** argv) {
     while (!done && !glfwWindowShouldClose(window)) {
       bt::throw_if_interrupted();
       glfwWaitEventsTimeout(0.02);
+      if (exit_after > 0 && std::chrono::duration<double>(clock::now() - t_open).count() >= exit_after) break;
       bool scripted_motion = false;
       // A settled view renders no more frames: the script goes on without one.
       if (script_waits && last && last->version == want_version && loop.idle()) script_waits = false;

@@ -6,6 +6,7 @@
 // other: a moving camera never queues frames. Only this thread touches the renderer. It never
 // calls GLFW: GLFW 3.3's X11 glfwPostEmptyEvent from a second thread broke the X connection
 // (XIO error 11); the window thread polls every 20 ms instead.
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <exception>
@@ -33,15 +34,18 @@ class RenderLoop {
  public:
   RenderLoop(vk::VulkanRenderer& r, const vk::StreamOptions& o, int accumulate)
       : r_(r), opts_(o), accumulate_(accumulate), streamer_(std::make_unique<vk::Streamer>(r, o)) {
+    r_.set_cancel_flag(&cancel_);
     thread_ = std::thread([this] { run(); });
   }
   ~RenderLoop() {
     {
       std::lock_guard<std::mutex> l(mu_);
       quit_ = true;
+      cancel_ = true;  // the frame in flight ends at its next pass
     }
     cv_.notify_all();
     thread_.join();  // after the frame in flight, if any
+    r_.set_cancel_flag(nullptr);
   }
   RenderLoop(const RenderLoop&) = delete;
   RenderLoop& operator=(const RenderLoop&) = delete;
@@ -52,6 +56,9 @@ class RenderLoop {
     want_ = s;
     moving_ = moving;
     ++version_;
+    // A still frame in flight is stale now: end it at its next pass. Motion frames finish, or
+    // continuous motion would never show one.
+    if (busy_ && !busy_moving_) cancel_ = true;
     cv_.notify_all();
     return version_;
   }
@@ -96,6 +103,9 @@ class RenderLoop {
         moving = moving_;
         v = version_;
         idle_ = false;
+        busy_ = true;
+        busy_moving_ = moving;
+        cancel_ = false;
       }
       try {
         const auto t0 = std::chrono::steady_clock::now();
@@ -110,11 +120,18 @@ class RenderLoop {
         ready_ = std::move(f);
         rendered_ = v;
         idle_ = !more;
+        busy_ = false;
         have = v;
+      } catch (const vk::FrameCancelled&) {
+        std::lock_guard<std::mutex> l(mu_);
+        busy_ = false;
+        have = v;  // superseded: the newer request is waiting
+        more = false;
       } catch (...) {
         std::lock_guard<std::mutex> l(mu_);
         error_ = std::current_exception();
         idle_ = true;
+        busy_ = false;
         have = v;
         more = false;
       }
@@ -131,6 +148,8 @@ class RenderLoop {
   bool moving_ = false;
   uint64_t version_ = 0, rendered_ = 0;
   bool idle_ = false, quit_ = false;
+  bool busy_ = false, busy_moving_ = false;  // a frame in flight, and whether it is a motion frame
+  std::atomic<bool> cancel_{false};
   std::optional<vk::Strategy> new_strategy_;
   std::optional<Frame> ready_;
   std::exception_ptr error_;
