@@ -22,3 +22,10 @@ set_tests_properties(chart_flip_metric PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME viewer_xvfb COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${CMAKE_BINARY_DIR}/bin
          ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw ${PROJECT_SOURCE_DIR}/assets/tf/water_density.json)
 set_tests_properties(viewer_xvfb PROPERTIES SKIP_RETURN_CODE 77)
+# The benchmark suite's quick mode end to end, so that no benchmark rots; not under the
+# sanitizers, whose slowdown says nothing about the benchmarks.
+if(NOT BT_SANITIZE)
+  add_test(NAME bench_quick COMMAND ${CMAKE_COMMAND} -E env BT_BIN=${CMAKE_BINARY_DIR}/bin
+           bash ${PROJECT_SOURCE_DIR}/tools/bench/run --quick --out ${CMAKE_BINARY_DIR}/bench-quick)
+  set_tests_properties(bench_quick PROPERTIES TIMEOUT 600)
+endif()

@@ -24,6 +24,7 @@ def main():
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--csv", default="out/bench/render.csv")
     ap.add_argument("--out", default="out/bench")
+    ap.add_argument("--sizes", default="512x512,1024x768", help="image sizes, WxH comma-separated")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     forest = os.path.join(a.out, "render-bench.btf")
@@ -31,7 +32,7 @@ def main():
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() or "unknown"
     machine = f"{os.uname().nodename} {os.cpu_count()} cores"
     rows = []
-    for w, h in [(512, 512), (1024, 768)]:
+    for w, h in [tuple(int(v) for v in sz.split("x")) for sz in a.sizes.split(",")]:
         scene = os.path.join(a.out, f"render-bench-{w}x{h}.json")
         subprocess.run([f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--tf", a.tf, "--size", str(w),
                         "--height", str(h), "--save-scene", scene, "--cpu"], check=True, capture_output=True)

@@ -12,21 +12,20 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 
 
 def start_xvfb():
-    n = 90
-    while os.path.exists(f"/tmp/.X{n}-lock") or os.path.exists(f"/tmp/.X11-unix/X{n}"):
-        n += 1
-    p = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1920x1200x24", "-nolisten", "tcp"], stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL)
-    for _ in range(100):
-        if os.path.exists(f"/tmp/.X11-unix/X{n}"):
-            return p, f":{n}"
-        time.sleep(0.1)
-    p.kill()
-    sys.exit("viewer_bench: Xvfb did not start")
+    # Xvfb picks a free display and writes its number to the pipe once it accepts connections.
+    r, w = os.pipe()
+    p = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", "1920x1200x24", "-nolisten", "tcp"], pass_fds=(w,),
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(w)
+    with os.fdopen(r) as f:
+        n = f.readline().strip()
+    if not n:
+        p.kill()
+        sys.exit("viewer_bench: Xvfb did not start")
+    return p, f":{n}"
 
 
 def run_view(a, display, forest, tf, tmp, label):
