@@ -3,9 +3,9 @@
 // after frame while there is anything to gain (the view changed, bricks are pending, or
 // accumulation is not done), and hands each finished frame to the window thread, which keeps
 // handling input and the window meanwhile. Scenes requested while a frame renders replace each
-// other: a moving camera never queues frames. Only this thread touches the renderer. It never
-// calls GLFW: GLFW 3.3's X11 glfwPostEmptyEvent from a second thread broke the X connection
-// (XIO error 11); the window thread polls every 20 ms instead.
+// other: a moving camera never queues frames. Only this thread touches the renderer, and it
+// makes no GLFW call (the window thread polls every 20 ms rather than being woken): an X
+// connection error was seen while it called glfwPostEmptyEvent, cause not proven.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
