@@ -46,6 +46,24 @@ bool in_box(vec3 p, ivec3 lo, ivec3 hi) {
 
 vec3 point_at(vec3 o, vec3 d, float t) { return vec3(o.x + t * d.x, o.y + t * d.y, o.z + t * d.z); }
 
+// The last sample k' >= k whose corners lie in [lo, hi), given that sample k's do: positions
+// along a ray are monotone, so the samples inside form one run (doubling, then bisection; as
+// the reference's skip).
+int last_in_box(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, ivec3 lo, ivec3 hi) {
+  int a = k, b = k + 1;
+  while (t0 + (float(b) + j) * h <= t1 && in_box(point_at(o, d, t0 + (float(b) + j) * h), lo, hi)) {
+    a = b;
+    b = k + 2 * (b - k);
+  }
+  while (b - a > 1) {
+    int mid = a + (b - a) / 2;
+    float tm = t0 + (float(mid) + j) * h;
+    if (tm <= t1 && in_box(point_at(o, d, tm), lo, hi)) a = mid;
+    else b = mid;
+  }
+  return a;
+}
+
 // Lavapipe ends every loop of an invocation once all its loops together have run 65535
 // iterations (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS, one counter per shader invocation): long
 // rays whose samples each walk a tree ran into it and came back wrong. The bricktree shader
@@ -91,18 +109,7 @@ vec4 march(vec3 o, vec3 d, float j, int idx) {
     vec3 p = point_at(o, d, t);
     ivec3 blo, bhi;
     if (cull && skip_box(p, blo, bhi)) {
-      int lo = k, hi = k + 1;
-      while (t0 + (float(hi) + j) * h <= t1 && in_box(point_at(o, d, t0 + (float(hi) + j) * h), blo, bhi)) {
-        lo = hi;
-        hi = k + 2 * (hi - k);
-      }
-      while (hi - lo > 1) {
-        int mid = lo + (hi - lo) / 2;
-        float tm = t0 + (float(mid) + j) * h;
-        if (tm <= t1 && in_box(point_at(o, d, tm), blo, bhi)) lo = mid;
-        else hi = mid;
-      }
-      k = lo;
+      k = last_in_box(o, d, t0, t1, j, h, k, blo, bhi);
       continue;
     }
     float cv[8];
@@ -128,18 +135,7 @@ vec4 march(vec3 o, vec3 d, float j, int idx) {
     if (sample_cell(clo, chi)) {
       vec4 tc = tf_lookup(cv[0]);
       if (!(tc.a > 0.0)) {
-        int lo = k, hi = k + 1;
-        while (t0 + (float(hi) + j) * h <= t1 && in_box(point_at(o, d, t0 + (float(hi) + j) * h), clo, chi)) {
-          lo = hi;
-          hi = k + 2 * (hi - k);
-        }
-        while (hi - lo > 1) {
-          int mid = lo + (hi - lo) / 2;
-          float tm = t0 + (float(mid) + j) * h;
-          if (tm <= t1 && in_box(point_at(o, d, tm), clo, chi)) lo = mid;
-          else hi = mid;
-        }
-        k = lo;
+        k = last_in_box(o, d, t0, t1, j, h, k, clo, chi);
       } else {
         float a = correct_opacity(tc.a, h);
         ivec3 run_lo = kShading ? clo + 1 : clo, run_hi = kShading ? chi - 1 : chi;

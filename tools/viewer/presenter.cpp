@@ -163,12 +163,9 @@ Presenter::Presenter(GLFWwindow* window, const std::string& device, bool validat
 Presenter::~Presenter() {
   if (device_) {
     vkDeviceWaitIdle(device_);
-    destroy_upload();
+    free_host_buffer(upload_, upload_mem_, upload_map_);
     destroy_swapchain();
-    if (readback_) vkDestroyBuffer(device_, readback_, nullptr);
-    if (readback_mem_) vkFreeMemory(device_, readback_mem_, nullptr);
-    readback_ = VK_NULL_HANDLE;
-    readback_mem_ = VK_NULL_HANDLE;
+    free_host_buffer(readback_, readback_mem_, readback_map_);
     if (acquired_) vkDestroySemaphore(device_, acquired_, nullptr);
     if (fence_) vkDestroyFence(device_, fence_, nullptr);
     if (pool_) vkDestroyCommandPool(device_, pool_, nullptr);
@@ -273,28 +270,31 @@ void Presenter::destroy_swapchain() {
   drawn_.clear();
 }
 
-void Presenter::destroy_upload() {
-  if (upload_map_) vkUnmapMemory(device_, upload_mem_);
-  upload_map_ = nullptr;
-  if (upload_) vkDestroyBuffer(device_, upload_, nullptr);
-  if (upload_mem_) vkFreeMemory(device_, upload_mem_, nullptr);
-  upload_ = VK_NULL_HANDLE;
-  upload_mem_ = VK_NULL_HANDLE;
-  up_w_ = up_h_ = 0;
+void Presenter::make_host_buffer(VkDeviceSize size, VkBufferUsageFlags usage, VkBuffer& b, VkDeviceMemory& m, void*& map) {
+  free_host_buffer(b, m, map);
+  VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  bi.size = size;
+  bi.usage = usage;
+  BT_VK(vkCreateBuffer(device_, &bi, nullptr, &b));
+  VkMemoryRequirements req;
+  vkGetBufferMemoryRequirements(device_, b, &req);
+  m = allocate(req, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+  BT_VK(vkBindBufferMemory(device_, b, m, 0));
+  BT_VK(vkMapMemory(device_, m, 0, VK_WHOLE_SIZE, 0, &map));
+}
+
+void Presenter::free_host_buffer(VkBuffer& b, VkDeviceMemory& m, void*& map) {
+  if (map) vkUnmapMemory(device_, m);
+  if (b) vkDestroyBuffer(device_, b, nullptr);
+  if (m) vkFreeMemory(device_, m, nullptr);
+  b = VK_NULL_HANDLE;
+  m = VK_NULL_HANDLE;
+  map = nullptr;
 }
 
 void Presenter::ensure_upload(int w, int h) {
   if (w == up_w_ && h == up_h_ && upload_) return;
-  destroy_upload();
-  VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
-  bi.size = VkDeviceSize(w) * VkDeviceSize(h) * 4;
-  bi.usage = VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
-  BT_VK(vkCreateBuffer(device_, &bi, nullptr, &upload_));
-  VkMemoryRequirements req;
-  vkGetBufferMemoryRequirements(device_, upload_, &req);
-  upload_mem_ = allocate(req, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
-  BT_VK(vkBindBufferMemory(device_, upload_, upload_mem_, 0));
-  BT_VK(vkMapMemory(device_, upload_mem_, 0, VK_WHOLE_SIZE, 0, &upload_map_));
+  make_host_buffer(VkDeviceSize(w) * VkDeviceSize(h) * 4, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, upload_, upload_mem_, upload_map_);
   up_w_ = w;
   up_h_ = h;
 }
@@ -347,18 +347,8 @@ bool Presenter::present(const uint8_t* rgba, int w, int h, bool capture) {
   }
   capture = capture && can_capture_;
   if (capture && (cap_w_ != int(extent_.width) || cap_h_ != int(extent_.height) || !readback_)) {
-    if (readback_map_) vkUnmapMemory(device_, readback_mem_);
-    if (readback_) vkDestroyBuffer(device_, readback_, nullptr);
-    if (readback_mem_) vkFreeMemory(device_, readback_mem_, nullptr);
-    VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
-    bi.size = VkDeviceSize(extent_.width) * extent_.height * 4;
-    bi.usage = VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-    BT_VK(vkCreateBuffer(device_, &bi, nullptr, &readback_));
-    VkMemoryRequirements req;
-    vkGetBufferMemoryRequirements(device_, readback_, &req);
-    readback_mem_ = allocate(req, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
-    BT_VK(vkBindBufferMemory(device_, readback_, readback_mem_, 0));
-    BT_VK(vkMapMemory(device_, readback_mem_, 0, VK_WHOLE_SIZE, 0, &readback_map_));
+    make_host_buffer(VkDeviceSize(extent_.width) * extent_.height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, readback_, readback_mem_,
+                     readback_map_);
     cap_w_ = int(extent_.width);
     cap_h_ = int(extent_.height);
   }

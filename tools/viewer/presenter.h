@@ -39,7 +39,9 @@ class Presenter {
   void create_swapchain();
   void destroy_swapchain();
   void ensure_upload(int w, int h);
-  void destroy_upload();
+  // A host-visible, coherent, mapped buffer (replacing what b held), and its release.
+  void make_host_buffer(VkDeviceSize size, VkBufferUsageFlags usage, VkBuffer& b, VkDeviceMemory& m, void*& map);
+  void free_host_buffer(VkBuffer& b, VkDeviceMemory& m, void*& map);
   VkDeviceMemory allocate(VkMemoryRequirements req, VkMemoryPropertyFlags want);
 
   GLFWwindow* window_;
