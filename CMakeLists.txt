@@ -34,6 +34,9 @@ pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 # Debian 12's OpenImageIOConfig.cmake names /usr/include/opencv4, which only libopencv-dev
 # provides; its pkg-config file has no such problem.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(ZLIB REQUIRED)
+# Debian's serial HDF5 (C API); its pkg-config file is the one that names the serial flavour.
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
 
 add_subdirectory(core)
 add_subdirectory(cpu_reference)

@@ -124,9 +124,9 @@ struct TempDir {
 std::string mib(uint64_t b) { return std::to_string((b + (1u << 19)) >> 20) + " MiB"; }
 
 template <class T>
-BuildReport build_typed(const RawDesc& in, const std::string& out_dir, const BuildOptions& o) {
+BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, const BuildOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  RawVolume raw(in);
+  const RawDesc& in = raw.desc();
   const Dims dims = in.dims;
   const uint32_t n = o.brick_size;
   const uint32_t depth = o.depth ? o.depth : default_depth(n, dims);
@@ -347,6 +347,16 @@ BuildReport build_typed(const RawDesc& in, const std::string& out_dir, const Bui
 }  // namespace
 
 BuildReport build_forest(const RawDesc& in, const std::string& out_dir, const BuildOptions& o) {
+  return build_forest(*open_raw(in), out_dir, o);
+}
+
+BuildReport build_forest(const VolumeReader& input, const std::string& out_dir, const BuildOptions& o) {
+  const RawDesc& in = input.desc();
+  for (int a = 0; a < 3; ++a) {
+    if (!(in.spacing[a] > 0) || !std::isfinite(in.spacing[a]))
+      fail(in.path, "spacing " + std::to_string(in.spacing[a]) + " must be a finite number > 0");
+    if (!std::isfinite(in.origin[a])) fail(in.path, "origin must be finite");
+  }
   if (o.brick_size != 2 && o.brick_size != 4 && o.brick_size != 8 && o.brick_size != 16)
     fail("", "brick size " + std::to_string(o.brick_size) + " is not one of 2, 4, 8, 16");
   if (!(o.threshold >= 0) || !std::isfinite(o.threshold)) fail("", "threshold must be a finite number >= 0");
@@ -354,7 +364,7 @@ BuildReport build_forest(const RawDesc& in, const std::string& out_dir, const Bu
   if (o.nan_value && !std::isfinite(*o.nan_value)) fail("", "--nan-value must be finite");
   DType t = o.out_type.value_or(in.dtype == DType::Float64 ? DType::Float32 : in.dtype);
   if (!dtype_storable(t)) fail("", "output type float64 is not storable; use float32");
-  return dispatch_storable(t, [&](auto tag) { return build_typed<decltype(tag)>(in, out_dir, o); });
+  return dispatch_storable(t, [&](auto tag) { return build_typed<decltype(tag)>(input, out_dir, o); });
 }
 
 }  // namespace bt

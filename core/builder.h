@@ -8,7 +8,7 @@
 #include <string>
 
 #include "forest.h"
-#include "raw_volume.h"
+#include "volume_reader.h"
 
 namespace bt {
 
@@ -40,6 +40,8 @@ struct BuildReport {
 uint32_t default_depth(uint32_t n, const Dims& dims);
 uint64_t default_memory_limit();  // a quarter of physical memory
 
+BuildReport build_forest(const VolumeReader& input, const std::string& out_dir, const BuildOptions& opt);
+// A headerless raw input of known dims and type.
 BuildReport build_forest(const RawDesc& input, const std::string& out_dir, const BuildOptions& opt);
 
 }  // namespace bt

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 
 #include "errors.h"
@@ -30,6 +31,21 @@ File File::create(const std::string& path) {
   f.path_ = path;
   f.fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (f.fd_ < 0) fail(path, "cannot create (" + sys_error() + ")");
+  return f;
+}
+
+File File::anonymous_temp(const std::string& label) {
+  const char* env = std::getenv("TMPDIR");
+  const std::string dir = env && *env ? env : "/tmp";
+  File f;
+  f.path_ = label + " (temporary file in " + dir + ")";
+  f.fd_ = ::open(dir.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+  if (f.fd_ < 0) {  // file systems without O_TMPFILE: a named file, unlinked at once
+    std::string tmpl = dir + "/bricktree-XXXXXX";
+    f.fd_ = ::mkostemp(tmpl.data(), O_CLOEXEC);
+    if (f.fd_ < 0) fail(f.path_, "cannot create (" + sys_error() + ")");
+    ::unlink(tmpl.c_str());
+  }
   return f;
 }
 

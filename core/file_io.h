@@ -11,6 +11,9 @@ class File {
   File() = default;
   static File open_read(const std::string& path);
   static File create(const std::string& path);  // truncates
+  // A nameless read-write file in $TMPDIR (or /tmp) that vanishes when closed, even after a crash;
+  // label names it in messages.
+  static File anonymous_temp(const std::string& label);
   File(File&& o) noexcept : fd_(o.fd_), path_(std::move(o.path_)) { o.fd_ = -1; }
   File& operator=(File&& o) noexcept;
   File(const File&) = delete;

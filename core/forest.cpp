@@ -1,6 +1,7 @@
 #include "forest.h"
 
 #include <cstring>
+#include <filesystem>
 
 #include "checksum.h"
 #include "errors.h"
@@ -76,6 +77,19 @@ void check_tree(const ForestMeta& m, int id, TreeInfo& t) {
 }
 
 }  // namespace
+
+bool is_forest_folder(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(path, ec)) return false;
+  if (fs::exists(fs::path(path) / "forest.json", ec)) return true;
+  for (const auto& e : fs::directory_iterator(path, ec)) {
+    std::string ext = e.path().extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == ".tif" || ext == ".tiff") return false;
+  }
+  return true;
+}
 
 Forest Forest::open(const std::string& dir) {
   Forest f;

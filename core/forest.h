@@ -75,6 +75,10 @@ struct TreeData {
   double fetch(int64_t x, int64_t y, int64_t z, int max_level = -1) const;
 };
 
+// A folder is taken for a forest unless it is a TIFF stack (.tif files and no forest.json), so
+// that a damaged forest still gets the forest's error messages.
+bool is_forest_folder(const std::string& path);
+
 class Forest {
  public:
   static Forest open(const std::string& dir);

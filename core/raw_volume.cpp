@@ -56,30 +56,6 @@ void write_sidecar(const std::string& path, const RawDesc& d) {
   write_text_file_atomic(path, j.dump(1) + "\n");
 }
 
-RawVolume::RawVolume(const RawDesc& d) : d_(d) {
-  for (int a = 0; a < 3; ++a)
-    if (d.dims[a] < 1) fail(d.path, "dims must be positive");
-  f_ = File::open_read(d.path);
-  const uint64_t have = f_.size();
-  const uint64_t need = d.header_bytes + d.bytes();
-  if (have != need)
-    fail(d.path, "size " + std::to_string(have) + " bytes does not match dims " + std::to_string(d.dims[0]) + "x" +
-                     std::to_string(d.dims[1]) + "x" + std::to_string(d.dims[2]) + " " +
-                     std::string(dtype_name(d.dtype)) + " (" + std::to_string(need) + " bytes)");
-}
-
-void RawVolume::read_rows(int64_t z, int64_t y0, int64_t y1, void* dst) const {
-  const size_t es = dtype_size(d_.dtype);
-  const uint64_t row = uint64_t(d_.dims[0]) * es;
-  const uint64_t off = d_.header_bytes + (uint64_t(z) * uint64_t(d_.dims[1]) + uint64_t(y0)) * row;
-  const size_t n = size_t(uint64_t(y1 - y0) * row);
-  f_.pread_exact(dst, n, off);
-  if (d_.big_endian && es > 1) {
-    auto* b = static_cast<unsigned char*>(dst);
-    for (size_t i = 0; i < n; i += es) std::reverse(b + i, b + i + es);
-  }
-}
-
 bool raw_desc_from_name(const std::string& raw_path, RawDesc& d) {
   static const std::regex pattern(R"(_(\d+)x(\d+)x(\d+)_([a-z0-9]+)\.raw$)", std::regex::icase);
   const std::string name = std::filesystem::path(raw_path).filename().string();

@@ -34,17 +34,5 @@ bool raw_desc_from_name(const std::string& raw_path, RawDesc& d);
 // naming both.
 RawDesc describe_raw(const std::string& raw_path);
 
-// An open raw input whose size has been checked against its dims and type.
-class RawVolume {
- public:
-  explicit RawVolume(const RawDesc& d);
-  const RawDesc& desc() const { return d_; }
-  // Reads rows [y0, y1) of plane z as raw bytes (one pread), byte-swapped to host order.
-  void read_rows(int64_t z, int64_t y0, int64_t y1, void* dst) const;
-
- private:
-  RawDesc d_;
-  File f_;
-};
 
 }  // namespace bt

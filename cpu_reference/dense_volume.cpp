@@ -6,8 +6,10 @@
 
 namespace bt::ref {
 
-DenseVolume load_dense(const RawDesc& d) {
-  RawVolume raw(d);
+DenseVolume load_dense(const RawDesc& d) { return load_dense(*open_raw(d)); }
+
+DenseVolume load_dense(const VolumeReader& raw) {
+  const RawDesc& d = raw.desc();
   DenseVolume out;
   out.dims = d.dims;
   out.v.resize(d.voxels());

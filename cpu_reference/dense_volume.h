@@ -3,7 +3,7 @@
 #include <vector>
 
 #include "forest.h"
-#include "raw_volume.h"
+#include "volume_reader.h"
 
 namespace bt::ref {
 
@@ -14,7 +14,8 @@ struct DenseVolume {
   float& at(int64_t x, int64_t y, int64_t z) { return v[size_t((z * dims[1] + y) * dims[0] + x)]; }
 };
 
-DenseVolume load_dense(const RawDesc& d);  // any input type, converted by value
+DenseVolume load_dense(const VolumeReader& r);  // any input type, converted by value
+DenseVolume load_dense(const RawDesc& d);
 // Every voxel reconstructed from the forest, stopping at max_level (-1: full resolution).
 DenseVolume dense_from_forest(const Forest& f, int max_level = -1);
 

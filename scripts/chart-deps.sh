@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Chart and data tooling only (never the render path): numpy and matplotlib from Debian, FLIP from
 # PyPI (flip-evaluator) into a virtual environment at .venv-charts that sees the system packages.
+# The readers' test writes its inputs with independent libraries: nibabel, h5py, tifffile from
+# Debian; pynrrd and SimpleITK (MetaImage) from PyPI, which Debian 12 does not package.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
 missing=()
-for p in python3-venv python3-matplotlib python3-numpy; do
+for p in python3-venv python3-matplotlib python3-numpy python3-nibabel python3-h5py python3-tifffile; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -gt 0 ]; then
@@ -13,4 +15,5 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 [ -x .venv-charts/bin/python ] || /usr/bin/python3 -m venv --system-site-packages .venv-charts
 .venv-charts/bin/python -c "import flip_evaluator" 2>/dev/null || .venv-charts/bin/pip install -q flip-evaluator
+.venv-charts/bin/python -c "import nrrd, SimpleITK" 2>/dev/null || .venv-charts/bin/pip install -q pynrrd SimpleITK
 echo "chart tooling ready: .venv-charts/bin/python tools/charts/image_error.py A.png B.png"

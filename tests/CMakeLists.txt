@@ -19,6 +19,9 @@ add_test(NAME cli_render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_tes
 add_test(NAME chart_flip_metric COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/flip_test.sh ${CMAKE_BINARY_DIR}/bin
          ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw ${PROJECT_SOURCE_DIR}/tools/charts/image_error.py)
 set_tests_properties(chart_flip_metric PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME readers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readers_test.sh ${CMAKE_BINARY_DIR}/bin
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/make_reader_inputs.py ${PROJECT_SOURCE_DIR}/.venv-charts/bin/python)
+set_tests_properties(readers PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME viewer_xvfb COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${CMAKE_BINARY_DIR}/bin
          ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw ${PROJECT_SOURCE_DIR}/assets/tf/water_density.json)
 set_tests_properties(viewer_xvfb PROPERTIES SKIP_RETURN_CODE 77)

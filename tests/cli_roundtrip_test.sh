@@ -21,7 +21,7 @@ done
 # The NAME_XxYxZ_TYPE.raw convention: no sidecar needed, the same forest as with it; a name
 # whose dims disagree with the file's size is refused with the file named.
 cp "$raw" "$tmp/water_46x46x78_float32.raw"
-"$bin/bt-build" "$tmp/water_46x46x78_float32.raw" -o "$tmp/named.btf" -N 4 | grep -q "46 x 46 x 78 float32, from the file name"
+"$bin/bt-build" "$tmp/water_46x46x78_float32.raw" -o "$tmp/named.btf" -N 4 | grep -q "46 x 46 x 78 float32, raw from the file name"
 "$bin/bt-extract" "$tmp/named.btf" -o "$tmp/named_x.raw" >/dev/null
 cmp "$raw" "$tmp/named_x.raw"
 "$bin/bt-render" "$tmp/water_46x46x78_float32.raw" -o "$tmp/named_dense.exr" --size 16 >/dev/null

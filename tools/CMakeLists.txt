@@ -8,9 +8,10 @@ foreach(tool bt-build bt-info bt-extract bt-synth)
   add_executable(${tool} ${src}.cpp)
   target_link_libraries(${tool} PRIVATE bt_tool_common nlohmann_json::nlohmann_json)
 endforeach()
+target_link_libraries(bt-build PRIVATE bt_readers)
 
 add_executable(bt-render bt_render.cpp)
-target_link_libraries(bt-render PRIVATE bt_tool_common bt_reference bt_image bt_vulkan)
+target_link_libraries(bt-render PRIVATE bt_tool_common bt_reference bt_image bt_vulkan bt_readers)
 add_executable(bt-compare bt_compare.cpp)
 target_link_libraries(bt-compare PRIVATE bt_tool_common bt_image)
 

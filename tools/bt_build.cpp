@@ -6,25 +6,29 @@
 #include <filesystem>
 
 #include "builder.h"
+#include "open_volume.h"
 #include "tool_main.h"
 
 
 int main(int argc, char** argv) {
-  CLI::App app{"Build a Bricktree forest from a headerless raw volume (x fastest, then y, then z).\n"
-               "Dims and type come from --dims/--type or from a JSON sidecar (INPUT.json by default)."};
+  CLI::App app{"Build a Bricktree forest from a volume: NRRD (.nrrd/.nhdr), MetaImage (.mhd/.mha), NIfTI-1\n"
+               "(.nii/.nii.gz), TIFF (multi-page .tif or a folder of pages), HDF5 (FILE.h5:/dataset), or headerless\n"
+               "raw (x fastest, then y, then z) described by --dims/--type, a JSON sidecar (INPUT.json by default)\n"
+               "or a NAME_XxYxZ_TYPE.raw file name."};
   std::string input, output, sidecar, type, out_type, memory;
   std::vector<int64_t> dims;
-  std::vector<double> spacing;
+  std::vector<double> spacing, origin;
   bt::BuildOptions o;
   double nan_value = 0;
   bool big_endian = false, no_fsync = false, quiet = false;
-  app.add_option("input", input, "raw input file")->required();
+  app.add_option("input", input, "input volume (file, TIFF folder, or FILE.h5:/dataset)")->required();
   app.add_option("-o,--output", output, "output forest folder")->required();
   app.add_option("--dims", dims, "X Y Z voxels")->expected(3);
   app.add_option("--type", type, "input type: uint8 uint16 int16 float32 float64");
   app.add_option("--sidecar", sidecar, "JSON sidecar with dims, dtype, spacing, byte_order");
   app.add_flag("--big-endian", big_endian, "input is big-endian");
-  app.add_option("--spacing", spacing, "voxel spacing X Y Z")->expected(3);
+  app.add_option("--spacing", spacing, "voxel spacing X Y Z (overrides the file's)")->expected(3);
+  app.add_option("--origin", origin, "world position of voxel (0,0,0) (overrides the file's)")->expected(3);
   app.add_option("-N,--brick-size", o.brick_size, "brick size N: 2, 4, 8 or 16 (4 for sparse data, 16 for dense)");
   app.add_option("-D,--depth", o.depth, "tree depth (default: largest with N^D <= 256, no deeper than the volume needs)");
   app.add_option("-t,--threshold", o.threshold, "collapse threshold (0 = lossless; > 0: error <= t)");
@@ -42,29 +46,38 @@ int main(int argc, char** argv) {
     // A fixed mmap threshold returns them to the system at once instead of letting glibc's
     // per-thread arenas keep them, which kept peak RSS ~60% above the builder's memory bound.
     mallopt(M_MMAP_THRESHOLD, 1 << 20);
-    bt::RawDesc d;
-    d.path = input;
-    if (!std::filesystem::exists(input)) throw bt::Error(input + ": no such file");
-    const std::string sc = sidecar.empty() ? bt::sidecar_path_for(input) : sidecar;
-    const bool have_cli = !dims.empty() || !type.empty();
-    if (!sidecar.empty() || (!have_cli && std::filesystem::exists(sc))) {
-      bt::read_sidecar(sc, d);
-    } else if (!have_cli && bt::raw_desc_from_name(input, d)) {
-      if (!quiet)
-        std::printf("bt-build: %s: %lld x %lld x %lld %s, from the file name\n", input.c_str(), (long long)d.dims[0], (long long)d.dims[1],
-                    (long long)d.dims[2], std::string(bt::dtype_name(d.dtype)).c_str());
-    } else if (!have_cli || dims.empty() || type.empty()) {
-      throw bt::Error(input + ": dims and type unknown: give --dims X Y Z and --type T, a sidecar " + sc +
-                      ", or a NAME_XxYxZ_TYPE.raw file name");
+    const bool have_cli = !dims.empty() || !type.empty() || big_endian;
+    std::unique_ptr<bt::VolumeReader> reader;
+    bt::tool::ProgressBar inflate_bar("inflating");
+    if (have_cli || !sidecar.empty()) {
+      // A headerless raw file described on the command line or by a named sidecar.
+      if (!std::filesystem::exists(input)) throw bt::Error(input + ": no such file");
+      bt::RawDesc d;
+      d.path = input;
+      if (!sidecar.empty()) bt::read_sidecar(sidecar, d);
+      else if (dims.empty() || type.empty())
+        throw bt::Error(input + ": dims and type unknown: give both --dims X Y Z and --type T");
+      if (!dims.empty()) d.dims = {dims[0], dims[1], dims[2]};
+      if (!type.empty()) {
+        auto t = bt::parse_dtype(type);
+        if (!t) throw bt::Error("--type: unknown type '" + type + "' (uint8, uint16, int16, float32, float64)");
+        d.dtype = *t;
+      }
+      if (big_endian) d.big_endian = true;
+      reader = bt::open_raw(d);
+    } else {
+      bt::ReaderHints hints;
+      if (!quiet) hints.progress = [&](uint64_t a, uint64_t b) { inflate_bar.update(a, b); };
+      reader = bt::open_volume(input, hints);
+      if (!quiet) {
+        const auto& d = reader->desc();
+        std::printf("bt-build: %s: %lld x %lld x %lld %s, %s; spacing %g %g %g, origin %g %g %g\n", input.c_str(), (long long)d.dims[0],
+                    (long long)d.dims[1], (long long)d.dims[2], std::string(bt::dtype_name(d.dtype)).c_str(),
+                    reader->format().c_str(), d.spacing[0], d.spacing[1], d.spacing[2], d.origin[0], d.origin[1], d.origin[2]);
+      }
     }
-    if (!dims.empty()) d.dims = {dims[0], dims[1], dims[2]};
-    if (!type.empty()) {
-      auto t = bt::parse_dtype(type);
-      if (!t) throw bt::Error("--type: unknown type '" + type + "' (uint8, uint16, int16, float32, float64)");
-      d.dtype = *t;
-    }
-    if (big_endian) d.big_endian = true;
-    if (!spacing.empty()) d.spacing = {spacing[0], spacing[1], spacing[2]};
+    if (!spacing.empty()) reader->set_spacing({spacing[0], spacing[1], spacing[2]});
+    if (!origin.empty()) reader->set_origin({origin[0], origin[1], origin[2]});
     if (!out_type.empty()) {
       auto t = bt::parse_dtype(out_type);
       if (!t) throw bt::Error("--out-type: unknown type '" + out_type + "'");
@@ -78,7 +91,7 @@ int main(int argc, char** argv) {
       o.progress = [&](uint64_t a, uint64_t b) { bar.update(a, b); };
       o.log = [](const std::string& s) { std::fprintf(stderr, "bt-build: %s\n", s.c_str()); };
     }
-    bt::BuildReport r = bt::build_forest(d, output, o);
+    bt::BuildReport r = bt::build_forest(*reader, output, o);
     if (!quiet) {
       const auto& m = r.meta;
       std::printf("bt-build: %s -> %s\n", input.c_str(), output.c_str());

@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 
+#include "open_volume.h"
 #include "dense_volume.h"
 #include "file_io.h"
 #include "forest.h"
@@ -72,8 +73,7 @@ int main(int argc, char** argv) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     if (!app.get_option("--height")->count()) height = width;
-    if (!std::filesystem::exists(input)) throw bt::Error(input + ": no such file or folder");
-    const bool is_forest = std::filesystem::is_directory(input);
+    const bool is_forest = bt::is_forest_folder(input);
     bt::VolumeFrame frame;
     std::optional<bt::Forest> forest;  // opened once: metadata only until a renderer loads it
     bt::ref::ForestData fd;
@@ -86,8 +86,9 @@ int main(int argc, char** argv) {
       if (gold) dense = bt::ref::dense_from_forest(*forest);
       else if (cpu) fd = bt::ref::ForestData::load(*forest);
     } else {
-      const bt::RawDesc d = bt::describe_raw(input);
-      dense = bt::ref::load_dense(d);
+      const auto reader = bt::open_volume(input);
+      const bt::RawDesc& d = reader->desc();
+      dense = bt::ref::load_dense(*reader);
       frame.dims = d.dims;
       frame.spacing = {float(d.spacing[0]), float(d.spacing[1]), float(d.spacing[2])};
       frame.origin = {float(d.origin[0]), float(d.origin[1]), float(d.origin[2])};
