@@ -50,6 +50,11 @@ using uvec4 = glm::uvec4;
                             // fetch and the sample at that voxel + 0.25 (VulkanRenderer::probe)
 #define BT_SPEC_CHILD_SEGMENTS 6  // child-table segments in use, 1..BT_CHILD_SEGMENTS
 #define BT_SPEC_RUNS 7      // composite runs of samples inside one final cell without fetching (exact)
+#define BT_SPEC_MODE 8      // bt::RenderMode: BT_MODE_DVR, BT_MODE_MIP, BT_MODE_ISO
+#define BT_MODE_DVR 0
+#define BT_MODE_MIP 1
+#define BT_MODE_ISO 2
+#define BT_ISO_BISECTIONS 8  // rm::kIsoBisections
 
 struct FrameParams {       // size 256
   vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)
@@ -63,7 +68,7 @@ struct FrameParams {       // size 256
   vec4 march;              // (128) step, termination, lod_pixels, ortho_height
   vec4 shading;            // (144) ambient, diffuse, specular, shininess
   vec4 shading2;           // (160) gradient_scale, window (hi - lo), tf lo, tf hi
-  vec4 background;         // (176) rgb
+  vec4 background;         // (176) rgb; w = iso-value (BT_MODE_ISO)
   ivec4 forest;            // (192) N, log2 N, depth, log2 of the 32-bit words per pool (or dense) segment
   ivec4 tree_grid;         // (208) xyz trees; w = log2 of the root cell size
   ivec4 stream;            // (224) x = frame number (stamped into BT_BINDING_USED), y = jitter frame,

@@ -134,6 +134,21 @@ inline glm::vec3 shade(glm::vec3 rgb, glm::vec3 grad, glm::vec3 to_eye, const Sh
   return {rgb.r * (keep + w * lit) + w * spec, rgb.g * (keep + w * lit) + w * spec, rgb.b * (keep + w * lit) + w * spec};
 }
 
+// An isosurface's shading: the same headlight Blinn-Phong at full weight (a surface has a
+// normal wherever the gradient is not zero).
+inline glm::vec3 shade_surface(glm::vec3 rgb, glm::vec3 grad, glm::vec3 to_eye, const Shading& s) {
+  const float gm = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
+  if (!s.enabled || !(gm > 0.0f)) return rgb;
+  const glm::vec3 n = grad / gm;
+  const float ndl = std::fabs(n.x * to_eye.x + n.y * to_eye.y + n.z * to_eye.z);
+  const float lit = s.ambient + s.diffuse * ndl;
+  const float spec = s.specular * std::pow(ndl, s.shininess);
+  return {rgb.r * lit + spec, rgb.g * lit + spec, rgb.b * lit + spec};
+}
+
+// Bisection steps that refine an isosurface crossing between two samples (h / 2^8).
+constexpr int kIsoBisections = 8;
+
 // Ray through the centre of pixel (px, py), row 0 at the top, in voxel space.
 inline Ray camera_ray(const Camera& c, const VolumeFrame& f, int px, int py) {
   const glm::vec3 fwd = glm::normalize(c.center - c.eye);

@@ -10,6 +10,23 @@
 #include "file_io.h"
 
 namespace bt {
+
+const char* mode_name(RenderMode m) {
+  switch (m) {
+    case RenderMode::Mip: return "mip";
+    case RenderMode::Iso: return "iso";
+    default: return "dvr";
+  }
+}
+
+bool parse_mode(const std::string& name, RenderMode& m) {
+  if (name == "dvr") m = RenderMode::Dvr;
+  else if (name == "mip") m = RenderMode::Mip;
+  else if (name == "iso") m = RenderMode::Iso;
+  else return false;
+  return true;
+}
+
 namespace {
 using json = nlohmann::ordered_json;
 
@@ -251,6 +268,9 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
     }
     if (j.contains("params")) {
       const auto& p = j["params"];
+      if (p.contains("mode") && !parse_mode(p["mode"].get<std::string>(), s.params.mode))
+        fail(path, "params.mode '" + p["mode"].get<std::string>() + "' is not dvr, mip or iso");
+      s.params.iso_value = p.value("iso_value", s.params.iso_value);
       s.params.step = p.value("step", s.params.step);
       s.params.background = vec3_of(p, "background", s.params.background, path);
       s.params.lod_pixels = p.value("lod_pixels", s.params.lod_pixels);
@@ -275,6 +295,7 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
     fail(path, "image size must be 1..16384 pixels per side");
   if (!(s.camera.fov_y > 0 && s.camera.fov_y < 180)) fail(path, "fov_y must lie in (0, 180) degrees");
   if (!(s.params.step > 0)) fail(path, "step must be > 0");
+  if (!std::isfinite(s.params.iso_value)) fail(path, "iso_value must be finite");
   if (!(s.params.lod_pixels >= 0)) fail(path, "lod_pixels must be >= 0");
   if (glm::length(s.camera.eye - s.camera.center) <= 0) fail(path, "camera eye and center coincide");
   return s;
@@ -294,7 +315,9 @@ std::string scene_to_json(const Scene& s) {
                  {"height", c.height}};
   j["transfer_function"] = tf_json(s.tf);
   j["source"] = {{"path", s.source.path}, {"threshold", s.source.threshold}};
-  j["params"] = {{"step", p.step},
+  j["params"] = {{"mode", mode_name(p.mode)},
+                 {"iso_value", p.iso_value},
+                 {"step", p.step},
                  {"background", vec3_json(p.background)},
                  {"lod_pixels", p.lod_pixels},
                  {"culling", p.culling},

@@ -36,7 +36,15 @@ struct Shading {
   float gradient_scale = 0.05f;
 };
 
+// What a ray computes (RENDERING.md "Render modes"): emission-absorption (direct volume
+// rendering), the maximum sample (MIP), or the first crossing of iso_value (isosurface).
+enum class RenderMode : int { Dvr = 0, Mip = 1, Iso = 2 };
+const char* mode_name(RenderMode m);
+bool parse_mode(const std::string& name, RenderMode& m);
+
 struct RenderParams {
+  RenderMode mode = RenderMode::Dvr;
+  float iso_value = 0;                    // Iso: the surface's value
   float step = 0.5f;                      // voxels
   glm::vec3 background{0.0f, 0.0f, 0.0f};
   Shading shading;

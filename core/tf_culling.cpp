@@ -12,10 +12,14 @@ TfCulling::TfCulling(const TransferFunction& tf) : tf_(&tf), nonzero_prefix_(tf.
   for (size_t i = 0; i < tf.table.size(); ++i) nonzero_prefix_[i + 1] = nonzero_prefix_[i] + (tf.table[i].a > 0 ? 1 : 0);
 }
 
+float SkipTest::widen(float lo, float hi) {
+  return 16.0f * std::numeric_limits<float>::epsilon() * std::max(std::fabs(lo), std::fabs(hi));
+}
+
 bool TfCulling::transparent(float lo, float hi) const {
   // A trilinear sample of values in [lo, hi] may round a few ulps (relative to the larger
   // magnitude) outside it: widen by far more. Equal zero corners interpolate to exactly zero.
-  const float eps = 16.0f * std::numeric_limits<float>::epsilon() * std::max(std::fabs(lo), std::fabs(hi));
+  const float eps = SkipTest::widen(lo, hi);
   const int last = int(tf_->table.size()) - 1;
   // Lookups read entries floor(x) and floor(x) + 1, the latter with weight x - floor(x), which
   // is zero (and the entry irrelevant) exactly when x is an integer: hence ceil for the top.

@@ -127,7 +127,7 @@ glm::vec3 ForestSampler::gradient(glm::vec3 p, const float c[8]) const {
   return rm::gradient(k, c, p - k.floor_p, dims(), [&](int64_t x, int64_t y, int64_t z) { return fetch(x, y, z, cp); });
 }
 
-bool ForestSampler::skip_box(glm::vec3 p, const TfCulling& cull, SkipBox& box) const {
+bool ForestSampler::skip_box(glm::vec3 p, const SkipTest& test, SkipBox& box) const {
   const Dims& d = dims();
   const rm::Corners k = rm::corners_of(p, d);
   const int64_t* i0 = k.i0;
@@ -143,7 +143,7 @@ bool ForestSampler::skip_box(glm::vec3 p, const TfCulling& cull, SkipBox& box) c
     const TreeData& t = f_.trees[size_t(c.tree)];
     // Bricks below one that misses a corner miss it too.
     if (!c.contains(i1[0], i1[1], i1[2], n_)) return false;
-    if (cull.transparent(t.ranges[2 * c.brick], t.ranges[2 * c.brick + 1])) {
+    if (test.skip(t.ranges[2 * c.brick], t.ranges[2 * c.brick + 1])) {
       const int64_t span = c.cs * n_;
       for (int a = 0; a < 3; ++a) box.lo[a] = c.org[a], box.hi[a] = std::min(c.org[a] + span, d[a]);
       return true;

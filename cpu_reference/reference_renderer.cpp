@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <limits>
 
 #include "render_math.h"
 
@@ -24,7 +25,7 @@ class DenseSampler {
     const rm::Corners k = rm::corners_of(p, v_.dims);
     return rm::gradient(k, c, p - k.floor_p, v_.dims, [&](int64_t x, int64_t y, int64_t z) { return v_.at(x, y, z); });
   }
-  bool skip_box(glm::vec3, const TfCulling&, SkipBox&) const { return false; }
+  bool skip_box(glm::vec3, const SkipTest&, SkipBox&) const { return false; }
 
  private:
   const DenseVolume& v_;
@@ -40,8 +41,27 @@ bool in_box(glm::vec3 p, const SkipBox& b, const Dims& d) {
 
 glm::vec3 point_at(const rm::Ray& r, float t) { return {r.o.x + t * r.d.x, r.o.y + t * r.d.y, r.o.z + t * r.d.z}; }
 
+// The last sample k' >= k whose corners lie in the box, given that those of k do: sample
+// positions are monotone along the ray, so the samples inside form one run (doubling, then
+// bisection).
+template <class TAt>
+int64_t last_in_box(const rm::Ray& r, float t1, int64_t k, const SkipBox& box, const Dims& d, TAt&& t_at) {
+  int64_t lo = k, hi = k + 1;
+  while (t_at(hi) <= t1 && in_box(point_at(r, t_at(hi)), box, d)) {
+    lo = hi;
+    hi = k + 2 * (hi - k);
+  }
+  while (hi - lo > 1) {  // the last inside sample lies in [lo, hi)
+    const int64_t mid = lo + (hi - lo) / 2;
+    const float tm = t_at(mid);
+    if (tm <= t1 && in_box(point_at(r, tm), box, d)) lo = mid;
+    else hi = mid;
+  }
+  return lo;
+}
+
 template <class S>
-glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const TfCulling* cull, float jitter, RenderStats& st) {
+glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st) {
   const Dims& d = s.dims();
   const RenderParams& prm = sc.params;
   const glm::vec3 bg = prm.background;
@@ -62,20 +82,9 @@ glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const TfCulling* 
     SkipBox box;
     if (cull && s.skip_box(p, *cull, box)) {
       // Jump to the first sample outside the box; every sample before it has zero opacity.
-      // Sample positions are monotone along the ray, so the samples inside form one run.
-      int64_t lo = k, hi = k + 1;
-      while (t_at(hi) <= t1 && in_box(point_at(r, t_at(hi)), box, d)) {
-        lo = hi;
-        hi = k + 2 * (hi - k);
-      }
-      while (hi - lo > 1) {  // the last inside sample lies in [lo, hi)
-        const int64_t mid = lo + (hi - lo) / 2;
-        const float tm = t_at(mid);
-        if (tm <= t1 && in_box(point_at(r, tm), box, d)) lo = mid;
-        else hi = mid;
-      }
-      st.skipped += uint64_t(lo - k + 1);
-      k = lo;
+      const int64_t last = last_in_box(r, t1, k, box, d, t_at);
+      st.skipped += uint64_t(last - k + 1);
+      k = last;
       continue;
     }
     ++st.samples;
@@ -98,11 +107,115 @@ glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const TfCulling* 
   return {c.r + rest * bg.r, c.g + rest * bg.g, c.b + rest * bg.b, alpha_acc};
 }
 
+// Maximum intensity projection: the TF's colour of the largest sample, over the background
+// with the TF's opacity (not corrected for the step: there is one value per ray).
+template <class S>
+glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st) {
+  const Dims& d = s.dims();
+  const glm::vec3 bg = sc.params.background;
+  float t0, t1;
+  if (!rm::clip_box(r, {0, 0, 0}, glm::vec3(float(d[0] - 1), float(d[1] - 1), float(d[2] - 1)), t0, t1))
+    return {bg.r, bg.g, bg.b, 0.0f};
+  const float h = sc.params.step;
+  const auto t_at = [&](int64_t k) { return t0 + (float(k) + jitter) * h; };
+  SkipTest test;
+  test.mode = RenderMode::Mip;
+  float mx = -std::numeric_limits<float>::infinity();
+  for (int64_t k = 0;; ++k) {
+    const float t = t_at(k);
+    if (t > t1) break;
+    const glm::vec3 p = point_at(r, t);
+    SkipBox box;
+    test.ray_max = mx;
+    if (cull && s.skip_box(p, test, box)) {
+      const int64_t last = last_in_box(r, t1, k, box, d, t_at);
+      st.skipped += uint64_t(last - k + 1);
+      k = last;
+      continue;
+    }
+    ++st.samples;
+    float corner[8];
+    const float v = s.sample(p, corner);
+    if (v > mx) mx = v;
+  }
+  if (!(mx > -std::numeric_limits<float>::infinity())) return {bg.r, bg.g, bg.b, 0.0f};
+  const glm::vec4 tf = rm::tf_lookup(sc.tf, mx);
+  const float rest = 1.0f - tf.a;
+  return {tf.a * tf.r + rest * bg.r, tf.a * tf.g + rest * bg.g, tf.a * tf.b + rest * bg.b, tf.a};
+}
+
+// Isosurface: the first pair of consecutive samples on different sides of the iso-value
+// (below: s < iso), the crossing refined by rm::kIsoBisections bisections, shaded with the
+// gradient there; opaque. Skipped regions lie on one side: the sample where a skip starts is
+// taken (it gives their side), and the last skipped sample is the next pair's first.
+template <class S>
+glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st) {
+  const Dims& d = s.dims();
+  const RenderParams& prm = sc.params;
+  const glm::vec3 bg = prm.background;
+  float t0, t1;
+  if (!rm::clip_box(r, {0, 0, 0}, glm::vec3(float(d[0] - 1), float(d[1] - 1), float(d[2] - 1)), t0, t1))
+    return {bg.r, bg.g, bg.b, 0.0f};
+  const float h = prm.step, iso = prm.iso_value;
+  const auto t_at = [&](int64_t k) { return t0 + (float(k) + jitter) * h; };
+  SkipTest test;
+  test.mode = RenderMode::Iso;
+  test.iso = iso;
+  bool have = false, below_prev = false;
+  float t_prev = 0;
+  float corner[8];
+  for (int64_t k = 0;; ++k) {
+    float t = t_at(k);
+    if (t > t1) break;
+    const glm::vec3 p = point_at(r, t);
+    SkipBox box;
+    const bool skip = cull && s.skip_box(p, test, box);
+    ++st.samples;
+    const bool below = s.sample(p, corner) < iso;
+    if (have && below != below_prev) {
+      float a = t_prev, b = t;
+      for (int i = 0; i < rm::kIsoBisections; ++i) {
+        const float m = 0.5f * (a + b);
+        if ((s.sample(point_at(r, m), corner) < iso) == below_prev) a = m;
+        else b = m;
+      }
+      const glm::vec3 ph = point_at(r, 0.5f * (a + b));
+      s.sample(ph, corner);
+      const glm::vec4 tf = rm::tf_lookup(sc.tf, iso);
+      const glm::vec3 rgb = rm::shade_surface(glm::vec3(tf.r, tf.g, tf.b), s.gradient(ph, corner), -r.d, prm.shading);
+      return {rgb.r, rgb.g, rgb.b, 1.0f};
+    }
+    if (skip) {
+      const int64_t last = last_in_box(r, t1, k, box, d, t_at);
+      st.skipped += uint64_t(last - k);
+      k = last;
+      t = t_at(k);
+    }
+    have = true;
+    below_prev = below;
+    t_prev = t;
+  }
+  return {bg.r, bg.g, bg.b, 0.0f};
+}
+
+template <class S>
+glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st) {
+  switch (sc.params.mode) {
+    case RenderMode::Mip: return march_mip(s, r, sc, cull, jitter, st);
+    case RenderMode::Iso: return march_iso(s, r, sc, cull, jitter, st);
+    default: return march_dvr(s, r, sc, cull, jitter, st);
+  }
+}
+
 template <class S>
 Image render(const S& s, const VolumeFrame& frame, const Scene& sc, bool culling, RenderStats* stats) {
   const Camera& cam = sc.camera;
   Image img(cam.width, cam.height);
-  const TfCulling cull(sc.tf);
+  const TfCulling tf_cull(sc.tf);
+  SkipTest cull;
+  cull.mode = sc.params.mode;
+  cull.tf = &tf_cull;
+  cull.iso = sc.params.iso_value;
   std::atomic<uint64_t> samples{0}, skipped{0};
   tbb::parallel_for(tbb::blocked_range2d<int>(0, cam.height, 16, 0, cam.width, 16), [&](const auto& r) {
     RenderStats st;

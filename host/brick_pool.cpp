@@ -29,7 +29,7 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   vbytes_ = size_t(cells_) * dtype_size(meta_.dtype);
   const size_t ntrees = size_t(meta_.num_trees());
   const size_t all_v = meta_.num_value_bricks, all_i = meta_.num_index_bricks;
-  const double per_v = double(vbytes_) + 4.0 + 1.0 / 8.0, per_i = double(cells_) * (8.0 + 1.0 / 8.0);
+  const double per_v = double(vbytes_) + 8.0 + 1.0 / 8.0, per_i = double(cells_) * (8.0 + 1.0 / 8.0);
   const double fixed = 16.0 * double(ntrees);
   size_t sv = all_v, si = all_i;
   if (budget > 0 && double(budget) < fixed + per_v * double(all_v) + per_i * double(all_i)) {
@@ -50,7 +50,7 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   const auto ring_slots = [&](size_t v) { return staging ? std::min<size_t>(v, std::max<size_t>(64, (8u << 20) / vbytes_)) : 0; };
   const auto exact = [&](size_t v, size_t i) {
     const auto at_least = [](size_t b) { return std::max<size_t>(b, 16); };
-    return (v + ring_slots(v)) * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((v + 31) / 32 * 4) + at_least(v * 4) +
+    return (v + ring_slots(v)) * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((v + 31) / 32 * 4) + 2 * at_least(v * 4) +
            at_least((i * cells_ + 31) / 32 * 4);
   };
   while (budget > 0 && sv > ntrees && exact(sv, si) > budget) {
@@ -93,9 +93,10 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   for (size_t at = 0; at < entries; at += child_seg_entries)
     children_.push_back(make_buffer(ctx, std::min(child_seg_entries, entries - at) * 8, 0xff));
   cull_ = make_buffer(ctx, (sv + 31) / 32 * 4, 0);
+  mip_bound_ = make_buffer(ctx, sv * 4, 0);
   used_ = make_buffer(ctx, sv * 4, 0);
   requests_ = make_buffer(ctx, (si * cells_ + 31) / 32 * 4, 0);
-  bytes_ = vals + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + used_.size() + requests_.size();
+  bytes_ = vals + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + used_.size() + requests_.size();
   for (const Buffer& b : children_) bytes_ += b.size();
   value_owner_.assign(sv, kFree);
   index_owner_.assign(si, kFree);
@@ -200,8 +201,9 @@ int32_t* BrickPool::child_entries(int32_t index_slot) {
 void BrickPool::set_cull_bit(int32_t slot, const float range[2]) {
   uint32_t* bits = static_cast<uint32_t*>(cull_.data());
   const uint32_t bit = 1u << (uint32_t(slot) & 31);
-  if (cull_test_ && cull_test_->transparent(range[0], range[1])) bits[slot >> 5] |= bit;
+  if (cull_set_ && cull_test_.mode != RenderMode::Mip && cull_test_.skip(range[0], range[1])) bits[slot >> 5] |= bit;
   else bits[slot >> 5] &= ~bit;
+  static_cast<float*>(mip_bound_.data())[slot] = range[1] + SkipTest::widen(range[0], range[1]);
 }
 
 Dims BrickPool::child_org(const Node& parent, int cell) const {
@@ -374,15 +376,25 @@ int BrickPool::level(const Request& q) const {
   return p == nodes_.end() ? 0 : p->second.level + 1;
 }
 
-void BrickPool::update_culling(const TransferFunction& tf) {
-  if (cull_tf_ && cull_tf_->table == tf.table && cull_tf_->lo == tf.lo && cull_tf_->hi == tf.hi) return;
-  cull_tf_ = tf;
-  cull_test_ = std::make_unique<TfCulling>(*cull_tf_);
-  const TfCulling& test = *cull_test_;
+void BrickPool::update_culling(const TransferFunction& tf, RenderMode mode, float iso) {
+  cull_mode_ = mode;
+  if (mode == RenderMode::Mip) return;  // the bounds are kept per slot as bricks arrive
+  const bool same_tf = cull_tf_ && cull_tf_->table == tf.table && cull_tf_->lo == tf.lo && cull_tf_->hi == tf.hi;
+  if (cull_set_ && cull_test_.mode == mode && (mode == RenderMode::Iso ? cull_iso_ == iso : same_tf)) return;
+  if (!same_tf) {
+    cull_tf_ = tf;
+    cull_tf_test_ = std::make_unique<TfCulling>(*cull_tf_);
+  }
+  cull_test_ = SkipTest{};
+  cull_test_.mode = mode;
+  cull_test_.tf = cull_tf_test_.get();
+  cull_test_.iso = iso;
+  cull_iso_ = iso;
+  cull_set_ = true;
   uint32_t* bits = static_cast<uint32_t*>(cull_.data());
   std::memset(bits, 0, cull_.size());
   for (const auto& [packed, n] : nodes_)
-    if (test.transparent(n.range[0], n.range[1])) bits[n.value_slot >> 5] |= 1u << (uint32_t(n.value_slot) & 31);
+    if (cull_test_.skip(n.range[0], n.range[1])) bits[n.value_slot >> 5] |= 1u << (uint32_t(n.value_slot) & 31);
 }
 
 }  // namespace bt::vk

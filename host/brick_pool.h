@@ -93,8 +93,9 @@ class BrickPool {
   bool region(const Request& q, Dims& org, int64_t& span) const;
   int level(const Request& q) const;
 
-  // Re-derives the per-slot transparency bits when the transfer function changes.
-  void update_culling(const TransferFunction& tf);
+  // The skip table for this scene's mode: bits (DVR: transparent under the TF; isosurface: on
+  // one side of the iso-value), or for MIP each slot's bound (SkipTest::skip's hi + widen).
+  void update_culling(const TransferFunction& tf, RenderMode mode = RenderMode::Dvr, float iso = 0);
   // Frames are numbered from 1; the shader stamps every brick a walk enters with the number of
   // the frame, and a commit stamps the new brick with the current one.
   uint32_t frame() const { return frame_; }
@@ -111,7 +112,7 @@ class BrickPool {
   const Buffer& trees() const { return trees_; }
   const std::vector<Buffer>& children() const { return children_; }
   int child_shift() const { return child_shift_; }
-  const Buffer& cull() const { return cull_; }
+  const Buffer& cull() const { return cull_mode_ == RenderMode::Mip ? mip_bound_ : cull_; }
   const Buffer& used() const { return used_; }
   const Buffer& requests_buffer() const { return requests_; }
 
@@ -142,14 +143,18 @@ class BrickPool {
   size_t vbytes_ = 0, bytes_ = 0;
   int segment_shift_ = 0;
   std::vector<Buffer> segments_;
-  Buffer trees_, cull_, used_, requests_;
+  Buffer trees_, cull_, mip_bound_, used_, requests_;
   std::vector<Buffer> children_;  // the child table in segments of 2^child_shift_ entries
   int child_shift_ = 0;
   std::vector<uint64_t> value_owner_, index_owner_;  // packed key, or kFree / kReserved
   std::vector<int32_t> free_values_, free_index_;
   std::unordered_map<uint64_t, Node> nodes_;
   std::optional<TransferFunction> cull_tf_;
-  std::unique_ptr<TfCulling> cull_test_;  // on cull_tf_
+  std::unique_ptr<TfCulling> cull_tf_test_;  // on cull_tf_
+  SkipTest cull_test_;
+  RenderMode cull_mode_ = RenderMode::Dvr;
+  float cull_iso_ = 0;
+  bool cull_set_ = false;
   uint32_t frame_ = 1, last_marked_ = 0;
   bool marking_ = false;
 };

@@ -13,6 +13,7 @@
 #include "compute_pipeline.h"
 #include "errors.h"
 #include "gpu_layout.h"
+#include "render_math.h"
 #include "shaders/bricktree.spv.h"
 #include "shaders/dense.spv.h"
 #include "brick_pool.h"
@@ -69,14 +70,15 @@ struct VulkanRenderer::Impl {
     for (uint32_t i = 0; i < mp.memoryTypeCount; ++i) shared = shared || (mp.memoryTypes[i].propertyFlags & both) == both;
     staging = staging || !shared;
   }
-  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild) {
+  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
+                            RenderMode mode) {
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
-                          (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u);
+                          (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
-                                           runs ? 1u : 0u};
+                                           runs ? 1u : 0u, uint32_t(mode)};
       if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), BT_BINDING_COUNT, cache_file(name), values,
                                              std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS});
       else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), BT_DENSE_BINDING_COUNT, cache_file(name), values,
@@ -194,6 +196,8 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
   m.loaded = true;
 }
 
+static_assert(rm::kIsoBisections == BT_ISO_BISECTIONS);
+
 Image VulkanRenderer::render(const Scene& s) {
   Impl& m = *impl_;
   if (!m.loaded) throw Error("Vulkan renderer: nothing loaded");
@@ -218,7 +222,7 @@ Image VulkanRenderer::render(const Scene& s) {
   fp.march = glm::vec4(p.step, p.termination, m.is_forest ? p.lod_pixels : 0.0f, c.ortho_height);
   fp.shading = glm::vec4(p.shading.ambient, p.shading.diffuse, p.shading.specular, p.shading.shininess);
   fp.shading2 = glm::vec4(p.shading.gradient_scale, s.tf.hi - s.tf.lo, s.tf.lo, s.tf.hi);
-  fp.background = glm::vec4(p.background, 0);
+  fp.background = glm::vec4(p.background, p.iso_value);
   if (m.is_forest) {
     const int nlog = log2i(m.meta.brick_size);
     fp.forest = glm::ivec4(int(m.meta.brick_size), nlog, int(m.meta.depth), m.pool->segment_shift());
@@ -242,7 +246,7 @@ Image VulkanRenderer::render(const Scene& s) {
   ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
                                    m.is_forest ? m.meta.dtype : DType::Float32,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
-                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u);
+                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
@@ -255,7 +259,7 @@ Image VulkanRenderer::render(const Scene& s) {
       pl.bind(BT_BINDING_VALUES, pool.segments()[i < pool.segments().size() ? i : 0], i);
     for (uint32_t i = 0; i < BT_CHILD_SEGMENTS; ++i)  // as the value segments
       pl.bind(BT_BINDING_CHILDREN, pool.children()[i < pool.children().size() ? i : 0], i);
-    if (p.culling) pool.update_culling(s.tf);
+    if (p.culling) pool.update_culling(s.tf, p.mode, p.iso_value);
     pl.bind(BT_BINDING_CULL, pool.cull());
     pl.bind(BT_BINDING_USED, pool.used());
     pool.clear_requests();
@@ -267,11 +271,25 @@ Image VulkanRenderer::render(const Scene& s) {
       pl.bind(BT_BINDING_DENSE, m.voxels[i < m.voxels.size() ? i : 0], i);
     // The reference's own test (core/tf_culling.h) per macrocell, as the pool does per brick.
     const size_t cells = m.macro_range.size() / 2;
-    std::vector<uint32_t> bits((cells + 31) / 32, 0u);
-    if (p.culling) {
-      const TfCulling test(s.tf);
-      for (size_t i = 0; i < cells; ++i)
-        if (m.cull_everything || test.transparent(m.macro_range[2 * i], m.macro_range[2 * i + 1])) bits[i >> 5] |= 1u << (i & 31);
+    std::vector<uint32_t> bits;
+    if (p.mode == RenderMode::Mip) {  // bounds the ray's maximum must reach (SkipTest::skip)
+      bits.resize(cells);
+      for (size_t i = 0; i < cells; ++i) {
+        const float lo = m.macro_range[2 * i], hi = m.macro_range[2 * i + 1];
+        const float bound = m.cull_everything ? -FLT_MAX : hi + SkipTest::widen(lo, hi);
+        std::memcpy(&bits[i], &bound, 4);
+      }
+    } else {
+      bits.assign((cells + 31) / 32, 0u);
+      if (p.culling) {
+        const TfCulling tf_test(s.tf);
+        SkipTest test;
+        test.mode = p.mode;
+        test.tf = &tf_test;
+        test.iso = p.iso_value;
+        for (size_t i = 0; i < cells; ++i)
+          if (m.cull_everything || test.skip(m.macro_range[2 * i], m.macro_range[2 * i + 1])) bits[i >> 5] |= 1u << (i & 31);
+      }
     }
     macro_bits.emplace(m.ctx, std::max<size_t>(bits.size(), 1) * 4);
     macro_bits->upload(bits.data(), bits.size() * 4);
@@ -291,7 +309,9 @@ Image VulkanRenderer::render(const Scene& s) {
     const int max_steps = int(std::ceil(diag / double(p.step))) + 2;
     int per_step = 4 + 4 * (log2i(max_steps) + 1) + 33 * (int(m.meta.depth) + 1);
     if (probe) per_step = 0;
-    const int steps = per_step ? std::max(1, 50000 / per_step) : 0;
+    // An isosurface hit costs, once per ray, its bisections' samples and a gradient.
+    const int reserve = p.mode == RenderMode::Iso ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) : 0;
+    const int steps = per_step ? std::max(1, (50000 - reserve) / per_step) : 0;
     const bool cpu = m.ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
     const int passes = (cpu && steps && max_steps > steps) ? (max_steps + steps - 1) / steps : 1;
     Buffer rays(m.ctx, size_t(out_w) * size_t(out_h) * sizeof(int32_t));

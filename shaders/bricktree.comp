@@ -60,10 +60,14 @@ ivec2 child_entry(int i) {
 layout(std430, binding = BT_BINDING_USED) restrict writeonly buffer Used { uint used[]; };
 layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };
 layout(constant_id = BT_SPEC_MARK_USED) const bool kMarkUsed = false;
-// Which bricks the transfer function makes invisible: the host evaluates the reference's own
-// test (core/tf_culling.h) per brick, so both renderers skip the same bricks, at one load here.
-layout(std430, binding = BT_BINDING_CULL) restrict readonly buffer Cull { uint transparent_bits[]; };
-bool transparent(int brick) { return (transparent_bits[brick >> 5] & (1u << (brick & 31))) != 0u; }
+// Which bricks a ray may skip: the host evaluates the reference's own test (core/tf_culling.h,
+// SkipTest) per brick, so both renderers skip the same bricks, at one load here: a bit per
+// slot, or for MIP the bound per slot that the ray's maximum must reach.
+layout(std430, binding = BT_BINDING_CULL) restrict readonly buffer Cull { uint skip_table[]; };
+bool transparent(int brick) {
+  if (kMode == BT_MODE_MIP) return uintBitsToFloat(skip_table[brick]) <= g_ray_max;
+  return (skip_table[brick >> 5] & (1u << (brick & 31))) != 0u;
+}
 
 // A position in a tree: id = (tree or -1, the brick's value slot, log2 of the cell size, unused),
 // org = (global voxel of the brick's first cell, its index slot or -1). The walk reads pool
@@ -222,6 +226,7 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   corners(p, i0, i1);
   lo = ivec3(0);
   hi = ivec3(0);
+  // (MIP's test changes as the ray's maximum grows: there the cache only skips less, which is exact.)
   if (all(greaterThanEqual(i0, g_opaque_lo)) && all(lessThan(i1, g_opaque_hi))) return false;
   ivec4 id, org, cid, corg;
   root_cursor(i0, id, org);

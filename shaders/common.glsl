@@ -9,6 +9,10 @@ layout(local_size_x = BT_LOCAL_SIZE, local_size_y = BT_LOCAL_SIZE) in;
 // evaluated the LOD projection for every lane even when LOD was off (30% of a frame).
 layout(constant_id = BT_SPEC_LOD) const bool kLod = false;
 layout(constant_id = BT_SPEC_SHADING) const bool kShading = true;
+// The render mode (bt::RenderMode). MIP's skip tables hold bounds that are compared with the
+// ray's maximum so far, kept here for the shaders' skip_box().
+layout(constant_id = BT_SPEC_MODE) const int kMode = BT_MODE_DVR;
+float g_ray_max = -uintBitsToFloat(0x7F800000u);
 
 layout(std430, binding = BT_BINDING_FRAME) restrict readonly buffer FrameBuf { FrameParams P; };
 layout(std430, binding = BT_BINDING_TF) restrict readonly buffer TfBuf { vec4 tf_table[]; };
@@ -71,6 +75,17 @@ vec3 shade(vec3 rgb, vec3 g, vec3 to_eye) {
   float keep = 1.0 - w;
   return vec3(rgb.r * (keep + w * lit) + w * spec, rgb.g * (keep + w * lit) + w * spec,
               rgb.b * (keep + w * lit) + w * spec);
+}
+
+// As rm::shade_surface: full weight wherever the gradient is not zero.
+vec3 shade_surface(vec3 rgb, vec3 g, vec3 to_eye) {
+  float gm = sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
+  if (!kShading || !(gm > 0.0)) return rgb;
+  vec3 n = g / gm;
+  float ndl = abs(n.x * to_eye.x + n.y * to_eye.y + n.z * to_eye.z);
+  float lit = P.shading.x + P.shading.y * ndl;
+  float spec = P.shading.z * pow(ndl, P.shading.w);
+  return vec3(rgb.r * lit + spec, rgb.g * lit + spec, rgb.b * lit + spec);
 }
 
 void camera_ray(int px, int py, out vec3 o, out vec3 d) {

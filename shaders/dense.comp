@@ -35,7 +35,8 @@ float sample_at(vec3 p, out float v[8]) {
   return trilinear(v, p - floor(p));
 }
 
-layout(std430, binding = BT_BINDING_MACROCELLS) restrict readonly buffer Macrocells { uint transparent_bits[]; };
+// A bit per macrocell, or for MIP its bound (as bricktree.comp's skip table).
+layout(std430, binding = BT_BINDING_MACROCELLS) restrict readonly buffer Macrocells { uint skip_table[]; };
 
 // Macrocell m covers the samples whose corners lie in voxels [8m, 8m + 8]; P.tree_grid.xyz is
 // the macrocell grid here.
@@ -47,7 +48,8 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   hi = min(lo + (1 << BT_MACROCELL_LOG) + 1, P.dims.xyz);
   if (!all(lessThan(i1, hi))) return false;
   int id = mc.x + P.tree_grid.x * (mc.y + P.tree_grid.y * mc.z);
-  return (transparent_bits[id >> 5] & (1u << (id & 31))) != 0u;
+  if (kMode == BT_MODE_MIP) return uintBitsToFloat(skip_table[id]) <= g_ray_max;
+  return (skip_table[id >> 5] & (1u << (id & 31))) != 0u;
 }
 
 #include "march.glsl"

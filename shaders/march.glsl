@@ -73,7 +73,7 @@ int last_in_box(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, ive
 layout(std430, binding = BT_BINDING_RAYS) restrict buffer Rays { int rays[]; };
 #endif
 
-vec4 march(vec3 o, vec3 d, float j, int idx) {
+vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
   vec3 bg = P.background.rgb;
   float t0, t1;
   if (!clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), t0, t1)) {
@@ -161,6 +161,152 @@ vec4 march(vec3 o, vec3 d, float j, int idx) {
   return vec4(c.r + rest * bg.r, c.g + rest * bg.g, c.b + rest * bg.b, acc);
 }
 
+// Maximum intensity projection, as the reference's march_mip: the TF's colour of the largest
+// sample over the background with the TF's opacity. Between passes the running maximum waits
+// in the pixel's x.
+vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
+  vec3 bg = P.background.rgb;
+  float t0, t1;
+  if (!clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), t0, t1)) {
+#ifdef BT_PASSES
+    rays[idx] = -1;
+#endif
+    return vec4(bg, 0.0);
+  }
+  float h = P.march.x;
+  bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
+  float mx = -BT_INF;
+  int k_first = 0, k_end = 1 << 30;
+#ifdef BT_PASSES
+  if (P.passes.x == 0) {
+    k_first = rays[idx];
+    mx = pixels[idx].x;
+  }
+  if (P.passes.y > 0) k_end = k_first + P.passes.y;
+#endif
+  for (int k = k_first;; ++k) {
+    float t = t0 + (float(k) + j) * h;
+    if (t > t1) break;
+#ifdef BT_PASSES
+    if (k >= k_end) {
+      rays[idx] = k;
+      return vec4(mx, 0.0, 0.0, 0.0);
+    }
+#endif
+    vec3 p = point_at(o, d, t);
+    g_ray_max = mx;
+    ivec3 blo, bhi;
+    if (cull && skip_box(p, blo, bhi)) {
+      k = last_in_box(o, d, t0, t1, j, h, k, blo, bhi);
+      continue;
+    }
+    float cv[8];
+    float v = sample_at(p, cv);
+    if (v > mx) mx = v;
+#ifdef BT_RUNS
+    // The samples whose corners all lie in corner 0's final cell have its value (as in DVR).
+    ivec3 clo, chi;
+    if (sample_cell(clo, chi)) {
+      int kl = last_in_box(o, d, t0, t1, j, h, k, clo, chi);
+      if (kl > k && cv[0] > mx) mx = cv[0];
+      k = kl;
+    }
+#endif
+  }
+#ifdef BT_PASSES
+  rays[idx] = -1;
+#endif
+  if (!(mx > -BT_INF)) return vec4(bg, 0.0);
+  vec4 tf = tf_lookup(mx);
+  float rest = 1.0 - tf.a;
+  return vec4(tf.a * tf.r + rest * bg.r, tf.a * tf.g + rest * bg.g, tf.a * tf.b + rest * bg.b, tf.a);
+}
+
+// The crossing between samples at a and b (the one at a below the iso-value or not), refined by
+// bisection and shaded there, as the reference's march_iso.
+vec4 iso_hit(vec3 o, vec3 d, float a, float b, bool below_a, float iso) {
+  float cv[8];
+  for (int i = 0; i < BT_ISO_BISECTIONS; ++i) {
+    float m = 0.5 * (a + b);
+    if ((sample_at(point_at(o, d, m), cv) < iso) == below_a) a = m;
+    else b = m;
+  }
+  vec3 ph = point_at(o, d, 0.5 * (a + b));
+  sample_at(ph, cv);
+  vec4 tf = tf_lookup(iso);
+  return vec4(shade_surface(tf.rgb, gradient_at(ph, cv), -d), 1.0);
+}
+
+// Isosurface, as the reference's march_iso. Between passes the last sample's t, side and
+// whether there was one wait in the pixel's x, y, z.
+vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
+  vec3 bg = P.background.rgb;
+  float t0, t1;
+  if (!clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), t0, t1)) {
+#ifdef BT_PASSES
+    rays[idx] = -1;
+#endif
+    return vec4(bg, 0.0);
+  }
+  float h = P.march.x, iso = P.background.w;
+  bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
+  bool have = false, below_prev = false;
+  float t_prev = 0.0;
+  int k_first = 0, k_end = 1 << 30;
+#ifdef BT_PASSES
+  if (P.passes.x == 0) {
+    k_first = rays[idx];
+    vec4 s = pixels[idx];
+    t_prev = s.x;
+    below_prev = s.y != 0.0;
+    have = s.z != 0.0;
+  }
+  if (P.passes.y > 0) k_end = k_first + P.passes.y;
+#endif
+  for (int k = k_first;; ++k) {
+    float t = t0 + (float(k) + j) * h;
+    if (t > t1) break;
+#ifdef BT_PASSES
+    if (k >= k_end) {
+      rays[idx] = k;
+      return vec4(t_prev, below_prev ? 1.0 : 0.0, have ? 1.0 : 0.0, 0.0);
+    }
+#endif
+    vec3 p = point_at(o, d, t);
+    ivec3 blo, bhi;
+    bool skip = cull && skip_box(p, blo, bhi);
+    float cv[8];
+    bool below = sample_at(p, cv) < iso;
+    if (have && below != below_prev) {
+#ifdef BT_PASSES
+      rays[idx] = -1;
+#endif
+      return iso_hit(o, d, t_prev, t, below_prev, iso);
+    }
+    if (skip) {
+      k = last_in_box(o, d, t0, t1, j, h, k, blo, bhi);
+      t = t0 + (float(k) + j) * h;
+    }
+#ifdef BT_RUNS
+    else {
+      // Samples inside corner 0's final cell have its value: on this sample's side, no crossing.
+      ivec3 clo, chi;
+      if (sample_cell(clo, chi) && ((cv[0] < iso) == below)) {
+        k = last_in_box(o, d, t0, t1, j, h, k, clo, chi);
+        t = t0 + (float(k) + j) * h;
+      }
+    }
+#endif
+    have = true;
+    below_prev = below;
+    t_prev = t;
+  }
+#ifdef BT_PASSES
+  rays[idx] = -1;
+#endif
+  return vec4(bg, 0.0);
+}
+
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
 #ifdef BT_PROBE
@@ -183,6 +329,10 @@ void main() {
 #endif
   vec3 o, d;
   camera_ray(px.x, px.y, o, d);
-  vec4 r = march(o, d, jitter(px.x, px.y, uint(P.stream.y)), idx);
+  float j = jitter(px.x, px.y, uint(P.stream.y));
+  vec4 r;
+  if (kMode == BT_MODE_MIP) r = march_mip(o, d, j, idx);
+  else if (kMode == BT_MODE_ISO) r = march_iso(o, d, j, idx);
+  else r = march_dvr(o, d, j, idx);
   pixels[idx] = r;
 }

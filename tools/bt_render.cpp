@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -39,6 +40,11 @@ int main(int argc, char** argv) {
   app.add_flag("--orthographic", ortho, "orthographic default camera");
   app.add_flag("--no-shading", no_shading, "no gradient shading");
   app.add_flag("--no-culling", no_culling, "no empty-space skipping");
+  std::string mode;
+  double iso = std::nan("");
+  app.add_option("--mode", mode, "dvr (direct volume rendering), mip (maximum intensity) or iso (isosurface)")
+      ->check(CLI::IsMember({"dvr", "mip", "iso"}));
+  app.add_option("--iso", iso, "isosurface value (default: the middle of the data's range)");
   app.add_flag("--gold", gold, "gold reference: dense volume, no LOD, step / 4");
   app.add_flag("--cpu", cpu, "use the CPU reference renderer instead of Vulkan");
   std::string device;
@@ -118,6 +124,13 @@ int main(int argc, char** argv) {
     if (lod >= 0) scene.params.lod_pixels = lod;
     if (no_shading) scene.params.shading.enabled = false;
     if (no_culling) scene.params.culling = false;
+    if (!mode.empty()) bt::parse_mode(mode, scene.params.mode);
+    if (!std::isnan(iso)) {
+      if (!std::isfinite(iso)) throw bt::Error("--iso must be a finite number");
+      scene.params.iso_value = float(iso);
+    } else if (!mode.empty() && scene.params.mode == bt::RenderMode::Iso && scene_path.empty()) {
+      scene.params.iso_value = 0.5f * (vmin + vmax);
+    }
     if (gold) scene = bt::ref::gold_scene(scene);
     const double threshold = is_forest ? forest->meta().threshold : 0.0;
     if (!scene_path.empty() && !scene.source.path.empty() && scene.source.threshold != threshold)

@@ -79,7 +79,8 @@ int main(int argc, char** argv) {
   CLI::App app{"Look at a Bricktree forest in a window, streaming bricks as the view asks for them.\n"
                "Mouse: left drag orbits, right or middle drag pans, the wheel zooms.\n"
                "Keys: S screenshot (+ scene for bt-render), H shading, C culling, L level of detail (0/1/2/4/8 px),\n"
-               "[ ] step size, - = opacity, T streaming strategy, P next transfer function (--tf-dir), R reset view, Q or Esc quit."};
+               "[ ] step size, - = opacity, T streaming strategy, P next transfer function (--tf-dir), M render mode\n"
+               "(DVR, MIP, isosurface), , . iso-value, R reset view, Q or Esc quit."};
   std::string input, scene_path, tf_path, tf_dir, budget_s, strategy_s = "level", device, script_path, shot_path, bench_csv;
   int width = 1024, height = 768, accumulate = 16, shot_after = 0;
   double motion_ms = 100, exit_after = 0;
@@ -205,6 +206,7 @@ int main(int argc, char** argv) {
     bool requested_moving = false;
     bool have_request = false;
     std::optional<bt::view::Frame> last;  // the frame on screen
+    bool iso_set = false;
 
     while (!done && !glfwWindowShouldClose(window)) {
       bt::throw_if_interrupted();
@@ -270,6 +272,20 @@ int main(int argc, char** argv) {
             }
             break;
           case GLFW_KEY_R: scene.camera = home; break;
+          case GLFW_KEY_M: {  // DVR -> MIP -> isosurface (at the TF window's middle the first time)
+            const int next = (int(scene.params.mode) + 1) % 3;
+            scene.params.mode = bt::RenderMode(next);
+            if (scene.params.mode == bt::RenderMode::Iso && !iso_set) {
+              scene.params.iso_value = 0.5f * (scene.tf.lo + scene.tf.hi);
+              iso_set = true;
+            }
+            break;
+          }
+          case GLFW_KEY_COMMA:
+          case GLFW_KEY_PERIOD:  // the iso-value by 2% of the TF window
+            scene.params.iso_value += (key == GLFW_KEY_COMMA ? -0.02f : 0.02f) * (scene.tf.hi - scene.tf.lo);
+            iso_set = true;
+            break;
           default: break;
         }
       }
@@ -336,7 +352,9 @@ int main(int argc, char** argv) {
       }
       const double sc = double(f->image.width) / double(std::max(fw, 1));
       char title[256];
-      std::snprintf(title, sizeof title, "bt-view  %.0f ms  %dx%d (x%.2f)  resident %zu  pending %zu  %.1f MB/s%s%s", f->ms, f->image.width,
+      std::snprintf(title, sizeof title, "bt-view  %s  %.0f ms  %dx%d (x%.2f)  resident %zu  pending %zu  %.1f MB/s%s%s",
+                    scene.params.mode == bt::RenderMode::Iso ? ("iso " + std::to_string(scene.params.iso_value)).c_str() : bt::mode_name(scene.params.mode),
+                    f->ms, f->image.width,
                     f->image.height, sc, fs.resident, fs.pending, fs.load_mb_s, fs.converged ? "  converged" : "",
                     fs.accumulated > 1 ? ("  avg " + std::to_string(fs.accumulated)).c_str() : "");
       glfwSetWindowTitle(window, title);
