@@ -61,7 +61,8 @@ int64_t last_in_box(const rm::Ray& r, float t1, int64_t k, const SkipBox& box, c
 }
 
 template <class S>
-glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st) {
+glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st,
+                 glm::vec3 spacing) {
   const Dims& d = s.dims();
   const RenderParams& prm = sc.params;
   const glm::vec3 bg = prm.background;
@@ -96,7 +97,7 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
     glm::vec3 rgb(tf.r, tf.g, tf.b);
     if (prm.shading.enabled) {
       const glm::vec3 g = s.gradient(p, corner);
-      rgb = rm::shade(rgb, g, to_eye, prm.shading, window);
+      rgb = rm::shade(rgb, g, to_eye, prm.shading, window, spacing);
     }
     const float w = (1.0f - alpha_acc) * a;
     c += w * rgb;
@@ -110,7 +111,8 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
 // Maximum intensity projection: the TF's colour of the largest sample, over the background
 // with the TF's opacity (not corrected for the step: there is one value per ray).
 template <class S>
-glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st) {
+glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st,
+                    glm::vec3 /*spacing: MIP is not shaded*/) {
   const Dims& d = s.dims();
   const glm::vec3 bg = sc.params.background;
   float t0, t1;
@@ -149,7 +151,8 @@ glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
 // gradient there; opaque. Skipped regions lie on one side: the sample where a skip starts is
 // taken (it gives their side), and the last skipped sample is the next pair's first.
 template <class S>
-glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st) {
+glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st,
+                 glm::vec3 spacing) {
   const Dims& d = s.dims();
   const RenderParams& prm = sc.params;
   const glm::vec3 bg = prm.background;
@@ -182,7 +185,7 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
       const glm::vec3 ph = point_at(r, 0.5f * (a + b));
       s.sample(ph, corner);
       const glm::vec4 tf = rm::tf_lookup(sc.tf, iso);
-      const glm::vec3 rgb = rm::shade_surface(glm::vec3(tf.r, tf.g, tf.b), s.gradient(ph, corner), -r.d, prm.shading);
+      const glm::vec3 rgb = rm::shade_surface(glm::vec3(tf.r, tf.g, tf.b), s.gradient(ph, corner), -r.d, prm.shading, spacing);
       return {rgb.r, rgb.g, rgb.b, 1.0f};
     }
     if (skip) {
@@ -199,11 +202,12 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
 }
 
 template <class S>
-glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st) {
+glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st,
+                 glm::vec3 spacing) {
   switch (sc.params.mode) {
-    case RenderMode::Mip: return march_mip(s, r, sc, cull, jitter, st);
-    case RenderMode::Iso: return march_iso(s, r, sc, cull, jitter, st);
-    default: return march_dvr(s, r, sc, cull, jitter, st);
+    case RenderMode::Mip: return march_mip(s, r, sc, cull, jitter, st, spacing);
+    case RenderMode::Iso: return march_iso(s, r, sc, cull, jitter, st, spacing);
+    default: return march_dvr(s, r, sc, cull, jitter, st, spacing);
   }
 }
 
@@ -222,7 +226,7 @@ Image render(const S& s, const VolumeFrame& frame, const Scene& sc, bool culling
     for (int y = r.rows().begin(); y < r.rows().end(); ++y)
       for (int x = r.cols().begin(); x < r.cols().end(); ++x)
         img.set(x, y, march(s, rm::camera_ray(cam, frame, x, y), sc, culling ? &cull : nullptr,
-                            rm::jitter(x, y, sc.params.jitter_frame), st));
+                            rm::jitter(x, y, sc.params.jitter_frame), st, frame.spacing));
     samples += st.samples;
     skipped += st.skipped;
   });

@@ -64,12 +64,21 @@ float jitter(int px, int py, uint frame) {
   return float(h >> 8) * (1.0 / 16777216.0);
 }
 
+// As rm::facing: |cos| between the world-space normal and the direction to the eye.
+float facing(vec3 g, vec3 to_eye) {
+  vec3 gw = g / P.spacing.xyz, ew = to_eye * P.spacing.xyz;
+  float gl = sqrt(gw.x * gw.x + gw.y * gw.y + gw.z * gw.z);
+  float el = sqrt(ew.x * ew.x + ew.y * ew.y + ew.z * ew.z);
+  if (!(gl > 0.0)) return 1.0;
+  vec3 n = gw / gl, e = ew / el;
+  return abs(n.x * e.x + n.y * e.y + n.z * e.z);
+}
+
 vec3 shade(vec3 rgb, vec3 g, vec3 to_eye) {
   float gm = sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
   if (!kShading || !(gm > 0.0)) return rgb;
   float w = min(1.0, gm / (P.shading2.x * P.shading2.y));
-  vec3 n = g / gm;
-  float ndl = abs(n.x * to_eye.x + n.y * to_eye.y + n.z * to_eye.z);
+  float ndl = facing(g, to_eye);
   float lit = P.shading.x + P.shading.y * ndl;
   float spec = P.shading.z * pow(ndl, P.shading.w);
   float keep = 1.0 - w;
@@ -81,8 +90,7 @@ vec3 shade(vec3 rgb, vec3 g, vec3 to_eye) {
 vec3 shade_surface(vec3 rgb, vec3 g, vec3 to_eye) {
   float gm = sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
   if (!kShading || !(gm > 0.0)) return rgb;
-  vec3 n = g / gm;
-  float ndl = abs(n.x * to_eye.x + n.y * to_eye.y + n.z * to_eye.z);
+  float ndl = facing(g, to_eye);
   float lit = P.shading.x + P.shading.y * ndl;
   float spec = P.shading.z * pow(ndl, P.shading.w);
   return vec3(rgb.r * lit + spec, rgb.g * lit + spec, rgb.b * lit + spec);

@@ -132,7 +132,7 @@ TEST(RenderModes, AnisotropicSphereIsRoundInEveryMode) {
   Scene s;
   s.camera = ortho_camera(c, 1, 32.0f, 64, {0, 0, 1});  // looking along -y: image x = world -x... checked below
   s.tf.lo = -1, s.tf.hi = 1;
-  s.tf.table = {{0, 0, 0, 0}, {0, 0, 0, 0}, {1, 1, 1, 1}};  // opaque from 0 up
+  s.tf.table = {{0, 0, 0, 0}, {1, 1, 1, 0}, {1, 1, 1, 1}};  // transparent below 0, white at 0
   s.params.step = 0.25f;
   for (RenderMode mode : {RenderMode::Iso, RenderMode::Mip, RenderMode::Dvr}) {
     s.params.mode = mode;
@@ -151,6 +151,14 @@ TEST(RenderModes, AnisotropicSphereIsRoundInEveryMode) {
           if (r < 9.4f) {
             EXPECT_GT(a, 0.5f) << what;
             ++inside;
+            // The isosurface is lit as a sphere in world space: its normal faces the viewer by
+            // sqrt(1 - r^2 / R^2) (headlight Blinn-Phong of the default shading).
+            if (mode == RenderMode::Iso && r < 8.0f) {
+              const Shading& sh = s.params.shading;
+              const float ndl = std::sqrt(1.0f - r * r / 100.0f);
+              EXPECT_NEAR(imgs[i].at(px, py).r, sh.ambient + sh.diffuse * ndl + sh.specular * std::pow(ndl, sh.shininess), 0.06f)
+                  << what << ": shading";
+            }
           } else if (r > 10.6f) {
             EXPECT_EQ(a, 0.0f) << what;
             ++outside;
