@@ -56,7 +56,7 @@ using uvec4 = glm::uvec4;
 #define BT_MODE_ISO 2
 #define BT_ISO_BISECTIONS 8  // rm::kIsoBisections
 
-struct FrameParams {       // size 256
+struct FrameParams {       // size 288
   vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)
   vec4 forward;            // (16)  xyz; w = aspect (width / height)
   vec4 right;              // (32)
@@ -74,6 +74,8 @@ struct FrameParams {       // size 256
   ivec4 stream;            // (224) x = frame number (stamped into BT_BINDING_USED), y = jitter frame,
                            //       z = log2 of the entries per child-table segment
   ivec4 passes;            // (240) x = 1 on a frame's first pass; y = steps per pass (0: no limit)
+  vec4 crop_lo;            // (256) xyz voxel-space corner of the crop box; w = 1 when cropping
+  vec4 crop_hi;            // (272) xyz the other corner (inclusive); w = 1 to keep the outside instead
 };
 
 #define BT_FLAG_SHADING 1
@@ -86,7 +88,8 @@ struct TreeRecord {        // size 16
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(FrameParams) == 256);
+static_assert(sizeof(FrameParams) == 288);
+static_assert(offsetof(FrameParams, crop_lo) == 256);
 static_assert(offsetof(FrameParams, dims) == 96);
 static_assert(offsetof(FrameParams, march) == 128);
 static_assert(offsetof(FrameParams, forest) == 192);

@@ -271,6 +271,13 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
       if (p.contains("mode") && !parse_mode(p["mode"].get<std::string>(), s.params.mode))
         fail(path, "params.mode '" + p["mode"].get<std::string>() + "' is not dvr, mip or iso");
       s.params.iso_value = p.value("iso_value", s.params.iso_value);
+      if (p.contains("crop")) {
+        const auto& c = p["crop"];
+        s.params.crop.enabled = true;
+        s.params.crop.lo = vec3_of(c, "lo", {0, 0, 0}, path);
+        s.params.crop.hi = vec3_of(c, "hi", {0, 0, 0}, path);
+        s.params.crop.invert = c.value("invert", false);
+      }
       s.params.step = p.value("step", s.params.step);
       s.params.background = vec3_of(p, "background", s.params.background, path);
       s.params.lod_pixels = p.value("lod_pixels", s.params.lod_pixels);
@@ -296,6 +303,9 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
   if (!(s.camera.fov_y > 0 && s.camera.fov_y < 180)) fail(path, "fov_y must lie in (0, 180) degrees");
   if (!(s.params.step > 0)) fail(path, "step must be > 0");
   if (!std::isfinite(s.params.iso_value)) fail(path, "iso_value must be finite");
+  if (s.params.crop.enabled && !(s.params.crop.lo.x <= s.params.crop.hi.x && s.params.crop.lo.y <= s.params.crop.hi.y &&
+                                 s.params.crop.lo.z <= s.params.crop.hi.z))
+    fail(path, "crop box: lo must not exceed hi on any axis");
   if (!(s.params.lod_pixels >= 0)) fail(path, "lod_pixels must be >= 0");
   if (glm::length(s.camera.eye - s.camera.center) <= 0) fail(path, "camera eye and center coincide");
   return s;
@@ -330,6 +340,8 @@ std::string scene_to_json(const Scene& s) {
                    {"specular", p.shading.specular},
                    {"shininess", p.shading.shininess},
                    {"gradient_scale", p.shading.gradient_scale}}}};
+  if (p.crop.enabled)
+    j["params"]["crop"] = {{"lo", vec3_json(p.crop.lo)}, {"hi", vec3_json(p.crop.hi)}, {"invert", p.crop.invert}};
   return j.dump(1) + "\n";
 }
 

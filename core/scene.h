@@ -42,8 +42,21 @@ enum class RenderMode : int { Dvr = 0, Mip = 1, Iso = 2 };
 const char* mode_name(RenderMode m);
 bool parse_mode(const std::string& name, RenderMode& m);
 
+// A crop box in voxel space (inclusive): samples outside it (inside it, inverted) are left out,
+// and bricks only they would touch are never fetched or requested (RENDERING.md "Cropping").
+struct Crop {
+  bool enabled = false, invert = false;
+  glm::vec3 lo{0, 0, 0}, hi{0, 0, 0};
+  bool keeps(glm::vec3 p) const {
+    if (!enabled) return true;
+    const bool in = p.x >= lo.x && p.y >= lo.y && p.z >= lo.z && p.x <= hi.x && p.y <= hi.y && p.z <= hi.z;
+    return in != invert;
+  }
+};
+
 struct RenderParams {
   RenderMode mode = RenderMode::Dvr;
+  Crop crop;
   float iso_value = 0;                    // Iso: the surface's value
   float step = 0.5f;                      // voxels
   glm::vec3 background{0.0f, 0.0f, 0.0f};

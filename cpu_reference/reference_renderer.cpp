@@ -41,23 +41,28 @@ bool in_box(glm::vec3 p, const SkipBox& b, const Dims& d) {
 
 glm::vec3 point_at(const rm::Ray& r, float t) { return {r.o.x + t * r.d.x, r.o.y + t * r.d.y, r.o.z + t * r.d.z}; }
 
-// The last sample k' >= k whose corners lie in the box, given that those of k do: sample
-// positions are monotone along the ray, so the samples inside form one run (doubling, then
-// bisection).
-template <class TAt>
-int64_t last_in_box(const rm::Ray& r, float t1, int64_t k, const SkipBox& box, const Dims& d, TAt&& t_at) {
+// The last sample k' >= k such that samples k+1..k' all satisfy `in` (and lie on the ray's
+// span), where those that do form one run after k: doubling, then bisection.
+template <class TAt, class In>
+int64_t last_of_run(float t1, int64_t k, TAt&& t_at, In&& in) {
   int64_t lo = k, hi = k + 1;
-  while (t_at(hi) <= t1 && in_box(point_at(r, t_at(hi)), box, d)) {
+  while (t_at(hi) <= t1 && in(hi)) {
     lo = hi;
     hi = k + 2 * (hi - k);
   }
   while (hi - lo > 1) {  // the last inside sample lies in [lo, hi)
     const int64_t mid = lo + (hi - lo) / 2;
-    const float tm = t_at(mid);
-    if (tm <= t1 && in_box(point_at(r, tm), box, d)) lo = mid;
+    if (t_at(mid) <= t1 && in(mid)) lo = mid;
     else hi = mid;
   }
   return lo;
+}
+
+// The last sample k' >= k whose corners lie in the box, given that those of k do: sample
+// positions are monotone along the ray, so the samples inside form one run.
+template <class TAt>
+int64_t last_in_box(const rm::Ray& r, float t1, int64_t k, const SkipBox& box, const Dims& d, TAt&& t_at) {
+  return last_of_run(t1, k, t_at, [&](int64_t m) { return in_box(point_at(r, t_at(m)), box, d); });
 }
 
 template <class S>
@@ -80,6 +85,7 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
     const float t = t_at(k);
     if (t > t1) break;
     const glm::vec3 p = point_at(r, t);
+    if (!prm.crop.keeps(p)) continue;  // cropped away: contributes nothing
     SkipBox box;
     if (cull && s.skip_box(p, *cull, box)) {
       // Jump to the first sample outside the box; every sample before it has zero opacity.
@@ -127,6 +133,7 @@ glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
     const float t = t_at(k);
     if (t > t1) break;
     const glm::vec3 p = point_at(r, t);
+    if (!sc.params.crop.keeps(p)) continue;
     SkipBox box;
     test.ray_max = mx;
     if (cull && s.skip_box(p, test, box)) {
@@ -146,7 +153,7 @@ glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
   return {tf.a * tf.r + rest * bg.r, tf.a * tf.g + rest * bg.g, tf.a * tf.b + rest * bg.b, tf.a};
 }
 
-// Isosurface: the first pair of consecutive samples on different sides of the iso-value
+// Isosurface: the first pair of consecutive (kept) samples on different sides of the iso-value
 // (below: s < iso), the crossing refined by rm::kIsoBisections bisections, shaded with the
 // gradient there; opaque. Skipped regions lie on one side: the sample where a skip starts is
 // taken (it gives their side), and the last skipped sample is the next pair's first.
@@ -171,6 +178,10 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
     float t = t_at(k);
     if (t > t1) break;
     const glm::vec3 p = point_at(r, t);
+    if (!prm.crop.keeps(p)) {  // pairs are of consecutive kept samples only
+      have = false;
+      continue;
+    }
     SkipBox box;
     const bool skip = cull && s.skip_box(p, test, box);
     ++st.samples;
@@ -189,7 +200,10 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
       return {rgb.r, rgb.g, rgb.b, 1.0f};
     }
     if (skip) {
-      const int64_t last = last_in_box(r, t1, k, box, d, t_at);
+      int64_t last = last_in_box(r, t1, k, box, d, t_at);
+      // Not past a cropped-away sample: that one must end the pair (the kept ones form a run).
+      if (prm.crop.enabled && last > k)
+        last = std::min(last, last_of_run(t1, k, t_at, [&](int64_t m) { return prm.crop.keeps(point_at(r, t_at(m))); }));
       st.skipped += uint64_t(last - k);
       k = last;
       t = t_at(k);

@@ -223,6 +223,8 @@ Image VulkanRenderer::render(const Scene& s) {
   fp.shading = glm::vec4(p.shading.ambient, p.shading.diffuse, p.shading.specular, p.shading.shininess);
   fp.shading2 = glm::vec4(p.shading.gradient_scale, s.tf.hi - s.tf.lo, s.tf.lo, s.tf.hi);
   fp.background = glm::vec4(p.background, p.iso_value);
+  fp.crop_lo = glm::vec4(p.crop.lo, p.crop.enabled ? 1.0f : 0.0f);
+  fp.crop_hi = glm::vec4(p.crop.hi, p.crop.invert ? 1.0f : 0.0f);
   if (m.is_forest) {
     const int nlog = log2i(m.meta.brick_size);
     fp.forest = glm::ivec4(int(m.meta.brick_size), nlog, int(m.meta.depth), m.pool->segment_shift());

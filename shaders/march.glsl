@@ -64,6 +64,50 @@ int last_in_box(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, ive
   return a;
 }
 
+// The crop box (RENDERING.md "Cropping"), as bt::Crop::keeps.
+bool keeps(vec3 p) {
+  if (P.crop_lo.w == 0.0) return true;
+  bool inside = all(greaterThanEqual(p, P.crop_lo.xyz)) && all(lessThanEqual(p, P.crop_hi.xyz));
+  return inside != (P.crop_hi.w != 0.0);
+}
+
+// As last_in_box, for the run of kept samples after k.
+int last_kept(vec3 o, vec3 d, float t0, float t1, float j, float h, int k) {
+  int a = k, b = k + 1;
+  while (t0 + (float(b) + j) * h <= t1 && keeps(point_at(o, d, t0 + (float(b) + j) * h))) {
+    a = b;
+    b = k + 2 * (b - k);
+  }
+  while (b - a > 1) {
+    int mid = a + (b - a) / 2;
+    float tm = t0 + (float(mid) + j) * h;
+    if (tm <= t1 && keeps(point_at(o, d, tm))) a = mid;
+    else b = mid;
+  }
+  return a;
+}
+
+// Bounds that spare a cropped ray its samples outside the box: keeps() still decides every
+// sample, so these only need to be conservative (an extra step of margin each way). Keeping the
+// box: no sample before k_first, none after t1. Keeping the outside: a sample found inside may
+// jump to k_resume, the last sample before the ray leaves the box.
+void crop_bounds(vec3 o, vec3 d, float t0, float j, float h, inout int k_first, inout float t1, out int k_resume) {
+  k_resume = -1;
+  if (P.crop_lo.w == 0.0) return;
+  float c0, c1;
+  bool hit = clip_box(o, d, P.crop_lo.xyz, P.crop_hi.xyz, c0, c1);
+  if (P.crop_hi.w == 0.0) {
+    if (!hit) {
+      t1 = -1.0;  // nothing kept
+      return;
+    }
+    k_first = max(k_first, int(floor((c0 - t0) / h - j)) - 1);
+    t1 = min(t1, c1 + h);
+  } else if (hit) {
+    k_resume = int(floor((c1 - t0) / h - j)) - 1;
+  }
+}
+
 // Lavapipe ends every loop of an invocation once all its loops together have run 65535
 // iterations (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS, one counter per shader invocation): long
 // rays whose samples each walk a tree ran into it and came back wrong. The bricktree shader
@@ -97,6 +141,8 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
   }
   if (P.passes.y > 0) k_end = k_first + P.passes.y;
 #endif
+  int k_resume;
+  crop_bounds(o, d, t0, j, h, k_first, t1, k_resume);
   for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;
     if (t > t1) break;
@@ -107,6 +153,10 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
     }
 #endif
     vec3 p = point_at(o, d, t);
+    if (!keeps(p)) {
+      k = max(k, k_resume);
+      continue;
+    }
     ivec3 blo, bhi;
     if (cull && skip_box(p, blo, bhi)) {
       k = last_in_box(o, d, t0, t1, j, h, k, blo, bhi);
@@ -142,7 +192,8 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
         for (;;) {
           int kn = k + 1;
           float tn = t0 + (float(kn) + j) * h;
-          if (tn > t1 || kn >= k_end || !in_box(point_at(o, d, tn), run_lo, run_hi)) break;
+          vec3 pn = point_at(o, d, tn);
+          if (tn > t1 || kn >= k_end || !in_box(pn, run_lo, run_hi) || !keeps(pn)) break;
           k = kn;
           float w = (1.0 - acc) * a;
           c += w * tc.rgb;
@@ -184,6 +235,8 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
   }
   if (P.passes.y > 0) k_end = k_first + P.passes.y;
 #endif
+  int k_resume;
+  crop_bounds(o, d, t0, j, h, k_first, t1, k_resume);
   for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;
     if (t > t1) break;
@@ -194,6 +247,10 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
     }
 #endif
     vec3 p = point_at(o, d, t);
+    if (!keeps(p)) {
+      k = max(k, k_resume);
+      continue;
+    }
     g_ray_max = mx;
     ivec3 blo, bhi;
     if (cull && skip_box(p, blo, bhi)) {
@@ -263,6 +320,9 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
   }
   if (P.passes.y > 0) k_end = k_first + P.passes.y;
 #endif
+  int k_resume;
+  crop_bounds(o, d, t0, j, h, k_first, t1, k_resume);
+  bool crop = P.crop_lo.w != 0.0;
   for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;
     if (t > t1) break;
@@ -273,6 +333,11 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
     }
 #endif
     vec3 p = point_at(o, d, t);
+    if (!keeps(p)) {  // pairs are of consecutive kept samples only
+      have = false;
+      k = max(k, k_resume);
+      continue;
+    }
     ivec3 blo, bhi;
     bool skip = cull && skip_box(p, blo, bhi);
     float cv[8];
@@ -283,20 +348,23 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
 #endif
       return iso_hit(o, d, t_prev, t, below_prev, iso);
     }
+    int kj = k;
     if (skip) {
-      k = last_in_box(o, d, t0, t1, j, h, k, blo, bhi);
-      t = t0 + (float(k) + j) * h;
+      kj = last_in_box(o, d, t0, t1, j, h, k, blo, bhi);
     }
 #ifdef BT_RUNS
     else {
       // Samples inside corner 0's final cell have its value: on this sample's side, no crossing.
       ivec3 clo, chi;
-      if (sample_cell(clo, chi) && ((cv[0] < iso) == below)) {
-        k = last_in_box(o, d, t0, t1, j, h, k, clo, chi);
-        t = t0 + (float(k) + j) * h;
-      }
+      if (sample_cell(clo, chi) && ((cv[0] < iso) == below)) kj = last_in_box(o, d, t0, t1, j, h, k, clo, chi);
     }
 #endif
+    // Not past a cropped-away sample: that one must end the pair.
+    if (crop && kj > k) kj = min(kj, last_kept(o, d, t0, t1, j, h, k));
+    if (kj > k) {
+      k = kj;
+      t = t0 + (float(k) + j) * h;
+    }
     have = true;
     below_prev = below;
     t_prev = t;

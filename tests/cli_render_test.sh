@@ -65,5 +65,26 @@ check "--until-converged with --frames is a usage error" 'one_line_error 2 "excl
 check "a bundled preset by name" '[ -s "$tmp/preset.png" ]'
 check "unknown preset lists the presets" 'one_line_error 1 "presets: ct-bone-skin" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --tf nosuch'
 check "bad orbit count" 'one_line_error 2 "orbit" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --orbit 0'
+# Render modes and cropping: options reach the renderer, a saved scene keeps them, bad values fail.
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/mip.exr" --scene "$tmp/s.json" --mode mip --preload --save-scene "$tmp/mip.json" >/dev/null
+check "MIP differs from DVR" '! "$bin/bt-compare" "$tmp/pre.exr" "$tmp/mip.exr" -t 2e-3 >/dev/null'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/mip2.exr" --scene "$tmp/mip.json" --preload >/dev/null
+check "a saved MIP scene re-renders the same image" 'grep -q "\"mode\": \"mip\"" "$tmp/mip.json" && "$bin/bt-compare" "$tmp/mip.exr" "$tmp/mip2.exr" -t 0 >/dev/null'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/iso.exr" --scene "$tmp/s.json" --mode iso --iso 1.2 --preload >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/isocpu.exr" --scene "$tmp/s.json" --mode iso --iso 1.2 --cpu >/dev/null
+check "isosurface: shader equals the CPU reference" '"$bin/bt-compare" "$tmp/iso.exr" "$tmp/isocpu.exr" -t 2e-3 >/dev/null'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/crop.exr" --scene "$tmp/s.json" --crop 0 0 0 45 45 38 --preload --save-scene "$tmp/crop.json" >/dev/null
+# World coordinates on a forest with anisotropic spacing and an origin: voxel (x,y,z) is at
+# (10 + 0.5x, -5 + y, 3 + 2z).
+"$bin/bt-build" "$raw" -o "$tmp/g.btf" -q --spacing 0.5 1 2 --origin 10 -5 3
+"$bin/bt-render" "$tmp/g.btf" -o "$tmp/cropv.exr" --size 40 --crop 4 6 8 30 40 60 --preload >/dev/null
+"$bin/bt-render" "$tmp/g.btf" -o "$tmp/cropw.exr" --size 40 --crop-world 12 1 19 25 35 123 --preload >/dev/null
+"$bin/bt-render" "$tmp/g.btf" -o "$tmp/cropn.exr" --size 40 --preload >/dev/null
+check "crop differs from the whole" '! "$bin/bt-compare" "$tmp/pre.exr" "$tmp/crop.exr" -t 2e-3 >/dev/null'
+check "--crop-world equals the same box in voxels" '"$bin/bt-compare" "$tmp/cropv.exr" "$tmp/cropw.exr" -t 2e-3 >/dev/null && ! "$bin/bt-compare" "$tmp/cropv.exr" "$tmp/cropn.exr" -t 2e-3 >/dev/null'
+check "a saved scene keeps the crop box" 'grep -q "\"crop\"" "$tmp/crop.json"'
+check "unknown mode" 'one_line_error 2 "mode" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --mode xray'
+check "crop needs 6 numbers" 'one_line_error 2 "crop" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --crop 1 2 3'
+check "--crop-invert without a box" 'one_line_error 1 "needs --crop" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --crop-invert'
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]

@@ -11,6 +11,7 @@
 
 #include "builder.h"
 #include "dense_volume.h"
+#include "forest_walk.h"
 #include "image_compare.h"
 #include "reference_renderer.h"
 #include "test_util.h"
@@ -260,4 +261,125 @@ TEST(RenderModes, SkippingRunsAndDenseChangeNothing) {
   }
   EXPECT_EQ(with.context().validation_messages(), 0);
   EXPECT_EQ(dense.context().validation_messages(), 0);
+}
+
+// Cropping (RENDERING.md "Cropping"), in every mode: the shader against the reference on every
+// pixel, for a box and its inverse, with a half-resident pool.
+TEST(Cropping, ShaderMatchesReferenceEveryPixel) {
+  test::TempDir dir;
+  vk::VulkanRenderer r(test::vulkan_options());
+  auto o = test::quiet_options(4, 2);
+  o.force = true;
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {37, 29, 23}, DType::Float32, 11, o);
+  const ref::ForestData fd = ref::ForestData::load(f);
+  r.open_forest(f, 0);
+  ref::Residency res(fd, false);
+  std::mt19937 rng(3);
+  for (int t = 0; t < f.num_trees(); ++t)
+    for (uint32_t br = 1; br < f.tree(t).num_value_bricks; ++br) {
+      const bool keep = rng() % 2;
+      res.set_resident(t, br, keep);
+      r.set_resident(t, br, keep);
+    }
+  for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip, RenderMode::Iso})
+    for (bool invert : {false, true}) {
+      Scene s = test::test_scene(f.meta(), 40, 32);
+      s.params.mode = mode;
+      s.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
+      s.params.crop.enabled = true;
+      s.params.crop.invert = invert;
+      s.params.crop.lo = {5.5f, 3.0f, 4.25f};
+      s.params.crop.hi = {25.0f, 20.5f, 18.0f};
+      expect_close(r.render(s), ref::render_forest(fd, s, &res), std::string(mode_name(mode)) + (invert ? " inverted" : ""));
+    }
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+// A crop box holding the whole volume changes nothing, bit for bit; and in MIP with a monotone
+// TF, the image of a box and the image of its inverse make the whole image pixel by pixel
+// (max of the two), which fails if either loses or duplicates a sample at the box's faces.
+TEST(Cropping, WholeBoxIsNoCropAndABoxPlusItsInverseIsTheWhole) {
+  test::TempDir dir;
+  vk::VulkanRenderer r(test::vulkan_options());
+  auto o = test::quiet_options(4, 2);
+  o.force = true;
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {37, 29, 23}, DType::Float32, 4, o);
+  const ref::ForestData fd = ref::ForestData::load(f);
+  r.load_forest(f);
+  Scene s = test::test_scene(f.meta(), 48, 40);
+  s.tf.table = {{0, 0, 0, 0}, {1, 1, 1, 1}};
+  s.params.mode = RenderMode::Mip;
+  for (int renderer = 0; renderer < 2; ++renderer) {
+    const auto render = [&](const Scene& sc) { return renderer ? r.render(sc) : ref::render_forest(fd, sc); };
+    const Image whole = render(s);
+    Scene all = s;
+    all.params.crop.enabled = true;
+    all.params.crop.lo = {-0.5f, -0.5f, -0.5f};
+    all.params.crop.hi = {36.5f, 28.5f, 22.5f};
+    EXPECT_TRUE(test::identical(render(all), whole)) << (renderer ? "shader" : "reference");
+    Scene box = s, inv = s;
+    box.params.crop.enabled = inv.params.crop.enabled = true;
+    box.params.crop.lo = inv.params.crop.lo = {8.0f, 6.5f, 5.0f};  // faces on sample planes and between them
+    box.params.crop.hi = inv.params.crop.hi = {26.0f, 19.0f, 16.75f};
+    inv.params.crop.invert = true;
+    const Image a = render(box), b = render(inv);
+    int differ = 0, both_lit = 0;
+    for (int y = 0; y < whole.height; ++y)
+      for (int x = 0; x < whole.width; ++x) {
+        const float m = std::max(a.at(x, y).r, b.at(x, y).r);
+        differ += m != whole.at(x, y).r;
+        both_lit += a.at(x, y).a > 0 && b.at(x, y).a > 0;
+      }
+    EXPECT_EQ(differ, 0) << (renderer ? "shader" : "reference");
+    EXPECT_GT(both_lit, 100) << "rays through the box see both parts";
+  }
+}
+
+// A view cropped to one corner of the volume from a roots-only pool asks only for bricks whose
+// region reaches the box (grown by the two voxels a sample's corners and gradient taps reach),
+// and the same bricks as the reference; uncropped, it asks for bricks elsewhere too.
+TEST(Cropping, BricksOutsideTheBoxAreNeverRequested) {
+  test::TempDir dir;
+  vk::VulkanRenderer r(test::vulkan_options());
+  auto o = test::quiet_options(4, 2);
+  o.force = true;
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {40, 40, 40}, DType::Float32, 8, o);
+  const ref::ForestData fd = ref::ForestData::load(f);
+  Scene s = test::test_scene(f.meta(), 48, 48);
+  const glm::vec3 lo(0, 0, 0), hi(14, 14, 14);
+  const auto outside = [&](const std::vector<std::pair<int, uint32_t>>& req) {
+    int n = 0;
+    for (const auto& [tree, brick] : req) {
+      const TreeInfo& ti = f.tree(tree);
+      test::walk_bricks(fd.trees[size_t(tree)], [&](const test::BrickVisit& v) {
+        if (v.brick != brick) return;
+        const int64_t span = v.cell_size * int64_t(fd.meta.brick_size);
+        bool meets = true;
+        for (int a = 0; a < 3; ++a) {
+          const int64_t b0 = ti.origin[a] + v.origin[a], b1 = b0 + span;  // [b0, b1)
+          meets = meets && b1 > int64_t(lo[a]) - 2 && b0 <= int64_t(hi[a]) + 2;
+        }
+        n += !meets;
+      });
+    }
+    return n;
+  };
+  for (bool invert_check : {false, true}) {
+    r.open_forest(f, 0);
+    ref::Residency res(fd, false);
+    s.params.crop.enabled = !invert_check;
+    s.params.crop.lo = lo;
+    s.params.crop.hi = hi;
+    r.render(s);
+    ref::render_forest(fd, s, &res);
+    std::vector<std::pair<int, uint32_t>> want;
+    for (size_t t = 0; t < fd.trees.size(); ++t)
+      for (uint32_t b = 0; b < fd.trees[t].num_value_bricks(); ++b)
+        if (res.requested(int(t), b)) want.emplace_back(int(t), b);
+    EXPECT_EQ(r.requested(), want);
+    EXPECT_FALSE(want.empty());
+    if (!invert_check) EXPECT_EQ(outside(want), 0) << "cropped: a brick outside the box was requested";
+    else EXPECT_GT(outside(want), 0) << "uncropped, the same view must ask for bricks outside the box";
+  }
+  EXPECT_EQ(r.context().validation_messages(), 0);
 }

@@ -45,6 +45,11 @@ int main(int argc, char** argv) {
   app.add_option("--mode", mode, "dvr (direct volume rendering), mip (maximum intensity) or iso (isosurface)")
       ->check(CLI::IsMember({"dvr", "mip", "iso"}));
   app.add_option("--iso", iso, "isosurface value (default: the middle of the data's range)");
+  std::vector<double> crop, crop_world;
+  bool crop_invert = false;
+  app.add_option("--crop", crop, "render only the box X0 Y0 Z0 X1 Y1 Z1, in voxels (inclusive)")->expected(6);
+  app.add_option("--crop-world", crop_world, "the crop box in world coordinates")->expected(6)->excludes("--crop");
+  app.add_flag("--crop-invert", crop_invert, "render everything but the crop box");
   app.add_flag("--gold", gold, "gold reference: dense volume, no LOD, step / 4");
   app.add_flag("--cpu", cpu, "use the CPU reference renderer instead of Vulkan");
   std::string device;
@@ -125,6 +130,22 @@ int main(int argc, char** argv) {
     if (no_shading) scene.params.shading.enabled = false;
     if (no_culling) scene.params.culling = false;
     if (!mode.empty()) bt::parse_mode(mode, scene.params.mode);
+    if (!crop.empty() || !crop_world.empty()) {
+      auto& c = scene.params.crop;
+      const bool world = crop.empty();
+      const auto& b = world ? crop_world : crop;
+      for (double x : b)
+        if (!std::isfinite(x)) throw bt::Error("--crop: corners must be finite numbers");
+      glm::vec3 lo{float(b[0]), float(b[1]), float(b[2])}, hi{float(b[3]), float(b[4]), float(b[5])};
+      if (world) lo = frame.to_voxel(lo), hi = frame.to_voxel(hi);
+      c.enabled = true;
+      c.lo = glm::min(lo, hi);
+      c.hi = glm::max(lo, hi);
+    }
+    if (crop_invert) {
+      if (!scene.params.crop.enabled) throw bt::Error("--crop-invert needs --crop or --crop-world (or a scene with a crop box)");
+      scene.params.crop.invert = true;
+    }
     if (!std::isnan(iso)) {
       if (!std::isfinite(iso)) throw bt::Error("--iso must be a finite number");
       scene.params.iso_value = float(iso);
