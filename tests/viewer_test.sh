@@ -61,8 +61,16 @@ EOF
 check "a view 4 degrees off fails the comparison" '! "$bin/bt-compare" "$tmp/shot.png" "$tmp/off.png" -t 2e-3 >/dev/null'
 
 # One-line errors, non-zero status, no window needed for them.
-"$bin/bt-view" "$raw" >"$tmp/e1" 2>&1; rc=$?
-check "raw input: one-line error" '[ $rc -eq 1 ] && [ $(wc -l <"$tmp/e1") -eq 1 ] && grep -q "not a forest folder" "$tmp/e1"'
+# Another input format: built once into the cache (the forest bt-build makes), reused next time.
+"$bin/bt-view" "$raw" --cache "$tmp/cache" --size 64 --accumulate 0 --screenshot "$tmp/raw.png" --screenshot-after 1 --quit >"$tmp/r1" 2>&1; rc=$?
+cached=$(ls -d "$tmp"/cache/*.btf 2>/dev/null | head -1)
+check "raw input is built into the cache and shown" '[ $rc -eq 0 ] && grep -q "building a lossless forest" "$tmp/r1" && [ -s "$tmp/raw.png" ] || { cat "$tmp/r1"; false; }'
+check "the cached forest is the one bt-build makes" '[ -n "$cached" ] && diff -r "$cached" "$tmp/f.btf" >/dev/null'
+"$bin/bt-view" "$raw" --cache "$tmp/cache" --size 64 --accumulate 0 --screenshot "$tmp/raw2.png" --screenshot-after 1 --quit >"$tmp/r2" 2>&1; rc=$?
+check "a second start reuses it" '[ $rc -eq 0 ] && grep -q "using the forest built earlier" "$tmp/r2" && ! grep -q building "$tmp/r2"'
+printf 'NRRD0004\ntype: complex\n' >"$tmp/bad.nrrd"
+"$bin/bt-view" "$tmp/bad.nrrd" --cache "$tmp/cache" >"$tmp/e1" 2>&1; rc=$?
+check "unreadable input: one-line error, nothing cached" '[ $rc -eq 1 ] && [ $(wc -l <"$tmp/e1") -eq 1 ] && grep -q "bad.nrrd: NRRD header" "$tmp/e1" && [ $(ls -d "$tmp"/cache/*.btf | wc -l) -eq 1 ]'
 printf 'orbit 1\n' >"$tmp/bad.txt"
 "$bin/bt-view" "$tmp/f.btf" --script "$tmp/bad.txt" >"$tmp/e2" 2>&1; rc=$?
 check "bad script line named" '[ $rc -eq 1 ] && grep -q "bad.txt:1: orbit needs two numbers" "$tmp/e2"'

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "forest.h"
+#include "forest_cache.h"
 #include "image.h"
 #include "orbit.h"
 #include "presenter.h"
@@ -76,7 +77,8 @@ const float kLodSteps[] = {0.0f, 1.0f, 2.0f, 4.0f, 8.0f};
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Look at a Bricktree forest in a window, streaming bricks as the view asks for them.\n"
+  CLI::App app{"Look at a Bricktree forest in a window, streaming bricks as the view asks for them. Other inputs\n"
+               "(raw, NRRD, MetaImage, NIfTI, TIFF, HDF5) are built into a lossless forest in --cache first.\n"
                "Mouse: left drag orbits, right or middle drag pans, the wheel zooms.\n"
                "Keys: S screenshot (+ scene for bt-render), H shading, C culling, L level of detail (0/1/2/4/8 px),\n"
                "[ ] step size, - = opacity, T streaming strategy, P next transfer function (--tf-dir), M render mode\n"
@@ -86,7 +88,11 @@ int main(int argc, char** argv) {
   double motion_ms = 100, exit_after = 0;
   float motion_step = 4.0f;
   bool validation = false, quit = false, stats = false;
-  app.add_option("input", input, "forest folder (bt-build makes one from a raw volume)")->required();
+  app.add_option("input", input, "forest folder, or any volume bt-build reads (built once into --cache, then reused)")->required();
+  std::string cache_dir = bt::tool::default_cache_dir();
+  uint32_t cache_n = 4;
+  app.add_option("--cache", cache_dir, "where forests built from other inputs are kept (default $BT_CACHE_DIR, else ~/.cache/bricktree)");
+  app.add_option("-N,--brick-size", cache_n, "brick size of a forest built from another input")->check(CLI::IsMember({2u, 4u, 8u, 16u}));
   app.add_option("--scene", scene_path, "scene JSON to start from (camera, transfer function, params)");
   app.add_option("--tf", tf_path, "transfer function JSON (overrides the scene's)");
   app.add_option("--tf-dir", tf_dir, "folder of transfer-function JSON files that P cycles through");
@@ -110,9 +116,6 @@ int main(int argc, char** argv) {
   return bt::tool::run("bt-view", app, argc, argv, [&]() -> int {
     using clock = std::chrono::steady_clock;
     const auto t_open = clock::now();
-    if (!std::filesystem::exists(input)) throw bt::Error(input + ": no such file or folder");
-    if (!std::filesystem::is_directory(input))
-      throw bt::Error(input + ": not a forest folder; build one first with bt-build (building in the background is not implemented yet)");
     if (quit && !shot_after) throw bt::Error("--quit needs --screenshot-after");
     if (!shot_path.empty() && std::filesystem::path(shot_path).extension() != ".png") throw bt::Error(shot_path + ": screenshots are .png");
     const std::vector<bt::view::ScriptStep> script = script_path.empty() ? std::vector<bt::view::ScriptStep>{} : bt::view::load_script(script_path);
@@ -124,6 +127,7 @@ int main(int argc, char** argv) {
       std::sort(tf_files.begin(), tf_files.end());
       if (tf_files.empty()) throw bt::Error(tf_dir + ": no .json transfer functions");
     }
+    input = bt::tool::forest_for(input, cache_dir, cache_n, [](const std::string& line) { std::printf("bt-view: %s\n", line.c_str()); });
     bt::Forest forest = bt::Forest::open(input);
     const bt::VolumeFrame frame = bt::frame_of(forest.meta());
     bt::Scene scene;

@@ -1,0 +1,85 @@
+#pragma once
+// A forest for any input the readers take: the input itself when it is a forest folder, else a
+// lossless forest built once into a cache folder and reused while the input is unchanged (same
+// absolute path, size and modification time). bt-view opens raw, NRRD, NIfTI, ... this way.
+// Building happens before the window opens (with a progress bar); building in the background
+// while rendering is not implemented.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "builder.h"
+#include "errors.h"
+#include "forest.h"
+#include "open_volume.h"
+#include "tool_main.h"
+
+namespace bt::tool {
+
+inline std::string default_cache_dir() {
+  if (const char* d = std::getenv("BT_CACHE_DIR"); d && *d) return d;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/bricktree";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/bricktree";
+  return "/tmp/bricktree-cache";
+}
+
+// FNV-1a of what identifies the input's content cheaply.
+inline std::string input_key(const std::string& input) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path abs = fs::absolute(input, ec);
+  uint64_t size = 0;
+  if (fs::is_regular_file(input, ec)) size = fs::file_size(input, ec);
+  else
+    for (const auto& e : fs::directory_iterator(input, ec)) size += e.is_regular_file(ec) ? e.file_size(ec) : 0;
+  const auto mtime = fs::last_write_time(input, ec).time_since_epoch().count();
+  const std::string id = abs.string() + "|" + std::to_string(size) + "|" + std::to_string(mtime);
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : id) h = (h ^ c) * 1099511628211ull;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return hex;
+}
+
+// The forest folder to open for `input`; builds it into `cache_dir` when needed. `say` gets one
+// line about what happened.
+template <class Say>
+std::string forest_for(const std::string& input, const std::string& cache_dir, uint32_t brick_size, Say&& say) {
+  namespace fs = std::filesystem;
+  if (is_forest_folder(input)) return input;
+  std::string spec = input;  // FILE.h5:/dataset names a file plus a path inside it
+  std::string file = input;
+  if (const size_t at = input.find(".h5:"); at != std::string::npos && !fs::exists(input)) file = input.substr(0, at + 3);
+  if (!fs::exists(file)) fail(file, "no such file or folder");
+  const std::string stem = fs::path(file).filename().string();
+  const fs::path out = fs::path(cache_dir) / (stem + "-" + input_key(file) + (spec != file ? "-" + input_key(spec) : "") + ".btf");
+  std::error_code ec;
+  if (fs::exists(out / "forest.json", ec)) {
+    try {
+      Forest::open(out.string());
+      say("using the forest built earlier: " + out.string());
+      return out.string();
+    } catch (const Error&) {
+      fs::remove_all(out, ec);  // damaged: build it again
+    }
+  }
+  fs::create_directories(cache_dir, ec);
+  if (ec) fail(cache_dir, "cannot create the cache folder (" + ec.message() + ")");
+  ProgressBar inflate("inflating"), bar("building");
+  ReaderHints hints;
+  hints.progress = [&](uint64_t a, uint64_t b) { inflate.update(a, b); };
+  const auto reader = open_volume(spec, hints);
+  const auto& d = reader->desc();
+  say("building a lossless forest of " + input + " (" + std::to_string(d.dims[0]) + " x " + std::to_string(d.dims[1]) +
+      " x " + std::to_string(d.dims[2]) + " " + std::string(dtype_name(d.dtype)) + ", " + reader->format() + ") into " + out.string());
+  BuildOptions o;
+  o.brick_size = brick_size;
+  o.progress = [&](uint64_t a, uint64_t b) { bar.update(a, b); };
+  const BuildReport r = build_forest(*reader, out.string(), o);
+  say("built in " + std::to_string(r.seconds) + " s");
+  return out.string();
+}
+
+}  // namespace bt::tool
