@@ -37,6 +37,7 @@ same zlib.mha "MetaImage, one file, zlib"
 same plain.nii "NIfTI-1;"
 same gzip.nii.gz "NIfTI-1, gzip"
 same int8.nii "NIfTI-1, int8 -> int16"
+same big_endian.nii "NIfTI-1;"                      # header and data big-endian
 same pages.tif "TIFF, 11 pages" --spacing 0.5 0.75 2 --origin 1.5 -2 3
 same stack "TIFF stack of 11 files" --spacing 0.5 0.75 2 --origin 1.5 -2 3
 same vol.h5:/scan/volume "HDF5 dataset /scan/volume; spacing 0.5 0.75 2, origin 1.5 -2 3"

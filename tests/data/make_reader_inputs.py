@@ -62,6 +62,9 @@ xyz = np.ascontiguousarray(vol.transpose(2, 1, 0))
 nib.save(nib.Nifti1Image(xyz, aff), os.path.join(out, "plain.nii"))
 nib.save(nib.Nifti1Image(xyz, aff), os.path.join(out, "gzip.nii.gz"))
 nib.save(nib.Nifti1Image(xyz.astype(np.int8), aff), os.path.join(out, "int8.nii"))
+big = nib.Nifti1Image(xyz.astype(">i2"), aff, header=nib.Nifti1Header(endianness=">"))
+big.set_data_dtype(">i2")
+nib.save(big, os.path.join(out, "big_endian.nii"))
 # Scaled: nibabel writes the stored values; scl_slope = 2, scl_inter = 10 are then set in the
 # header, and nibabel's own reading of the result is the reference (as float64 raw).
 p = os.path.join(out, "scaled.nii")
