@@ -187,6 +187,65 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
         const int64_t oy0 = ty * s, oy1 = std::min<int64_t>(oy0 + s, dims[1]);
         const int64_t oz0 = tz * s, oz1 = std::min<int64_t>(oz0 + s, dims[2]);
         const int64_t ny = gy1 - gy0, plane = dims[0] * ny;
+        const auto params_for = [&](int64_t tx) {
+          TreeBuildParams p;
+          p.id = int(tx + grid[0] * (ty + grid[1] * tz));
+          p.coord = {tx, ty, tz};
+          p.origin = {tx * s, oy0, oz0};
+          p.extent = {std::min<int64_t>(s, dims[0] - tx * s), oy1 - oy0, oz1 - oz0};
+          p.n = n;
+          p.depth = depth;
+          p.tree_size = s;
+          p.threshold = o.threshold;
+          return p;
+        };
+        // Writes one tree's files and records it.
+        const auto emit = [&](const TreeBuildParams& p, TreeBuildResult r) {
+          const std::string stem = tmp.path + "/" + tree_file_stem(p.id);
+          r.info.bin_path = stem + ".bin";
+          {
+            File f = File::create(r.info.bin_path);
+            f.write_all(r.file.get(), r.file_bytes);
+            if (o.fsync) f.start_writeback();
+            f.close();
+          }
+          {
+            const std::string js = tree_info_to_json(r.info, [&] {
+              ForestMeta m;
+              m.brick_size = n;
+              m.depth = depth;
+              m.dtype = dtype_of<T>();
+              return m;
+            }());
+            File f = File::create(stem + ".json");
+            f.write_all(js.data(), js.size());
+            f.close();
+          }
+          infos[size_t(p.id)] = std::move(r.info);
+          const uint64_t in_bytes = uint64_t(p.extent[0]) * p.extent[1] * p.extent[2] * src_size;
+          std::lock_guard lk(count_mu);
+          done += in_bytes;
+          if (o.progress) o.progress(done, total);
+        };
+        // A row whose voxels, aprons included, all have one known value (the holes of a sparse
+        // file): its trees are uniform, made without reading or building them voxel by voxel.
+        if (const std::optional<double> u = raw.uniform_region(gz0, gz1, gy0, gy1)) {
+          T value{};
+          BadVoxel b;
+          uint64_t cl = 0, rp = 0;
+          const double uv = *u;
+          convert_run<double, T>(&uv, &value, 1, 0, o, b, cl, rp);
+          if (cl) clamped += uint64_t(dims[0]) * uint64_t(gy1 - gy0) * uint64_t(gz1 - gz0);
+          hist[hist_key(value)] += uint64_t(dims[0]) * uint64_t(oy1 - oy0) * uint64_t(oz1 - oz0);
+          tbb::parallel_for(int64_t(0), grid[0], [&](int64_t tx) {
+            if (interrupt_requested()) return;
+            const TreeBuildParams p = params_for(tx);
+            emit(p, build_uniform_tree<T>(p, value));
+          });
+          rep.uniform_trees += uint64_t(grid[0]);
+          throw_if_interrupted();
+          continue;
+        }
         slab.resize(size_t(plane * (gz1 - gz0)));
         BadVoxel bad;
         std::mutex bad_mu;
@@ -235,47 +294,14 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
           const int64_t tx1 = std::min<int64_t>(tx0 + k, grid[0]);
           tbb::parallel_for(tx0, tx1, [&](int64_t tx) {
             if (interrupt_requested()) return;
-            TreeBuildParams p;
-            p.id = int(tx + grid[0] * (ty + grid[1] * tz));
-            p.coord = {tx, ty, tz};
-            p.origin = {tx * s, oy0, oz0};
-            p.extent = {std::min<int64_t>(s, dims[0] - tx * s), oy1 - oy0, oz1 - oz0};
-            p.n = n;
-            p.depth = depth;
-            p.tree_size = s;
-            p.threshold = o.threshold;
+            const TreeBuildParams p = params_for(tx);
             VoxelView<T> v;
             v.lo = {std::max<int64_t>(tx * s - 1, 0), gy0, gz0};
             v.hi = {std::min<int64_t>(tx * s + s + 1, dims[0]), gy1, gz1};
             v.data = slab.data() + v.lo[0];
             v.sy = dims[0];
             v.sz = plane;
-            TreeBuildResult r = build_tree<T>(v, p);
-            const std::string stem = tmp.path + "/" + tree_file_stem(p.id);
-            r.info.bin_path = stem + ".bin";
-            {
-              File f = File::create(r.info.bin_path);
-              f.write_all(r.file.get(), r.file_bytes);
-              if (o.fsync) f.start_writeback();
-              f.close();
-            }
-            {
-              const std::string js = tree_info_to_json(r.info, [&] {
-                ForestMeta m;
-                m.brick_size = n;
-                m.depth = depth;
-                m.dtype = dtype_of<T>();
-                return m;
-              }());
-              File f = File::create(stem + ".json");
-              f.write_all(js.data(), js.size());
-              f.close();
-            }
-            infos[size_t(p.id)] = std::move(r.info);
-            const uint64_t in_bytes = uint64_t(p.extent[0]) * p.extent[1] * p.extent[2] * src_size;
-            std::lock_guard lk(count_mu);
-            done += in_bytes;
-            if (o.progress) o.progress(done, total);
+            emit(p, build_tree<T>(v, p));
           });
           throw_if_interrupted();
         }

@@ -33,6 +33,7 @@ struct BuildReport {
   uint64_t memory_limit = 0, memory_estimate = 0;
   int workers = 0, concurrent_trees = 0;
   uint64_t clamped = 0, replaced = 0;  // voxels clamped by type conversion, NaN/Inf replaced
+  uint64_t uniform_trees = 0;          // made from holes of a sparse input without reading them
 };
 
 // The largest D with N^D <= 256 (a tree of at most 256^3 voxels: 16 MiB of uint8, 64 MiB of

@@ -69,6 +69,12 @@ uint64_t File::size() const {
   return uint64_t(st.st_size);
 }
 
+bool File::is_hole(uint64_t offset, uint64_t n) const {
+  const off_t r = ::lseek(fd_, off_t(offset), SEEK_DATA);
+  if (r < 0) return errno == ENXIO && offset < size();  // no data from offset to the end
+  return uint64_t(r) >= offset + n;
+}
+
 void File::pread_exact(void* dst, size_t n, uint64_t offset) const {
   auto* p = static_cast<char*>(dst);
   while (n > 0) {

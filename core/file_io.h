@@ -21,6 +21,9 @@ class File {
   ~File();
 
   uint64_t size() const;
+  // True when [offset, offset + n) is a hole of a sparse file (reads as zeros, no data stored);
+  // false when it holds data or the file system cannot tell.
+  bool is_hole(uint64_t offset, uint64_t n) const;
   void pread_exact(void* dst, size_t n, uint64_t offset) const;
   void write_all(const void* src, size_t n);
   void sync();

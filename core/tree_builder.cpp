@@ -183,12 +183,16 @@ uint64_t tree_working_set_bytes(uint32_t n, uint32_t depth, size_t value_bytes) 
   return uint64_t(stats + bfs + out) + (8u << 20);
 }
 
+namespace {
+template <class T>
+TreeBuildResult assemble(const VoxelView<T>& v, const TreeBuildParams& p, const std::vector<std::vector<CellStats>>& stats,
+                         const CellStats& root);
+}  // namespace
+
 template <class T>
 TreeBuildResult build_tree(const VoxelView<T>& v, const TreeBuildParams& p) {
   const int64_t n = p.n;
   const uint32_t depth = p.depth;
-  const size_t ncell = size_t(n * n * n);
-
   // Statistics for levels 0..D-2 (level D-1 cells are the voxels themselves).
   std::vector<std::vector<CellStats>> stats(depth > 1 ? depth - 1 : 0);
   CellStats root;
@@ -203,6 +207,51 @@ TreeBuildResult build_tree(const VoxelView<T>& v, const TreeBuildParams& p) {
   } else {
     root = whole_box_stats(v, p);
   }
+  return assemble(v, p, stats, root);
+}
+
+template <class T>
+TreeBuildResult build_uniform_tree(const TreeBuildParams& p, T value) {
+  const int64_t n = p.n;
+  const float f = float(value);
+  CellStats root;
+  root.mn = root.mx = root.dmn = root.dmx = f;
+  root.count = 1;
+  // Only the root's cells are ever read when nothing is collapsed-into: their counts say which
+  // lie inside the volume (those outside hold 0, as build_tree writes them).
+  std::vector<std::vector<CellStats>> stats(p.depth > 1 ? p.depth - 1 : 0);
+  if (p.depth > 1) {
+    const int64_t cs = p.tree_size / n;
+    stats[0].resize(size_t(n * n * n));
+    for (int64_t cz = 0; cz < n; ++cz)
+      for (int64_t cy = 0; cy < n; ++cy)
+        for (int64_t cx = 0; cx < n; ++cx) {
+          CellStats& c = stats[0][size_t((cz * n + cy) * n + cx)];
+          if (cx * cs < p.extent[0] && cy * cs < p.extent[1] && cz * cs < p.extent[2]) {
+            c.count = 1;
+            c.sum = double(value);
+            c.mn = c.mx = c.dmn = c.dmx = f;
+          }
+        }
+  }
+  // A depth-1 tree copies its voxels: one row of the value serves every row.
+  std::vector<T> row(size_t(p.tree_size + 2), value);
+  VoxelView<T> v;
+  v.lo = {p.origin[0], p.origin[1], p.origin[2]};
+  v.hi = {p.origin[0] + p.extent[0], p.origin[1] + p.extent[1], p.origin[2] + p.extent[2]};
+  v.data = row.data();
+  v.sy = v.sz = 0;
+  return assemble(v, p, stats, root);
+}
+
+namespace {
+
+template <class T>
+TreeBuildResult assemble(const VoxelView<T>& v, const TreeBuildParams& p, const std::vector<std::vector<CellStats>>& stats,
+                         const CellStats& root) {
+  const int64_t n = p.n;
+  const uint32_t depth = p.depth;
+  const size_t ncell = size_t(n * n * n);
 
   // Breadth-first structure: which cells keep a child brick, ids in order of discovery.
   std::vector<LevelBricks> lv(1);
@@ -337,9 +386,15 @@ TreeBuildResult build_tree(const VoxelView<T>& v, const TreeBuildParams& p) {
   return res;
 }
 
+}  // namespace
+
 template TreeBuildResult build_tree<uint8_t>(const VoxelView<uint8_t>&, const TreeBuildParams&);
 template TreeBuildResult build_tree<uint16_t>(const VoxelView<uint16_t>&, const TreeBuildParams&);
 template TreeBuildResult build_tree<int16_t>(const VoxelView<int16_t>&, const TreeBuildParams&);
 template TreeBuildResult build_tree<float>(const VoxelView<float>&, const TreeBuildParams&);
+template TreeBuildResult build_uniform_tree<uint8_t>(const TreeBuildParams&, uint8_t);
+template TreeBuildResult build_uniform_tree<uint16_t>(const TreeBuildParams&, uint16_t);
+template TreeBuildResult build_uniform_tree<int16_t>(const TreeBuildParams&, int16_t);
+template TreeBuildResult build_uniform_tree<float>(const TreeBuildParams&, float);
 
 }  // namespace bt

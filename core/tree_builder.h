@@ -40,6 +40,11 @@ struct TreeBuildResult {
 template <class T>
 TreeBuildResult build_tree(const VoxelView<T>& v, const TreeBuildParams& p);
 
+// The tree of a region whose voxels, apron included, all have one value: the file build_tree
+// would write for it, byte for byte, without touching N^3D voxels.
+template <class T>
+TreeBuildResult build_uniform_tree(const TreeBuildParams& p, T value);
+
 // Upper bound of the memory one build_tree call needs beyond its input voxels.
 uint64_t tree_working_set_bytes(uint32_t n, uint32_t depth, size_t value_bytes);
 

@@ -151,6 +151,15 @@ class LayoutReader final : public VolumeReader {
     }
   }
 
+  std::optional<double> uniform_region(int64_t z0, int64_t z1, int64_t y0, int64_t y1) const override {
+    const uint64_t row = uint64_t(desc_.dims[0]) * src_type_size(type_);
+    for (int64_t z = z0; z < z1; ++z) {
+      const uint64_t off = base_ + (uint64_t(z) * uint64_t(desc_.dims[1]) + uint64_t(y0)) * row;
+      if (!f_.is_hole(off, uint64_t(y1 - y0) * row)) return std::nullopt;
+    }
+    return convert_ ? scale_ * 0.0 + shift_ : 0.0;  // holes read as zero bytes
+  }
+
   void read_rows(int64_t z, int64_t y0, int64_t y1, void* dst) const override {
     const size_t es = src_type_size(type_);
     const uint64_t row = uint64_t(desc_.dims[0]) * es;

@@ -5,6 +5,7 @@
 #include <array>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "raw_volume.h"
@@ -20,6 +21,12 @@ class VolumeReader {
   const std::string& format() const { return format_; }
   // Rows [y0, y1) of plane z, x fastest, in host byte order and desc().dtype. Thread-safe.
   virtual void read_rows(int64_t z, int64_t y0, int64_t y1, void* dst) const = 0;
+  // When every voxel of rows [y0, y1) of planes [z0, z1) is known to have one value without
+  // reading them (the holes of a sparse file), that value; the builder then makes uniform trees
+  // without reading or building them voxel by voxel.
+  virtual std::optional<double> uniform_region(int64_t /*z0*/, int64_t /*z1*/, int64_t /*y0*/, int64_t /*y1*/) const {
+    return std::nullopt;
+  }
   // The user's word beats the file's (bt-build --spacing).
   void set_spacing(const std::array<double, 3>& s) { desc_.spacing = s; }
   void set_origin(const std::array<double, 3>& o) { desc_.origin = o; }

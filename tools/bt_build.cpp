@@ -105,6 +105,9 @@ int main(int argc, char** argv) {
                   r.workers, double(r.memory_estimate) / 1048576.0);
       if (r.clamped) std::printf("  warning: %llu voxels clamped to the range of %s\n", (unsigned long long)r.clamped,
                                  std::string(bt::dtype_name(m.dtype)).c_str());
+      if (r.uniform_trees)
+        std::printf("  %llu of %d trees lay in holes of the sparse input: made without reading them\n",
+                    (unsigned long long)r.uniform_trees, m.num_trees());
       if (r.replaced) std::printf("  %llu NaN/Inf voxels replaced by %g\n", (unsigned long long)r.replaced, nan_value);
     }
     return 0;
