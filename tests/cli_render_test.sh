@@ -86,5 +86,11 @@ check "a saved scene keeps the crop box" 'grep -q "\"crop\"" "$tmp/crop.json"'
 check "unknown mode" 'one_line_error 2 "mode" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --mode xray'
 check "crop needs 6 numbers" 'one_line_error 2 "crop" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --crop 1 2 3'
 check "--crop-invert without a box" 'one_line_error 1 "needs --crop" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --crop-invert'
+check "zero step is a usage error" 'one_line_error 2 "step must be a positive number" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --step 0'
+check "NaN step is a usage error" 'one_line_error 2 "step must be a positive number" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --step nan'
+check "negative LOD is a usage error" 'one_line_error 2 "lod-pixels" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --lod-pixels -3'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/huge_step.exr" --size 16 --step 1000 --preload >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/huge_step_cpu.exr" --size 16 --step 1000 --cpu >/dev/null
+check "a step longer than the volume renders and matches the reference" '"$bin/bt-compare" "$tmp/huge_step.exr" "$tmp/huge_step_cpu.exr" -t 2e-3 >/dev/null'
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]

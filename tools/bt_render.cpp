@@ -35,8 +35,23 @@ int main(int argc, char** argv) {
   app.add_option("--tf", tf_path, "transfer function JSON (overrides the scene's)");
   app.add_option("--size", width, "image width")->check(CLI::Range(1, 16384));
   app.add_option("--height", height, "image height (default: width)")->check(CLI::Range(1, 16384));
-  app.add_option("--step", step, "step in voxels (default 0.5)");
-  app.add_option("--lod-pixels", lod, "level of detail: stop at bricks smaller than this on screen (0: off)");
+  app.add_option("--step", step, "step in voxels (default 0.5)")->check([](const std::string& v) {
+    try {
+      const double x = std::stod(v);
+      if (std::isfinite(x) && x > 0) return std::string();
+    } catch (const std::exception&) {
+    }
+    return "--step must be a positive number, not '" + v + "'";
+  });
+  app.add_option("--lod-pixels", lod, "level of detail: stop at bricks smaller than this on screen (0: off)")
+      ->check([](const std::string& v) {
+        try {
+          const double x = std::stod(v);
+          if (std::isfinite(x) && x >= 0) return std::string();
+        } catch (const std::exception&) {
+        }
+        return "--lod-pixels must be a number >= 0, not '" + v + "'";
+      });
   app.add_flag("--orthographic", ortho, "orthographic default camera");
   app.add_flag("--no-shading", no_shading, "no gradient shading");
   app.add_flag("--no-culling", no_culling, "no empty-space skipping");
