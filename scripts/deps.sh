@@ -16,13 +16,15 @@
 #   python3-numpy         - test-data tooling
 #   libglfw3-dev          - bt-view's window and input (GLFW 3.3)
 #   xvfb, xauth           - a virtual X display for the viewer's tests (xvfb-run)
+#   libimgui-dev          - bt-view's panels and transfer-function editor (Dear ImGui 1.86 with its
+#                           GLFW and Vulkan backends built in)
 #   zlib1g-dev            - gzip/zlib-compressed inputs (NRRD gzip, MetaImage zlib, .nii.gz)
 #   libhdf5-dev           - HDF5 input datasets (the C library; hyperslab reads stream big ones)
 set -euo pipefail
 pkgs=(cmake ninja-build g++ pkg-config libtbb-dev libxxhash-dev nlohmann-json3-dev libgtest-dev
       libglm-dev libopenimageio-dev libcli11-dev python3-numpy
       libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-validationlayers libglfw3-dev xvfb xauth
-      zlib1g-dev libhdf5-dev)
+      zlib1g-dev libhdf5-dev libimgui-dev)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -29,12 +29,12 @@ bool finite(const Image& img) {
 }  // namespace
 
 // Over a sweep of collapse thresholds on a real volume, every voxel stays within the threshold
-// (checked in lossy_test.cpp) and the image error against gold does not fall as the threshold
-// grows: collapsed sets are nested, so each threshold's image is built from coarser cells than
-// the one before. The curve (RMSE per threshold) goes to the test's XML output.
-TEST(Stability, LossyImageErrorGrowsWithTheThreshold) {
-  std::string path = test::shared_data("ct_head_invesalius");
-  if (path.empty()) path = std::string(BT_ASSETS_DIR) + "/volumes/md_water_density_nachr.raw";
+// (checked in lossy_test.cpp) and the image error against gold grows with the threshold:
+// collapsed sets are nested, so each image is built from coarser cells than the one before.
+// Errors of different cells can partly cancel in a pixel, so "grows" allows a 2% relative dip
+// between neighbouring thresholds; over the sweep the error must grow by far more. The curve
+// (RMSE per threshold, as a fraction of the value range) goes to the test's XML output.
+void lossy_sweep(const std::string& path, const std::string& name) {
   const test::Volume v = test::load_raw(path);
   test::TempDir dir;
   auto o = test::quiet_options(4);
@@ -43,10 +43,14 @@ TEST(Stability, LossyImageErrorGrowsWithTheThreshold) {
   const Forest lossless = Forest::open(dir / "f.btf");
   Scene s = scene_of(lossless.meta(), 64);
   s.params.shading.enabled = false;  // the error of the values, not of their gradients
+  const double range = lossless.meta().value_max - lossless.meta().value_min;
+  // Semi-transparent over the lower half of the range, so that most of the volume is seen.
+  s.tf.lo = float(lossless.meta().value_min);
+  s.tf.hi = float(lossless.meta().value_min + 0.5 * range);
+  s.tf.table = {{0, 0, 0, 0}, {0.3f, 0.5f, 0.9f, 0.02f}, {1, 0.8f, 0.3f, 0.1f}, {1, 0.3f, 0.1f, 0.4f}};
   const ref::DenseVolume dense = ref::load_dense(v.desc);
   const Image gold = ref::render_dense(dense, frame_of(lossless.meta()), ref::gold_scene(s));
-  const double range = lossless.meta().value_max - lossless.meta().value_min;
-  double prev = -1;
+  double prev = 0, first = -1;
   std::string curve;
   for (double frac : {0.0, 0.01, 0.03, 0.1, 0.3}) {
     o.threshold = frac * range;
@@ -54,11 +58,18 @@ TEST(Stability, LossyImageErrorGrowsWithTheThreshold) {
     const Forest f = Forest::open(dir / "f.btf");
     const double e = compare_images(ref::render_forest(ref::ForestData::load(f), s), gold, 0).rmse;
     curve += std::to_string(frac) + ":" + std::to_string(e) + " ";
-    EXPECT_GE(e, prev) << "threshold " << frac << " of the range";
+    EXPECT_GE(e, 0.98 * prev) << name << ": threshold " << frac << " of the range";
+    if (first < 0) first = e;
     prev = e;
   }
-  RecordProperty("rmse_by_threshold_fraction", curve);
-  EXPECT_GT(prev, 0.0) << "a threshold of 30% of the range must cost accuracy";
+  ::testing::Test::RecordProperty("rmse_by_threshold_fraction_" + name, curve);
+  EXPECT_GT(prev, 3 * first) << name << ": a threshold of 30% of the range must cost accuracy (" << curve << ")";
+}
+
+TEST(Stability, LossyImageErrorGrowsWithTheThreshold) {
+  lossy_sweep(std::string(BT_ASSETS_DIR) + "/volumes/md_water_density_nachr.raw", "water");
+  const std::string ct = test::shared_data("ct_head_invesalius");
+  if (!ct.empty()) lossy_sweep(ct, "ct_head");
 }
 
 // Level of detail with neighbouring bricks at different levels (a camera close to one face of

@@ -60,6 +60,20 @@ EOF
 "$bin/bt-render" "$tmp/f.btf" --scene "$tmp/off.json" -o "$tmp/off.png" >/dev/null
 check "a view 4 degrees off fails the comparison" '! "$bin/bt-compare" "$tmp/shot.png" "$tmp/off.png" -t 2e-3 >/dev/null'
 
+# The panels: drawn over the frame (a screenshot with them differs where they are and only
+# there: the panel sits at the top left, 320 px wide), not in the screenshot itself (that one
+# still equals bt-render), and gone with --no-ui.
+"$bin/bt-view" "$tmp/f.btf" --tf "$tf" --size 640 --height 360 --accumulate 0 $validation --screenshot "$tmp/p.png" \
+  --screenshot-after 1 --quit --ui-screenshot "$tmp/p_ui.png" >"$tmp/p.log" 2>&1; rc=$?
+check "viewer with panels exits cleanly" '[ $rc -eq 0 ] && [ -s "$tmp/p_ui.png" ] || { cat "$tmp/p.log"; false; }'
+"$bin/bt-render" "$tmp/f.btf" --scene "$tmp/p.json" -o "$tmp/p_ref.png" >/dev/null
+check "the screenshot under the panels equals bt-render" '"$bin/bt-compare" "$tmp/p.png" "$tmp/p_ref.png" -t 2e-3 >/dev/null'
+read -r p_in p_out < <(python3 "$(dirname "$0")/png_regions.py" "$tmp/p.png" "$tmp/p_ui.png" 0 0 340 360)
+check "the panels are drawn over the frame, only where they are ($p_in inside, $p_out outside)" '[ "${p_in:-0}" -gt 5000 ] && [ "${p_out:-1}" -eq 0 ]'
+"$bin/bt-view" "$tmp/f.btf" --tf "$tf" --size 640 --height 360 --accumulate 0 --no-ui --screenshot "$tmp/n.png" \
+  --screenshot-after 1 --quit --ui-screenshot "$tmp/n_ui.png" >"$tmp/n.log" 2>&1; rc=$?
+check "--no-ui: no window with panels to save is a one-line error" '[ $rc -eq 1 ] && grep -q "could not be read back" "$tmp/n.log"'
+
 # One-line errors, non-zero status, no window needed for them.
 # Another input format: built once into the cache (the forest bt-build makes), reused next time.
 "$bin/bt-view" "$raw" --cache "$tmp/cache" --size 64 --accumulate 0 --screenshot "$tmp/raw.png" --screenshot-after 1 --quit >"$tmp/r1" 2>&1; rc=$?

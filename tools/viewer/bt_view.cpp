@@ -22,6 +22,7 @@
 #include "forest_cache.h"
 #include "image.h"
 #include "orbit.h"
+#include "panels.h"
 #include "presenter.h"
 #include "render_loop.h"
 #include "scene.h"
@@ -37,6 +38,9 @@ struct Input {
   double x = 0, y = 0;
   float yaw = 0, pitch = 0, pan_x = 0, pan_y = 0, zoom = 1;
   std::vector<int> keys;
+  int events = 0;                       // input since the last look: the panels may need redrawing
+  const bt::view::Panels* ui = nullptr;  // mouse and keys over the panels are theirs
+  bool ui_mouse() const { return ui && ui->wants_mouse(); }
   bool any() const { return yaw != 0 || pitch != 0 || pan_x != 0 || pan_y != 0 || zoom != 1; }
   void clear_motion() { yaw = pitch = pan_x = pan_y = 0, zoom = 1; }
 };
@@ -48,12 +52,15 @@ Input& input_of(GLFWwindow* w) { return *static_cast<Input*>(glfwGetWindowUserPo
 void install_callbacks(GLFWwindow* w) {
   glfwSetMouseButtonCallback(w, [](GLFWwindow* win, int button, int action, int) {
     Input& in = input_of(win);
+    in.events++;
+    if (action == GLFW_PRESS && in.ui_mouse()) return;
     if (button == GLFW_MOUSE_BUTTON_LEFT) in.orbiting = action == GLFW_PRESS;
     if (button == GLFW_MOUSE_BUTTON_RIGHT || button == GLFW_MOUSE_BUTTON_MIDDLE) in.panning = action == GLFW_PRESS;
     glfwGetCursorPos(win, &in.x, &in.y);
   });
   glfwSetCursorPosCallback(w, [](GLFWwindow* win, double x, double y) {
     Input& in = input_of(win);
+    in.events++;
     int ww = 1, wh = 1;
     glfwGetWindowSize(win, &ww, &wh);
     const float dx = float(x - in.x), dy = float(y - in.y);
@@ -66,10 +73,17 @@ void install_callbacks(GLFWwindow* w) {
     }
     in.x = x, in.y = y;
   });
-  glfwSetScrollCallback(w, [](GLFWwindow* win, double, double dy) { input_of(win).zoom *= std::pow(0.9f, float(dy)); });
-  glfwSetKeyCallback(w, [](GLFWwindow* win, int key, int, int action, int) {
-    if (action == GLFW_PRESS || action == GLFW_REPEAT) input_of(win).keys.push_back(key);
+  glfwSetScrollCallback(w, [](GLFWwindow* win, double, double dy) {
+    Input& in = input_of(win);
+    in.events++;
+    if (!in.ui_mouse()) in.zoom *= std::pow(0.9f, float(dy));
   });
+  glfwSetKeyCallback(w, [](GLFWwindow* win, int key, int, int action, int) {
+    Input& in = input_of(win);
+    in.events++;
+    if ((action == GLFW_PRESS || action == GLFW_REPEAT) && !(in.ui && in.ui->wants_keyboard())) in.keys.push_back(key);
+  });
+  glfwSetCharCallback(w, [](GLFWwindow* win, unsigned int) { input_of(win).events++; });
 }
 
 const float kLodSteps[] = {0.0f, 1.0f, 2.0f, 4.0f, 8.0f};
@@ -82,7 +96,7 @@ int main(int argc, char** argv) {
                "Mouse: left drag orbits, right or middle drag pans, the wheel zooms.\n"
                "Keys: S screenshot (+ scene for bt-render), H shading, C culling, L level of detail (0/1/2/4/8 px),\n"
                "[ ] step size, - = opacity, T streaming strategy, P next transfer function (--tf-dir), M render mode\n"
-               "(DVR, MIP, isosurface), , . iso-value, R reset view, Q or Esc quit."};
+               "(DVR, MIP, isosurface), , . iso-value, R reset view, F1 panels on/off, Q or Esc quit."};
   std::string input, scene_path, tf_path, tf_dir, budget_s, strategy_s = "level", device, script_path, shot_path, bench_csv;
   int width = 1024, height = 768, accumulate = 16, shot_after = 0;
   double motion_ms = 100, exit_after = 0;
@@ -113,6 +127,10 @@ int main(int argc, char** argv) {
   app.add_option("--exit-after", exit_after, "close after this many seconds (benchmarks, demos)")->check(CLI::PositiveNumber);
   app.add_option("--bench", bench_csv, "write one CSV row per frame: time, frame ms, resolution scale, motion, bricks");
   app.add_flag("--stats", stats, "print one line per frame");
+  bool no_ui = false;
+  std::string ui_shot_path;
+  app.add_flag("--no-ui", no_ui, "start with the panels hidden (F1 shows them)");
+  app.add_option("--ui-screenshot", ui_shot_path, "with --screenshot-after: also save the window as shown, panels included (.png)");
   return bt::tool::run("bt-view", app, argc, argv, [&]() -> int {
     using clock = std::chrono::steady_clock;
     const auto t_open = clock::now();
@@ -142,7 +160,7 @@ int main(int argc, char** argv) {
     scene.source.path = input;
     scene.source.threshold = forest.meta().threshold;
     const bt::Camera home = scene.camera;
-    const bt::TransferFunction base_tf = scene.tf;
+    bt::TransferFunction base_tf = scene.tf;
     float opacity = 1.0f;
 
     glfwSetErrorCallback([](int, const char* msg) { glfw_error = msg; });
@@ -158,6 +176,9 @@ int main(int argc, char** argv) {
     install_callbacks(window);
 
     bt::view::Presenter presenter(window, device, validation);
+    bt::view::Panels panels(window, presenter);
+    panels.visible = !no_ui;
+    in.ui = &panels;
     bt::vk::RendererOptions ro;
     ro.context.device = device;
     ro.context.validation = validation;
@@ -210,7 +231,31 @@ int main(int argc, char** argv) {
     bool requested_moving = false;
     bool have_request = false;
     std::optional<bt::view::Frame> last;  // the frame on screen
+    std::vector<unsigned char> last_px;   // its bytes, for redrawing the panels over it
     bool iso_set = false;
+    // The TF shown: the chosen one with the opacity scale applied.
+    const auto apply_tf = [&] {
+      scene.tf = base_tf;
+      for (auto& e : scene.tf.table) e.a = std::min(1.0f, e.a * opacity);
+    };
+    bt::view::PanelState ps;
+    ps.scene = &scene;
+    ps.base_tf = &base_tf;
+    ps.opacity = &opacity;
+    ps.strategy = &so.strategy;
+    ps.meta = forest.meta();
+    ps.tf_choices = bt::preset_names();
+    ps.tf_choices.insert(ps.tf_choices.end(), tf_files.begin(), tf_files.end());
+    // Lays the panels out (applying their edits) and presents `px` under them.
+    const auto show = [&](const std::vector<unsigned char>& px, int w, int h, bool capture, bool capture_ui) {
+      ps.tf_changed = ps.strategy_changed = false;
+      panels.build(ps);
+      if (ps.tf_changed) apply_tf();
+      if (ps.strategy_changed) loop.set_strategy(so.strategy);
+      bt::view::Presenter::Overlay overlay;
+      if (panels.visible) overlay = [&](VkCommandBuffer cb) { panels.draw(cb); };
+      return presenter.present(px.data(), w, h, capture, overlay, capture_ui);
+    };
 
     while (!done && !glfwWindowShouldClose(window)) {
       bt::throw_if_interrupted();
@@ -258,8 +303,7 @@ int main(int argc, char** argv) {
           case GLFW_KEY_MINUS:
           case GLFW_KEY_EQUAL: {
             opacity = std::clamp(opacity * (key == GLFW_KEY_MINUS ? 0.8f : 1.25f), 0.01f, 100.0f);
-            scene.tf = base_tf;
-            for (auto& e : scene.tf.table) e.a = std::min(1.0f, e.a * opacity);
+            apply_tf();
             break;
           }
           case GLFW_KEY_T:
@@ -271,11 +315,13 @@ int main(int argc, char** argv) {
           case GLFW_KEY_P:
             if (!tf_files.empty()) {
               static size_t next = 0;
-              scene.tf = bt::load_transfer_function(tf_files[next++ % tf_files.size()]);
-              bt::resolve_window(scene.tf, forest.meta());
+              base_tf = bt::load_transfer_function(tf_files[next++ % tf_files.size()]);
+              bt::resolve_window(base_tf, forest.meta());
+              apply_tf();
             }
             break;
           case GLFW_KEY_R: scene.camera = home; break;
+          case GLFW_KEY_F1: panels.visible = !panels.visible; break;
           case GLFW_KEY_M: {  // DVR -> MIP -> isosurface (at the TF window's middle the first time)
             const int next = (int(scene.params.mode) + 1) % 3;
             scene.params.mode = bt::RenderMode(next);
@@ -327,6 +373,11 @@ int main(int argc, char** argv) {
           settled_frames = shot_after;
           f = std::move(last);
         } else {
+          // Input over the window: the panels answer it over the frame on screen.
+          if (in.events > 0 && last && panels.visible) {
+            in.events = 0;
+            show(last_px, last->image.width, last->image.height, false, false);
+          }
           continue;
         }
       } else {
@@ -340,8 +391,9 @@ int main(int argc, char** argv) {
       const bool full = f->image.width == fw && f->image.height == fh && !f->moving;
       const bool auto_shot = shot_after && settled_frames >= shot_after && full && f->version == want_version;
       const bool capture = (want_shot && full) || auto_shot;
-      const std::vector<unsigned char> px = bt::to_srgb8(f->image);
-      const bool shown = presenter.present(px.data(), f->image.width, f->image.height, capture);
+      std::vector<unsigned char> px = bt::to_srgb8(f->image);
+      in.events = 0;
+      const bool shown = show(px, f->image.width, f->image.height, capture, capture && auto_shot && !ui_shot_path.empty());
       if (shown && !shown_first) {
         shown_first = true;
         std::printf("bt-view: first image %.0f ms after opening\n", std::chrono::duration<double, std::milli>(clock::now() - t_open).count());
@@ -351,6 +403,12 @@ int main(int argc, char** argv) {
         const auto& cap = presenter.last_capture(cw, ch);
         if (!cap.empty() && cw == fw && ch == fh) save_shot(cap, cw, ch, f->scene);
         else save_shot(px, f->image.width, f->image.height, f->scene);  // the swapchain cannot be read back: the bytes it was given
+        if (auto_shot && !ui_shot_path.empty()) {
+          const auto& ui_cap = presenter.last_overlay_capture(cw, ch);
+          if (ui_cap.empty()) throw bt::Error(ui_shot_path + ": the window with its panels could not be read back (--no-ui, or a swapchain without copies)");
+          bt::write_png8(ui_shot_path, cw, ch, ui_cap);
+          std::printf("bt-view: screenshot with panels %s (%dx%d)\n", ui_shot_path.c_str(), cw, ch);
+        }
         want_shot = false;
         if (auto_shot && quit) done = true;
       }
@@ -362,6 +420,7 @@ int main(int argc, char** argv) {
                     f->image.height, sc, fs.resident, fs.pending, fs.load_mb_s, fs.converged ? "  converged" : "",
                     fs.accumulated > 1 ? ("  avg " + std::to_string(fs.accumulated)).c_str() : "");
       glfwSetWindowTitle(window, title);
+      ps.hud = title + 9;
       const double secs = std::chrono::duration<double>(clock::now() - t_open).count();
       if (stats) std::printf("%s\n", title + 9);
       if (bench)
@@ -369,6 +428,7 @@ int main(int argc, char** argv) {
                      f->moving ? 1 : 0, fs.resident, fs.pending, fs.settled ? 1 : 0, fs.converged ? 1 : 0, fs.accumulated);
       if (exit_after > 0 && secs >= exit_after) done = true;
       last = std::move(f);
+      last_px = std::move(px);
     }
     if (bench) {
       std::fclose(bench);

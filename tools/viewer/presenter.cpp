@@ -24,7 +24,9 @@ VkBool32 VKAPI_CALL presenter_message(VkDebugUtilsMessageSeverityFlagBitsEXT sev
 
 namespace {
 
-void barrier(VkCommandBuffer cb, VkImage img, VkImageLayout from, VkImageLayout to, VkAccessFlags src, VkAccessFlags dst) {
+void barrier(VkCommandBuffer cb, VkImage img, VkImageLayout from, VkImageLayout to, VkAccessFlags src, VkAccessFlags dst,
+             VkPipelineStageFlags src_stage = VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT,
+             VkPipelineStageFlags dst_stage = VK_PIPELINE_STAGE_TRANSFER_BIT) {
   VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
   b.oldLayout = from;
   b.newLayout = to;
@@ -33,8 +35,7 @@ void barrier(VkCommandBuffer cb, VkImage img, VkImageLayout from, VkImageLayout 
   b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
   b.image = img;
   b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-  vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
-                       nullptr, 0, nullptr, 1, &b);
+  vkCmdPipelineBarrier(cb, src_stage, dst_stage, 0, 0, nullptr, 0, nullptr, 1, &b);
 }
 
 }  // namespace
@@ -166,6 +167,10 @@ Presenter::~Presenter() {
     free_host_buffer(upload_, upload_mem_, upload_map_);
     destroy_swapchain();
     free_host_buffer(readback_, readback_mem_, readback_map_);
+    free_host_buffer(readback_ui_, readback_ui_mem_, readback_ui_map_);
+    if (overlay_pass_) vkDestroyRenderPass(device_, overlay_pass_, nullptr);
+    if (overlay_capture_pass_) vkDestroyRenderPass(device_, overlay_capture_pass_, nullptr);
+    if (descriptors_) vkDestroyDescriptorPool(device_, descriptors_, nullptr);
     if (acquired_) vkDestroySemaphore(device_, acquired_, nullptr);
     if (fence_) vkDestroyFence(device_, fence_, nullptr);
     if (pool_) vkDestroyCommandPool(device_, pool_, nullptr);
@@ -198,21 +203,7 @@ VkDeviceMemory Presenter::allocate(VkMemoryRequirements req, VkMemoryPropertyFla
   throw Error("bt-view: " + device_name_ + " has no memory type for the frame upload");
 }
 
-void Presenter::create_swapchain() {
-  VkSurfaceCapabilitiesKHR caps;
-  BT_VK(vkGetPhysicalDeviceSurfaceCapabilitiesKHR(physical_, surface_, &caps));
-  int fw = 0, fh = 0;
-  glfwGetFramebufferSize(window_, &fw, &fh);
-  if (caps.currentExtent.width != UINT32_MAX) {
-    extent_ = caps.currentExtent;
-  } else {
-    extent_.width = std::clamp(uint32_t(std::max(fw, 0)), caps.minImageExtent.width, caps.maxImageExtent.width);
-    extent_.height = std::clamp(uint32_t(std::max(fh, 0)), caps.minImageExtent.height, caps.maxImageExtent.height);
-  }
-  if (extent_.width == 0 || extent_.height == 0) return;  // minimised: nothing to show
-  if (!(caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_DST_BIT))
-    throw Error("bt-view: the swapchain of " + device_name_ + " cannot be a copy target");
-  can_capture_ = (caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_SRC_BIT) != 0;
+void Presenter::choose_format() {
   uint32_t nf = 0;
   BT_VK(vkGetPhysicalDeviceSurfaceFormatsKHR(physical_, surface_, &nf, nullptr));
   std::vector<VkSurfaceFormatKHR> formats(nf);
@@ -228,7 +219,26 @@ void Presenter::create_swapchain() {
       chosen.format != VK_FORMAT_R8G8B8A8_SRGB)
     throw Error("bt-view: the window offers no 8-bit RGBA swapchain format");
   format_ = chosen.format;
+  color_space_ = chosen.colorSpace;
   bgra_ = format_ == VK_FORMAT_B8G8R8A8_UNORM || format_ == VK_FORMAT_B8G8R8A8_SRGB;
+}
+
+void Presenter::create_swapchain() {
+  VkSurfaceCapabilitiesKHR caps;
+  BT_VK(vkGetPhysicalDeviceSurfaceCapabilitiesKHR(physical_, surface_, &caps));
+  int fw = 0, fh = 0;
+  glfwGetFramebufferSize(window_, &fw, &fh);
+  if (caps.currentExtent.width != UINT32_MAX) {
+    extent_ = caps.currentExtent;
+  } else {
+    extent_.width = std::clamp(uint32_t(std::max(fw, 0)), caps.minImageExtent.width, caps.maxImageExtent.width);
+    extent_.height = std::clamp(uint32_t(std::max(fh, 0)), caps.minImageExtent.height, caps.maxImageExtent.height);
+  }
+  if (extent_.width == 0 || extent_.height == 0) return;  // minimised: nothing to show
+  if (!(caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_DST_BIT))
+    throw Error("bt-view: the swapchain of " + device_name_ + " cannot be a copy target");
+  can_capture_ = (caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_SRC_BIT) != 0;
+  if (format_ == VK_FORMAT_UNDEFINED) choose_format();
   uint32_t nm = 0;
   BT_VK(vkGetPhysicalDeviceSurfacePresentModesKHR(physical_, surface_, &nm, nullptr));
   std::vector<VkPresentModeKHR> modes(nm);
@@ -241,11 +251,13 @@ void Presenter::create_swapchain() {
   si.surface = surface_;
   si.minImageCount = std::max(caps.minImageCount, 2u);
   if (caps.maxImageCount) si.minImageCount = std::min(si.minImageCount, caps.maxImageCount);
-  si.imageFormat = chosen.format;
-  si.imageColorSpace = chosen.colorSpace;
+  si.imageFormat = format_;
+  si.imageColorSpace = color_space_;
   si.imageExtent = extent_;
   si.imageArrayLayers = 1;
-  si.imageUsage = VK_IMAGE_USAGE_TRANSFER_DST_BIT | (can_capture_ ? VK_IMAGE_USAGE_TRANSFER_SRC_BIT : 0);
+  si.imageUsage = VK_IMAGE_USAGE_TRANSFER_DST_BIT | (can_capture_ ? VK_IMAGE_USAGE_TRANSFER_SRC_BIT : 0) |
+                  (caps.supportedUsageFlags & VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT);
+  can_overlay_ = (caps.supportedUsageFlags & VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT) != 0;
   si.imageSharingMode = VK_SHARING_MODE_EXCLUSIVE;
   si.preTransform = caps.currentTransform;
   si.compositeAlpha = (caps.supportedCompositeAlpha & VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR) ? VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR
@@ -258,11 +270,19 @@ void Presenter::create_swapchain() {
   images_.resize(ni);
   BT_VK(vkGetSwapchainImagesKHR(device_, swapchain_, &ni, images_.data()));
   drawn_.assign(ni, VK_NULL_HANDLE);
+  views_.assign(ni, VK_NULL_HANDLE);
+  framebuffers_.assign(ni, VK_NULL_HANDLE);
   VkSemaphoreCreateInfo sc{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
   for (auto& d : drawn_) BT_VK(vkCreateSemaphore(device_, &sc, nullptr, &d));
 }
 
 void Presenter::destroy_swapchain() {
+  for (auto f : framebuffers_)
+    if (f) vkDestroyFramebuffer(device_, f, nullptr);
+  for (auto v : views_)
+    if (v) vkDestroyImageView(device_, v, nullptr);
+  framebuffers_.clear();
+  views_.clear();
   if (swapchain_) vkDestroySwapchainKHR(device_, swapchain_, nullptr);
   swapchain_ = VK_NULL_HANDLE;
   images_.clear();
@@ -299,7 +319,93 @@ void Presenter::ensure_upload(int w, int h) {
   up_h_ = h;
 }
 
-bool Presenter::present(const uint8_t* rgba, int w, int h, bool capture) {
+Presenter::Handles Presenter::overlay_handles() {
+  if (format_ == VK_FORMAT_UNDEFINED) choose_format();
+  if (!overlay_pass_) {
+    // Two passes that differ only in the final layout (so one framebuffer serves both): the
+    // image goes to the presentation engine, or first to a copy for the capture with panels.
+    for (VkImageLayout final_layout : {VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL}) {
+      VkAttachmentDescription at{};
+      at.format = format_;
+      at.samples = VK_SAMPLE_COUNT_1_BIT;
+      at.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;  // the frame is already there
+      at.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+      at.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+      at.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+      at.initialLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+      at.finalLayout = final_layout;
+      VkAttachmentReference ref{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
+      VkSubpassDescription sub{};
+      sub.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+      sub.colorAttachmentCount = 1;
+      sub.pColorAttachments = &ref;
+      VkSubpassDependency dep{};
+      dep.srcSubpass = VK_SUBPASS_EXTERNAL;
+      dep.dstSubpass = 0;
+      dep.srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+      dep.dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+      dep.srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+      dep.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+      VkRenderPassCreateInfo rp{VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO};
+      rp.attachmentCount = 1;
+      rp.pAttachments = &at;
+      rp.subpassCount = 1;
+      rp.pSubpasses = &sub;
+      rp.dependencyCount = 1;
+      rp.pDependencies = &dep;
+      BT_VK(vkCreateRenderPass(device_, &rp, nullptr, final_layout == VK_IMAGE_LAYOUT_PRESENT_SRC_KHR ? &overlay_pass_ : &overlay_capture_pass_));
+    }
+    VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 8}};
+    VkDescriptorPoolCreateInfo dp{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    dp.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
+    dp.maxSets = 8;
+    dp.poolSizeCount = 1;
+    dp.pPoolSizes = sizes;
+    BT_VK(vkCreateDescriptorPool(device_, &dp, nullptr, &descriptors_));
+  }
+  return {instance_, physical_, device_, family_, queue_, overlay_pass_, descriptors_, uint32_t(std::max<size_t>(images_.size(), 3))};
+}
+
+VkFramebuffer Presenter::framebuffer(uint32_t index) {
+  if (!framebuffers_[index]) {
+    VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    vi.image = images_[index];
+    vi.viewType = VK_IMAGE_VIEW_TYPE_2D;
+    vi.format = format_;
+    vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    BT_VK(vkCreateImageView(device_, &vi, nullptr, &views_[index]));
+    VkFramebufferCreateInfo fi{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
+    fi.renderPass = overlay_pass_;
+    fi.attachmentCount = 1;
+    fi.pAttachments = &views_[index];
+    fi.width = extent_.width;
+    fi.height = extent_.height;
+    fi.layers = 1;
+    BT_VK(vkCreateFramebuffer(device_, &fi, nullptr, &framebuffers_[index]));
+  }
+  return framebuffers_[index];
+}
+
+void Presenter::submit_once(const std::function<void(VkCommandBuffer)>& record) {
+  BT_VK(vkResetCommandBuffer(cb_, 0));
+  VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  BT_VK(vkBeginCommandBuffer(cb_, &begin));
+  record(cb_);
+  BT_VK(vkEndCommandBuffer(cb_));
+  VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &cb_;
+  BT_VK(vkResetFences(device_, 1, &fence_));
+  BT_VK(vkQueueSubmit(queue_, 1, &si, fence_));
+  BT_VK(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX));
+}
+
+void Presenter::wait_idle() {
+  if (device_) BT_VK(vkDeviceWaitIdle(device_));
+}
+
+bool Presenter::present(const uint8_t* rgba, int w, int h, bool capture, const Overlay& overlay, bool capture_overlay) {
   if (!swapchain_) {
     create_swapchain();
     if (!swapchain_) return false;
@@ -363,16 +469,41 @@ bool Presenter::present(const uint8_t* rgba, int w, int h, bool capture) {
   copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
   copy.imageExtent = {extent_.width, extent_.height, 1};
   vkCmdCopyBufferToImage(cb_, upload_, target, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
-  if (capture) {
-    barrier(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_ACCESS_TRANSFER_WRITE_BIT,
-            VK_ACCESS_TRANSFER_READ_BIT);
-    VkBufferImageCopy back{};
-    back.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-    back.imageExtent = {extent_.width, extent_.height, 1};
+  VkBufferImageCopy back{};
+  back.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  back.imageExtent = {extent_.width, extent_.height, 1};
+  VkImageLayout layout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+  VkAccessFlags access = VK_ACCESS_TRANSFER_WRITE_BIT;
+  if (capture) {  // the renderer's image, before any overlay
+    barrier(cb_, target, layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, access, VK_ACCESS_TRANSFER_READ_BIT);
     vkCmdCopyImageToBuffer(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback_, 1, &back);
-    barrier(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_ACCESS_TRANSFER_READ_BIT, 0);
+    layout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
+    access = VK_ACCESS_TRANSFER_READ_BIT;
+  }
+  const bool draw_overlay = overlay && can_overlay_ && overlay_pass_;
+  capture_overlay = capture_overlay && draw_overlay && can_capture_;
+  if (draw_overlay) {
+    barrier(cb_, target, layout, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, access,
+            VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
+            VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT);
+    VkRenderPassBeginInfo rb{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
+    rb.renderPass = capture_overlay ? overlay_capture_pass_ : overlay_pass_;
+    rb.framebuffer = framebuffer(index);
+    rb.renderArea = {{0, 0}, extent_};
+    vkCmdBeginRenderPass(cb_, &rb, VK_SUBPASS_CONTENTS_INLINE);
+    overlay(cb_);
+    vkCmdEndRenderPass(cb_);
+    if (capture_overlay) {
+      if (!readback_ui_ || capture_ui_.size() != size_t(extent_.width) * extent_.height * 4)
+        make_host_buffer(VkDeviceSize(extent_.width) * extent_.height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, readback_ui_, readback_ui_mem_,
+                         readback_ui_map_);
+      barrier(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT,
+              VK_ACCESS_TRANSFER_READ_BIT, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT);
+      vkCmdCopyImageToBuffer(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback_ui_, 1, &back);
+      barrier(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_ACCESS_TRANSFER_READ_BIT, 0);
+    }
   } else {
-    barrier(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_ACCESS_TRANSFER_WRITE_BIT, 0);
+    barrier(cb_, target, layout, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, access, 0);
   }
   BT_VK(vkEndCommandBuffer(cb_));
   const VkPipelineStageFlags wait_stage = VK_PIPELINE_STAGE_TRANSFER_BIT;
@@ -396,6 +527,16 @@ bool Presenter::present(const uint8_t* rgba, int w, int h, bool capture) {
       capture_[4 * i + 1] = src[4 * i + 1];
       capture_[4 * i + 2] = src[4 * i + (bgra_ ? 0 : 2)];
       capture_[4 * i + 3] = 255;
+    }
+  }
+  if (capture_overlay) {
+    capture_ui_.resize(size_t(extent_.width) * extent_.height * 4);
+    const uint8_t* src = static_cast<const uint8_t*>(readback_ui_map_);
+    for (size_t i = 0; i < capture_ui_.size() / 4; ++i) {
+      capture_ui_[4 * i + 0] = src[4 * i + (bgra_ ? 2 : 0)];
+      capture_ui_[4 * i + 1] = src[4 * i + 1];
+      capture_ui_[4 * i + 2] = src[4 * i + (bgra_ ? 0 : 2)];
+      capture_ui_[4 * i + 3] = 255;
     }
   }
   VkPresentInfoKHR pi{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,7 +26,29 @@ class Presenter {
   // Shows w x h RGBA8 sRGB pixels (row 0 at the top) stretched over the window. With capture,
   // the window's content as presented is kept for last_capture(). False when nothing could be
   // shown (the window is minimised); the swapchain follows resizes by itself.
-  bool present(const uint8_t* rgba, int w, int h, bool capture);
+  // An overlay (the viewer's panels) is recorded inside a render pass on the swapchain image after
+  // the frame and its capture; capture_overlay keeps what the window shows with it too.
+  using Overlay = std::function<void(VkCommandBuffer)>;
+  bool present(const uint8_t* rgba, int w, int h, bool capture, const Overlay& overlay = {}, bool capture_overlay = false);
+  const std::vector<uint8_t>& last_overlay_capture(int& w, int& h) const {
+    w = cap_w_;
+    h = cap_h_;
+    return capture_ui_;
+  }
+  // What Dear ImGui's Vulkan backend needs to draw the overlay.
+  struct Handles {
+    VkInstance instance;
+    VkPhysicalDevice physical;
+    VkDevice device;
+    uint32_t family;
+    VkQueue queue;
+    VkRenderPass render_pass;
+    VkDescriptorPool descriptors;
+    uint32_t image_count;
+  };
+  Handles overlay_handles();
+  void submit_once(const std::function<void(VkCommandBuffer)>& record);
+  void wait_idle();
   // RGBA8 of the last captured frame, the swapchain's size.
   const std::vector<uint8_t>& last_capture(int& w, int& h) const {
     w = cap_w_;
@@ -36,7 +59,9 @@ class Presenter {
   std::string device_name() const { return device_name_; }
 
  private:
+  void choose_format();
   void create_swapchain();
+  VkFramebuffer framebuffer(uint32_t index);
   void destroy_swapchain();
   void ensure_upload(int w, int h);
   // A host-visible, coherent, mapped buffer (replacing what b held), and its release.
@@ -61,10 +86,16 @@ class Presenter {
 
   VkSwapchainKHR swapchain_ = VK_NULL_HANDLE;
   VkFormat format_ = VK_FORMAT_UNDEFINED;
+  VkColorSpaceKHR color_space_ = VK_COLOR_SPACE_SRGB_NONLINEAR_KHR;
+  bool can_overlay_ = false;
   bool bgra_ = false;
   bool can_capture_ = false;
   VkExtent2D extent_{0, 0};
   std::vector<VkImage> images_;
+  std::vector<VkImageView> views_;         // for the overlay's framebuffers, made on first use
+  std::vector<VkFramebuffer> framebuffers_;
+  VkRenderPass overlay_pass_ = VK_NULL_HANDLE, overlay_capture_pass_ = VK_NULL_HANDLE;
+  VkDescriptorPool descriptors_ = VK_NULL_HANDLE;
 
   // The frame at the window's size, in a host-visible buffer copied into the swapchain image.
   int up_w_ = 0, up_h_ = 0;
@@ -75,7 +106,10 @@ class Presenter {
   VkBuffer readback_ = VK_NULL_HANDLE;
   VkDeviceMemory readback_mem_ = VK_NULL_HANDLE;
   void* readback_map_ = nullptr;
-  std::vector<uint8_t> capture_;
+  std::vector<uint8_t> capture_, capture_ui_;
+  VkBuffer readback_ui_ = VK_NULL_HANDLE;
+  VkDeviceMemory readback_ui_mem_ = VK_NULL_HANDLE;
+  void* readback_ui_map_ = nullptr;
   int cap_w_ = 0, cap_h_ = 0;
 
   std::atomic<int> messages_{0};
