@@ -65,6 +65,11 @@ int64_t last_in_box(const rm::Ray& r, float t1, int64_t k, const SkipBox& box, c
   return last_of_run(t1, k, t_at, [&](int64_t m) { return in_box(point_at(r, t_at(m)), box, d); });
 }
 
+// The ray's span inside the volume's box (vertex-centred: [0, dims - 1]).
+bool in_volume(const rm::Ray& r, const Dims& d, float& t0, float& t1) {
+  return rm::clip_box(r, {0, 0, 0}, glm::vec3(float(d[0] - 1), float(d[1] - 1), float(d[2] - 1)), t0, t1);
+}
+
 template <class S>
 glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st,
                  glm::vec3 spacing) {
@@ -72,8 +77,7 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
   const RenderParams& prm = sc.params;
   const glm::vec3 bg = prm.background;
   float t0, t1;
-  if (!rm::clip_box(r, {0, 0, 0}, glm::vec3(float(d[0] - 1), float(d[1] - 1), float(d[2] - 1)), t0, t1))
-    return {bg.r, bg.g, bg.b, 0.0f};
+  if (!in_volume(r, d, t0, t1)) return {bg.r, bg.g, bg.b, 0.0f};
   const float h = prm.step;
   const float window = sc.tf.hi - sc.tf.lo;
   const glm::vec3 to_eye = -r.d;
@@ -122,8 +126,7 @@ glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
   const Dims& d = s.dims();
   const glm::vec3 bg = sc.params.background;
   float t0, t1;
-  if (!rm::clip_box(r, {0, 0, 0}, glm::vec3(float(d[0] - 1), float(d[1] - 1), float(d[2] - 1)), t0, t1))
-    return {bg.r, bg.g, bg.b, 0.0f};
+  if (!in_volume(r, d, t0, t1)) return {bg.r, bg.g, bg.b, 0.0f};
   const float h = sc.params.step;
   const auto t_at = [&](int64_t k) { return t0 + (float(k) + jitter) * h; };
   SkipTest test;
@@ -164,8 +167,7 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
   const RenderParams& prm = sc.params;
   const glm::vec3 bg = prm.background;
   float t0, t1;
-  if (!rm::clip_box(r, {0, 0, 0}, glm::vec3(float(d[0] - 1), float(d[1] - 1), float(d[2] - 1)), t0, t1))
-    return {bg.r, bg.g, bg.b, 0.0f};
+  if (!in_volume(r, d, t0, t1)) return {bg.r, bg.g, bg.b, 0.0f};
   const float h = prm.step, iso = prm.iso_value;
   const auto t_at = [&](int64_t k) { return t0 + (float(k) + jitter) * h; };
   SkipTest test;

@@ -117,32 +117,45 @@ void crop_bounds(vec3 o, vec3 d, float t0, float j, float h, inout int k_first, 
 layout(std430, binding = BT_BINDING_RAYS) restrict buffer Rays { int rays[]; };
 #endif
 
-vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
-  vec3 bg = P.background.rgb;
-  float t0, t1;
+// A ray's span in the volume box and this pass's range of sample indices (the first pass from
+// 0, or where the last pass stopped; cropping narrows it): false, and the ray finished, when it
+// misses the box.
+bool ray_begin(vec3 o, vec3 d, float j, int idx, out float t0, out float t1, out int k_first, out int k_end, out int k_resume) {
+  k_first = 0;
+  k_end = 1 << 30;
+  k_resume = -1;
   if (!clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), t0, t1)) {
 #ifdef BT_PASSES
     rays[idx] = -1;
 #endif
-    return vec4(bg, 0.0);
+    return false;
   }
+#ifdef BT_PASSES
+  if (P.passes.x == 0) k_first = rays[idx];
+  if (P.passes.y > 0) k_end = k_first + P.passes.y;
+#endif
+  crop_bounds(o, d, t0, j, P.march.x, k_first, t1, k_resume);
+  return true;
+}
+
+
+vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
+  vec3 bg = P.background.rgb;
+  float t0, t1;
+  int k_first, k_end, k_resume;
+  if (!ray_begin(o, d, j, idx, t0, t1, k_first, k_end, k_resume)) return vec4(bg, 0.0);
   float h = P.march.x;
   vec3 to_eye = -d;
   vec3 c = vec3(0.0);
   float acc = 0.0;
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
-  int k_first = 0, k_end = 1 << 30;
 #ifdef BT_PASSES
   if (P.passes.x == 0) {  // a later pass: go on where the last one stopped
-    k_first = rays[idx];
     vec4 s = pixels[idx];
     c = s.rgb;
     acc = s.a;
   }
-  if (P.passes.y > 0) k_end = k_first + P.passes.y;
 #endif
-  int k_resume;
-  crop_bounds(o, d, t0, j, h, k_first, t1, k_resume);
   for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;
     if (t > t1) break;
@@ -218,25 +231,14 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
 vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
   vec3 bg = P.background.rgb;
   float t0, t1;
-  if (!clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), t0, t1)) {
-#ifdef BT_PASSES
-    rays[idx] = -1;
-#endif
-    return vec4(bg, 0.0);
-  }
+  int k_first, k_end, k_resume;
+  if (!ray_begin(o, d, j, idx, t0, t1, k_first, k_end, k_resume)) return vec4(bg, 0.0);
   float h = P.march.x;
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
   float mx = -BT_INF;
-  int k_first = 0, k_end = 1 << 30;
 #ifdef BT_PASSES
-  if (P.passes.x == 0) {
-    k_first = rays[idx];
-    mx = pixels[idx].x;
-  }
-  if (P.passes.y > 0) k_end = k_first + P.passes.y;
+  if (P.passes.x == 0) mx = pixels[idx].x;
 #endif
-  int k_resume;
-  crop_bounds(o, d, t0, j, h, k_first, t1, k_resume);
   for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;
     if (t > t1) break;
@@ -299,29 +301,20 @@ vec4 iso_hit(vec3 o, vec3 d, float a, float b, bool below_a, float iso) {
 vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
   vec3 bg = P.background.rgb;
   float t0, t1;
-  if (!clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), t0, t1)) {
-#ifdef BT_PASSES
-    rays[idx] = -1;
-#endif
-    return vec4(bg, 0.0);
-  }
+  int k_first, k_end, k_resume;
+  if (!ray_begin(o, d, j, idx, t0, t1, k_first, k_end, k_resume)) return vec4(bg, 0.0);
   float h = P.march.x, iso = P.background.w;
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
   bool have = false, below_prev = false;
   float t_prev = 0.0;
-  int k_first = 0, k_end = 1 << 30;
 #ifdef BT_PASSES
   if (P.passes.x == 0) {
-    k_first = rays[idx];
     vec4 s = pixels[idx];
     t_prev = s.x;
     below_prev = s.y != 0.0;
     have = s.z != 0.0;
   }
-  if (P.passes.y > 0) k_end = k_first + P.passes.y;
 #endif
-  int k_resume;
-  crop_bounds(o, d, t0, j, h, k_first, t1, k_resume);
   bool crop = P.crop_lo.w != 0.0;
   for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;

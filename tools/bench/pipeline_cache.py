@@ -4,13 +4,15 @@
 between an empty cache folder (lavapipe compiles the shader with LLVM) and a warm one (the
 VkPipelineCache file is read back). Median of --reps; prints the ratio, writes CSV."""
 import argparse
-import csv
 import os
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import benchlib  # noqa: E402
 
 
 def run_once(cmd, cache_home):
@@ -27,8 +29,7 @@ def main():
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--csv", default="out/bench/pipeline_cache.csv")
     a = ap.parse_args()
-    os.makedirs(os.path.dirname(a.csv) or ".", exist_ok=True)
-    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() or "unknown"
+    rev = benchlib.git_rev()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         forest = os.path.join(tmp, "f.btf")
@@ -51,11 +52,7 @@ def main():
             print(f"{k:<10} {c:11.3f} {w:9.3f} {c / w:7.2f}")
             rows.append({"rev": rev, "shader": k, "no_cache_s": f"{c:.4f}", "cache_s": f"{w:.4f}", "ratio": f"{c / w:.3f}",
                          "reps": a.reps})
-    with open(a.csv, "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        wr.writeheader()
-        wr.writerows(rows)
-    print(f"CSV: {a.csv}")
+    benchlib.write_csv(a.csv, rows)
     return 0
 
 

@@ -6,13 +6,15 @@ range; a zoomed-out view with level of detail (2 pixels). What streams in is exa
 rays' walks reach (tests/streaming_test.cpp LoadsExactlyTheBricksTheRaysReach checks that set),
 so the fractions below are what each view costs. Prints a table, writes CSV."""
 import argparse
-import csv
 import json
 import os
 import re
 import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import benchlib  # noqa: E402
 
 
 def converged_stats(cmd):
@@ -32,8 +34,7 @@ def main():
     ap.add_argument("-N", type=int, default=4)
     ap.add_argument("--csv", default="out/bench/scene_needs.csv")
     a = ap.parse_args()
-    os.makedirs(os.path.dirname(a.csv) or ".", exist_ok=True)
-    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() or "unknown"
+    rev = benchlib.git_rev()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         forest = os.path.join(tmp, "f.btf")
@@ -76,11 +77,7 @@ def main():
             rows.append({"rev": rev, "volume": os.path.basename(a.raw), "N": a.N, "view": name, "resident_bricks": bricks,
                          "forest_bricks": total_bricks, "resident_mib": f"{mib:.3f}", "forest_mib": f"{total_mib:.3f}",
                          "frames": frames, "converged": int(conv)})
-    with open(a.csv, "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        wr.writeheader()
-        wr.writerows(rows)
-    print(f"CSV: {a.csv}")
+    benchlib.write_csv(a.csv, rows)
     return 0
 
 
