@@ -2,6 +2,7 @@
 
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <cmath>
@@ -140,6 +141,10 @@ Presenter::Presenter(GLFWwindow* window, const std::string& device, bool validat
     di.enabledExtensionCount = 1;
     di.ppEnabledExtensionNames = &swap_ext;
     BT_VK(vkCreateDevice(physical_, &di, nullptr, &device_));
+    // Lavapipe's graphics path (the panels) keeps process-wide state that it never frees; when
+    // the loader unloads the driver at exit, LeakSanitizer sees that state as leaked. Keeping
+    // the driver mapped until the process ends keeps it reachable (and changes nothing else).
+    if (void* lvp = dlopen("libvulkan_lvp.so", RTLD_LAZY | RTLD_NOLOAD | RTLD_NODELETE)) dlclose(lvp);
     vkGetDeviceQueue(device_, family_, 0, &queue_);
     VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     pi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
