@@ -56,7 +56,7 @@ def main():
     ap.add_argument("--chart", default="", help="PNG chart (default: beside the CSV)")
     a = ap.parse_args()
     name = os.path.splitext(os.path.basename(a.raw))[0]
-    chart = a.chart or os.path.splitext(a.csv)[0] + f"_{name}.png"
+    chart = a.chart or os.path.splitext(a.csv)[0] + ".png"
     rev = benchlib.git_rev()
     thresholds = [0.0, 0.03, 0.3] if a.quick else [0.0, 0.01, 0.03, 0.1, 0.3]
     lods = [0.0, 4.0] if a.quick else [0.0, 1.0, 2.0, 4.0, 8.0]
