@@ -1,0 +1,121 @@
+#!/usr/bin/env python3
+"""The paper's evaluations from the benchmark CSVs of one tools/bench/run folder (issue 6):
+Table 1 (per brick size: build time, tree size, seconds per 1000 Valuebricks streamed), Figure 6
+(time to first frame against volume size, bricktree against the dense baseline), Figure 9 (build
+time against worker count). Prints the table as Markdown and writes the figures as PNG; a CSV that
+is missing only leaves its part out. Usage: paper_figures.py BENCH_DIR [--charts DIR]"""
+import argparse
+import csv
+import os
+import statistics
+import sys
+from collections import defaultdict
+
+
+def rows(path):
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def table1(bench):
+    build, stream = rows(os.path.join(bench, "build.csv")), rows(os.path.join(bench, "stream.csv"))
+    if not build:
+        return "(no build.csv)\n"
+    b = defaultdict(list)
+    for r in build:
+        if int(r["workers"]) == max(int(x["workers"]) for x in build):
+            b[(r["volume"], int(r["brick_size"]))].append(r)
+    s = defaultdict(list)
+    for r in stream:
+        if r.get("cold", "0") == "0" and r["strategy"] == "level":
+            s[int(r["N"])].append(float(r["s_per_1000_bricks"]))
+    vols = sorted({os.path.basename(r["volume"]) for r in stream})
+    out = [f"| volume | N | depth | build s | tree / raw | s per 1000 Valuebricks streamed ({', '.join(vols) or '-'}; level, warm) |",
+           "|---|---|---|---|---|---|"]
+    for (vol, n), rs in sorted(b.items()):
+        secs = statistics.median(float(r["seconds"]) for r in rs)
+        ratio = float(rs[0]["tree_over_raw"])
+        per = f"{statistics.median(s[n]):.4f}" if s.get(n) else "-"
+        out.append(f"| {vol} | {n} | {rs[0]['depth']} | {secs:.2f} | {ratio:.3f} | {per} |")
+    return "\n".join(out) + "\n"
+
+
+def figure6(bench, charts, plt):
+    pts = defaultdict(list)
+    for name in ("first_frame.csv", "first_frame_runs.csv", "first_frame_big.csv", "first_frame_cold.csv"):
+        for r in rows(os.path.join(bench, name)):
+            kind = "bricktree" if r["config"].startswith("bricktree") else "dense baseline"
+            pts[(kind, r["cold"] == "1", f"{name[:-4]}, rev {r['git_rev']}")].append((int(r["raw_bytes"]) / 2**30, float(r["seconds"])))
+    if not pts:
+        return None
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for (kind, cold, name), p in sorted(pts.items()):
+        by = defaultdict(list)
+        for x, y in p:
+            by[x].append(y)
+        xs = sorted(by)
+        ax.plot(xs, [statistics.median(by[x]) for x in xs], "o-" if kind == "bricktree" else "s--",
+                label=f"{kind}, {'cold' if cold else 'warm'} ({name})")
+    ax.axhline(1.0, color="grey", linewidth=0.8, linestyle=":")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("volume size (GiB)")
+    ax.set_ylabel("process start to first image (s)")
+    ax.set_title("Figure 6: time to first frame")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = os.path.join(charts, "fig6_first_frame.png")
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def figure9(bench, charts, plt):
+    build = rows(os.path.join(bench, "build.csv"))
+    by = defaultdict(lambda: defaultdict(list))
+    for r in build:
+        by[(r["volume"], int(r["brick_size"]))][int(r["workers"])].append(float(r["seconds"]))
+    series = {k: v for k, v in by.items() if len(v) > 1}
+    if not series:
+        return None
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    for (vol, n), w in sorted(series.items()):
+        xs = sorted(w)
+        ax.plot(xs, [statistics.median(w[x]) for x in xs], "o-", label=f"{vol}, N {n}")
+    ax.set_xlabel("worker threads")
+    ax.set_ylabel("build time (s)")
+    ax.set_title("Figure 9: build time against workers")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = os.path.join(charts, "fig9_build_workers.png")
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("bench", help="folder of a tools/bench/run (e.g. out/bench/full)")
+    ap.add_argument("--charts", default="", help="where the PNGs go (default: BENCH/charts)")
+    a = ap.parse_args()
+    charts = a.charts or os.path.join(a.bench, "charts")
+    os.makedirs(charts, exist_ok=True)
+    print("Table 1 (this machine):\n")
+    print(table1(a.bench))
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("paper_figures.py: matplotlib missing: no figures (scripts/chart-deps.sh)")
+        return 0
+    for f in (figure6, figure9):
+        p = f(a.bench, charts, plt)
+        print(f"{f.__name__}: {p or 'no data'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
