@@ -121,26 +121,31 @@ inline float jitter(int px, int py, uint32_t frame) {
   return float(h >> 8) * (1.0f / 16777216.0f);
 }
 
+// The direction to the eye in world space, once per ray: the ray runs in voxel space, and with
+// anisotropic spacing s the world direction of a voxel-space direction e is e * s (normalised).
+inline glm::vec3 eye_world(glm::vec3 to_eye, glm::vec3 spacing) {
+  const glm::vec3 ew = to_eye * spacing;
+  return ew / std::sqrt(ew.x * ew.x + ew.y * ew.y + ew.z * ew.z);
+}
+
 // |cos| of the angle between the surface normal and the direction to the eye, in world space:
-// the gradient and the ray are in voxel space, and with anisotropic spacing s the world gradient
-// is g / s and the world direction is e * s (normalised), so lighting follows the shape the
-// volume has in the world, not its voxel grid.
-inline float facing(glm::vec3 grad, glm::vec3 to_eye, glm::vec3 spacing) {
-  const glm::vec3 gw = grad / spacing, ew = to_eye * spacing;
+// the gradient is per voxel, so the world gradient is g / s; lighting then follows the shape the
+// volume has in the world, not its voxel grid. eye: eye_world() of the ray.
+inline float facing(glm::vec3 grad, glm::vec3 eye, glm::vec3 spacing) {
+  const glm::vec3 gw = grad / spacing;
   const float gl = std::sqrt(gw.x * gw.x + gw.y * gw.y + gw.z * gw.z);
-  const float el = std::sqrt(ew.x * ew.x + ew.y * ew.y + ew.z * ew.z);
   if (!(gl > 0.0f)) return 1.0f;
-  const glm::vec3 n = gw / gl, e = ew / el;
-  return std::fabs(n.x * e.x + n.y * e.y + n.z * e.z);
+  const glm::vec3 n = gw / gl;
+  return std::fabs(n.x * eye.x + n.y * eye.y + n.z * eye.z);
 }
 
 // Headlight Blinn-Phong weighted by gradient magnitude (light = half vector = towards the eye).
 // The weight uses the gradient per voxel, the light the world-space normal.
-inline glm::vec3 shade(glm::vec3 rgb, glm::vec3 grad, glm::vec3 to_eye, const Shading& s, float window, glm::vec3 spacing) {
+inline glm::vec3 shade(glm::vec3 rgb, glm::vec3 grad, glm::vec3 eye, const Shading& s, float window, glm::vec3 spacing) {
   const float gm = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
   if (!s.enabled || !(gm > 0.0f)) return rgb;
   const float w = std::min(1.0f, gm / (s.gradient_scale * window));
-  const float ndl = facing(grad, to_eye, spacing);
+  const float ndl = facing(grad, eye, spacing);
   const float lit = s.ambient + s.diffuse * ndl;
   const float spec = s.specular * std::pow(ndl, s.shininess);
   const float keep = 1.0f - w;
@@ -149,10 +154,10 @@ inline glm::vec3 shade(glm::vec3 rgb, glm::vec3 grad, glm::vec3 to_eye, const Sh
 
 // An isosurface's shading: the same headlight Blinn-Phong at full weight (a surface has a
 // normal wherever the gradient is not zero).
-inline glm::vec3 shade_surface(glm::vec3 rgb, glm::vec3 grad, glm::vec3 to_eye, const Shading& s, glm::vec3 spacing) {
+inline glm::vec3 shade_surface(glm::vec3 rgb, glm::vec3 grad, glm::vec3 eye, const Shading& s, glm::vec3 spacing) {
   const float gm = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
   if (!s.enabled || !(gm > 0.0f)) return rgb;
-  const float ndl = facing(grad, to_eye, spacing);
+  const float ndl = facing(grad, eye, spacing);
   const float lit = s.ambient + s.diffuse * ndl;
   const float spec = s.specular * std::pow(ndl, s.shininess);
   return {rgb.r * lit + spec, rgb.g * lit + spec, rgb.b * lit + spec};

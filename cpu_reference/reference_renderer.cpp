@@ -80,7 +80,7 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
   if (!in_volume(r, d, t0, t1)) return {bg.r, bg.g, bg.b, 0.0f};
   const float h = prm.step;
   const float window = sc.tf.hi - sc.tf.lo;
-  const glm::vec3 to_eye = -r.d;
+  const glm::vec3 eye = rm::eye_world(-r.d, spacing);
   glm::vec3 c(0.0f);
   float alpha_acc = 0.0f;
   // Sample k at t0 + (k + jitter) * h; with jitter 0 that is exactly t0 + k * h.
@@ -107,7 +107,7 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
     glm::vec3 rgb(tf.r, tf.g, tf.b);
     if (prm.shading.enabled) {
       const glm::vec3 g = s.gradient(p, corner);
-      rgb = rm::shade(rgb, g, to_eye, prm.shading, window, spacing);
+      rgb = rm::shade(rgb, g, eye, prm.shading, window, spacing);
     }
     const float w = (1.0f - alpha_acc) * a;
     c += w * rgb;
@@ -198,7 +198,7 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
       const glm::vec3 ph = point_at(r, 0.5f * (a + b));
       s.sample(ph, corner);
       const glm::vec4 tf = rm::tf_lookup(sc.tf, iso);
-      const glm::vec3 rgb = rm::shade_surface(glm::vec3(tf.r, tf.g, tf.b), s.gradient(ph, corner), -r.d, prm.shading, spacing);
+      const glm::vec3 rgb = rm::shade_surface(glm::vec3(tf.r, tf.g, tf.b), s.gradient(ph, corner), rm::eye_world(-r.d, spacing), prm.shading, spacing);
       return {rgb.r, rgb.g, rgb.b, 1.0f};
     }
     if (skip) {

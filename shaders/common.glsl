@@ -64,21 +64,26 @@ float jitter(int px, int py, uint frame) {
   return float(h >> 8) * (1.0 / 16777216.0);
 }
 
-// As rm::facing: |cos| between the world-space normal and the direction to the eye.
-float facing(vec3 g, vec3 to_eye) {
-  vec3 gw = g / P.spacing.xyz, ew = to_eye * P.spacing.xyz;
-  float gl = sqrt(gw.x * gw.x + gw.y * gw.y + gw.z * gw.z);
-  float el = sqrt(ew.x * ew.x + ew.y * ew.y + ew.z * ew.z);
-  if (!(gl > 0.0)) return 1.0;
-  vec3 n = gw / gl, e = ew / el;
-  return abs(n.x * e.x + n.y * e.y + n.z * e.z);
+// As rm::eye_world, once per ray.
+vec3 eye_world(vec3 to_eye) {
+  vec3 ew = to_eye * P.spacing.xyz;
+  return ew / sqrt(ew.x * ew.x + ew.y * ew.y + ew.z * ew.z);
 }
 
-vec3 shade(vec3 rgb, vec3 g, vec3 to_eye) {
+// As rm::facing: |cos| between the world-space normal and the world direction to the eye.
+float facing(vec3 g, vec3 eye) {
+  vec3 gw = g / P.spacing.xyz;
+  float gl = sqrt(gw.x * gw.x + gw.y * gw.y + gw.z * gw.z);
+  if (!(gl > 0.0)) return 1.0;
+  vec3 n = gw / gl;
+  return abs(n.x * eye.x + n.y * eye.y + n.z * eye.z);
+}
+
+vec3 shade(vec3 rgb, vec3 g, vec3 eye) {
   float gm = sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
   if (!kShading || !(gm > 0.0)) return rgb;
   float w = min(1.0, gm / (P.shading2.x * P.shading2.y));
-  float ndl = facing(g, to_eye);
+  float ndl = facing(g, eye);
   float lit = P.shading.x + P.shading.y * ndl;
   float spec = P.shading.z * pow(ndl, P.shading.w);
   float keep = 1.0 - w;
@@ -87,10 +92,10 @@ vec3 shade(vec3 rgb, vec3 g, vec3 to_eye) {
 }
 
 // As rm::shade_surface: full weight wherever the gradient is not zero.
-vec3 shade_surface(vec3 rgb, vec3 g, vec3 to_eye) {
+vec3 shade_surface(vec3 rgb, vec3 g, vec3 eye) {
   float gm = sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
   if (!kShading || !(gm > 0.0)) return rgb;
-  float ndl = facing(g, to_eye);
+  float ndl = facing(g, eye);
   float lit = P.shading.x + P.shading.y * ndl;
   float spec = P.shading.z * pow(ndl, P.shading.w);
   return vec3(rgb.r * lit + spec, rgb.g * lit + spec, rgb.b * lit + spec);

@@ -145,7 +145,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
   int k_first, k_end, k_resume;
   if (!ray_begin(o, d, j, idx, t0, t1, k_first, k_end, k_resume)) return vec4(bg, 0.0);
   float h = P.march.x;
-  vec3 to_eye = -d;
+  vec3 eye = eye_world(-d);
   vec3 c = vec3(0.0);
   float acc = 0.0;
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
@@ -181,7 +181,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
     if (tf.a > 0.0) {
       float a = correct_opacity(tf.a, h);
       vec3 rgb = tf.rgb;
-      if (kShading) rgb = shade(rgb, gradient_at(p, cv), to_eye);
+      if (kShading) rgb = shade(rgb, gradient_at(p, cv), eye);
       float w = (1.0 - acc) * a;
       c += w * rgb;
       acc += w;
@@ -293,7 +293,7 @@ vec4 iso_hit(vec3 o, vec3 d, float a, float b, bool below_a, float iso) {
   vec3 ph = point_at(o, d, 0.5 * (a + b));
   sample_at(ph, cv);
   vec4 tf = tf_lookup(iso);
-  return vec4(shade_surface(tf.rgb, gradient_at(ph, cv), -d), 1.0);
+  return vec4(shade_surface(tf.rgb, gradient_at(ph, cv), eye_world(-d)), 1.0);
 }
 
 // Isosurface, as the reference's march_iso. Between passes the last sample's t, side and
