@@ -49,9 +49,13 @@ template <class Say>
 std::string forest_for(const std::string& input, const std::string& cache_dir, uint32_t brick_size, Say&& say) {
   namespace fs = std::filesystem;
   if (is_forest_folder(input)) return input;
-  std::string spec = input;  // FILE.h5:/dataset names a file plus a path inside it
+  const std::string spec = input;  // FILE.h5:/dataset names a file plus a path inside it
   std::string file = input;
-  if (const size_t at = input.find(".h5:"); at != std::string::npos && !fs::exists(input)) file = input.substr(0, at + 3);
+  for (const char* ext : {".h5:", ".hdf5:", ".he5:"})
+    if (const size_t at = input.find(ext); at != std::string::npos && !fs::exists(input)) {
+      file = input.substr(0, at + std::string(ext).size() - 1);
+      break;
+    }
   if (!fs::exists(file)) fail(file, "no such file or folder");
   const std::string stem = fs::path(file).filename().string();
   const fs::path out = fs::path(cache_dir) / (stem + "-" + input_key(file) + (spec != file ? "-" + input_key(spec) : "") + ".btf");
