@@ -1,12 +1,22 @@
 #include "compute_pipeline.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 
+#include "gpu_layout.h"
 #include "vk_check.h"
 
 namespace bt::vk {
+
+// The frame's parameters are a uniform buffer, not a storage buffer: a storage buffer may alias
+// the buffers the shader writes, so on lavapipe every request bit set in a fetch made the
+// parameters that the following fetches read be loaded again (the bricktree frame took 1.5x as
+// long; tools/bench/render_compare.py).
+VkDescriptorType ComputePipeline::descriptor_type(uint32_t binding) {
+  return binding == BT_BINDING_FRAME ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+}
 
 ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spirv_bytes, uint32_t bindings,
                                  const std::string& cache_path, const std::vector<uint32_t>& spec,
@@ -21,8 +31,7 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
     si.pCode = spirv;
     BT_VK(vkCreateShaderModule(dev, &si, nullptr, &module_));
     std::vector<VkDescriptorSetLayoutBinding> b(bindings);
-    for (uint32_t i = 0; i < bindings; ++i)
-      b[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, counts_[i], VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    for (uint32_t i = 0; i < bindings; ++i) b[i] = {i, descriptor_type(i), counts_[i], VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     li.bindingCount = bindings;
     li.pBindings = b.data();
@@ -62,13 +71,13 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
       std::filesystem::rename(tmp, cache_path_, ec);  // a cache that cannot be saved costs time only
     }
 
-    uint32_t total = 0;
-    for (uint32_t c : counts_) total += c;
-    VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, total};
+    uint32_t storage = 0;
+    for (uint32_t i = 0; i < bindings; ++i) storage += descriptor_type(i) == VK_DESCRIPTOR_TYPE_STORAGE_BUFFER ? counts_[i] : 0;
+    const VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, std::max(storage, 1u)}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1}};
     VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     dpi.maxSets = 1;
-    dpi.poolSizeCount = 1;
-    dpi.pPoolSizes = &ps;
+    dpi.poolSizeCount = 2;
+    dpi.pPoolSizes = ps;
     BT_VK(vkCreateDescriptorPool(dev, &dpi, nullptr, &pool_));
     VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
     ai.descriptorPool = pool_;
@@ -100,7 +109,7 @@ void ComputePipeline::bind(uint32_t binding, const Buffer& b, uint32_t element) 
   w.dstBinding = binding;
   w.dstArrayElement = element;
   w.descriptorCount = 1;
-  w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  w.descriptorType = descriptor_type(binding);
   w.pBufferInfo = &info;
   vkUpdateDescriptorSets(ctx_.device(), 1, &w, 0, nullptr);
   bound_.at(binding).at(element) = true;

@@ -22,6 +22,8 @@ class ComputePipeline {
   ComputePipeline& operator=(const ComputePipeline&) = delete;
 
   void bind(uint32_t binding, const Buffer& b, uint32_t element = 0);  // before dispatch
+  // Binding BT_BINDING_FRAME is a uniform buffer, every other a storage buffer.
+  static VkDescriptorType descriptor_type(uint32_t binding);
   void dispatch(uint32_t gx, uint32_t gy);       // records, submits, waits
 
  private:

@@ -14,7 +14,7 @@ layout(constant_id = BT_SPEC_SHADING) const bool kShading = true;
 layout(constant_id = BT_SPEC_MODE) const int kMode = BT_MODE_DVR;
 float g_ray_max = -uintBitsToFloat(0x7F800000u);
 
-layout(std430, binding = BT_BINDING_FRAME) restrict readonly buffer FrameBuf { FrameParams P; };
+layout(std140, binding = BT_BINDING_FRAME) uniform FrameBuf { FrameParams P; };
 layout(std430, binding = BT_BINDING_TF) restrict readonly buffer TfBuf { vec4 tf_table[]; };
 layout(std430, binding = BT_BINDING_IMAGE) restrict buffer ImageBuf { vec4 pixels[]; };
 
