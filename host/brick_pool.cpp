@@ -58,14 +58,17 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
     if (si > sv) si = sv;
   }
   const VkPhysicalDeviceLimits& lim = ctx.properties().limits;
-  const size_t limit = segment_bytes ? segment_bytes : size_t(lim.maxStorageBufferRange);
+  // Segments are uniform texel buffers of 32-bit words (child table: of ivec2) in buffers that
+  // Buffer also keeps within maxStorageBufferRange.
+  const size_t limit = segment_bytes ? segment_bytes : std::min(size_t(lim.maxStorageBufferRange), size_t(lim.maxTexelBufferElements) * 4);
   segment_shift_ = 0;
   while ((size_t(4) << (segment_shift_ + 1)) <= limit) ++segment_shift_;
   const size_t seg = size_t(4) << segment_shift_;
   // Device limits cap the pool whatever the budget: BT_POOL_SEGMENTS value segments and
   // BT_CHILD_SEGMENTS child-table segments, each within one binding.
   sv = std::min(sv, BT_POOL_SEGMENTS * (seg / vbytes_));
-  const size_t child_limit = child_segment_bytes ? child_segment_bytes : size_t(lim.maxStorageBufferRange);
+  const size_t child_limit =
+      child_segment_bytes ? child_segment_bytes : std::min(size_t(lim.maxStorageBufferRange), size_t(lim.maxTexelBufferElements) * 8);
   child_shift_ = 0;  // log2 of the ivec2 entries per child segment, at least one index slot
   while ((size_t(8) << (child_shift_ + 1)) <= child_limit || (size_t(1) << child_shift_) < cells_) ++child_shift_;
   const size_t child_seg_entries = size_t(1) << child_shift_;

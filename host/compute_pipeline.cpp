@@ -10,20 +10,24 @@
 
 namespace bt::vk {
 
-// The frame's parameters are a uniform buffer, not a storage buffer: a storage buffer may alias
-// the buffers the shader writes, so on lavapipe every request bit set in a fetch made the
-// parameters that the following fetches read be loaded again (the bricktree frame took 1.5x as
-// long; tools/bench/render_compare.py).
-VkDescriptorType ComputePipeline::descriptor_type(uint32_t binding) {
-  return binding == BT_BINDING_FRAME ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+// The frame's parameters are a uniform buffer: on lavapipe (Mesa 22.3) every storage-buffer load,
+// even of a value that is the same for all lanes, is a loop over the SIMD lanes with a branch
+// and a bounds check each, while a uniform load at a uniform offset is one scalar load. The
+// parameters are read in every fetch; as a storage buffer they cost a third of a bricktree frame.
+VkDescriptorType ComputePipeline::descriptor_type(uint32_t binding) const {
+  if (binding == BT_BINDING_FRAME) return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  if (formats_[binding] != VK_FORMAT_UNDEFINED) return VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 }
 
 ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spirv_bytes, uint32_t bindings,
                                  const std::string& cache_path, const std::vector<uint32_t>& spec,
-                                 const std::vector<uint32_t>& counts)
-    : ctx_(ctx), cache_path_(cache_path), bindings_(bindings), counts_(bindings, 1) {
+                                 const std::vector<uint32_t>& counts, const std::vector<VkFormat>& texel)
+    : ctx_(ctx), cache_path_(cache_path), bindings_(bindings), counts_(bindings, 1), formats_(bindings, VK_FORMAT_UNDEFINED) {
   for (size_t i = 0; i < counts.size() && i < bindings; ++i) counts_[i] = counts[i];
+  for (size_t i = 0; i < texel.size() && i < bindings; ++i) formats_[i] = texel[i];
   for (uint32_t c : counts_) bound_.emplace_back(c, false);
+  for (uint32_t c : counts_) views_.emplace_back(c);
   VkDevice dev = ctx.device();
   try {
     VkShaderModuleCreateInfo si{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
@@ -71,12 +75,15 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
       std::filesystem::rename(tmp, cache_path_, ec);  // a cache that cannot be saved costs time only
     }
 
-    uint32_t storage = 0;
-    for (uint32_t i = 0; i < bindings; ++i) storage += descriptor_type(i) == VK_DESCRIPTOR_TYPE_STORAGE_BUFFER ? counts_[i] : 0;
-    const VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, std::max(storage, 1u)}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1}};
+    VkDescriptorPoolSize ps[3] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 0}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 0},
+                                  {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 0}};
+    for (uint32_t i = 0; i < bindings; ++i)
+      for (VkDescriptorPoolSize& p : ps)
+        if (p.type == descriptor_type(i)) p.descriptorCount += counts_[i];
+    for (VkDescriptorPoolSize& p : ps) p.descriptorCount = std::max(p.descriptorCount, 1u);
     VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     dpi.maxSets = 1;
-    dpi.poolSizeCount = 2;
+    dpi.poolSizeCount = 3;
     dpi.pPoolSizes = ps;
     BT_VK(vkCreateDescriptorPool(dev, &dpi, nullptr, &pool_));
     VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
@@ -92,6 +99,10 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
 
 ComputePipeline::~ComputePipeline() {
   VkDevice dev = ctx_.device();
+  for (auto& per : views_)
+    for (View& v : per)
+      if (v.view) vkDestroyBufferView(dev, v.view, nullptr);
+  views_.clear();
   if (pool_) vkDestroyDescriptorPool(dev, pool_, nullptr);
   if (pipeline_) vkDestroyPipeline(dev, pipeline_, nullptr);
   if (cache_) vkDestroyPipelineCache(dev, cache_, nullptr);
@@ -111,6 +122,22 @@ void ComputePipeline::bind(uint32_t binding, const Buffer& b, uint32_t element) 
   w.descriptorCount = 1;
   w.descriptorType = descriptor_type(binding);
   w.pBufferInfo = &info;
+  if (w.descriptorType == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER) {
+    View& v = views_.at(binding).at(element);
+    if (v.buffer != b.handle()) {  // dispatch() waits for its work: no view is still in use here
+      if (v.view) vkDestroyBufferView(ctx_.device(), v.view, nullptr);
+      v = View{};
+      VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+      vi.buffer = b.handle();
+      vi.format = formats_[binding];
+      vi.offset = 0;
+      vi.range = VK_WHOLE_SIZE;
+      BT_VK(vkCreateBufferView(ctx_.device(), &vi, nullptr, &v.view));
+      v.buffer = b.handle();
+    }
+    w.pBufferInfo = nullptr;
+    w.pTexelBufferView = &v.view;
+  }
   vkUpdateDescriptorSets(ctx_.device(), 1, &w, 0, nullptr);
   bound_.at(binding).at(element) = true;
 }

@@ -1,6 +1,7 @@
 #pragma once
-// One compute pipeline over storage buffers at bindings 0..n-1, its descriptor set, and an
-// on-disk VkPipelineCache so that a second start does not pay LLVM's shader compile again.
+// One compute pipeline over buffers at bindings 0..n-1 (BT_BINDING_FRAME a uniform buffer, the
+// others storage buffers or uniform texel buffers), its descriptor set, and an on-disk
+// VkPipelineCache so that a second start does not pay LLVM's shader compile again.
 #include <vulkan/vulkan.h>
 
 #include <string>
@@ -15,15 +16,18 @@ class ComputePipeline {
  public:
   // spec[i] is the value of specialisation constant i (32 bits each; booleans as 0/1).
   // counts[b] is the number of descriptors at binding b (default 1: a plain buffer).
+  // texel[b], where given and not VK_FORMAT_UNDEFINED, makes binding b a uniform texel buffer of
+  // that format, read-only data the shader indexes per lane (the brick pool, the tables): on
+  // lavapipe a texel fetch is a plain gather, a storage-buffer load a branchy loop over the lanes.
   ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spirv_bytes, uint32_t bindings, const std::string& cache_path,
-                  const std::vector<uint32_t>& spec = {}, const std::vector<uint32_t>& counts = {});
+                  const std::vector<uint32_t>& spec = {}, const std::vector<uint32_t>& counts = {},
+                  const std::vector<VkFormat>& texel = {});
   ~ComputePipeline();
   ComputePipeline(const ComputePipeline&) = delete;
   ComputePipeline& operator=(const ComputePipeline&) = delete;
 
   void bind(uint32_t binding, const Buffer& b, uint32_t element = 0);  // before dispatch
-  // Binding BT_BINDING_FRAME is a uniform buffer, every other a storage buffer.
-  static VkDescriptorType descriptor_type(uint32_t binding);
+  VkDescriptorType descriptor_type(uint32_t binding) const;
   void dispatch(uint32_t gx, uint32_t gy);       // records, submits, waits
 
  private:
@@ -39,6 +43,12 @@ class ComputePipeline {
   uint32_t bindings_;
   std::vector<uint32_t> counts_;
   std::vector<std::vector<bool>> bound_;
+  std::vector<VkFormat> formats_;
+  struct View {
+    VkBuffer buffer = VK_NULL_HANDLE;
+    VkBufferView view = VK_NULL_HANDLE;
+  };
+  std::vector<std::vector<View>> views_;  // per texel binding and element, the view last bound
 };
 
 }  // namespace bt::vk

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <optional>
@@ -79,10 +80,25 @@ struct VulkanRenderer::Impl {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
                                            runs ? 1u : 0u, uint32_t(mode)};
-      if (forest) p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), BT_BINDING_COUNT, cache_file(name), values,
-                                             std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS});
-      else p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), BT_DENSE_BINDING_COUNT, cache_file(name), values,
-                                                 std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS, 1});
+      // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
+      constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
+      if (forest) {
+        std::vector<VkFormat> texel(BT_BINDING_COUNT, none);
+        texel[BT_BINDING_TF] = rgba_f;
+        texel[BT_BINDING_TREES] = VK_FORMAT_R32G32B32A32_UINT;
+        texel[BT_BINDING_VALUES] = u32;
+        texel[BT_BINDING_CHILDREN] = VK_FORMAT_R32G32_SINT;
+        texel[BT_BINDING_CULL] = u32;
+        p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), BT_BINDING_COUNT, cache_file(name), values,
+                                              std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS}, texel);
+      } else {
+        std::vector<VkFormat> texel(BT_DENSE_BINDING_COUNT, none);
+        texel[BT_BINDING_TF] = rgba_f;
+        texel[BT_BINDING_DENSE] = VK_FORMAT_R32_SFLOAT;
+        texel[BT_BINDING_MACROCELLS] = u32;
+        p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), BT_DENSE_BINDING_COUNT, cache_file(name), values,
+                                              std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS, 1}, texel);
+      }
     }
     return *p;
   }
@@ -156,7 +172,8 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
   m.frame = frame;
   m.frame.dims = dims;
   // Segments of 2^k floats, each within one binding, as the brick pool's values.
-  const size_t limit = m.segment_bytes_opt ? m.segment_bytes_opt : size_t(m.ctx.properties().limits.maxStorageBufferRange);
+  const VkPhysicalDeviceLimits& lim = m.ctx.properties().limits;
+  const size_t limit = m.segment_bytes_opt ? m.segment_bytes_opt : std::min(size_t(lim.maxStorageBufferRange), size_t(lim.maxTexelBufferElements) * 4);
   m.dense_shift = 0;
   while ((size_t(4) << (m.dense_shift + 1)) <= limit) ++m.dense_shift;
   const size_t seg = size_t(1) << m.dense_shift;

@@ -5,27 +5,29 @@
 // Bricks not in the pool are replaced by their parent's cell and requested (host/brick_pool.h).
 #include "common.glsl"
 
-layout(std430, binding = BT_BINDING_TREES) restrict readonly buffer Trees { TreeRecord trees[]; };
+// Read-only tables are uniform texel buffers (host/compute_pipeline.h: a texel fetch is a plain
+// gather on lavapipe, a storage-buffer load a loop over the lanes). trees: TreeRecord.base.
+layout(binding = BT_BINDING_TREES) uniform usamplerBuffer trees;
 // The pool holds values in the forest's own type, packed into 32-bit words, in segments no
 // larger than one binding may be. A lane's segment index is not dynamically uniform and this
 // lavapipe has no descriptor indexing: each segment is read through its own constant index.
-layout(std430, binding = BT_BINDING_VALUES) restrict readonly buffer Values { uint w[]; } pool[BT_POOL_SEGMENTS];
+layout(binding = BT_BINDING_VALUES) uniform usamplerBuffer pool[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 3;
 layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
 
 uint pool_word(int i) {
-  if (kSegments == 1) return pool[0].w[i];  // the common case needs no switch
+  if (kSegments == 1) return texelFetch(pool[0], i).x;  // the common case needs no switch
   int seg = i >> P.forest.w;
   int at = i & ((1 << P.forest.w) - 1);
   switch (seg) {
-    case 0: return pool[0].w[at];
-    case 1: return pool[1].w[at];
-    case 2: return pool[2].w[at];
-    case 3: return pool[3].w[at];
-    case 4: return pool[4].w[at];
-    case 5: return pool[5].w[at];
-    case 6: return pool[6].w[at];
-    default: return pool[7].w[at];
+    case 0: return texelFetch(pool[0], at).x;
+    case 1: return texelFetch(pool[1], at).x;
+    case 2: return texelFetch(pool[2], at).x;
+    case 3: return texelFetch(pool[3], at).x;
+    case 4: return texelFetch(pool[4], at).x;
+    case 5: return texelFetch(pool[5], at).x;
+    case 6: return texelFetch(pool[6], at).x;
+    default: return texelFetch(pool[7], at).x;
   }
 }
 
@@ -38,23 +40,23 @@ float pool_value(int i) {
 // Per index-slot cell: (child value slot or BT_CHILD_MISSING / BT_CHILD_COLLAPSED, the child's
 // index slot or -1), one load for both: on lavapipe every memory access site costs a loop over
 // the lanes, taken or not, so the walk is written with as few sites as it can have.
-layout(std430, binding = BT_BINDING_CHILDREN) restrict readonly buffer Children { ivec2 e[]; } children[BT_CHILD_SEGMENTS];
+layout(binding = BT_BINDING_CHILDREN) uniform isamplerBuffer children[BT_CHILD_SEGMENTS];
 layout(constant_id = BT_SPEC_CHILD_SEGMENTS) const int kChildSegments = 1;
 
 // As pool_word(): constant indices into the descriptor array, the segment picked by a switch.
 ivec2 child_entry(int i) {
-  if (kChildSegments == 1) return children[0].e[i];
+  if (kChildSegments == 1) return texelFetch(children[0], i).xy;
   int seg = i >> P.stream.z;
   int at = i & ((1 << P.stream.z) - 1);
   switch (seg) {
-    case 0: return children[0].e[at];
-    case 1: return children[1].e[at];
-    case 2: return children[2].e[at];
-    case 3: return children[3].e[at];
-    case 4: return children[4].e[at];
-    case 5: return children[5].e[at];
-    case 6: return children[6].e[at];
-    default: return children[7].e[at];
+    case 0: return texelFetch(children[0], at).xy;
+    case 1: return texelFetch(children[1], at).xy;
+    case 2: return texelFetch(children[2], at).xy;
+    case 3: return texelFetch(children[3], at).xy;
+    case 4: return texelFetch(children[4], at).xy;
+    case 5: return texelFetch(children[5], at).xy;
+    case 6: return texelFetch(children[6], at).xy;
+    default: return texelFetch(children[7], at).xy;
   }
 }
 layout(std430, binding = BT_BINDING_USED) restrict writeonly buffer Used { uint used[]; };
@@ -63,10 +65,10 @@ layout(constant_id = BT_SPEC_MARK_USED) const bool kMarkUsed = false;
 // Which bricks a ray may skip: the host evaluates the reference's own test (core/tf_culling.h,
 // SkipTest) per brick, so both renderers skip the same bricks, at one load here: a bit per
 // slot, or for MIP the bound per slot that the ray's maximum must reach.
-layout(std430, binding = BT_BINDING_CULL) restrict readonly buffer Cull { uint skip_table[]; };
+layout(binding = BT_BINDING_CULL) uniform usamplerBuffer skip_table;
 bool transparent(int brick) {
-  if (kMode == BT_MODE_MIP) return uintBitsToFloat(skip_table[brick]) <= g_ray_max;
-  return (skip_table[brick >> 5] & (1u << (brick & 31))) != 0u;
+  if (kMode == BT_MODE_MIP) return uintBitsToFloat(texelFetch(skip_table, brick).x) <= g_ray_max;
+  return (texelFetch(skip_table, brick >> 5).x & (1u << (brick & 31))) != 0u;
 }
 
 // A position in a tree: id = (tree or -1, the brick's value slot, log2 of the cell size, unused),
@@ -94,7 +96,7 @@ void root_cursor(ivec3 v, out ivec4 id, out ivec4 org) {
   int tree_shift = P.tree_grid.w + P.forest.y;
   ivec3 t = v >> tree_shift;
   int tree = t.x + P.tree_grid.x * (t.y + P.tree_grid.y * t.z);
-  uvec4 rec = trees[tree].base;  // roots are always resident
+  uvec4 rec = texelFetch(trees, tree);  // roots are always resident
   id = ivec4(tree, int(rec.x), P.tree_grid.w, 0);
   org = ivec4(t << tree_shift, int(rec.y));
 }

@@ -15,7 +15,7 @@ layout(constant_id = BT_SPEC_MODE) const int kMode = BT_MODE_DVR;
 float g_ray_max = -uintBitsToFloat(0x7F800000u);
 
 layout(std140, binding = BT_BINDING_FRAME) uniform FrameBuf { FrameParams P; };
-layout(std430, binding = BT_BINDING_TF) restrict readonly buffer TfBuf { vec4 tf_table[]; };
+layout(binding = BT_BINDING_TF) uniform samplerBuffer tf_table;  // RGBA entries
 layout(std430, binding = BT_BINDING_IMAGE) restrict buffer ImageBuf { vec4 pixels[]; };
 
 #define BT_INF uintBitsToFloat(0x7F800000u)
@@ -42,7 +42,7 @@ vec4 tf_lookup(float v) {
   int i = min(int(floor(x)), last);
   int j = min(i + 1, last);
   float f = x - float(i);
-  vec4 a = tf_table[i], b = tf_table[j];
+  vec4 a = texelFetch(tf_table, i), b = texelFetch(tf_table, j);
   return vec4(lerp1(a.r, b.r, f), lerp1(a.g, b.g, f), lerp1(a.b, b.b, f), lerp1(a.a, b.a, f));
 }
 

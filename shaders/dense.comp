@@ -6,22 +6,23 @@
 // structured volume has, so that the bricktree is compared with a fair baseline.
 #include "common.glsl"
 
-layout(std430, binding = BT_BINDING_DENSE) restrict readonly buffer Dense { float v[]; } voxels[BT_POOL_SEGMENTS];
+// Uniform texel buffers, as the bricktree shader's pool (host/compute_pipeline.h).
+layout(binding = BT_BINDING_DENSE) uniform samplerBuffer voxels[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
 
 float voxel(int x, int y, int z) {
   int i = (z * P.dims.y + y) * P.dims.x + x;
-  if (kSegments == 1) return voxels[0].v[i];
+  if (kSegments == 1) return texelFetch(voxels[0], i).x;
   int at = i & ((1 << P.forest.w) - 1);
   switch (i >> P.forest.w) {  // constant indices: see pool_word() in bricktree.comp
-    case 0: return voxels[0].v[at];
-    case 1: return voxels[1].v[at];
-    case 2: return voxels[2].v[at];
-    case 3: return voxels[3].v[at];
-    case 4: return voxels[4].v[at];
-    case 5: return voxels[5].v[at];
-    case 6: return voxels[6].v[at];
-    default: return voxels[7].v[at];
+    case 0: return texelFetch(voxels[0], at).x;
+    case 1: return texelFetch(voxels[1], at).x;
+    case 2: return texelFetch(voxels[2], at).x;
+    case 3: return texelFetch(voxels[3], at).x;
+    case 4: return texelFetch(voxels[4], at).x;
+    case 5: return texelFetch(voxels[5], at).x;
+    case 6: return texelFetch(voxels[6], at).x;
+    default: return texelFetch(voxels[7], at).x;
   }
 }
 
@@ -36,7 +37,7 @@ float sample_at(vec3 p, out float v[8]) {
 }
 
 // A bit per macrocell, or for MIP its bound (as bricktree.comp's skip table).
-layout(std430, binding = BT_BINDING_MACROCELLS) restrict readonly buffer Macrocells { uint skip_table[]; };
+layout(binding = BT_BINDING_MACROCELLS) uniform usamplerBuffer skip_table;
 
 // Macrocell m covers the samples whose corners lie in voxels [8m, 8m + 8]; P.tree_grid.xyz is
 // the macrocell grid here.
@@ -48,8 +49,8 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   hi = min(lo + (1 << BT_MACROCELL_LOG) + 1, P.dims.xyz);
   if (!all(lessThan(i1, hi))) return false;
   int id = mc.x + P.tree_grid.x * (mc.y + P.tree_grid.y * mc.z);
-  if (kMode == BT_MODE_MIP) return uintBitsToFloat(skip_table[id]) <= g_ray_max;
-  return (skip_table[id >> 5] & (1u << (id & 31))) != 0u;
+  if (kMode == BT_MODE_MIP) return uintBitsToFloat(texelFetch(skip_table, id).x) <= g_ray_max;
+  return (texelFetch(skip_table, id >> 5).x & (1u << (id & 31))) != 0u;
 }
 
 #include "march.glsl"
