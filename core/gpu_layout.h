@@ -21,7 +21,7 @@ using uvec4 = glm::uvec4;
 // Descriptor bindings, shared by both sides.
 #define BT_BINDING_FRAME 0
 #define BT_BINDING_TF 1
-#define BT_BINDING_IMAGE 2
+#define BT_BINDING_IMAGE 2     // the render target: an RGBA32F storage image (host/vk_image.h)
 #define BT_BINDING_TREES 3
 #define BT_BINDING_VALUES 4    // an array of BT_POOL_SEGMENTS buffers: the brick pool
 #define BT_POOL_SEGMENTS 8     // at most 8 x maxStorageBufferRange (1 GiB on lavapipe)

@@ -18,7 +18,7 @@ foreach(shader bricktree dense)
   list(APPEND BT_SPV_HEADERS ${out})
 endforeach()
 
-add_library(bt_vulkan STATIC vk_context.cpp vk_buffer.cpp compute_pipeline.cpp brick_pool.cpp streamer.cpp vulkan_renderer.cpp ${BT_SPV_HEADERS})
+add_library(bt_vulkan STATIC vk_context.cpp vk_buffer.cpp vk_image.cpp compute_pipeline.cpp brick_pool.cpp streamer.cpp vulkan_renderer.cpp ${BT_SPV_HEADERS})
 target_include_directories(bt_vulkan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(bt_vulkan PUBLIC bt_core Vulkan::Vulkan Threads::Threads)
 # Vulkan structs are written `VkFooInfo x{VK_STRUCTURE_TYPE_FOO}`: value-initialised, the rest

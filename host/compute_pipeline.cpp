@@ -16,6 +16,7 @@ namespace bt::vk {
 // parameters are read in every fetch; as a storage buffer they cost a third of a bricktree frame.
 VkDescriptorType ComputePipeline::descriptor_type(uint32_t binding) const {
   if (binding == BT_BINDING_FRAME) return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  if (binding == BT_BINDING_IMAGE) return VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
   if (formats_[binding] != VK_FORMAT_UNDEFINED) return VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
   return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 }
@@ -75,15 +76,15 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
       std::filesystem::rename(tmp, cache_path_, ec);  // a cache that cannot be saved costs time only
     }
 
-    VkDescriptorPoolSize ps[3] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 0}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 0},
-                                  {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 0}};
+    VkDescriptorPoolSize ps[4] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 0}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 0},
+                                  {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 0}, {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 0}};
     for (uint32_t i = 0; i < bindings; ++i)
       for (VkDescriptorPoolSize& p : ps)
         if (p.type == descriptor_type(i)) p.descriptorCount += counts_[i];
     for (VkDescriptorPoolSize& p : ps) p.descriptorCount = std::max(p.descriptorCount, 1u);
     VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     dpi.maxSets = 1;
-    dpi.poolSizeCount = 3;
+    dpi.poolSizeCount = 4;
     dpi.pPoolSizes = ps;
     BT_VK(vkCreateDescriptorPool(dev, &dpi, nullptr, &pool_));
     VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
@@ -142,6 +143,19 @@ void ComputePipeline::bind(uint32_t binding, const Buffer& b, uint32_t element) 
   bound_.at(binding).at(element) = true;
 }
 
+void ComputePipeline::bind_image(uint32_t binding, VkImageView view) {
+  if (descriptor_type(binding) != VK_DESCRIPTOR_TYPE_STORAGE_IMAGE) throw Error("Vulkan: binding " + std::to_string(binding) + " is not an image");
+  VkDescriptorImageInfo info{VK_NULL_HANDLE, view, VK_IMAGE_LAYOUT_GENERAL};
+  VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+  w.dstSet = set_;
+  w.dstBinding = binding;
+  w.descriptorCount = 1;
+  w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
+  w.pImageInfo = &info;
+  vkUpdateDescriptorSets(ctx_.device(), 1, &w, 0, nullptr);
+  bound_.at(binding).at(0) = true;
+}
+
 void ComputePipeline::dispatch(uint32_t gx, uint32_t gy) {
   for (uint32_t i = 0; i < bindings_; ++i)
     for (uint32_t e = 0; e < counts_[i]; ++e)
@@ -150,11 +164,14 @@ void ComputePipeline::dispatch(uint32_t gx, uint32_t gy) {
     vkCmdBindPipeline(cb, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
     vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
     vkCmdDispatch(cb, gx, gy, 1);
-    // Make the shader's writes visible to the host's reads of the mapped image buffer.
+    // The shader's writes (request bits, the image, ray state) made visible to the host, to the
+    // next pass's dispatch and to the image's copy.
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb, 0,
+                         nullptr, 0, nullptr);
   });
 }
 

@@ -1,6 +1,6 @@
 #pragma once
-// One compute pipeline over buffers at bindings 0..n-1 (BT_BINDING_FRAME a uniform buffer, the
-// others storage buffers or uniform texel buffers), its descriptor set, and an on-disk
+// One compute pipeline over bindings 0..n-1 (BT_BINDING_FRAME a uniform buffer, BT_BINDING_IMAGE
+// a storage image, the others storage buffers or uniform texel buffers), its descriptor set, and an on-disk
 // VkPipelineCache so that a second start does not pay LLVM's shader compile again.
 #include <vulkan/vulkan.h>
 
@@ -27,6 +27,7 @@ class ComputePipeline {
   ComputePipeline& operator=(const ComputePipeline&) = delete;
 
   void bind(uint32_t binding, const Buffer& b, uint32_t element = 0);  // before dispatch
+  void bind_image(uint32_t binding, VkImageView view);                 // a storage image in GENERAL layout
   VkDescriptorType descriptor_type(uint32_t binding) const;
   void dispatch(uint32_t gx, uint32_t gy);       // records, submits, waits
 

@@ -12,6 +12,7 @@
 #include <tbb/parallel_for.h>
 
 #include "compute_pipeline.h"
+#include "vk_image.h"
 #include "errors.h"
 #include "gpu_layout.h"
 #include "render_math.h"
@@ -258,6 +259,7 @@ Image VulkanRenderer::render(const Scene& s) {
   fp.stream.y = int(p.jitter_frame);
   const bool probe = m.probe && m.is_forest;
   const int out_w = probe ? int(d[0]) : c.width, out_h = probe ? int(d[1] * d[2]) : c.height;
+  StorageImage target(m.ctx, uint32_t(out_w), uint32_t(out_h));
   Buffer frame(m.ctx, sizeof fp), tf(m.ctx, s.tf.table.size() * sizeof(glm::vec4)),
       image(m.ctx, size_t(out_w) * size_t(out_h) * sizeof(glm::vec4));
   frame.upload(&fp, sizeof fp);
@@ -269,7 +271,7 @@ Image VulkanRenderer::render(const Scene& s) {
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
-  pl.bind(BT_BINDING_IMAGE, image);
+  pl.bind_image(BT_BINDING_IMAGE, target.view());
   if (m.is_forest) {
     BrickPool& pool = *m.pool;
     pool.flush_uploads();
@@ -342,6 +344,7 @@ Image VulkanRenderer::render(const Scene& s) {
       pl.dispatch(gx, gy);
     }
   }
+  target.read_back(image);
   Image out(out_w, out_h);
   std::memcpy(out.rgba.data(), image.data(), out.rgba.size() * sizeof(float));
   return out;

@@ -16,7 +16,8 @@ float g_ray_max = -uintBitsToFloat(0x7F800000u);
 
 layout(std140, binding = BT_BINDING_FRAME) uniform FrameBuf { FrameParams P; };
 layout(binding = BT_BINDING_TF) uniform samplerBuffer tf_table;  // RGBA entries
-layout(std430, binding = BT_BINDING_IMAGE) restrict buffer ImageBuf { vec4 pixels[]; };
+// The render target (host/vk_image.h); between passes it also keeps each ray's state.
+layout(binding = BT_BINDING_IMAGE, rgba32f) uniform restrict image2D target;
 
 #define BT_INF uintBitsToFloat(0x7F800000u)
 

@@ -151,7 +151,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
 #ifdef BT_PASSES
   if (P.passes.x == 0) {  // a later pass: go on where the last one stopped
-    vec4 s = pixels[idx];
+    vec4 s = imageLoad(target, ivec2(gl_GlobalInvocationID.xy));
     c = s.rgb;
     acc = s.a;
   }
@@ -237,7 +237,7 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
   float mx = -BT_INF;
 #ifdef BT_PASSES
-  if (P.passes.x == 0) mx = pixels[idx].x;
+  if (P.passes.x == 0) mx = imageLoad(target, ivec2(gl_GlobalInvocationID.xy)).x;
 #endif
   for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;
@@ -309,7 +309,7 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
   float t_prev = 0.0;
 #ifdef BT_PASSES
   if (P.passes.x == 0) {
-    vec4 s = pixels[idx];
+    vec4 s = imageLoad(target, ivec2(gl_GlobalInvocationID.xy));
     t_prev = s.x;
     below_prev = s.y != 0.0;
     have = s.z != 0.0;
@@ -379,7 +379,7 @@ void main() {
     g_pid.x = -1;
     float cv[8];
     float s1 = sample_at(vec3(v) + vec3(0.25), cv);
-    pixels[px.y * P.dims.x + px.x] = vec4(f, s1, sample_at(vec3(v) + vec3(0.25, -0.75, 1.25), cv), 0.0);
+    imageStore(target, px, vec4(f, s1, sample_at(vec3(v) + vec3(0.25, -0.75, 1.25), cv), 0.0));
     return;
   }
 #endif
@@ -395,5 +395,5 @@ void main() {
   if (kMode == BT_MODE_MIP) r = march_mip(o, d, j, idx);
   else if (kMode == BT_MODE_ISO) r = march_iso(o, d, j, idx);
   else r = march_dvr(o, d, j, idx);
-  pixels[idx] = r;
+  imageStore(target, px, r);
 }

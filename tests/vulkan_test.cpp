@@ -10,6 +10,7 @@
 #include <random>
 
 #include "brick_pool.h"
+#include "vk_image.h"
 #include "dense_volume.h"
 #include "errors.h"
 #include "gpu_layout.h"
@@ -296,6 +297,22 @@ TEST(VulkanDevice, UnknownDeviceListsTheDevices) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("no device matches 'no-such-gpu'; devices: 0: "), std::string::npos) << e.what();
   }
+}
+
+// The render target is a storage image: one beyond the device's limit is refused with the limit
+// named, before anything is dispatched.
+TEST(VulkanImage, TargetBeyondTheDeviceLimitIsAClearError) {
+  vk::VulkanRenderer r(test_options());
+  const uint32_t max = r.context().properties().limits.maxImageDimension2D;
+  try {
+    vk::StorageImage too_wide(r.context(), max + 1, 4);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("exceeds maxImageDimension2D (" + std::to_string(max) + ")"), std::string::npos) << e.what();
+  }
+  vk::StorageImage fits(r.context(), 4, 3);
+  EXPECT_EQ(fits.width(), 4u);
+  EXPECT_EQ(fits.height(), 3u);
 }
 
 }  // namespace
