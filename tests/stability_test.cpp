@@ -162,15 +162,29 @@ TEST(Stability, OpaqueTfAndHugeStep) {
   const ref::ForestData fd = ref::ForestData::load(f);
   vk::VulkanRenderer r(test::vulkan_options());
   r.load_forest(f);
-  for (int c = 0; c < 3; ++c) {
+  // 0: opaque TF; 1: a step longer than the volume; 2: both; 3: an all-transparent TF.
+  for (int c = 0; c < 4; ++c) {
     Scene s = scene_of(f.meta(), 32);
-    if (c != 1) s.tf.table = {{0.3f, 0.6f, 0.9f, 1.0f}, {1, 0.5f, 0.2f, 1.0f}};
-    if (c != 0) s.params.step = 100.0f;
+    if (c == 0 || c == 2) s.tf.table = {{0.3f, 0.6f, 0.9f, 1.0f}, {1, 0.5f, 0.2f, 1.0f}};
+    if (c == 1 || c == 2) s.params.step = 100.0f;
+    if (c == 3) {
+      s.tf.table = {{0.3f, 0.6f, 0.9f, 0.0f}, {1, 0.5f, 0.2f, 0.0f}};
+      s.params.background = {0.2f, 0.4f, 0.6f};  // not black: a blank image must not pass
+    }
     const Image cpu = ref::render_forest(fd, s), gpu = r.render(s);
     EXPECT_TRUE(finite(cpu) && finite(gpu)) << "case " << c;
     EXPECT_EQ(compare_images(gpu, cpu, test::kShaderTolerance).over_tolerance, 0u) << "case " << c;
     if (c == 0) {
       EXPECT_EQ(cpu.at(16, 16).a, 1.0f) << "an opaque TF ends the ray at its first sample";
+    }
+    if (c == 3) {  // nothing but the background, in both renderers, every pixel
+      for (const Image* img : {&cpu, &gpu})
+        for (int y = 0; y < img->height; ++y)
+          for (int x = 0; x < img->width; ++x) {
+            const auto p = img->at(x, y);
+            ASSERT_TRUE(p.a == 0.0f && p.r == s.params.background.r && p.g == s.params.background.g && p.b == s.params.background.b)
+                << (img == &cpu ? "cpu" : "gpu") << " pixel " << x << "," << y;
+          }
     }
   }
   EXPECT_EQ(r.context().validation_messages(), 0);

@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
   app.add_option("--data", data, "folder for generated inputs");
   app.add_option("--csv", csv, "CSV output");
   app.add_flag("--cold", cold, "drop the page cache before every run (needs root)");
+  std::vector<uint32_t> sizes = {4, 16};
+  app.add_option("-N,--brick-sizes", sizes, "brick sizes to measure (default 4 16)")->check(CLI::IsMember({2u, 4u, 8u, 16u}));
   return bt::tool::run("bt-bench-stream", app, argc, argv, [&]() -> int {
     fs::create_directories(data);
     fs::create_directories(fs::path(csv).parent_path().empty() ? "." : fs::path(csv).parent_path());
@@ -74,7 +76,7 @@ int main(int argc, char** argv) {
     out << "git_rev,machine_cores,volume,N,strategy,cold,rep,bricks,bytes,load_seconds,s_per_1000_bricks,load_MBps,read_MBps\n";
     std::printf("%-3s %-7s %9s %12s %14s %10s %10s %7s\n", "N", "strategy", "bricks", "load s", "s/1000 bricks", "load MB/s",
                 "read MB/s", "ratio");
-    for (uint32_t n : {4u, 16u}) {
+    for (uint32_t n : sizes) {
       const std::string forest = data + "/" + fs::path(raw).stem().string() + "-N" + std::to_string(n) + ".btf";
       if (!fs::exists(forest)) {
         bt::BuildOptions o;

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The paper's evaluations from the benchmark CSVs of one tools/bench/run folder (issue 6):
-Table 1 (per brick size: build time, tree size, seconds per 1000 Valuebricks streamed), Figure 6
+Table 1 (per brick size: build time, tree size, first frame, seconds per 1000 Valuebricks streamed,
+frame rate), Figure 6
 (time to first frame against volume size, bricktree against the dense baseline), Figure 9 (build
 time against worker count). Prints the table as Markdown and writes the figures as PNG; a CSV that
 is missing only leaves its part out. Usage: paper_figures.py BENCH_DIR [--charts DIR]"""
@@ -20,6 +21,18 @@ def rows(path):
 
 
 def table1(bench):
+    """From brick_sizes.csv (tools/bench/brick_sizes.py) when the run has it, else from the builder's
+    and the streaming benchmark's CSVs (build time, size and streaming cost only)."""
+    per_n = rows(os.path.join(bench, "brick_sizes.csv"))
+    if per_n:
+        out = [f"Rev {', '.join(sorted({r['rev'] for r in per_n}))}; {per_n[0]['image']} images; streaming cost with the level "
+               "strategy, warm page cache.", "",
+               "| volume | N | build s | tree / raw | first frame s | s per 1000 Valuebricks | frames/s, all bricks loaded |",
+               "|---|---|---|---|---|---|---|"]
+        for r in per_n:
+            out.append(f"| {r['volume']} | {r['N']} | {r['build_s']} | {r['tree_over_raw']} | {r['first_frame_s']} | "
+                       f"{r['s_per_1000_bricks']} | {r['fps']} |")
+        return "\n".join(out) + "\n"
     build, stream = rows(os.path.join(bench, "build.csv")), rows(os.path.join(bench, "stream.csv"))
     if not build:
         return "(no build.csv)\n"
@@ -72,6 +85,35 @@ def figure6(bench, charts, plt):
     return path
 
 
+def figure6_frame_rate(bench, charts, plt):
+    """Figure 6's other half: frames per second with every brick loaded, per image size, for the
+    bricktree and dense shaders and the CPU reference on the same scene (render.csv)."""
+    rs = rows(os.path.join(bench, "render.csv"))
+    if not rs:
+        return None
+    by = defaultdict(list)
+    for r in rs:
+        by[(r["size"], r["renderer"])].append(float(r["render_ms"]))
+    sizes = sorted({s for s, _ in by}, key=lambda s: int(s.split("x")[0]) * int(s.split("x")[1]))
+    renderers = ["bricktree shader", "dense shader", "cpu reference (bricktree)", "cpu reference (dense)"]
+    fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    width = 0.8 / len(renderers)
+    for k, name in enumerate(renderers):
+        fps = [1000.0 / statistics.median(by[(s, name)]) if by.get((s, name)) else 0.0 for s in sizes]
+        ax.bar([i + k * width for i in range(len(sizes))], fps, width, label=name)
+    ax.set_xticks([i + 0.4 - width / 2 for i in range(len(sizes))])
+    ax.set_xticklabels(sizes)
+    ax.set_ylabel("frames per second")
+    ax.set_yscale("log")
+    ax.set_title(f"Figure 6: frame rate, all bricks loaded\n{os.path.basename(rs[0]['volume'])}, rev {rs[0]['git_rev']}", fontsize=9)
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = os.path.join(charts, "fig6_frame_rate.png")
+    fig.savefig(path, dpi=110)
+    return path
+
+
 def figure9(bench, charts, plt):
     build = rows(os.path.join(bench, "build.csv"))
     by = defaultdict(lambda: defaultdict(list))
@@ -111,7 +153,7 @@ def main():
     except ImportError:
         print("paper_figures.py: matplotlib missing: no figures (scripts/chart-deps.sh)")
         return 0
-    for f in (figure6, figure9):
+    for f in (figure6_frame_rate, figure6, figure9):
         p = f(a.bench, charts, plt)
         print(f"{f.__name__}: {p or 'no data'}")
     return 0

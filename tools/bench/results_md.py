@@ -1,0 +1,278 @@
+#!/usr/bin/env python3
+"""Writes docs/RESULTS.md from the CSVs of one tools/bench/run folder (issue 6): the machine, the
+git revisions measured, the targets and whether they are met, a table per benchmark, and the
+charts (copied beside the Markdown). A CSV that is missing leaves its section saying so; nothing
+is typed in by hand. `tools/bench/run --full` ends with it; `--quick` writes its own RESULTS.md
+into the bench folder, so that CI keeps this script working.
+Usage: results_md.py BENCH_DIR [--out docs/RESULTS.md]"""
+import argparse
+import csv
+import datetime
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+from collections import defaultdict
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "charts"))
+import benchlib  # noqa: E402
+import paper_figures  # noqa: E402
+
+
+def rows(bench, name):
+    path = os.path.join(bench, name)
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def revs(rs):
+    found = sorted({r.get("git_rev") or r.get("rev") or "?" for r in rs})
+    return ", ".join(found) if found else "-"
+
+
+def med(values):
+    values = [v for v in values if v == v]
+    return statistics.median(values) if values else float("nan")
+
+
+def table(header, body):
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in body]
+    return "\n".join(out) + "\n"
+
+
+def machine():
+    cpu, mem = "unknown CPU", ""
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemTotal"):
+                mem = f"{int(line.split()[1]) / 2**20:.0f} GiB RAM"
+                break
+    except OSError:
+        pass
+    osname = platform.platform()
+    try:
+        for line in open("/etc/os-release"):
+            if line.startswith("PRETTY_NAME="):
+                osname = line.split("=", 1)[1].strip().strip('"')
+    except OSError:
+        pass
+    device = "unknown"
+    try:
+        out = subprocess.run(["vulkaninfo", "--summary"], capture_output=True, text=True, timeout=30).stdout
+        names = [ln.split("=", 1)[1].strip() for ln in out.splitlines() if "deviceName" in ln]
+        drivers = [ln.split("=", 1)[1].strip() for ln in out.splitlines() if "driverInfo" in ln]
+        if names:
+            device = names[0] + (f" ({drivers[0]})" if drivers else "")
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, {mem}; {osname}; Vulkan device {device}"
+
+
+def section_render(bench, targets):
+    rs = rows(bench, "render.csv")
+    if not rs:
+        return "No render.csv in this run.\n"
+    by = defaultdict(list)
+    for r in rs:
+        by[(r["size"], r["renderer"])].append(float(r["render_ms"]))
+    sizes = sorted({s for s, _ in by}, key=lambda s: int(s.split("x")[0]) * int(s.split("x")[1]))
+    body = []
+    for s in sizes:
+        bt, dense = med(by.get((s, "bricktree shader"), [])), med(by.get((s, "dense shader"), []))
+        ref = med(by.get((s, "cpu reference (bricktree)"), []))
+        body.append([s, f"{bt:.0f}", f"{dense:.0f}", f"{ref:.0f}", f"{dense / bt:.3f}", f"{ref / bt:.2f}"])
+        targets.append((f"bricktree shader >= 0.8x the dense shader's frame rate, fully resident, {s}", f"{dense / bt:.3f}x",
+                        dense / bt >= 0.8))
+    vol = os.path.basename(rs[0]["volume"])
+    return (f"Every brick loaded, {vol}, TF {os.path.basename(rs[0]['tf'])}; bt-render's own render time, median of the "
+            f"repetitions, the configurations alternated in one run (rev {revs(rs)}).\n\n" +
+            table(["image", "bricktree shader ms", "dense shader ms", "CPU reference (bricktree) ms", "bricktree fps / dense fps",
+                   "shader fps / reference fps"], body))
+
+
+def section_first_frame(bench, targets):
+    out = []
+    for name, label in (("first_frame.csv", "warm page cache"), ("first_frame_cold.csv", "page cache dropped first")):
+        rs = rows(bench, name)
+        if not rs:
+            out.append(f"No {name} in this run ({label}).\n")
+            continue
+        by = defaultdict(list)
+        for r in rs:
+            by[(r["volume"], int(r["raw_bytes"]), r["image"], r["config"])].append(float(r["seconds"]))
+        vols = sorted({(v, b, i) for v, b, i, _ in by}, key=lambda k: k[1])
+        body = []
+        for v, b, i in vols:
+            bt = med(next((t for (vv, bb, ii, c), t in by.items() if (vv, bb, ii) == (v, b, i) and c.startswith("bricktree")), []))
+            dense = med(next((t for (vv, bb, ii, c), t in by.items() if (vv, bb, ii) == (v, b, i) and c.startswith("dense")), []))
+            body.append([v, f"{b / 2**30:.2f}", i, f"{bt:.2f}", f"{dense:.2f}", f"{dense / bt:.1f}"])
+            targets.append((f"first frame < 1 s, {v} ({b / 2**30:.2f} GiB), {label}", f"{bt:.2f} s", bt < 1.0))
+            if b >= 8 * 2**30 - 2**20:
+                targets.append((f"first frame >= 30x faster than the dense baseline at 8 GiB, {label}", f"{dense / bt:.1f}x",
+                                dense / bt >= 30))
+        out.append(f"Process start to first image written, {label} (rev {revs(rs)}):\n\n" +
+                   table(["volume", "GiB", "image", "bricktree s", "dense baseline s", "dense / bricktree"], body))
+    return "\n".join(out)
+
+
+def section_stream(bench, targets):
+    rs = [r for r in rows(bench, "stream.csv")]
+    if not rs:
+        return "No stream.csv in this run.\n"
+    by = defaultdict(list)
+    for r in rs:
+        by[(os.path.basename(r["volume"]), r["N"], r["strategy"], r["cold"])].append(r)
+    body = []
+    for (v, n, s, cold), rr in sorted(by.items()):
+        load, read = med([float(r["load_MBps"]) for r in rr]), med([float(r["read_MBps"]) for r in rr])
+        body.append([v, n, s, "cold" if cold == "1" else "warm", f"{med([float(r['s_per_1000_bricks']) for r in rr]):.4f}",
+                     f"{load:.0f}", f"{read:.0f}", f"{read / load:.2f}"])
+        targets.append((f"streaming within 2x of the raw read bandwidth, {v} N {n} {s} {'cold' if cold == '1' else 'warm'}",
+                        f"load {load:.0f} MB/s, read {read:.0f} MB/s (ratio {read / load:.2f})", read / load <= 2.0))
+    return (f"bt-bench-stream (rev {revs(rs)}): bricks loaded into the pool against a plain read of the same files.\n\n" +
+            table(["volume", "N", "strategy", "cache", "s per 1000 Valuebricks", "load MB/s", "raw read MB/s", "read / load"], body))
+
+
+def section_viewer(bench, targets):
+    rs = rows(bench, "viewer.csv")
+    if not rs:
+        return "No viewer.csv in this run.\n"
+    body = []
+    for r in rs:
+        fps = float(r["motion_fps"])
+        body.append([r["volume"], f"{r['width']}x{r['height']}", f"{float(r['motion_frame_ms']):.0f}", f"{fps:.1f}",
+                     r["motion_scale"], r["converge_after_motion_s"] or "-", "yes" if r["converged"] == "1" else "no"])
+        targets.append((f"viewer >= 10 frames/s while moving, {r['volume']}, {r['width']}x{r['height']} window",
+                        f"{fps:.1f} fps at resolution scale {r['motion_scale']}", fps >= 10.0))
+    return (f"tools/bench/viewer_bench.py under Xvfb (rev {revs(rs)}): a scripted orbit, then still.\n\n" +
+            table(["volume", "window", "motion frame ms", "motion fps", "resolution scale", "converge after stop s", "converged"], body))
+
+
+def section_simple(bench, name, header, fmt, note):
+    rs = rows(bench, name)
+    if not rs:
+        return f"No {name} in this run.\n"
+    return f"{note} (rev {revs(rs)}).\n\n" + table(header, [fmt(r) for r in rs])
+
+
+def copy_chart(src, charts, md_dir):
+    if not src or not os.path.exists(src):
+        return None
+    os.makedirs(charts, exist_ok=True)
+    dst = os.path.join(charts, os.path.basename(src))
+    if os.path.abspath(src) != os.path.abspath(dst):
+        shutil.copyfile(src, dst)
+    return os.path.relpath(dst, md_dir)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("bench", help="folder of a tools/bench/run")
+    ap.add_argument("--out", default="docs/RESULTS.md")
+    ap.add_argument("--charts", default="", help="where the charts go (default: charts/ beside --out)")
+    a = ap.parse_args()
+    md_dir = os.path.dirname(os.path.abspath(a.out))
+    charts = a.charts or os.path.join(md_dir, "charts")
+    targets, parts = [], []
+    parts.append("## Build\n\n" + section_simple(
+        a.bench, "build.csv", ["volume", "dims", "type", "N", "depth", "workers", "s", "input MB/s", "tree / raw", "peak RSS MiB"],
+        lambda r: [r["volume"], r["dims"], r["dtype"], r["brick_size"], r["depth"], r["workers"], f"{float(r['seconds']):.2f}",
+                   f"{float(r['input_MBps']):.0f}", f"{float(r['tree_over_raw']):.3f}", f"{float(r['maxrss_MiB']):.0f}"],
+        "bt-bench-build: the parallel builder from a raw file, each repetition"))
+    parts.append("## Table 1 (the paper's, on this machine)\n\n" + paper_figures.table1(a.bench))
+    parts.append("## Vulkan renderer against the dense baseline and the CPU reference\n\n" + section_render(a.bench, targets))
+    parts.append("## CPU reference renderer\n\n" + section_simple(
+        a.bench, "reference.csv", ["volume", "renderer", "image", "threads", "s", "samples", "skipped"],
+        lambda r: [r["volume"], r["renderer"], f"{r['width']}x{r['height']}", r["threads"], f"{float(r['seconds']):.3f}", r["samples"],
+                   r["skipped"]], "bt-bench-reference"))
+    parts.append("## Time to first frame (Figure 6)\n\n" + section_first_frame(a.bench, targets))
+    parts.append("## Streaming cost\n\n" + section_stream(a.bench, targets))
+    parts.append("## Viewer\n\n" + section_viewer(a.bench, targets))
+    parts.append("## Second start with the pipeline cache\n\n" + section_simple(
+        a.bench, "pipeline_cache.csv", ["shader", "empty cache s", "warm cache s", "ratio", "reps"],
+        lambda r: [r["shader"], r["no_cache_s"], r["cache_s"], r["ratio"], r["reps"]],
+        "tools/bench/pipeline_cache.py: process start to image, alternated"))
+    parts.append("## What a view needs\n\n" + section_simple(
+        a.bench, "scene_needs.csv", list(rows(a.bench, "scene_needs.csv")[0].keys()) if rows(a.bench, "scene_needs.csv") else [],
+        lambda r: list(r.values()), "tools/bench/scene_needs.py: bricks resident at convergence against the whole forest"))
+    accuracy = []
+    for f in sorted(os.listdir(a.bench)):
+        if f.startswith("speed_accuracy") and f.endswith(".csv"):
+            rs = rows(a.bench, f)
+            body = [[r["knob"], r["value"], r["seconds"], r["psnr"], r["flip"], "yes" if r["default"] == "1" else ""] for r in rs]
+            png = copy_chart(os.path.join(a.bench, f[:-4] + ".png"), charts, md_dir)
+            accuracy.append(f"### {rs[0]['dataset'] if rs else f} (rev {revs(rs)}, {rs[0]['size'] if rs else '?'} px)\n\n" +
+                            (f"![speed against accuracy]({png})\n\n" if png else "") +
+                            table(["knob", "value", "s", "PSNR dB", "mean FLIP", "default"], body))
+    parts.append("## Speed against accuracy\n\nEach knob from the defaults, time against error versus gold "
+                 "(tools/bench/speed_accuracy.py).\n\n" + ("\n".join(accuracy) if accuracy else "No speed_accuracy CSV in this run.\n"))
+    fig7 = []
+    for f in sorted(os.listdir(a.bench)):
+        if f.startswith("collapse") and f.endswith(".csv"):
+            rs = rows(a.bench, f)
+            body = [[r["threshold_frac"], r["build_s"], r["tree_over_raw"], r["fps"], r["max_voxel_error"], r["threshold"],
+                     "yes" if r["bound_holds"] == "1" else "NO", r["psnr"], r["flip"]] for r in rs]
+            for r in rs:
+                if r["bound_holds"] != "1":
+                    targets.append((f"lossy collapse keeps every voxel within the threshold, {r['dataset']} t {r['threshold_frac']}",
+                                    r["max_voxel_error"], False))
+            png = copy_chart(os.path.join(a.bench, f[:-4] + ".png"), charts, md_dir)
+            fig7.append(f"### {rs[0]['dataset'] if rs else f}, N {rs[0]['N'] if rs else '?'} (rev {revs(rs)})\n\n" +
+                        (f"![Figure 7]({png})\n\n" if png else "") +
+                        table(["threshold / range", "build s", "tree / raw", "fps", "max voxel error", "threshold", "bound holds",
+                               "PSNR dB", "mean FLIP"], body))
+    parts.append("## Collapse threshold (Figure 7)\n\ntools/bench/collapse_sweep.py.\n\n" +
+                 ("\n".join(fig7) if fig7 else "No collapse CSV in this run.\n"))
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        figs = []
+        os.makedirs(charts, exist_ok=True)
+        for fn, title in ((paper_figures.figure6_frame_rate, "Figure 6: frame rate, every brick loaded"),
+                          (paper_figures.figure6, "Figure 6: time to first frame"), (paper_figures.figure9, "Figure 9: build time against workers")):
+            p = fn(a.bench, charts, plt)
+            if p:
+                figs.append(f"![{title}]({os.path.relpath(p, md_dir)})\n")
+        parts.append("## Figures 6 and 9\n\n" + ("\n".join(figs) if figs else "No data for them in this run.\n"))
+    except ImportError:
+        parts.append("## Figures 6 and 9\n\nmatplotlib missing (scripts/chart-deps.sh): not drawn.\n")
+
+    met = sum(1 for _, _, ok in targets if ok)
+    head = [
+        "# Results",
+        "",
+        f"Generated by `tools/bench/results_md.py {a.bench}` on {datetime.date.today().isoformat()} from the CSVs of one "
+        "`tools/bench/run` folder; regenerate it (`tools/bench/run --full`) rather than editing it. Earlier measurements "
+        "and their analysis, written by hand as the work went on: [RESULTS_HISTORY.md](RESULTS_HISTORY.md).",
+        "",
+        f"- Machine: {machine()}",
+        f"- Source tree at rev {benchlib.git_rev()}; each table names the revisions its rows were measured at.",
+        "",
+        f"## Targets ({met} of {len(targets)} met)",
+        "",
+        table(["target", "measured", "met"], [[t, m, "yes" if ok else "**no**"] for t, m, ok in targets]) if targets
+        else "No target could be evaluated from this run.\n",
+    ]
+    text = "\n".join(head) + "\n" + "\n".join(parts)
+    os.makedirs(md_dir, exist_ok=True)
+    tmp = a.out + ".partial"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, a.out)
+    print(f"results_md.py: {a.out} ({met} of {len(targets)} targets met)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
