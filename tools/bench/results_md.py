@@ -31,7 +31,7 @@ def rows(bench, name):
 
 
 def revs(rs):
-    found = sorted({r.get("git_rev") or r.get("rev") or "?" for r in rs})
+    found = sorted({r.get("git_rev") or r.get("rev") or "not recorded" for r in rs})
     return ", ".join(found) if found else "-"
 
 
@@ -150,12 +150,25 @@ def section_viewer(bench, targets):
     body = []
     for r in rs:
         fps = float(r["motion_fps"])
+        conv = f"{float(r['converge_after_motion_s']):.2f}" if r["converge_after_motion_s"] else "-"
         body.append([r["volume"], f"{r['width']}x{r['height']}", f"{float(r['motion_frame_ms']):.0f}", f"{fps:.1f}",
-                     r["motion_scale"], r["converge_after_motion_s"] or "-", "yes" if r["converged"] == "1" else "no"])
+                     r["motion_scale"], conv, "yes" if r["converged"] == "1" else "no"])
         targets.append((f"viewer >= 10 frames/s while moving, {r['volume']}, {r['width']}x{r['height']} window",
                         f"{fps:.1f} fps at resolution scale {r['motion_scale']}", fps >= 10.0))
     return (f"tools/bench/viewer_bench.py under Xvfb (rev {revs(rs)}): a scripted orbit, then still.\n\n" +
             table(["volume", "window", "motion frame ms", "motion fps", "resolution scale", "converge after stop s", "converged"], body))
+
+
+def section_grouped(bench, name, key, header, fmt, note):
+    """One row per key(row), the median of the repetitions' 'seconds' (fmt(first row, median))."""
+    rs = rows(bench, name)
+    if not rs:
+        return f"No {name} in this run.\n"
+    by = defaultdict(list)
+    for r in rs:
+        by[key(r)].append(r)
+    body = [fmt(g[0], med([float(r["seconds"]) for r in g]), len(g)) for g in by.values()]
+    return f"{note} (rev {revs(rs)}).\n\n" + table(header, body)
 
 
 def section_simple(bench, name, header, fmt, note):
@@ -184,17 +197,19 @@ def main():
     md_dir = os.path.dirname(os.path.abspath(a.out))
     charts = a.charts or os.path.join(md_dir, "charts")
     targets, parts = [], []
-    parts.append("## Build\n\n" + section_simple(
-        a.bench, "build.csv", ["volume", "dims", "type", "N", "depth", "workers", "s", "input MB/s", "tree / raw", "peak RSS MiB"],
-        lambda r: [r["volume"], r["dims"], r["dtype"], r["brick_size"], r["depth"], r["workers"], f"{float(r['seconds']):.2f}",
-                   f"{float(r['input_MBps']):.0f}", f"{float(r['tree_over_raw']):.3f}", f"{float(r['maxrss_MiB']):.0f}"],
-        "bt-bench-build: the parallel builder from a raw file, each repetition"))
+    parts.append("## Build\n\n" + section_grouped(
+        a.bench, "build.csv", lambda r: (r["volume"], r["brick_size"], r["workers"]),
+        ["volume", "dims", "type", "N", "depth", "workers", "s (median)", "input MB/s", "tree / raw", "peak RSS MiB", "reps"],
+        lambda r, sec, n: [r["volume"], r["dims"], r["dtype"], r["brick_size"], r["depth"], r["workers"], f"{sec:.2f}",
+                           f"{int(r['raw_bytes']) / sec / 1e6:.0f}", f"{float(r['tree_over_raw']):.3f}", f"{float(r['maxrss_MiB']):.0f}", n],
+        "bt-bench-build: the parallel builder from a raw file"))
     parts.append("## Table 1 (the paper's, on this machine)\n\n" + paper_figures.table1(a.bench))
     parts.append("## Vulkan renderer against the dense baseline and the CPU reference\n\n" + section_render(a.bench, targets))
-    parts.append("## CPU reference renderer\n\n" + section_simple(
-        a.bench, "reference.csv", ["volume", "renderer", "image", "threads", "s", "samples", "skipped"],
-        lambda r: [r["volume"], r["renderer"], f"{r['width']}x{r['height']}", r["threads"], f"{float(r['seconds']):.3f}", r["samples"],
-                   r["skipped"]], "bt-bench-reference"))
+    parts.append("## CPU reference renderer\n\n" + section_grouped(
+        a.bench, "reference.csv", lambda r: (r["volume"], r["renderer"], r["width"], r["height"], r["threads"]),
+        ["volume", "renderer", "image", "threads", "s (median)", "samples", "skipped", "reps"],
+        lambda r, sec, n: [r["volume"], r["renderer"], f"{r['width']}x{r['height']}", r["threads"], f"{sec:.3f}", r["samples"],
+                           r["skipped"], n], "bt-bench-reference"))
     parts.append("## Time to first frame (Figure 6)\n\n" + section_first_frame(a.bench, targets))
     parts.append("## Streaming cost\n\n" + section_stream(a.bench, targets))
     parts.append("## Viewer\n\n" + section_viewer(a.bench, targets))
