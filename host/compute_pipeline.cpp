@@ -10,12 +10,11 @@
 
 namespace bt::vk {
 
-// The frame's parameters are a uniform buffer: on lavapipe (Mesa 22.3) every storage-buffer load,
-// even of a value that is the same for all lanes, is a loop over the SIMD lanes with a branch
-// and a bounds check each, while a uniform load at a uniform offset is one scalar load. The
-// parameters are read in every fetch; as a storage buffer they cost a third of a bricktree frame.
+// The frame's parameters stay a storage buffer, read once per invocation into registers
+// (common.glsl load_frame). As a uniform buffer they were cheap to read, but lavapipe (Mesa 22.3)
+// inlines the uniform values its branches depend on and compiles a shader variant for each new
+// set: a compile per frame and per pass (the viewer fell from 35 to 3 frames/s at 160x120).
 VkDescriptorType ComputePipeline::descriptor_type(uint32_t binding) const {
-  if (binding == BT_BINDING_FRAME) return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
   if (binding == BT_BINDING_IMAGE) return VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
   if (formats_[binding] != VK_FORMAT_UNDEFINED) return VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
   return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
@@ -76,15 +75,15 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
       std::filesystem::rename(tmp, cache_path_, ec);  // a cache that cannot be saved costs time only
     }
 
-    VkDescriptorPoolSize ps[4] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 0}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 0},
-                                  {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 0}, {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 0}};
+    VkDescriptorPoolSize ps[3] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 0}, {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 0},
+                                  {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 0}};
     for (uint32_t i = 0; i < bindings; ++i)
       for (VkDescriptorPoolSize& p : ps)
         if (p.type == descriptor_type(i)) p.descriptorCount += counts_[i];
     for (VkDescriptorPoolSize& p : ps) p.descriptorCount = std::max(p.descriptorCount, 1u);
     VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     dpi.maxSets = 1;
-    dpi.poolSizeCount = 4;
+    dpi.poolSizeCount = 3;
     dpi.pPoolSizes = ps;
     BT_VK(vkCreateDescriptorPool(dev, &dpi, nullptr, &pool_));
     VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};

@@ -1,6 +1,6 @@
 #pragma once
-// One compute pipeline over bindings 0..n-1 (BT_BINDING_FRAME a uniform buffer, BT_BINDING_IMAGE
-// a storage image, the others storage buffers or uniform texel buffers), its descriptor set, and an on-disk
+// One compute pipeline over bindings 0..n-1 (BT_BINDING_IMAGE a storage image, the others
+// storage buffers or uniform texel buffers), its descriptor set, and an on-disk
 // VkPipelineCache so that a second start does not pay LLVM's shader compile again.
 #include <vulkan/vulkan.h>
 

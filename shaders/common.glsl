@@ -14,7 +14,13 @@ layout(constant_id = BT_SPEC_SHADING) const bool kShading = true;
 layout(constant_id = BT_SPEC_MODE) const int kMode = BT_MODE_DVR;
 float g_ray_max = -uintBitsToFloat(0x7F800000u);
 
-layout(std140, binding = BT_BINDING_FRAME) uniform FrameBuf { FrameParams P; };
+// The frame's parameters, copied into registers at the start of main() (load_frame): on lavapipe
+// (Mesa 22.3) a storage-buffer load is a loop over the SIMD lanes, and the parameters are read
+// in every fetch. Not a uniform buffer: lavapipe compiles a new shader variant for every new set
+// of uniform values its branches depend on, which cost a compile per frame (host/compute_pipeline.cpp).
+layout(std430, binding = BT_BINDING_FRAME) restrict readonly buffer FrameBuf { FrameParams P_in; };
+FrameParams P;
+void load_frame() { P = P_in; }
 layout(binding = BT_BINDING_TF) uniform samplerBuffer tf_table;  // RGBA entries
 // The render target (host/vk_image.h); between passes it also keeps each ray's state.
 layout(binding = BT_BINDING_IMAGE, rgba32f) uniform restrict image2D target;

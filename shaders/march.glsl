@@ -369,6 +369,7 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
 }
 
 void main() {
+  load_frame();
   ivec2 px = ivec2(gl_GlobalInvocationID.xy);
 #ifdef BT_PROBE
   if (kProbe) {
