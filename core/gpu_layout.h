@@ -51,6 +51,7 @@ using uvec4 = glm::uvec4;
 #define BT_SPEC_CHILD_SEGMENTS 6  // child-table segments in use, 1..BT_CHILD_SEGMENTS
 #define BT_SPEC_RUNS 7      // composite runs of samples inside one final cell without fetching (exact)
 #define BT_SPEC_MODE 8      // bt::RenderMode: BT_MODE_DVR, BT_MODE_MIP, BT_MODE_ISO
+#define BT_SPEC_BLOCKS 9    // one walk per N-aligned block of a sample's taps (bricktree.comp; N >= 4 or unshaded)
 #define BT_MODE_DVR 0
 #define BT_MODE_MIP 1
 #define BT_MODE_ISO 2

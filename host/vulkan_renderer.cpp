@@ -58,13 +58,14 @@ struct VulkanRenderer::Impl {
   size_t segment_bytes_opt = 0, child_segment_bytes_opt = 0;
   bool staging = false;
   bool runs = true;
+  bool blocks = true;
   bool cull_everything = false;
   const std::atomic<bool>* cancel = nullptr;
   bool probe = false;  // the next render() is a probe()
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), cull_everything(o.debug_cull_everything) {
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), blocks(o.blocks), cull_everything(o.debug_cull_everything) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
     bool shared = false;
@@ -73,14 +74,15 @@ struct VulkanRenderer::Impl {
     staging = staging || !shared;
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
-                            RenderMode mode) {
+                            RenderMode mode, bool block_records) {
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
-                          (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15);
+                          (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
+                          (block_records ? 1u << 17 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
-                                           runs ? 1u : 0u, uint32_t(mode)};
+                                           runs ? 1u : 0u, uint32_t(mode), block_records ? 1u : 0u};
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
       if (forest) {
@@ -267,7 +269,8 @@ Image VulkanRenderer::render(const Scene& s) {
   ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
                                    m.is_forest ? m.meta.dtype : DType::Float32,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
-                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode);
+                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode,
+                                   m.is_forest && m.blocks && (m.meta.brick_size >= 4 || !p.shading.enabled));
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
@@ -328,10 +331,12 @@ Image VulkanRenderer::render(const Scene& s) {
     // 65535).
     const double diag = std::sqrt(double(d[0]) * double(d[0]) + double(d[1]) * double(d[1]) + double(d[2]) * double(d[2]));
     const int max_steps = int(std::ceil(diag / double(p.step))) + 2;
-    int per_step = 4 + 4 * (log2i(max_steps) + 1) + 33 * (int(m.meta.depth) + 1);
+    // Block records (bricktree.comp) walk at most 8 blocks for the corners and 8 for the gradient
+    // instead of 32 taps, in a loop of at most 8 iterations each: 16 more iterations, fewer walks.
+    int per_step = 4 + 4 * (log2i(max_steps) + 1) + 33 * (int(m.meta.depth) + 1) + 16;
     if (probe) per_step = 0;
     // An isosurface hit costs, once per ray, its bisections' samples and a gradient.
-    const int reserve = p.mode == RenderMode::Iso ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) : 0;
+    const int reserve = p.mode == RenderMode::Iso ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) + 8 * (BT_ISO_BISECTIONS + 2) : 0;
     const int steps = per_step ? std::max(1, (50000 - reserve) / per_step) : 0;
     const bool cpu = m.ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
     const int passes = (cpu && steps && max_steps > steps) ? (max_steps + steps - 1) / steps : 1;

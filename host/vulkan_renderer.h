@@ -32,6 +32,9 @@ struct RendererOptions {
   // Runs of samples inside one final cell are composited without fetching (march.glsl); off
   // only to test that they change nothing.
   bool runs = true;
+  // One walk per N-aligned block of a sample's taps (bricktree.comp "Block records"), where it
+  // applies (N >= 4, or unshaded); off: a walk per tap. The same image either way (tests).
+  bool blocks = true;
   // Tests only: mark every dense macrocell transparent, whatever the TF, to show that the dense
   // shader skips by those marks (its image must then be the background).
   bool debug_cull_everything = false;

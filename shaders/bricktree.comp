@@ -140,7 +140,9 @@ ivec4 g_id = ivec4(-1, 0, 0, 0), g_org = ivec4(0);
 ivec4 g_pid = ivec4(-1, 0, 0, 0), g_porg = ivec4(0);
 int g_requested = -1;  // the child entry this invocation requested last
 
-float fetch(ivec3 v) {
+// Moves the cursor (g_id, g_org) to the brick where voxel v's walk ends, asking for the brick
+// the walk found missing.
+void walk_to(ivec3 v) {
   ivec4 cid, corg;
   if (!contains(g_id, g_org, v)) {
     if (contains(g_pid, g_porg, v)) {
@@ -177,16 +179,110 @@ float fetch(ivec3 v) {
   // children is resident, and then every walk through it ends in it. The host turns stamping on
   // only when it needs to evict.
   if (kMarkUsed && g_id.y != start) used[g_id.y] = uint(P.stream.x);
+}
+
+float fetch(ivec3 v) {
+  walk_to(v);
   int nlog = P.forest.y;
   ivec3 cc = (v - g_org.xyz) >> g_id.z;
   return pool_value((g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x);
 }
 
-float voxel_at(ivec3 v) {
-  if ((P.image.w & BT_FLAG_REUSE) == 0) {
-    g_id.x = -1;
-    g_pid.x = -1;
+// Block records (RENDERING.md "Block records"). Every final box of a walk - a brick without an
+// Indexbrick, or one cell of a brick with one - is at least N voxels wide and aligned to N, so
+// each N-aligned block of voxels lies in one final box. A sample's taps (its corners, and shaded
+// also its gradient's: floor(p) - 1 ... floor(p) + 2, four voxels) fall in at most two blocks per
+// axis when N >= 4: one walk per block instead of one per tap, and none while the next samples'
+// taps stay in the same blocks. In a block the value is base + lin * (x + N y + N^2 z): lin 1 in
+// a brick of voxel-sized cells, 0 (one cell's value) otherwise. The host turns this on for N >= 4,
+// or any N unshaded (two corners per axis), and off for the literal per-tap walk.
+layout(constant_id = BT_SPEC_BLOCKS) const bool kBlocks = false;
+int g_blk_base[8], g_blk_lin[8];
+ivec4 g_blk_cell[8];  // the final cell of the block's walk: (first voxel, log2 of its size)
+ivec3 g_split = ivec3(0);  // per axis, the first voxel of the upper block
+ivec3 g_key_lo = ivec3(-1), g_key_hi = ivec3(-1);  // the blocks the records hold
+int g_walked = 0;  // bit b: block b's record is set up
+
+void forget_cursors() {  // neighbour reuse off, and the probe between its fetches
+  g_id.x = -1;
+  g_pid.x = -1;
+  g_key_lo = ivec3(-1);
+}
+
+void block_record(int b, ivec3 r) {
+  walk_to(r);
+  int nlog = P.forest.y;
+  if (g_org.w < 0 && g_id.z == 0) {
+    g_blk_base[b] = (g_id.y << (3 * nlog)) - (g_org.x + (g_org.y << nlog) + (g_org.z << (2 * nlog)));
+    g_blk_lin[b] = 1;
+    g_blk_cell[b] = ivec4(r, 0);
+  } else {
+    ivec3 cc = (r - g_org.xyz) >> g_id.z;
+    g_blk_base[b] = (g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
+    g_blk_lin[b] = 0;
+    g_blk_cell[b] = ivec4(g_org.xyz + (cc << g_id.z), g_id.z);
   }
+}
+
+// Sides of the split (bit 0 lower, bit 1 upper) that coordinates a and b reach on one axis.
+int sides(int a, int b, int split) { return (a >= split ? 2 : 1) | (b >= split ? 2 : 1); }
+
+// The records for a sample's corners (i0/i1 on every axis) and, with `gradient`, its gradient
+// taps (lo/hi on one axis, i0/i1 on the others), at most four voxels per axis; [lo, hi] is the
+// whole neighbourhood either way, so that the records for the corners serve the gradient too.
+// Only blocks that hold a tap are walked, and the gradient's only when the gradient is taken: a
+// walk asks for what it finds missing, and must not ask for what the taps' own walks would not.
+void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
+  int nlog = P.forest.y;
+  ivec3 blo = lo >> nlog, bhi = hi >> nlog;
+  if ((P.image.w & BT_FLAG_REUSE) == 0 || blo != g_key_lo || bhi != g_key_hi) {
+    g_key_lo = blo;
+    g_key_hi = bhi;
+    g_split = (blo + 1) << nlog;  // one block on an axis: no tap reaches the next
+    g_walked = 0;
+  }
+  ivec3 c = ivec3(sides(i0.x, i1.x, g_split.x), sides(i0.y, i1.y, g_split.y), sides(i0.z, i1.z, g_split.z));
+  ivec3 g = gradient ? ivec3(sides(lo.x, hi.x, g_split.x), sides(lo.y, hi.y, g_split.y), sides(lo.z, hi.z, g_split.z)) : ivec3(0);
+  int need = 0;
+  // A constant bound: unrolled, so that it adds nothing to lavapipe's loop-iteration budget.
+  for (int b = 0; b < 8; ++b) {
+    ivec3 side = ivec3((b & 1) != 0 ? 2 : 1, (b & 2) != 0 ? 2 : 1, (b & 4) != 0 ? 2 : 1);
+    bvec3 cs = notEqual(c & side, ivec3(0)), gs = notEqual(g & side, ivec3(0));
+    bool corner = all(cs);
+    bool grad = (gs.x && cs.y && cs.z) || (cs.x && gs.y && cs.z) || (cs.x && cs.y && gs.z);
+    if (corner || grad) need |= 1 << b;
+  }
+  int todo = need & ~g_walked;
+  g_walked |= todo;
+  // One walk per block still to do, in a loop rather than unrolled: a single copy of the walk
+  // (lavapipe runs every copy for every lane), and no lane enters it while its taps stay in the
+  // blocks it has. At most 8 iterations (host: the per-pass loop budget counts them).
+  while (todo != 0) {
+    int b = findLSB(todo);
+    todo &= todo - 1;
+    bvec3 up = bvec3((b & 1) != 0, (b & 2) != 0, (b & 4) != 0);
+    block_record(b, ivec3(up.x ? g_split.x : lo.x, up.y ? g_split.y : lo.y, up.z ? g_split.z : lo.z));
+  }
+}
+
+float block_voxel(ivec3 v) {
+  int b = (v.x >= g_split.x ? 1 : 0) | (v.y >= g_split.y ? 2 : 0) | (v.z >= g_split.z ? 4 : 0);
+  int nlog = P.forest.y;
+  return pool_value(g_blk_base[b] + g_blk_lin[b] * (v.x + (v.y << nlog) + (v.z << (2 * nlog))));
+}
+
+// Before gradient_at(p)'s taps (march.glsl): their blocks, after sample_at(p) set up the corners'.
+void gradient_taps(vec3 p) {
+  if (!kBlocks) return;
+  ivec3 i0, i1;
+  corners(p, i0, i1);
+  ivec3 fl = ivec3(floor(p));
+  blocks_for(i0, i1, clamp(fl - 1, ivec3(0), P.dims.xyz - 1), clamp(fl + 2, ivec3(0), P.dims.xyz - 1), true);
+}
+
+float voxel_at(ivec3 v) {
+  if (kBlocks) return block_voxel(v);  // sample_at() set the records up for this sample's taps
+  if ((P.image.w & BT_FLAG_REUSE) == 0) forget_cursors();
   return fetch(v);
 }
 
@@ -199,6 +295,17 @@ int g_cell_log = 0;
 float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
   corners(p, i0, i1);
+  if (kBlocks) {
+    ivec3 fl = ivec3(floor(p));
+    if (kShading) blocks_for(i0, i1, clamp(fl - 1, ivec3(0), P.dims.xyz - 1), clamp(fl + 2, ivec3(0), P.dims.xyz - 1), false);
+    else blocks_for(i0, i1, i0, i1, false);
+    int b = (i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0);
+    g_cell_lo = g_blk_cell[b].xyz;
+    g_cell_log = g_blk_cell[b].w;
+    for (int i = 0; i < 8; ++i)  // constant bound: unrolled
+      v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
+    return trilinear(v, p - floor(p));
+  }
   v[0] = voxel_at(i0);
   g_cell_log = g_id.z;
   g_cell_lo = g_org.xyz + (((i0 - g_org.xyz) >> g_id.z) << g_id.z);

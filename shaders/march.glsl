@@ -1,12 +1,13 @@
 // The ray marcher of SEMANTICS.md, as reference_renderer.cpp's march(). Each render shader
 // defines voxel_at(v), sample_at(p, corners) and skip_box(p, lo, hi) before including this file;
 // with BT_RUNS also sample_cell(lo, hi), the box of the final cell the last sample's first corner
-// was fetched from.
+// was fetched from; and gradient_taps(p), called before gradient_at(p) fetches its taps.
 
 // As rm::gradient (core/render_math.h): s(p +- e_a) from p's corners c and four more voxels
 // each, with p's fraction. Constant loop bounds: unrolled, nothing added to lavapipe's
 // loop-iteration budget.
 vec3 gradient_at(vec3 p, float c[8]) {
+  gradient_taps(p);
   ivec3 i0, i1;
   corners(p, i0, i1);
   ivec3 fl = ivec3(floor(p));
@@ -376,8 +377,7 @@ void main() {
     if (px.x >= P.dims.x || px.y >= P.dims.y * P.dims.z) return;
     ivec3 v = ivec3(px.x, px.y % P.dims.y, px.y / P.dims.y);
     float f = fetch(v);
-    g_id.x = -1;
-    g_pid.x = -1;
+    forget_cursors();
     float cv[8];
     float s1 = sample_at(vec3(v) + vec3(0.25), cv);
     imageStore(target, px, vec4(f, s1, sample_at(vec3(v) + vec3(0.25, -0.75, 1.25), cv), 0.0));

@@ -461,6 +461,57 @@ TEST(VulkanExactness, RunsChangeNothing) {
   EXPECT_EQ(without.context().validation_messages(), 0);
 }
 
+// Block records (bricktree.comp): one walk per N-aligned block of a sample's taps must give the
+// image of one walk per tap bit for bit, and ask for the same bricks - for every brick size it
+// applies to (N 2 unshaded only), roots only, a random half of the pool and all of it, a lossy
+// forest, LOD, shading on and off, many trees (blocks that meet at tree borders) and long rays.
+TEST(VulkanExactness, BlockRecordsChangeNothing) {
+  test::TempDir dir;
+  vk::RendererOptions off = test_options();
+  off.blocks = false;
+  vk::VulkanRenderer with(test_options()), without(off);
+  struct Case {
+    Dims dims;
+    uint32_t n, depth;
+    double threshold;
+    int w;
+  };
+  for (const Case& c : {Case{{34, 30, 27}, 2, 0, 0.0, 32}, Case{{60, 52, 47}, 4, 0, 0.15, 32}, Case{{61, 45, 38}, 4, 2, 0.0, 32},
+                        Case{{70, 66, 50}, 8, 0, 0.0, 28}, Case{{90, 70, 65}, 16, 0, 0.0, 28}, Case{{128, 128, 128}, 4, 0, 0.0, 20}}) {
+    auto o = test::quiet_options(c.n, c.depth);
+    o.threshold = c.threshold;
+    o.force = true;
+    const Forest f = test::synth_forest(dir, SynthKind::Turbulence, c.dims, DType::Float32, 5, o);
+    for (int pattern = 0; pattern < 3; ++pattern) {
+      for (vk::VulkanRenderer* r : {&with, &without}) {
+        if (pattern == 2) {
+          r->load_forest(f);
+          continue;
+        }
+        r->open_forest(f, 0);
+        std::mt19937 rng(11);
+        if (pattern == 1)
+          for (int t = 0; t < f.num_trees(); ++t)
+            for (uint32_t b = 1; b < f.tree(t).num_value_bricks; ++b)
+              if (rng() % 2) r->set_resident(t, b, true);
+      }
+      for (bool shading : {true, false})
+        for (bool lod : {false, true}) {
+          Scene s = scene_for(f.meta(), c.w, c.w - 4);
+          s.params.shading.enabled = shading;
+          s.params.lod_pixels = lod ? 2.0f : 0.0f;
+          const std::string what = "N " + std::to_string(c.n) + " dims " + std::to_string(c.dims[0]) + " trees " +
+                                   std::to_string(f.num_trees()) + " pattern " + std::to_string(pattern) + (shading ? " shaded" : "") +
+                                   (lod ? " lod" : "");
+          EXPECT_TRUE(test::identical(with.render(s), without.render(s))) << what;
+          EXPECT_EQ(with.requested(), without.requested()) << what;
+        }
+    }
+  }
+  EXPECT_EQ(with.context().validation_messages(), 0);
+  EXPECT_EQ(without.context().validation_messages(), 0);
+}
+
 // A cancel flag ends a multi-pass frame between passes, and the renderer stays usable: the
 // next frame equals one from a fresh renderer.
 TEST(VulkanRenderer, CancelledFrameLeavesTheRendererUsable) {
