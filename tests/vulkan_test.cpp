@@ -412,76 +412,23 @@ TEST(VulkanExactness, DenseMacrocellSkippingIsExact) {
   EXPECT_EQ(d.context().validation_messages(), 0);
 }
 
-// Runs (march.glsl): samples inside one final cell composited without fetching must give the
-// image of the full path bit for bit, and ask for the same bricks. Coarse cells are where runs
-// happen: roots only, a random half of the pool, a lossy forest (collapsed cells that are not
-// constant), LOD, shading on and off, and rays long enough for several passes.
-TEST(VulkanExactness, RunsChangeNothing) {
+// Renders each case with default options and with `off` (one optimisation switched off), over
+// roots-only, a random half and a full pool, shading on and off, LOD off and on: the images must
+// be identical bit for bit and the requested bricks the same.
+struct ExactCase {
+  Dims dims;
+  uint32_t n, depth;
+  double threshold;
+  int w;
+};
+static void expect_unchanged_by(const vk::RendererOptions& off, const std::vector<ExactCase>& cases, uint64_t seed, unsigned rng_seed) {
   test::TempDir dir;
-  vk::RendererOptions off = test_options();
-  off.runs = false;
   vk::VulkanRenderer with(test_options()), without(off);
-  struct Case {
-    Dims dims;
-    uint32_t n;
-    double threshold;
-    int w;
-  };
-  for (const Case& c : {Case{{34, 30, 27}, 2, 0.0, 40}, Case{{60, 52, 47}, 4, 0.15, 36}, Case{{128, 128, 128}, 4, 0.0, 24}}) {
-    auto o = test::quiet_options(c.n);
-    o.threshold = c.threshold;
-    o.force = true;
-    const Forest f = test::synth_forest(dir, SynthKind::Turbulence, c.dims, DType::Float32, 3, o);
-    for (int pattern = 0; pattern < 3; ++pattern) {
-      for (vk::VulkanRenderer* r : {&with, &without}) {
-        if (pattern == 2) {
-          r->load_forest(f);
-          continue;
-        }
-        r->open_forest(f, 0);
-        std::mt19937 rng(7);
-        if (pattern == 1)
-          for (int t = 0; t < f.num_trees(); ++t)
-            for (uint32_t b = 1; b < f.tree(t).num_value_bricks; ++b)
-              if (rng() % 2) r->set_resident(t, b, true);
-      }
-      for (bool shading : {true, false})
-        for (bool lod : {false, true}) {
-          Scene s = scene_for(f.meta(), c.w, c.w - 4);
-          s.params.shading.enabled = shading;
-          s.params.lod_pixels = lod ? 2.0f : 0.0f;
-          const std::string what = "N " + std::to_string(c.n) + " dims " + std::to_string(c.dims[0]) + " pattern " +
-                                   std::to_string(pattern) + (shading ? " shaded" : "") + (lod ? " lod" : "");
-          EXPECT_TRUE(test::identical(with.render(s), without.render(s))) << what;
-          EXPECT_EQ(with.requested(), without.requested()) << what;
-        }
-    }
-  }
-  EXPECT_EQ(with.context().validation_messages(), 0);
-  EXPECT_EQ(without.context().validation_messages(), 0);
-}
-
-// Block records (bricktree.comp): one walk per N-aligned block of a sample's taps must give the
-// image of one walk per tap bit for bit, and ask for the same bricks - for every brick size it
-// applies to (N 2 unshaded only), roots only, a random half of the pool and all of it, a lossy
-// forest, LOD, shading on and off, many trees (blocks that meet at tree borders) and long rays.
-TEST(VulkanExactness, BlockRecordsChangeNothing) {
-  test::TempDir dir;
-  vk::RendererOptions off = test_options();
-  off.blocks = false;
-  vk::VulkanRenderer with(test_options()), without(off);
-  struct Case {
-    Dims dims;
-    uint32_t n, depth;
-    double threshold;
-    int w;
-  };
-  for (const Case& c : {Case{{34, 30, 27}, 2, 0, 0.0, 32}, Case{{60, 52, 47}, 4, 0, 0.15, 32}, Case{{61, 45, 38}, 4, 2, 0.0, 32},
-                        Case{{70, 66, 50}, 8, 0, 0.0, 28}, Case{{90, 70, 65}, 16, 0, 0.0, 28}, Case{{128, 128, 128}, 4, 0, 0.0, 20}}) {
+  for (const ExactCase& c : cases) {
     auto o = test::quiet_options(c.n, c.depth);
     o.threshold = c.threshold;
     o.force = true;
-    const Forest f = test::synth_forest(dir, SynthKind::Turbulence, c.dims, DType::Float32, 5, o);
+    const Forest f = test::synth_forest(dir, SynthKind::Turbulence, c.dims, DType::Float32, seed, o);
     for (int pattern = 0; pattern < 3; ++pattern) {
       for (vk::VulkanRenderer* r : {&with, &without}) {
         if (pattern == 2) {
@@ -489,7 +436,7 @@ TEST(VulkanExactness, BlockRecordsChangeNothing) {
           continue;
         }
         r->open_forest(f, 0);
-        std::mt19937 rng(11);
+        std::mt19937 rng(rng_seed);
         if (pattern == 1)
           for (int t = 0; t < f.num_trees(); ++t)
             for (uint32_t b = 1; b < f.tree(t).num_value_bricks; ++b)
@@ -510,6 +457,29 @@ TEST(VulkanExactness, BlockRecordsChangeNothing) {
   }
   EXPECT_EQ(with.context().validation_messages(), 0);
   EXPECT_EQ(without.context().validation_messages(), 0);
+}
+
+// Runs (march.glsl): samples inside one final cell composited without fetching must give the
+// image of the full path bit for bit, and ask for the same bricks. Coarse cells are where runs
+// happen: roots only, a random half of the pool, a lossy forest (collapsed cells that are not
+// constant), LOD, shading on and off, and rays long enough for several passes.
+TEST(VulkanExactness, RunsChangeNothing) {
+  vk::RendererOptions off = test_options();
+  off.runs = false;
+  expect_unchanged_by(off, {{{34, 30, 27}, 2, 0, 0.0, 40}, {{60, 52, 47}, 4, 0, 0.15, 36}, {{128, 128, 128}, 4, 0, 0.0, 24}}, 3, 7);
+}
+
+// Block records (bricktree.comp): one walk per N-aligned block of a sample's taps must give the
+// image of one walk per tap bit for bit, and ask for the same bricks - for every brick size it
+// applies to (N 2 unshaded only), a lossy forest, many trees (blocks that meet at tree borders)
+// and long rays.
+TEST(VulkanExactness, BlockRecordsChangeNothing) {
+  vk::RendererOptions off = test_options();
+  off.blocks = false;
+  expect_unchanged_by(off,
+                      {{{34, 30, 27}, 2, 0, 0.0, 32}, {{60, 52, 47}, 4, 0, 0.15, 32}, {{61, 45, 38}, 4, 2, 0.0, 32}, {{70, 66, 50}, 8, 0, 0.0, 28},
+                       {{90, 70, 65}, 16, 0, 0.0, 28}, {{128, 128, 128}, 4, 0, 0.0, 20}},
+                      5, 11);
 }
 
 // A cancel flag ends a multi-pass frame between passes, and the renderer stays usable: the

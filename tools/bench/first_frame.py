@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Time to first frame: process start to first image written, bt-render streaming a forest from
 its roots (--frames 1) against the dense baseline, which must read the whole volume first.
-Runs are alternated within one run (BENCH.md); --cold drops the page cache before every run.
+Runs are alternated within one run (BENCH.md), after one untimed run of each that puts the pipelines
+into the cache; --cold drops the page cache before every timed run.
 
 The dense baseline is the Vulkan dense shader where the volume fits its 8 storage buffers, and the
 CPU reference's dense renderer where it fits in memory as float; beyond that only its floor is
@@ -77,6 +78,12 @@ def main():
             configs["dense baseline (vulkan)"] = [f"{a.bin}/bt-render", raw] + common
         elif n ** 3 * 4 <= mem // 3:
             configs["dense baseline (cpu reference)"] = [f"{a.bin}/bt-render", raw, "--cpu"] + common
+        # Pipelines into the cache first (untimed): the first start after a shader change pays
+        # LLVM's compile, a user's every later start does not (tools/bench/pipeline_cache.py
+        # measures that difference). The dense baseline on the CPU has no pipeline.
+        for k, cmd in configs.items():
+            if "cpu reference" not in k:
+                subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         times = {k: [] for k in configs}
         times["dense floor: read the raw file"] = []
         for r in range(a.reps):
