@@ -100,8 +100,8 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
 ComputePipeline::~ComputePipeline() {
   VkDevice dev = ctx_.device();
   for (auto& per : views_)
-    for (View& v : per)
-      if (v.view) vkDestroyBufferView(dev, v.view, nullptr);
+    for (VkBufferView v : per)
+      if (v) vkDestroyBufferView(dev, v, nullptr);
   views_.clear();
   if (pool_) vkDestroyDescriptorPool(dev, pool_, nullptr);
   if (pipeline_) vkDestroyPipeline(dev, pipeline_, nullptr);
@@ -123,20 +123,21 @@ void ComputePipeline::bind(uint32_t binding, const Buffer& b, uint32_t element) 
   w.descriptorType = descriptor_type(binding);
   w.pBufferInfo = &info;
   if (w.descriptorType == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER) {
-    View& v = views_.at(binding).at(element);
-    if (v.buffer != b.handle()) {  // dispatch() waits for its work: no view is still in use here
-      if (v.view) vkDestroyBufferView(ctx_.device(), v.view, nullptr);
-      v = View{};
-      VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
-      vi.buffer = b.handle();
-      vi.format = formats_[binding];
-      vi.offset = 0;
-      vi.range = VK_WHOLE_SIZE;
-      BT_VK(vkCreateBufferView(ctx_.device(), &vi, nullptr, &v.view));
-      v.buffer = b.handle();
-    }
+    // A new view on every bind: a buffer made after another was destroyed can have its handle,
+    // so a view kept by handle could still point at the old memory (it did: the TF table is a new
+    // buffer each frame, and accumulated frames read garbage). dispatch() waits for its work, so
+    // no view is in use here.
+    VkBufferView& v = views_.at(binding).at(element);
+    if (v) vkDestroyBufferView(ctx_.device(), v, nullptr);
+    v = VK_NULL_HANDLE;
+    VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+    vi.buffer = b.handle();
+    vi.format = formats_[binding];
+    vi.offset = 0;
+    vi.range = VK_WHOLE_SIZE;
+    BT_VK(vkCreateBufferView(ctx_.device(), &vi, nullptr, &v));
     w.pBufferInfo = nullptr;
-    w.pTexelBufferView = &v.view;
+    w.pTexelBufferView = &v;
   }
   vkUpdateDescriptorSets(ctx_.device(), 1, &w, 0, nullptr);
   bound_.at(binding).at(element) = true;

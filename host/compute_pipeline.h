@@ -45,11 +45,7 @@ class ComputePipeline {
   std::vector<uint32_t> counts_;
   std::vector<std::vector<bool>> bound_;
   std::vector<VkFormat> formats_;
-  struct View {
-    VkBuffer buffer = VK_NULL_HANDLE;
-    VkBufferView view = VK_NULL_HANDLE;
-  };
-  std::vector<std::vector<View>> views_;  // per texel binding and element, the view last bound
+  std::vector<std::vector<VkBufferView>> views_;  // per texel binding and element, the view last bound
 };
 
 }  // namespace bt::vk

@@ -42,6 +42,10 @@ check "orbit views equal the CPU reference's" views_match
 check "small budget settles and says so" 'grep -q "limited by the pool budget" "$tmp/lim.log" && [ -s "$tmp/lim.exr" ]'
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/acc.exr" --scene "$tmp/s.json" --accumulate 3 --stats >"$tmp/acc.log"
 check "accumulation averages 3 jittered frames after convergence" 'grep -q "accumulated 3 .*converged" "$tmp/acc.log" && ! "$bin/bt-compare" "$tmp/pre.exr" "$tmp/acc.exr" -t 0 >/dev/null && "$bin/bt-compare" "$tmp/pre.exr" "$tmp/acc.exr" -t 0.2 >/dev/null'
+# Twice more: a texel-buffer view kept by buffer handle once read freed memory in some of these
+# frames (garbage pixels, one run in five); every run must now give the same image.
+for k in 2 3; do "$bin/bt-render" "$tmp/f.btf" -o "$tmp/acc$k.exr" --scene "$tmp/s.json" --accumulate 3 >/dev/null; done
+check "accumulated images are the same every run" '"$bin/bt-compare" "$tmp/acc.exr" "$tmp/acc2.exr" -t 0 >/dev/null && "$bin/bt-compare" "$tmp/acc.exr" "$tmp/acc3.exr" -t 0 >/dev/null'
 one_line_error() {  # CODE PATTERN CMD...
   local code=$1 pat=$2; shift 2
   "$@" >/dev/null 2>"$tmp/err"; local rc=$?
