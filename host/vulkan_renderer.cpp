@@ -270,7 +270,8 @@ Image VulkanRenderer::render(const Scene& s) {
                                    m.is_forest ? m.meta.dtype : DType::Float32,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode,
-                                   m.is_forest && m.blocks && (m.meta.brick_size >= 4 || !p.shading.enabled));
+                                   // N 2: a gradient's taps span three blocks per axis; isosurfaces take one even unshaded.
+                                   m.is_forest && m.blocks && (m.meta.brick_size >= 4 || (!p.shading.enabled && p.mode != RenderMode::Iso)));
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);

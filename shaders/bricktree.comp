@@ -195,7 +195,8 @@ float fetch(ivec3 v) {
 // axis when N >= 4: one walk per block instead of one per tap, and none while the next samples'
 // taps stay in the same blocks. In a block the value is base + lin * (x + N y + N^2 z): lin 1 in
 // a brick of voxel-sized cells, 0 (one cell's value) otherwise. The host turns this on for N >= 4,
-// or any N unshaded (two corners per axis), and off for the literal per-tap walk.
+// or any N without a gradient (unshaded, not an isosurface: two corners per axis); off, the
+// literal per-tap walk.
 layout(constant_id = BT_SPEC_BLOCKS) const bool kBlocks = false;
 int g_blk_base[8], g_blk_lin[8];
 ivec4 g_blk_cell[8];  // the final cell of the block's walk: (first voxel, log2 of its size)

@@ -421,7 +421,8 @@ struct ExactCase {
   double threshold;
   int w;
 };
-static void expect_unchanged_by(const vk::RendererOptions& off, const std::vector<ExactCase>& cases, uint64_t seed, unsigned rng_seed) {
+static void expect_unchanged_by(const vk::RendererOptions& off, const std::vector<ExactCase>& cases, uint64_t seed, unsigned rng_seed,
+                                bool isosurface = false) {
   test::TempDir dir;
   vk::VulkanRenderer with(test_options()), without(off);
   for (const ExactCase& c : cases) {
@@ -453,6 +454,15 @@ static void expect_unchanged_by(const vk::RendererOptions& off, const std::vecto
           EXPECT_TRUE(test::identical(with.render(s), without.render(s))) << what;
           EXPECT_EQ(with.requested(), without.requested()) << what;
         }
+      if (!isosurface) continue;
+      // An isosurface takes a gradient even with shading off.
+      Scene iso = scene_for(f.meta(), c.w, c.w - 4);
+      iso.params.shading.enabled = false;
+      iso.params.mode = RenderMode::Iso;
+      iso.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
+      const std::string what = "N " + std::to_string(c.n) + " pattern " + std::to_string(pattern) + " isosurface";
+      EXPECT_TRUE(test::identical(with.render(iso), without.render(iso))) << what;
+      EXPECT_EQ(with.requested(), without.requested()) << what;
     }
   }
   EXPECT_EQ(with.context().validation_messages(), 0);
@@ -479,7 +489,7 @@ TEST(VulkanExactness, BlockRecordsChangeNothing) {
   expect_unchanged_by(off,
                       {{{34, 30, 27}, 2, 0, 0.0, 32}, {{60, 52, 47}, 4, 0, 0.15, 32}, {{61, 45, 38}, 4, 2, 0.0, 32}, {{70, 66, 50}, 8, 0, 0.0, 28},
                        {{90, 70, 65}, 16, 0, 0.0, 28}, {{128, 128, 128}, 4, 0, 0.0, 20}},
-                      5, 11);
+                      5, 11, true);
 }
 
 // A cancel flag ends a multi-pass frame between passes, and the renderer stays usable: the
