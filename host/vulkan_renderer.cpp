@@ -62,6 +62,9 @@ struct VulkanRenderer::Impl {
   bool cull_everything = false;
   const std::atomic<bool>* cancel = nullptr;
   bool probe = false;  // the next render() is a probe()
+  // The render target, kept while frames keep their size: a new image per frame cost an
+  // allocation and a layout-transition submit each (the viewer renders many frames).
+  std::unique_ptr<StorageImage> target;
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
@@ -261,7 +264,11 @@ Image VulkanRenderer::render(const Scene& s) {
   fp.stream.y = int(p.jitter_frame);
   const bool probe = m.probe && m.is_forest;
   const int out_w = probe ? int(d[0]) : c.width, out_h = probe ? int(d[1] * d[2]) : c.height;
-  StorageImage target(m.ctx, uint32_t(out_w), uint32_t(out_h));
+  if (!m.target || m.target->width() != uint32_t(out_w) || m.target->height() != uint32_t(out_h)) {
+    m.target.reset();
+    m.target = std::make_unique<StorageImage>(m.ctx, uint32_t(out_w), uint32_t(out_h));
+  }
+  StorageImage& target = *m.target;
   Buffer frame(m.ctx, sizeof fp), tf(m.ctx, s.tf.table.size() * sizeof(glm::vec4)),
       image(m.ctx, size_t(out_w) * size_t(out_h) * sizeof(glm::vec4));
   frame.upload(&fp, sizeof fp);
