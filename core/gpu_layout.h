@@ -24,7 +24,7 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_IMAGE 2     // the render target: an RGBA32F storage image (host/vk_image.h)
 #define BT_BINDING_TREES 3
 #define BT_BINDING_VALUES 4    // an array of BT_POOL_SEGMENTS buffers: the brick pool
-#define BT_POOL_SEGMENTS 8     // at most 8 x maxStorageBufferRange (1 GiB on lavapipe)
+#define BT_POOL_SEGMENTS 8     // at most 8 texel-buffer views of 16-byte texels (2 GiB each on lavapipe)
 #define BT_CHILD_SEGMENTS 8      // the child table in at most 8 bindings
 #define BT_BINDING_CHILDREN 5    // array of BT_CHILD_SEGMENTS: per index slot cell ivec2(child value slot, BT_CHILD_MISSING or
                                  // BT_CHILD_COLLAPSED; the child's index slot or -1)
@@ -50,8 +50,12 @@ using uvec4 = glm::uvec4;
                             // fetch and the sample at that voxel + 0.25 (VulkanRenderer::probe)
 #define BT_SPEC_CHILD_SEGMENTS 6  // child-table segments in use, 1..BT_CHILD_SEGMENTS
 #define BT_SPEC_RUNS 7      // composite runs of samples inside one final cell without fetching (exact)
-#define BT_SPEC_MODE 8      // bt::RenderMode: BT_MODE_DVR, BT_MODE_MIP, BT_MODE_ISO
-#define BT_SPEC_BLOCKS 9    // one walk per N-aligned block of a sample's taps (bricktree.comp; N >= 4 or unshaded)
+// Not specialisation constants but separate SPIR-V modules, built per value (host/CMakeLists.txt):
+// BT_VARIANT_MODE, bt::RenderMode (BT_MODE_DVR, BT_MODE_MIP, BT_MODE_ISO); and for the bricktree
+// shader BT_VARIANT_BLOCKS, one walk per N-aligned block of a sample's taps (N >= 4 or unshaded).
+// Lavapipe (Mesa 22.3) inlines every call before it removes the branches a constant rules out:
+// one module with every mode and both fetch paths cost 450-650 ms of pipeline creation at each
+// start, pipeline cache or not; one module per variant 110-140 ms.
 #define BT_MODE_DVR 0
 #define BT_MODE_MIP 1
 #define BT_MODE_ISO 2

@@ -13,9 +13,12 @@ namespace bt::vk {
 namespace {
 constexpr uint64_t kFree = ~uint64_t(0), kReserved = ~uint64_t(0) - 1;
 
-// fill < 0: left as allocated (value slots are written before any frame can read them).
-Buffer make_buffer(const Context& ctx, size_t bytes, int fill) {
-  Buffer b(ctx, std::max<size_t>(bytes, 16));
+constexpr size_t round16(size_t b) { return (b + 15) / 16 * 16; }
+
+// fill < 0: left as allocated, and the pages untouched until written: a table whose entries are
+// written before any frame can read them (a slot's are when it commits).
+Buffer make_buffer(const Context& ctx, size_t bytes, int fill, Buffer::Usage usage = Buffer::Usage::Storage) {
+  Buffer b(ctx, std::max<size_t>(bytes, 16), Buffer::Memory::Mapped, usage);
   if (fill >= 0) std::memset(b.data(), fill, b.size());
   return b;
 }
@@ -50,7 +53,7 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   const auto ring_slots = [&](size_t v) { return staging ? std::min<size_t>(v, std::max<size_t>(64, (8u << 20) / vbytes_)) : 0; };
   const auto exact = [&](size_t v, size_t i) {
     const auto at_least = [](size_t b) { return std::max<size_t>(b, 16); };
-    return (v + ring_slots(v)) * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((v + 31) / 32 * 4) + 2 * at_least(v * 4) +
+    return round16(v * vbytes_) + ring_slots(v) * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((v + 31) / 32 * 4) + 2 * at_least(v * 4) +
            at_least((i * cells_ + 31) / 32 * 4);
   };
   while (budget > 0 && sv > ntrees && exact(sv, si) > budget) {
@@ -58,21 +61,27 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
     if (si > sv) si = sv;
   }
   const VkPhysicalDeviceLimits& lim = ctx.properties().limits;
-  // Segments are uniform texel buffers of 32-bit words (child table: of ivec2) in buffers that
-  // Buffer also keeps within maxStorageBufferRange.
-  const size_t limit = segment_bytes ? segment_bytes : std::min(size_t(lim.maxStorageBufferRange), size_t(lim.maxTexelBufferElements) * 4);
-  segment_shift_ = 0;
+  // Segments are uniform texel buffers of 16-byte texels (four words of values, two child
+  // entries), never bound as storage buffers: as large as a view may be and an allocation may
+  // be (2 GiB on lavapipe, against 128 MiB as storage buffers). The pool's default budget then
+  // fits one or two segments, and the shader's pick among segments (a fetch from each on
+  // lavapipe) is not paid at all for pools up to that size.
+  const size_t device_seg = std::min(size_t(lim.maxTexelBufferElements) * 16, ctx.max_allocation() ? ctx.max_allocation() : size_t(1) << 30);
+  const size_t limit = segment_bytes ? segment_bytes : device_seg;
+  segment_shift_ = 2;  // at least one texel
   while ((size_t(4) << (segment_shift_ + 1)) <= limit) ++segment_shift_;
   const size_t seg = size_t(4) << segment_shift_;
   // Device limits cap the pool whatever the budget: BT_POOL_SEGMENTS value segments and
   // BT_CHILD_SEGMENTS child-table segments, each within one binding.
   sv = std::min(sv, BT_POOL_SEGMENTS * (seg / vbytes_));
-  const size_t child_limit =
-      child_segment_bytes ? child_segment_bytes : std::min(size_t(lim.maxStorageBufferRange), size_t(lim.maxTexelBufferElements) * 8);
+  // The stamps the shader writes (a word per value slot) and the request bits (a bit per child
+  // entry) are storage buffers: one binding each.
+  sv = std::min(sv, size_t(lim.maxStorageBufferRange) / 4);
+  const size_t child_limit = child_segment_bytes ? child_segment_bytes : device_seg;
   child_shift_ = 0;  // log2 of the ivec2 entries per child segment, at least one index slot
   while ((size_t(8) << (child_shift_ + 1)) <= child_limit || (size_t(1) << child_shift_) < cells_) ++child_shift_;
   const size_t child_seg_entries = size_t(1) << child_shift_;
-  const size_t si_device = BT_CHILD_SEGMENTS * (child_seg_entries / cells_);
+  const size_t si_device = std::min(BT_CHILD_SEGMENTS * (child_seg_entries / cells_), size_t(lim.maxStorageBufferRange) * 8 / cells_);
   if (si > si_device) {
     // With fewer index slots, fewer value slots are useful (the same share as above), and the
     // budget is not spent on slots that cannot fill.
@@ -83,8 +92,9 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   if (sv < ntrees) throw Error("brick pool: the device cannot hold the " + std::to_string(ntrees) + " root bricks of " + f.dir());
   const size_t vals = sv * vbytes_;
   for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) {
-    if (staging) segments_.emplace_back(ctx, std::min(seg, vals - at), Buffer::Memory::DeviceLocal);
-    else segments_.push_back(make_buffer(ctx, std::min(seg, vals - at), -1));
+    const size_t bytes = round16(std::min(seg, vals - at));  // whole texels
+    if (staging) segments_.emplace_back(ctx, bytes, Buffer::Memory::DeviceLocal, Buffer::Usage::Texel);
+    else segments_.push_back(make_buffer(ctx, bytes, -1, Buffer::Usage::Texel));
   }
   if (staging) {
     const size_t r = ring_slots(sv);
@@ -93,33 +103,39 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   }
   trees_ = make_buffer(ctx, ntrees * sizeof(gpu::TreeRecord), 0);
   const size_t entries = std::max<size_t>(si, 1) * cells_;
+  // An index slot's child entries, a value slot's bounds and stamp are all written at commit;
+  // the shader reaches a slot only through a committed reference. The cull bits are shared
+  // between slots in words, so they start cleared.
   for (size_t at = 0; at < entries; at += child_seg_entries)
-    children_.push_back(make_buffer(ctx, std::min(child_seg_entries, entries - at) * 8, 0xff));
+    children_.push_back(make_buffer(ctx, round16(std::min(child_seg_entries, entries - at) * 8), -1, Buffer::Usage::Texel));
   cull_ = make_buffer(ctx, (sv + 31) / 32 * 4, 0);
-  mip_bound_ = make_buffer(ctx, sv * 4, 0);
-  used_ = make_buffer(ctx, sv * 4, 0);
+  mip_bound_ = make_buffer(ctx, sv * 4, -1, Buffer::Usage::Texel);
+  used_ = make_buffer(ctx, sv * 4, -1);
   requests_ = make_buffer(ctx, (si * cells_ + 31) / 32 * 4, 0);
-  bytes_ = vals + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + used_.size() + requests_.size();
+  bytes_ = round16(vals) + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + used_.size() + requests_.size();
   for (const Buffer& b : children_) bytes_ += b.size();
-  value_owner_.assign(sv, kFree);
   index_owner_.assign(si, kFree);
-  for (size_t i = sv; i-- > 0;) free_values_.push_back(int32_t(i));
-  for (size_t i = si; i-- > 0;) free_index_.push_back(int32_t(i));
+  free_values_.slots = sv;
+  free_index_.slots = si;
+}
+
+int32_t BrickPool::FreeSlots::take() {
+  if (released.empty()) return int32_t(next++);
+  const int32_t s = released.back();
+  released.pop_back();
+  return s;
 }
 
 bool BrickPool::reserve(bool inner, int32_t& value_slot, int32_t& index_slot) {
   value_slot = index_slot = -1;
   if (free_values_.empty() || (inner && free_index_.empty()) || !can_stage()) return false;
-  value_slot = free_values_.back();
-  free_values_.pop_back();
-  value_owner_[size_t(value_slot)] = kReserved;
+  value_slot = free_values_.take();
   if (staging_) {
     ring_of_[value_slot] = free_ring_.back();
     free_ring_.pop_back();
   }
   if (inner) {
-    index_slot = free_index_.back();
-    free_index_.pop_back();
+    index_slot = free_index_.take();
     index_owner_[size_t(index_slot)] = kReserved;
   }
   return true;
@@ -132,12 +148,11 @@ void BrickPool::release(int32_t value_slot, int32_t index_slot) {
     ring_of_.erase(r);
   }
   if (value_slot >= 0) {
-    value_owner_[size_t(value_slot)] = kFree;
-    free_values_.push_back(value_slot);
+    free_values_.released.push_back(value_slot);
   }
   if (index_slot >= 0) {
     index_owner_[size_t(index_slot)] = kFree;
-    free_index_.push_back(index_slot);
+    free_index_.released.push_back(index_slot);
   }
 }
 
@@ -248,7 +263,6 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, con
       node.org = child_org(*parent, node.parent.cell);
     }
   }
-  value_owner_[size_t(vs)] = k.packed();
   if (staging_) copies_.emplace_back(ring_of_.at(vs), vs);
   set_cull_bit(vs, d.range);
   static_cast<uint32_t*>(used_.data())[vs] = frame_;

@@ -40,7 +40,7 @@ class BrickPool {
   BrickPool(Context& ctx, const Forest& f, size_t budget_bytes, size_t segment_bytes, bool staging = false,
             size_t child_segment_bytes = 0);
 
-  uint32_t value_slots() const { return uint32_t(value_owner_.size()); }
+  uint32_t value_slots() const { return uint32_t(free_values_.slots); }
   uint32_t index_slots() const { return uint32_t(index_owner_.size()); }
   size_t bytes() const { return bytes_; }
   size_t value_brick_bytes() const { return vbytes_; }
@@ -146,8 +146,17 @@ class BrickPool {
   Buffer trees_, cull_, mip_bound_, used_, requests_;
   std::vector<Buffer> children_;  // the child table in segments of 2^child_shift_ entries
   int child_shift_ = 0;
-  std::vector<uint64_t> value_owner_, index_owner_;  // packed key, or kFree / kReserved
-  std::vector<int32_t> free_values_, free_index_;
+  // Free slots: those released (reused first, last released first), then those never used in
+  // ascending order. A large pool's slots are never all listed: its first frame should not
+  // wait for (nor its memory hold) a list of millions of slots it may never fill.
+  struct FreeSlots {
+    size_t slots = 0, next = 0;  // next: the first slot never handed out
+    std::vector<int32_t> released;
+    bool empty() const { return released.empty() && next == slots; }
+    int32_t take();
+  };
+  std::vector<uint64_t> index_owner_;  // packed key, or kFree / kReserved
+  FreeSlots free_values_, free_index_;
   std::unordered_map<uint64_t, Node> nodes_;
   std::optional<TransferFunction> cull_tf_;
   std::unique_ptr<TfCulling> cull_tf_test_;  // on cull_tf_

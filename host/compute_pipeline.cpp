@@ -6,6 +6,7 @@
 #include <iterator>
 
 #include "gpu_layout.h"
+#include "trace.h"
 #include "vk_check.h"
 
 namespace bt::vk {
@@ -62,7 +63,9 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
     pi.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module_, "main",
                 spec.empty() ? nullptr : &spi};
     pi.layout = layout_;
+    bt::trace("pipeline: cache read");
     BT_VK(vkCreateComputePipelines(dev, cache_, 1, &pi, nullptr, &pipeline_));
+    bt::trace("pipeline: created");
     if (!cache_path_.empty()) {
       size_t n = 0;
       BT_VK(vkGetPipelineCacheData(dev, cache_, &n, nullptr));

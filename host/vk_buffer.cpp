@@ -7,15 +7,18 @@
 
 namespace bt::vk {
 
-Buffer::Buffer(const Context& ctx, size_t bytes, Memory memory) : device_(ctx.device()), size_(bytes) {
+Buffer::Buffer(const Context& ctx, size_t bytes, Memory memory, Usage usage) : device_(ctx.device()), size_(bytes) {
   if (bytes == 0) bytes = 16;  // bindings must not be empty
-  if (bytes > ctx.properties().limits.maxStorageBufferRange)
+  if (usage == Usage::Storage && bytes > ctx.properties().limits.maxStorageBufferRange)
     throw Error("Vulkan: a buffer of " + std::to_string(bytes) + " bytes exceeds maxStorageBufferRange (" +
                 std::to_string(ctx.properties().limits.maxStorageBufferRange) + ") of " + ctx.device_name());
+  if (ctx.max_allocation() && bytes > ctx.max_allocation())
+    throw Error("Vulkan: a buffer of " + std::to_string(bytes) + " bytes exceeds maxMemoryAllocationSize (" +
+                std::to_string(ctx.max_allocation()) + ") of " + ctx.device_name());
   VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   bi.size = bytes;
-  bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
-              VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+  bi.usage = (usage == Usage::Storage ? VkBufferUsageFlags(VK_BUFFER_USAGE_STORAGE_BUFFER_BIT) : VkBufferUsageFlags(0)) | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
+             VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
   bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   BT_VK(vkCreateBuffer(device_, &bi, nullptr, &buffer_));
   VkMemoryRequirements req;

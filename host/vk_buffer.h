@@ -14,7 +14,12 @@ class Buffer {
  public:
   Buffer() = default;
   enum class Memory { Mapped, DeviceLocal };
-  Buffer(const Context& ctx, size_t bytes, Memory memory = Memory::Mapped);
+  // Storage: bound as a storage buffer (or a texel buffer), at most maxStorageBufferRange.
+  // Texel: only ever read through texel-buffer views, so only maxMemoryAllocationSize bounds it:
+  // a brick pool's segments as large as one texel-buffer view may be (fewer segments, and the
+  // shader picks among fewer: a pick costs a fetch from each segment on lavapipe).
+  enum class Usage { Storage, Texel };
+  Buffer(const Context& ctx, size_t bytes, Memory memory = Memory::Mapped, Usage usage = Usage::Storage);
   Buffer(Buffer&& o) noexcept { *this = std::move(o); }
   Buffer& operator=(Buffer&& o) noexcept;
   Buffer(const Buffer&) = delete;

@@ -132,6 +132,11 @@ Context::Context(const ContextOptions& o) {
     if (pick < 0) throw Error("Vulkan: no device matches '" + o.device + "'; devices: " + describe(devs));
     physical_ = devs[size_t(pick)];
     vkGetPhysicalDeviceProperties(physical_, &props_);
+    VkPhysicalDeviceMaintenance3Properties m3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+    VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    p2.pNext = &m3;
+    vkGetPhysicalDeviceProperties2(physical_, &p2);
+    max_allocation_ = size_t(m3.maxMemoryAllocationSize);
     vkGetPhysicalDeviceMemoryProperties(physical_, &mem_);
     uint32_t nq = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, nullptr);

@@ -28,6 +28,9 @@ class Context {
   VkCommandPool command_pool() const { return pool_; }
   const VkPhysicalDeviceProperties& properties() const { return props_; }
   std::string device_name() const { return props_.deviceName; }
+  // VkPhysicalDeviceMaintenance3Properties::maxMemoryAllocationSize: a buffer's own limit once
+  // it is not bound as a storage buffer (Buffer::Usage::Texel).
+  size_t max_allocation() const { return max_allocation_; }
   // Validation messages of severity warning or error seen so far.
   int validation_messages() const { return messages_.load(); }
   bool validation_enabled() const { return messenger_ != VK_NULL_HANDLE; }
@@ -41,6 +44,7 @@ class Context {
   static std::vector<std::string> list_devices();
 
  private:
+  size_t max_allocation_ = 0;
   VkInstance instance_ = VK_NULL_HANDLE;
   VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
   VkPhysicalDevice physical_ = VK_NULL_HANDLE;

@@ -16,10 +16,10 @@
 #include "errors.h"
 #include "gpu_layout.h"
 #include "render_math.h"
-#include "shaders/bricktree.spv.h"
-#include "shaders/dense.spv.h"
+#include "shaders/variants.h"
 #include "brick_pool.h"
 #include "tf_culling.h"
+#include "trace.h"
 #include "vk_buffer.h"
 
 namespace bt::vk {
@@ -29,6 +29,25 @@ int log2i(int64_t v) {
   int l = 0;
   while ((int64_t(1) << l) < v) ++l;
   return l;
+}
+
+struct Spirv {
+  const uint32_t* words;
+  size_t bytes;
+};
+
+// The module built for a shader, render mode and fetch path (host/CMakeLists.txt).
+Spirv spirv(bool forest, RenderMode mode, bool blocks) {
+#define BT_SPV(name) Spirv{name, sizeof(name)}
+  static const Spirv bricktree[3][2] = {{BT_SPV(bt_spv_bricktree_m0_b0), BT_SPV(bt_spv_bricktree_m0_b1)},
+                                        {BT_SPV(bt_spv_bricktree_m1_b0), BT_SPV(bt_spv_bricktree_m1_b1)},
+                                        {BT_SPV(bt_spv_bricktree_m2_b0), BT_SPV(bt_spv_bricktree_m2_b1)}};
+  static const Spirv dense[3] = {BT_SPV(bt_spv_dense_m0_b0), BT_SPV(bt_spv_dense_m1_b0), BT_SPV(bt_spv_dense_m2_b0)};
+#undef BT_SPV
+  static_assert(int(RenderMode::Dvr) == BT_MODE_DVR && int(RenderMode::Mip) == BT_MODE_MIP && int(RenderMode::Iso) == BT_MODE_ISO);
+  const int m = int(mode);
+  if (m < 0 || m > 2) throw Error("Vulkan renderer: no shader for render mode " + std::to_string(m));
+  return forest ? bricktree[m][blocks ? 1 : 0] : dense[m];
 }
 
 std::string cache_dir(const std::string& opt) {
@@ -78,6 +97,7 @@ struct VulkanRenderer::Impl {
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
                             RenderMode mode, bool block_records) {
+    block_records = block_records && forest;
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
                           (block_records ? 1u << 17 : 0u);
@@ -85,24 +105,25 @@ struct VulkanRenderer::Impl {
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
-                                           runs ? 1u : 0u, uint32_t(mode), block_records ? 1u : 0u};
+                                           runs ? 1u : 0u};
+      const Spirv code = spirv(forest, mode, block_records);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
       if (forest) {
         std::vector<VkFormat> texel(BT_BINDING_COUNT, none);
         texel[BT_BINDING_TF] = rgba_f;
         texel[BT_BINDING_TREES] = VK_FORMAT_R32G32B32A32_UINT;
-        texel[BT_BINDING_VALUES] = u32;
-        texel[BT_BINDING_CHILDREN] = VK_FORMAT_R32G32_SINT;
+        texel[BT_BINDING_VALUES] = VK_FORMAT_R32G32B32A32_UINT;
+        texel[BT_BINDING_CHILDREN] = VK_FORMAT_R32G32B32A32_SINT;
         texel[BT_BINDING_CULL] = u32;
-        p = std::make_unique<ComputePipeline>(ctx, bt_spv_bricktree, sizeof(bt_spv_bricktree), BT_BINDING_COUNT, cache_file(name), values,
+        p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS}, texel);
       } else {
         std::vector<VkFormat> texel(BT_DENSE_BINDING_COUNT, none);
         texel[BT_BINDING_TF] = rgba_f;
-        texel[BT_BINDING_DENSE] = VK_FORMAT_R32_SFLOAT;
+        texel[BT_BINDING_DENSE] = VK_FORMAT_R32G32B32A32_SFLOAT;
         texel[BT_BINDING_MACROCELLS] = u32;
-        p = std::make_unique<ComputePipeline>(ctx, bt_spv_dense, sizeof(bt_spv_dense), BT_DENSE_BINDING_COUNT, cache_file(name), values,
+        p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_DENSE_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS, 1}, texel);
       }
     }
@@ -130,6 +151,7 @@ void VulkanRenderer::open_forest(const Forest& f, size_t budget_bytes) {
   m.frame = frame_of(m.meta);
   m.reader = std::make_unique<BrickReader>(*m.forest);
   m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt, m.staging, m.child_segment_bytes_opt);
+  bt::trace("pool allocated");
   m.is_forest = true;
   m.loaded = true;
   for (int t = 0; t < f.num_trees(); ++t) set_resident(t, 0, true);
@@ -177,10 +199,12 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
   m.meta.dims = dims;
   m.frame = frame;
   m.frame.dims = dims;
-  // Segments of 2^k floats, each within one binding, as the brick pool's values.
+  // Segments of 2^k floats, each within one texel-buffer view of 16-byte texels, as the brick
+  // pool's values (brick_pool.cpp).
   const VkPhysicalDeviceLimits& lim = m.ctx.properties().limits;
-  const size_t limit = m.segment_bytes_opt ? m.segment_bytes_opt : std::min(size_t(lim.maxStorageBufferRange), size_t(lim.maxTexelBufferElements) * 4);
-  m.dense_shift = 0;
+  const size_t device_seg = std::min(size_t(lim.maxTexelBufferElements) * 16, m.ctx.max_allocation() ? m.ctx.max_allocation() : size_t(1) << 30);
+  const size_t limit = m.segment_bytes_opt ? m.segment_bytes_opt : device_seg;
+  m.dense_shift = 2;  // at least one texel
   while ((size_t(4) << (m.dense_shift + 1)) <= limit) ++m.dense_shift;
   const size_t seg = size_t(1) << m.dense_shift;
   const size_t nseg = std::max<size_t>(1, (voxels.size() + seg - 1) / seg);
@@ -191,7 +215,7 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
   m.voxels.clear();
   for (size_t i = 0; i < nseg; ++i) {
     const size_t at = i * seg, n = std::min(seg, voxels.size() - at);
-    m.voxels.emplace_back(m.ctx, n * sizeof(float));
+    m.voxels.emplace_back(m.ctx, (n + 3) / 4 * 16, Buffer::Memory::Mapped, Buffer::Usage::Texel);  // whole texels
     m.voxels.back().upload(voxels.data() + at, n * sizeof(float));
   }
   // The macrocell ranges, computed once; which of them the TF makes transparent, per frame.
@@ -350,12 +374,14 @@ Image VulkanRenderer::render(const Scene& s) {
     const int passes = (cpu && steps && max_steps > steps) ? (max_steps + steps - 1) / steps : 1;
     Buffer rays(m.ctx, size_t(out_w) * size_t(out_h) * sizeof(int32_t));
     pl.bind(BT_BINDING_RAYS, rays);
+    bt::trace("frame: bound");
     for (int i = 0; i < passes; ++i) {
       if (i > 0 && m.cancel && m.cancel->load()) throw FrameCancelled();
       fp.passes = glm::ivec4(i == 0 ? 1 : 0, passes > 1 ? steps : 0, 0, 0);
       frame.upload(&fp, sizeof fp);
       pl.dispatch(gx, gy);
     }
+    bt::trace("frame: passes done");
   }
   target.read_back(image);
   Image out(out_w, out_h);

@@ -8,27 +8,34 @@
 // Read-only tables are uniform texel buffers (host/compute_pipeline.h: a texel fetch is a plain
 // gather on lavapipe, a storage-buffer load a loop over the lanes). trees: TreeRecord.base.
 layout(binding = BT_BINDING_TREES) uniform usamplerBuffer trees;
-// The pool holds values in the forest's own type, packed into 32-bit words, in segments no
-// larger than one binding may be. A lane's segment index is not dynamically uniform and this
-// lavapipe has no descriptor indexing: each segment is read through its own constant index.
+// The pool holds values in the forest's own type, packed into 32-bit words, four to a texel, in
+// segments no larger than one texel-buffer view may be (2 GiB on lavapipe). A lane's segment
+// index is not dynamically uniform and this lavapipe has no descriptor indexing: each segment is
+// read through its own constant index, and on lavapipe every such read runs for every lane, so
+// the pick costs a fetch per segment in use - the constant bound leaves only those.
 layout(binding = BT_BINDING_VALUES) uniform usamplerBuffer pool[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 3;
 layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
 
 uint pool_word(int i) {
-  if (kSegments == 1) return texelFetch(pool[0], i).x;  // the common case needs no switch
-  int seg = i >> P.forest.w;
-  int at = i & ((1 << P.forest.w) - 1);
-  switch (seg) {
-    case 0: return texelFetch(pool[0], at).x;
-    case 1: return texelFetch(pool[1], at).x;
-    case 2: return texelFetch(pool[2], at).x;
-    case 3: return texelFetch(pool[3], at).x;
-    case 4: return texelFetch(pool[4], at).x;
-    case 5: return texelFetch(pool[5], at).x;
-    case 6: return texelFetch(pool[6], at).x;
-    default: return texelFetch(pool[7], at).x;
+  uvec4 t;
+  int at = i;
+  if (kSegments == 1) {
+    t = texelFetch(pool[0], at >> 2);
+  } else {
+    int seg = i >> P.forest.w;
+    at = i & ((1 << P.forest.w) - 1);
+    t = texelFetch(pool[0], at >> 2);
+    if (kSegments > 1 && seg == 1) t = texelFetch(pool[1], at >> 2);
+    if (kSegments > 2 && seg == 2) t = texelFetch(pool[2], at >> 2);
+    if (kSegments > 3 && seg == 3) t = texelFetch(pool[3], at >> 2);
+    if (kSegments > 4 && seg == 4) t = texelFetch(pool[4], at >> 2);
+    if (kSegments > 5 && seg == 5) t = texelFetch(pool[5], at >> 2);
+    if (kSegments > 6 && seg == 6) t = texelFetch(pool[6], at >> 2);
+    if (kSegments > 7 && seg == 7) t = texelFetch(pool[7], at >> 2);
   }
+  int c = at & 3;
+  return c == 0 ? t.x : c == 1 ? t.y : c == 2 ? t.z : t.w;
 }
 
 float pool_value(int i) {
@@ -43,21 +50,26 @@ float pool_value(int i) {
 layout(binding = BT_BINDING_CHILDREN) uniform isamplerBuffer children[BT_CHILD_SEGMENTS];
 layout(constant_id = BT_SPEC_CHILD_SEGMENTS) const int kChildSegments = 1;
 
-// As pool_word(): constant indices into the descriptor array, the segment picked by a switch.
+// As pool_word(): two entries to a texel, constant indices into the descriptor array, a fetch
+// per segment in use.
 ivec2 child_entry(int i) {
-  if (kChildSegments == 1) return texelFetch(children[0], i).xy;
-  int seg = i >> P.stream.z;
-  int at = i & ((1 << P.stream.z) - 1);
-  switch (seg) {
-    case 0: return texelFetch(children[0], at).xy;
-    case 1: return texelFetch(children[1], at).xy;
-    case 2: return texelFetch(children[2], at).xy;
-    case 3: return texelFetch(children[3], at).xy;
-    case 4: return texelFetch(children[4], at).xy;
-    case 5: return texelFetch(children[5], at).xy;
-    case 6: return texelFetch(children[6], at).xy;
-    default: return texelFetch(children[7], at).xy;
+  ivec4 t;
+  int at = i;
+  if (kChildSegments == 1) {
+    t = texelFetch(children[0], at >> 1);
+  } else {
+    int seg = i >> P.stream.z;
+    at = i & ((1 << P.stream.z) - 1);
+    t = texelFetch(children[0], at >> 1);
+    if (kChildSegments > 1 && seg == 1) t = texelFetch(children[1], at >> 1);
+    if (kChildSegments > 2 && seg == 2) t = texelFetch(children[2], at >> 1);
+    if (kChildSegments > 3 && seg == 3) t = texelFetch(children[3], at >> 1);
+    if (kChildSegments > 4 && seg == 4) t = texelFetch(children[4], at >> 1);
+    if (kChildSegments > 5 && seg == 5) t = texelFetch(children[5], at >> 1);
+    if (kChildSegments > 6 && seg == 6) t = texelFetch(children[6], at >> 1);
+    if (kChildSegments > 7 && seg == 7) t = texelFetch(children[7], at >> 1);
   }
+  return (at & 1) == 0 ? t.xy : t.zw;
 }
 layout(std430, binding = BT_BINDING_USED) restrict writeonly buffer Used { uint used[]; };
 layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };
@@ -196,8 +208,11 @@ float fetch(ivec3 v) {
 // taps stay in the same blocks. In a block the value is base + lin * (x + N y + N^2 z): lin 1 in
 // a brick of voxel-sized cells, 0 (one cell's value) otherwise. The host turns this on for N >= 4,
 // or any N without a gradient (unshaded, not an isosurface: two corners per axis); off, the
-// literal per-tap walk.
-layout(constant_id = BT_SPEC_BLOCKS) const bool kBlocks = false;
+// literal per-tap walk. One SPIR-V module each (gpu_layout.h, BT_VARIANT_BLOCKS).
+#ifndef BT_VARIANT_BLOCKS
+#error "BT_VARIANT_BLOCKS: the build compiles the bricktree shader with and without block records"
+#endif
+const bool kBlocks = BT_VARIANT_BLOCKS != 0;
 int g_blk_base[8], g_blk_lin[8];
 ivec4 g_blk_cell[8];  // the final cell of the block's walk: (first voxel, log2 of its size)
 ivec3 g_split = ivec3(0);  // per axis, the first voxel of the upper block
@@ -282,9 +297,12 @@ void gradient_taps(vec3 p) {
 }
 
 float voxel_at(ivec3 v) {
-  if (kBlocks) return block_voxel(v);  // sample_at() set the records up for this sample's taps
+#if BT_VARIANT_BLOCKS
+  return block_voxel(v);  // sample_at() set the records up for this sample's taps
+#else
   if ((P.image.w & BT_FLAG_REUSE) == 0) forget_cursors();
   return fetch(v);
+#endif
 }
 
 layout(constant_id = BT_SPEC_RUNS) const bool kRuns = true;
@@ -296,17 +314,17 @@ int g_cell_log = 0;
 float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
   corners(p, i0, i1);
-  if (kBlocks) {
-    ivec3 fl = ivec3(floor(p));
-    if (kShading) blocks_for(i0, i1, clamp(fl - 1, ivec3(0), P.dims.xyz - 1), clamp(fl + 2, ivec3(0), P.dims.xyz - 1), false);
-    else blocks_for(i0, i1, i0, i1, false);
-    int b = (i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0);
-    g_cell_lo = g_blk_cell[b].xyz;
-    g_cell_log = g_blk_cell[b].w;
-    for (int i = 0; i < 8; ++i)  // constant bound: unrolled
-      v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
-    return trilinear(v, p - floor(p));
-  }
+#if BT_VARIANT_BLOCKS
+  ivec3 fl = ivec3(floor(p));
+  if (kShading) blocks_for(i0, i1, clamp(fl - 1, ivec3(0), P.dims.xyz - 1), clamp(fl + 2, ivec3(0), P.dims.xyz - 1), false);
+  else blocks_for(i0, i1, i0, i1, false);
+  int b = (i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0);
+  g_cell_lo = g_blk_cell[b].xyz;
+  g_cell_log = g_blk_cell[b].w;
+  for (int i = 0; i < 8; ++i)  // constant bound: unrolled
+    v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
+  return trilinear(v, p - floor(p));
+#else
   v[0] = voxel_at(i0);
   g_cell_log = g_id.z;
   g_cell_lo = g_org.xyz + (((i0 - g_org.xyz) >> g_id.z) << g_id.z);
@@ -314,6 +332,7 @@ float sample_at(vec3 p, out float v[8]) {
   for (int i = 1; i < 8; ++i)
     v[i] = voxel_at(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
+#endif
 }
 
 // False for voxel-sized cells: no second sample can have all its corners in one voxel.

@@ -9,9 +9,13 @@ layout(local_size_x = BT_LOCAL_SIZE, local_size_y = BT_LOCAL_SIZE) in;
 // evaluated the LOD projection for every lane even when LOD was off (30% of a frame).
 layout(constant_id = BT_SPEC_LOD) const bool kLod = false;
 layout(constant_id = BT_SPEC_SHADING) const bool kShading = true;
-// The render mode (bt::RenderMode). MIP's skip tables hold bounds that are compared with the
-// ray's maximum so far, kept here for the shaders' skip_box().
-layout(constant_id = BT_SPEC_MODE) const int kMode = BT_MODE_DVR;
+// The render mode (bt::RenderMode), one SPIR-V module per mode (gpu_layout.h, BT_VARIANT_MODE).
+// MIP's skip tables hold bounds that are compared with the ray's maximum so far, kept here for
+// the shaders' skip_box().
+#ifndef BT_VARIANT_MODE
+#error "BT_VARIANT_MODE: the build compiles one module per render mode"
+#endif
+const int kMode = BT_VARIANT_MODE;
 float g_ray_max = -uintBitsToFloat(0x7F800000u);
 
 // The frame's parameters, copied into registers at the start of main() (load_frame): on lavapipe

@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Dense baseline: the whole volume in storage buffers (segments of at most one binding each,
-// as the brick pool), plain trilinear sampling, and a macrocell grid for empty-space skipping
+// Dense baseline: the whole volume in texel buffers (segments of at most one view each, as the
+// brick pool), plain trilinear sampling, and a macrocell grid for empty-space skipping
 // (the host marks the macrocells whose voxel range the TF maps to zero opacity), as OSPRay's
 // structured volume has, so that the bricktree is compared with a fair baseline.
 #include "common.glsl"
@@ -10,20 +10,27 @@
 layout(binding = BT_BINDING_DENSE) uniform samplerBuffer voxels[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
 
+// Four floats to a texel, a fetch per segment in use (see pool_word() in bricktree.comp).
 float voxel(int x, int y, int z) {
   int i = (z * P.dims.y + y) * P.dims.x + x;
-  if (kSegments == 1) return texelFetch(voxels[0], i).x;
-  int at = i & ((1 << P.forest.w) - 1);
-  switch (i >> P.forest.w) {  // constant indices: see pool_word() in bricktree.comp
-    case 0: return texelFetch(voxels[0], at).x;
-    case 1: return texelFetch(voxels[1], at).x;
-    case 2: return texelFetch(voxels[2], at).x;
-    case 3: return texelFetch(voxels[3], at).x;
-    case 4: return texelFetch(voxels[4], at).x;
-    case 5: return texelFetch(voxels[5], at).x;
-    case 6: return texelFetch(voxels[6], at).x;
-    default: return texelFetch(voxels[7], at).x;
+  vec4 t;
+  int at = i;
+  if (kSegments == 1) {
+    t = texelFetch(voxels[0], at >> 2);
+  } else {
+    int seg = i >> P.forest.w;
+    at = i & ((1 << P.forest.w) - 1);
+    t = texelFetch(voxels[0], at >> 2);
+    if (kSegments > 1 && seg == 1) t = texelFetch(voxels[1], at >> 2);
+    if (kSegments > 2 && seg == 2) t = texelFetch(voxels[2], at >> 2);
+    if (kSegments > 3 && seg == 3) t = texelFetch(voxels[3], at >> 2);
+    if (kSegments > 4 && seg == 4) t = texelFetch(voxels[4], at >> 2);
+    if (kSegments > 5 && seg == 5) t = texelFetch(voxels[5], at >> 2);
+    if (kSegments > 6 && seg == 6) t = texelFetch(voxels[6], at >> 2);
+    if (kSegments > 7 && seg == 7) t = texelFetch(voxels[7], at >> 2);
   }
+  int c = at & 3;
+  return c == 0 ? t.x : c == 1 ? t.y : c == 2 ? t.z : t.w;
 }
 
 float voxel_at(ivec3 v) { return voxel(v.x, v.y, v.z); }

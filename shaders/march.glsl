@@ -393,8 +393,12 @@ void main() {
   camera_ray(px.x, px.y, o, d);
   float j = jitter(px.x, px.y, uint(P.stream.y));
   vec4 r;
-  if (kMode == BT_MODE_MIP) r = march_mip(o, d, j, idx);
-  else if (kMode == BT_MODE_ISO) r = march_iso(o, d, j, idx);
-  else r = march_dvr(o, d, j, idx);
+#if BT_VARIANT_MODE == BT_MODE_MIP
+  r = march_mip(o, d, j, idx);
+#elif BT_VARIANT_MODE == BT_MODE_ISO
+  r = march_iso(o, d, j, idx);
+#else
+  r = march_dvr(o, d, j, idx);
+#endif
   imageStore(target, px, r);
 }

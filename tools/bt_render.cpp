@@ -21,6 +21,7 @@
 #include "scene.h"
 #include "streamer.h"
 #include "tool_main.h"
+#include "trace.h"
 #include "vulkan_renderer.h"
 
 int main(int argc, char** argv) {
@@ -98,6 +99,7 @@ int main(int argc, char** argv) {
   return bt::tool::run("bt-render", app, argc, argv, [&]() -> int {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
+    bt::trace("main");
     if (!app.get_option("--height")->count()) height = width;
     const bool is_forest = bt::is_forest_folder(input);
     bt::VolumeFrame frame;
@@ -122,6 +124,7 @@ int main(int argc, char** argv) {
       vmax = *std::max_element(dense.v.begin(), dense.v.end());
     }
     const auto t_load = clock::now();
+    bt::trace("input opened");
     bt::Scene scene;
     if (!scene_path.empty()) {
       scene = bt::load_scene(scene_path);
@@ -190,6 +193,7 @@ int main(int argc, char** argv) {
       ro.context.validation = validation;
       ro.staging = staging;
       vr.emplace(ro);
+      bt::trace("vulkan context");
       backend = "vulkan: " + vr->context().device_name();
       if (is_forest && preload) {
         vr->load_forest(*forest);
@@ -197,6 +201,7 @@ int main(int argc, char** argv) {
         size_t budget = budget_s.empty() ? size_t(sysconf(_SC_PHYS_PAGES)) * size_t(sysconf(_SC_PAGESIZE)) / 4
                                          : size_t(bt::tool::parse_size("--budget", budget_s));
         vr->open_forest(*forest, budget);
+        bt::trace("pool allocated, roots resident");
         bt::vk::StreamOptions so;
         so.strategy = bt::vk::parse_strategy(strategy_s);
         so.accumulate = accumulate > 0;
@@ -217,6 +222,7 @@ int main(int argc, char** argv) {
       for (int f = 0; f < max_frames; ++f) {
         bt::throw_if_interrupted();
         img = streamer->frame(view, &fs);
+        bt::trace("frame");
         const double secs = std::chrono::duration<double>(clock::now() - t_load).count();
         if (frames_done == 0) first_frame_ms = secs * 1e3;
         ++frames_done;
@@ -261,6 +267,7 @@ int main(int argc, char** argv) {
       img = render_view(view, v);
       const auto t_w = clock::now();
       bt::write_image(view_output(v), img);
+      bt::trace("image written");
       write_ms += std::chrono::duration<double, std::milli>(clock::now() - t_w).count();
       if (orbit > 0 && stats) std::printf("view %d of %d -> %s\n", v + 1, orbit, view_output(v).c_str());
     }
