@@ -35,6 +35,7 @@ pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 # provides; its pkg-config file has no such problem.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
 # Debian's serial HDF5 (C API); its pkg-config file is the one that names the serial flavour.
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
 

@@ -1,12 +1,12 @@
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
-
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
 #include "errors.h"
 #include "image.h"
+#include "module.h"
+#include "module_api.h"
+#include "png_io.h"
 
 namespace bt {
 namespace {
@@ -17,35 +17,13 @@ std::string lower_ext(const std::string& path) {
 }
 }  // namespace
 
-namespace {
-void write_atomic(const std::string& path, OIIO::ImageBuf& out) {
-  const std::string ext = lower_ext(path);
-  const std::string tmp = path + ".partial" + ext;
-  if (!out.write(tmp)) {
-    std::remove(tmp.c_str());
-    fail(path, "cannot write image (" + out.geterror() + ")");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) fail(path, "cannot rename image into place (" + ec.message() + ")");
-}
-}  // namespace
-
 std::vector<unsigned char> to_srgb8(const Image& img) {
-  OIIO::ImageSpec spec(img.width, img.height, 4, OIIO::TypeDesc::FLOAT);
-  OIIO::ImageBuf src(spec, const_cast<float*>(img.rgba.data()));
   // The composited colour, opaque, in sRGB: PNG readers treat alpha as straight transparency,
   // which is not what our alpha (accumulated opacity over the background) means.
-  const int rgb[3] = {0, 1, 2};
-  OIIO::ImageBuf colour = OIIO::ImageBufAlgo::channels(src, 3, rgb);
-  OIIO::ImageBuf out = OIIO::ImageBufAlgo::colorconvert(colour, "linear", "sRGB", false);
-  if (out.has_error()) throw Error("image: colour conversion failed: " + out.geterror());
-  std::vector<unsigned char> c(size_t(img.width) * size_t(img.height) * 3), rgba(size_t(img.width) * size_t(img.height) * 4);
-  out.get_pixels(OIIO::ROI::All(), OIIO::TypeDesc::UINT8, c.data());
-  for (size_t i = 0; i < size_t(img.width) * size_t(img.height); ++i) {
-    rgba[4 * i] = c[3 * i];
-    rgba[4 * i + 1] = c[3 * i + 1];
-    rgba[4 * i + 2] = c[3 * i + 2];
+  const size_t n = size_t(img.width) * size_t(img.height);
+  std::vector<unsigned char> rgba(n * 4);
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t c = 0; c < 3; ++c) rgba[4 * i + c] = srgb8(img.rgba[4 * i + c]);
     rgba[4 * i + 3] = 255;
   }
   return rgba;
@@ -56,10 +34,8 @@ void write_png8(const std::string& path, int width, int height, const std::vecto
   if (rgba.size() != size_t(width) * size_t(height) * 4) fail(path, "pixel buffer does not match the image size");
   std::vector<unsigned char> c(size_t(width) * size_t(height) * 3);
   for (size_t i = 0; i < size_t(width) * size_t(height); ++i)
-    for (int k = 0; k < 3; ++k) c[3 * i + size_t(k)] = rgba[4 * i + size_t(k)];
-  OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
-  OIIO::ImageBuf out(spec, c.data());
-  write_atomic(path, out);
+    for (size_t k = 0; k < 3; ++k) c[3 * i + k] = rgba[4 * i + k];
+  write_png_rgb8(path, width, height, c.data());
 }
 
 void write_image(const std::string& path, const Image& img) {
@@ -69,29 +45,25 @@ void write_image(const std::string& path, const Image& img) {
     write_png8(path, img.width, img.height, to_srgb8(img));
     return;
   }
-  OIIO::ImageSpec spec(img.width, img.height, 4, OIIO::TypeDesc::FLOAT);
-  OIIO::ImageBuf src(spec, const_cast<float*>(img.rgba.data()));
-  OIIO::ImageBuf out;
-  out.copy(src);
-  out.set_write_format(OIIO::TypeDesc::FLOAT);
-  write_atomic(path, out);
+  reinterpret_cast<bt_write_exr_fn*>(module_symbol("bt_write_exr", path))(path, img);
 }
 
 Image read_image(const std::string& path) {
-  OIIO::ImageBuf in(path);
-  if (!in.read(0, 0, true, OIIO::TypeDesc::FLOAT)) fail(path, "cannot read image (" + in.geterror() + ")");
-  const auto& spec = in.spec();
-  OIIO::ImageBuf lin = in;
-  if (lower_ext(path) == ".png") {
-    lin = OIIO::ImageBufAlgo::colorconvert(in, "sRGB", "linear", true);
-    if (lin.has_error()) fail(path, "colour conversion failed: " + lin.geterror());
+  Image img;
+  if (lower_ext(path) != ".png") {
+    reinterpret_cast<bt_read_image_fn*>(module_symbol("bt_read_image", path))(path, img);
+    return img;
   }
-  Image img(spec.width, spec.height);
-  std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
-  lin.get_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, px.data());
-  for (size_t i = 0; i < size_t(spec.width) * spec.height; ++i)
-    for (int c = 0; c < 4; ++c)
-      img.rgba[i * 4 + size_t(c)] = c < spec.nchannels ? px[i * size_t(spec.nchannels) + size_t(c)] : (c == 3 ? 1.0f : 0.0f);
+  int w = 0, h = 0;
+  const std::vector<unsigned char> px = read_png_rgba8(path, w, h);
+  // The 256 possible codes decoded once: every pixel is one of them.
+  float lin[256];
+  for (int v = 0; v < 256; ++v) lin[v] = srgb_decode(float(v) / 255.0f);
+  img = Image(w, h);
+  for (size_t i = 0; i < size_t(w) * size_t(h); ++i) {
+    for (size_t c = 0; c < 3; ++c) img.rgba[4 * i + c] = lin[px[4 * i + c]];
+    img.rgba[4 * i + 3] = float(px[4 * i + 3]) / 255.0f;
+  }
   return img;
 }
 

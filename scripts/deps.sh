@@ -7,7 +7,9 @@
 #   nlohmann-json3-dev    - JSON metadata, sidecars, scenes, transfer functions
 #   libgtest-dev          - the unit and differential tests
 #   libglm-dev            - vector math shared by camera and renderers
-#   libopenimageio-dev    - PNG/EXR output (reference renderer, bt-compare)
+#   libpng-dev            - PNG output and input (every tool's image), without OpenImageIO's start cost
+#   libopenimageio-dev    - EXR output, TIFF stacks and other image types, in the formats module
+#                           (libbt_formats.so, loaded on first use: core/module.h)
 #   libcli11-dev          - command-line parsing with clear errors for unknown options
 #   libvulkan-dev         - the Vulkan loader and headers (host/)
 #   mesa-vulkan-drivers   - lavapipe, Vulkan on the CPU: the device the renderer runs on here
@@ -19,10 +21,11 @@
 #   libimgui-dev          - bt-view's panels and transfer-function editor (Dear ImGui 1.86 with its
 #                           GLFW and Vulkan backends built in)
 #   zlib1g-dev            - gzip/zlib-compressed inputs (NRRD gzip, MetaImage zlib, .nii.gz)
-#   libhdf5-dev           - HDF5 input datasets (the C library; hyperslab reads stream big ones)
+#   libhdf5-dev           - HDF5 input datasets (the C library; hyperslab reads stream big ones), in
+#                           the formats module too
 set -euo pipefail
 pkgs=(cmake ninja-build g++ pkg-config libtbb-dev libxxhash-dev nlohmann-json3-dev libgtest-dev
-      libglm-dev libopenimageio-dev libcli11-dev python3-numpy
+      libglm-dev libpng-dev libopenimageio-dev libcli11-dev python3-numpy
       libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-validationlayers libglfw3-dev xvfb xauth
       zlib1g-dev libhdf5-dev libimgui-dev)
 missing=()

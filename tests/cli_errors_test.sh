@@ -38,6 +38,19 @@ expect 1 "already exists" "$bin/bt-build" "$tmp/v.raw" -o "$tmp/f.btf" -q
 expect 1 "--level 9" "$bin/bt-extract" "$tmp/f.btf" -o "$tmp/x.raw" --level 9
 expect 1 "region" "$bin/bt-extract" "$tmp/f.btf" -o "$tmp/x.raw" --region 0 0 0 50 10 10
 expect 1 "unknown kind" "$bin/bt-synth" -o "$tmp/y.raw" --dims 4 4 4 --kind weird
+# OpenImageIO and HDF5 live in the formats module (core/module.h), loaded only for EXR, TIFF and
+# HDF5: no tool may need them at start (their ~250 libraries cost 0.2-0.4 s before main()).
+for t in bt-render bt-build bt-info bt-compare bt-extract bt-synth bt-view; do
+  [ -x "$bin/$t" ] || continue
+  if readelf -d "$bin/$t" | grep NEEDED | grep -q -i -E "OpenImageIO|hdf5"; then
+    echo "FAIL: $t links OpenImageIO or HDF5 directly"; fails=$((fails+1)); else passes=$((passes+1)); fi
+done
+# Without the module, an EXR is a clear error and nothing is left behind; PNG needs no module.
+mkdir -p "$tmp/nomodule"
+expect 1 "needs the formats module" env BT_MODULE_DIR="$tmp/nomodule" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/m.exr" --size 8
+if ls "$tmp" | grep -q -E "^m\.exr|partial"; then echo "FAIL: an EXR without the module left a file"; fails=$((fails+1)); else passes=$((passes+1)); fi
+if BT_MODULE_DIR="$tmp/nomodule" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/m.png" --size 8 >/dev/null 2>"$tmp/err" && [ -s "$tmp/m.png" ]; then
+  passes=$((passes+1)); else echo "FAIL: PNG without the module"; cat "$tmp/err"; fails=$((fails+1)); fi
 # Corrupt a level block: --validate must say so and exit 1.
 python3 - "$tmp/f.btf/tree_000000.bin" <<'PY'
 import sys; p=sys.argv[1]; b=bytearray(open(p,'rb').read()); b[len(b)//2]^=0xff; open(p,'wb').write(b)

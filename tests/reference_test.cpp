@@ -11,6 +11,7 @@
 #include "errors.h"
 #include "file_io.h"
 #include "image_compare.h"
+#include "png_io.h"
 #include "reference_renderer.h"
 #include "render_math.h"
 #include "test_util.h"
@@ -468,6 +469,34 @@ TEST(Scene, JsonRoundTrip) {
   EXPECT_TRUE(r.camera.orthographic);
   test::write_all(dir / "bad.json", {std::byte('{'), std::byte('x')});
   EXPECT_THROW(load_scene(dir / "bad.json"), Error);
+}
+
+TEST(ImageIo, SrgbCurveAndPngCodesRoundTrip) {
+  EXPECT_EQ(srgb8(0.0f), 0);
+  EXPECT_EQ(srgb8(1.0f), 255);
+  EXPECT_EQ(srgb8(0.5f), 188);  // 1.055 * 0.5^(1/2.4) - 0.055 = 0.7354 -> 187.5
+  EXPECT_EQ(srgb8(0.002f), 7);  // the linear segment: 12.92 * 0.002 * 255 = 6.6
+  EXPECT_EQ(srgb8(-1.0f), 0);
+  EXPECT_EQ(srgb8(7.0f), 255);
+  EXPECT_EQ(srgb8(std::nanf("")), 0);
+  for (int v = 0; v < 256; ++v) EXPECT_EQ(srgb8(srgb_decode(float(v) / 255.0f)), v) << v;
+  // Every 8-bit code survives write and read: the PNG holds what to_srgb8 made.
+  test::TempDir dir;
+  Image img(256, 1);
+  for (int v = 0; v < 256; ++v) img.set(v, 0, glm::vec4(srgb_decode(float(v) / 255.0f), 0.0f, 1.0f, 1.0f));
+  write_image(dir / "ramp.png", img);
+  const Image back = read_image(dir / "ramp.png");
+  ASSERT_EQ(back.width, 256);
+  EXPECT_EQ(to_srgb8(back), to_srgb8(img));
+  // A cut file is an error naming it, not a crash or a partial image.
+  const auto bytes = test::read_all(dir / "ramp.png");
+  test::write_all(dir / "cut.png", std::vector<std::byte>(bytes.begin(), bytes.begin() + ptrdiff_t(bytes.size() / 2)));
+  try {
+    read_image(dir / "cut.png");
+    ADD_FAILURE() << "a truncated PNG was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cut.png"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ImageIo, ExrRoundTripIsExactAndPngIsClose) {

@@ -8,7 +8,7 @@
 #include <mutex>
 
 #include "errors.h"
-#include "formats.h"
+#include "formats_module.h"
 
 namespace bt::readers {
 namespace {
@@ -146,7 +146,7 @@ class Hdf5Reader final : public VolumeReader {
 
 }  // namespace
 
-std::unique_ptr<VolumeReader> open_hdf5(const std::string& file, const std::string& dataset) {
+std::unique_ptr<VolumeReader> hdf5_reader(const std::string& file, const std::string& dataset) {
   {
     std::lock_guard lk(h5_lock());
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);

@@ -9,7 +9,7 @@
 #include <regex>
 
 #include "errors.h"
-#include "formats.h"
+#include "formats_module.h"
 
 namespace bt::readers {
 namespace {
@@ -143,6 +143,6 @@ class TiffReader final : public VolumeReader {
 
 }  // namespace
 
-std::unique_ptr<VolumeReader> open_tiff(const std::string& path) { return std::make_unique<TiffReader>(path); }
+std::unique_ptr<VolumeReader> tiff_reader(const std::string& path) { return std::make_unique<TiffReader>(path); }
 
 }  // namespace bt::readers

@@ -1,0 +1,63 @@
+// The formats module's entry points (core/module.h, core/module_api.h): OpenImageIO's image
+// files other than PNG, and the TIFF and HDF5 volume readers.
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "errors.h"
+#include "formats_module.h"
+#include "module_api.h"
+
+namespace {
+std::string lower_ext(const std::string& path) {
+  std::string e = std::filesystem::path(path).extension().string();
+  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+}  // namespace
+
+extern "C" {
+
+__attribute__((visibility("default"))) void bt_open_tiff(const std::string& path, std::unique_ptr<bt::VolumeReader>& out) {
+  out = bt::readers::tiff_reader(path);
+}
+
+__attribute__((visibility("default"))) void bt_open_hdf5(const std::string& file, const std::string& dataset,
+                                                         std::unique_ptr<bt::VolumeReader>& out) {
+  out = bt::readers::hdf5_reader(file, dataset);
+}
+
+__attribute__((visibility("default"))) void bt_write_exr(const std::string& path, const bt::Image& img) {
+  OIIO::ImageSpec spec(img.width, img.height, 4, OIIO::TypeDesc::FLOAT);
+  OIIO::ImageBuf src(spec, const_cast<float*>(img.rgba.data()));
+  OIIO::ImageBuf out;
+  out.copy(src);
+  out.set_write_format(OIIO::TypeDesc::FLOAT);
+  const std::string tmp = path + ".partial" + lower_ext(path);
+  if (!out.write(tmp)) {
+    std::remove(tmp.c_str());
+    bt::fail(path, "cannot write image (" + out.geterror() + ")");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    bt::fail(path, "cannot rename image into place (" + ec.message() + ")");
+  }
+}
+
+__attribute__((visibility("default"))) void bt_read_image(const std::string& path, bt::Image& img) {
+  OIIO::ImageBuf in(path);
+  if (!in.read(0, 0, true, OIIO::TypeDesc::FLOAT)) bt::fail(path, "cannot read image (" + in.geterror() + ")");
+  const auto& spec = in.spec();
+  img = bt::Image(spec.width, spec.height);
+  std::vector<float> px(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
+  in.get_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, px.data());
+  for (size_t i = 0; i < size_t(spec.width) * size_t(spec.height); ++i)
+    for (int c = 0; c < 4; ++c)
+      img.rgba[i * 4 + size_t(c)] = c < spec.nchannels ? px[i * size_t(spec.nchannels) + size_t(c)] : (c == 3 ? 1.0f : 0.0f);
+}
+
+}  // extern "C"

@@ -1,0 +1,67 @@
+// PNG through libpng's simplified API: the common output of every tool, without OpenImageIO's
+// dependency tree (250 shared libraries, 0.2-0.4 s at each process start; core/plugin.h).
+#include "png_io.h"
+
+#include <png.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "errors.h"
+
+namespace bt {
+
+float srgb_encode(float linear) {
+  const float x = std::clamp(linear, 0.0f, 1.0f);  // NaN stays NaN: srgb8() writes it as 0
+  return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
+}
+
+float srgb_decode(float encoded) {
+  return encoded <= 0.04045f ? encoded / 12.92f : std::pow((encoded + 0.055f) / 1.055f, 2.4f);
+}
+
+unsigned char srgb8(float linear) {
+  const float e = srgb_encode(linear);
+  return std::isnan(e) ? 0 : static_cast<unsigned char>(std::lround(e * 255.0f));
+}
+
+void write_png_rgb8(const std::string& path, int width, int height, const unsigned char* rgb) {
+  const std::string tmp = path + ".partial.png";
+  png_image img{};
+  img.version = PNG_IMAGE_VERSION;
+  img.width = png_uint_32(width);
+  img.height = png_uint_32(height);
+  img.format = PNG_FORMAT_RGB;
+  if (!png_image_write_to_file(&img, tmp.c_str(), 0, rgb, 0, nullptr)) {
+    const std::string why = img.message;
+    png_image_free(&img);
+    std::remove(tmp.c_str());
+    fail(path, "cannot write image (" + why + ")");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    fail(path, "cannot rename image into place (" + ec.message() + ")");
+  }
+}
+
+std::vector<unsigned char> read_png_rgba8(const std::string& path, int& width, int& height) {
+  png_image img{};
+  img.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&img, path.c_str())) fail(path, std::string("cannot read image (") + img.message + ")");
+  img.format = PNG_FORMAT_RGBA;
+  std::vector<unsigned char> px(PNG_IMAGE_SIZE(img));
+  if (!png_image_finish_read(&img, nullptr, px.data(), 0, nullptr)) {
+    const std::string why = img.message;
+    png_image_free(&img);
+    fail(path, "cannot read image (" + why + ")");
+  }
+  width = int(img.width);
+  height = int(img.height);
+  return px;
+}
+
+}  // namespace bt
