@@ -1,5 +1,7 @@
 #include "brick_pool.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <bit>
 #include <cstring>
@@ -23,6 +25,18 @@ Buffer make_buffer(const Context& ctx, size_t bytes, int fill, Buffer::Usage usa
   return b;
 }
 }  // namespace
+
+size_t BrickPool::default_budget(const Context& ctx, const Forest& f) {
+  const ForestMeta& m = f.meta();
+  const size_t ram = size_t(sysconf(_SC_PHYS_PAGES)) * size_t(sysconf(_SC_PAGESIZE)) / 4;
+  const double cells = double(m.brick_size) * m.brick_size * m.brick_size, vbytes = cells * double(dtype_size(m.dtype));
+  const double per_v = vbytes + 8.0 + 1.0 / 8.0, per_i = cells * (8.0 + 1.0 / 8.0);
+  const double r = std::min(1.0, 4.0 * double(m.num_index_bricks) / double(std::max<size_t>(m.num_value_bricks, 1)));
+  const VkPhysicalDeviceLimits& lim = ctx.properties().limits;
+  const double seg = double(std::min(size_t(lim.maxTexelBufferElements) * 16, ctx.max_allocation() ? ctx.max_allocation() : size_t(1) << 30));
+  const double one_segment = 16.0 * double(m.num_trees()) + std::floor(seg / vbytes) * (per_v + r * per_i);
+  return std::min(ram, size_t(one_segment));
+}
 
 BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segment_bytes, bool staging, size_t child_segment_bytes)
     : ctx_(ctx), meta_(f.meta()), staging_(staging) {

@@ -157,6 +157,8 @@ void VulkanRenderer::open_forest(const Forest& f, size_t budget_bytes) {
   for (int t = 0; t < f.num_trees(); ++t) set_resident(t, 0, true);
 }
 
+size_t VulkanRenderer::default_budget(const Forest& f) const { return BrickPool::default_budget(impl_->ctx, f); }
+
 void VulkanRenderer::load_forest(const Forest& f) {
   open_forest(f, 0);
   Impl& m = *impl_;
@@ -297,12 +299,12 @@ Image VulkanRenderer::render(const Scene& s) {
       image(m.ctx, size_t(out_w) * size_t(out_h) * sizeof(glm::vec4));
   frame.upload(&fp, sizeof fp);
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
+  // N 2: a gradient's taps span three blocks per axis; isosurfaces take one even unshaded.
+  const bool block_records = m.is_forest && m.blocks && (m.meta.brick_size >= 4 || (!p.shading.enabled && p.mode != RenderMode::Iso));
   ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
                                    m.is_forest ? m.meta.dtype : DType::Float32,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
-                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode,
-                                   // N 2: a gradient's taps span three blocks per axis; isosurfaces take one even unshaded.
-                                   m.is_forest && m.blocks && (m.meta.brick_size >= 4 || (!p.shading.enabled && p.mode != RenderMode::Iso)));
+                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);

@@ -52,6 +52,7 @@ class VulkanRenderer {
   // Opens a forest with its metadata and root bricks only, in a pool of budget_bytes (0: the
   // whole forest); streaming (host/streamer.h) or set_resident() brings in the rest.
   void open_forest(const Forest& f, size_t budget_bytes);
+  size_t default_budget(const Forest& f) const;  // BrickPool::default_budget on this device
   // Opens a forest with every brick resident.
   void load_forest(const Forest& f);
   void load_dense(const Dims& dims, const std::vector<float>& voxels, const VolumeFrame& frame);

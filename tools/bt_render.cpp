@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
   int frames = 0;
   double time_budget = 0;
   bool stats = false, preload = false;
-  app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most the forest)");
+  app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most one pool segment and the forest)");
   app.add_option("--strategy", strategy_s, "streaming order: level (coarse to fine), brick (request order), tree")
       ->check(CLI::IsMember({"level", "brick", "tree"}));
   auto* frames_opt = app.add_option("--frames", frames, "stop after this many frames (default: when converged)")->check(CLI::Range(1, 1000000));
@@ -198,8 +198,7 @@ int main(int argc, char** argv) {
       if (is_forest && preload) {
         vr->load_forest(*forest);
       } else if (is_forest) {
-        size_t budget = budget_s.empty() ? size_t(sysconf(_SC_PHYS_PAGES)) * size_t(sysconf(_SC_PAGESIZE)) / 4
-                                         : size_t(bt::tool::parse_size("--budget", budget_s));
+        size_t budget = budget_s.empty() ? vr->default_budget(*forest) : size_t(bt::tool::parse_size("--budget", budget_s));
         vr->open_forest(*forest, budget);
         bt::trace("pool allocated, roots resident");
         bt::vk::StreamOptions so;
