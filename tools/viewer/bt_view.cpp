@@ -1,6 +1,7 @@
 // bt-view: a window on a forest. It opens with metadata and root bricks only, shows a first image
 // at once and refines it as bricks stream in (host/streamer.h); while the camera moves it renders
-// at reduced resolution, sized so a frame takes about --motion-ms, and scales the image up; when
+// at reduced resolution (and coarser level of detail), sized so a frame takes about --motion-ms,
+// and scales the image up; when
 // still it renders at full resolution and accumulates jittered frames. The renderer is the
 // library bt-render uses; this file only turns input into scenes and hands images to the window.
 #define GLFW_INCLUDE_NONE
@@ -100,7 +101,7 @@ int main(int argc, char** argv) {
   std::string input, scene_path, tf_path, tf_dir, budget_s, strategy_s = "level", device, script_path, shot_path, bench_csv;
   int width = 1024, height = 768, accumulate = 16, shot_after = 0;
   double motion_ms = 100, exit_after = 0;
-  float motion_step = 4.0f;
+  float motion_step = 4.0f, motion_lod = 2.0f;
   bool validation = false, quit = false, stats = false;
   app.add_option("input", input, "forest folder, or any volume bt-build reads (built once into --cache, then reused)")->required();
   std::string cache_dir = bt::tool::default_cache_dir();
@@ -119,6 +120,9 @@ int main(int argc, char** argv) {
   app.add_option("--accumulate", accumulate, "jittered frames averaged while the view is still (0: off)")->check(CLI::Range(0, 100000));
   app.add_option("--motion-ms", motion_ms, "target frame time while the camera moves")->check(CLI::Range(5.0, 10000.0));
   app.add_option("--motion-step", motion_step, "step size multiplier while the camera moves (1: the still step)")->check(CLI::Range(1.0, 64.0));
+  app.add_option("--motion-lod", motion_lod,
+                 "level of detail while the camera moves, in pixels of the reduced image (0: the still view's)")
+      ->check(CLI::Range(0.0, 64.0));
   app.add_option("--script", script_path, "camera script, one command per frame (tools/viewer/script.h)");
   app.add_option("--screenshot", shot_path, "screenshot file (.png); its scene is written beside it as .json");
   app.add_option("--screenshot-after", shot_after, "take a screenshot K frames after the script has ended and streaming has settled")
@@ -355,6 +359,9 @@ int main(int argc, char** argv) {
       // A ray's cost grows with its steps, not with the pixels: in motion, longer steps too (the
       // opacity correction keeps the look); still frames use the scene's own step.
       if (moving) want.params.step = std::min(8.0f, scene.params.step * motion_step);
+      // ... and coarser bricks: what is smaller than a pixel of the reduced image cannot show,
+      // and its walk, fetches and loads would cost the motion frame and the streaming behind it.
+      if (moving && motion_lod > 0) want.params.lod_pixels = std::max(scene.params.lod_pixels, motion_lod);
       if (!have_request || bt::scene_to_json(want) != bt::scene_to_json(requested) || moving != requested_moving) {
         requested = want;
         requested_moving = moving;
