@@ -121,7 +121,7 @@ struct VulkanRenderer::Impl {
       } else {
         std::vector<VkFormat> texel(BT_DENSE_BINDING_COUNT, none);
         texel[BT_BINDING_TF] = rgba_f;
-        texel[BT_BINDING_DENSE] = VK_FORMAT_R32G32B32A32_SFLOAT;
+        texel[BT_BINDING_DENSE] = VK_FORMAT_R32_SFLOAT;
         texel[BT_BINDING_MACROCELLS] = u32;
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_DENSE_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS, 1}, texel);
@@ -201,12 +201,12 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
   m.meta.dims = dims;
   m.frame = frame;
   m.frame.dims = dims;
-  // Segments of 2^k floats, each within one texel-buffer view of 16-byte texels, as the brick
-  // pool's values (brick_pool.cpp).
+  // Segments of 2^k floats, each one texel-buffer view of R32 texels (512 MiB on lavapipe), in
+  // buffers never bound as storage buffers.
   const VkPhysicalDeviceLimits& lim = m.ctx.properties().limits;
-  const size_t device_seg = std::min(size_t(lim.maxTexelBufferElements) * 16, m.ctx.max_allocation() ? m.ctx.max_allocation() : size_t(1) << 30);
+  const size_t device_seg = std::min(size_t(lim.maxTexelBufferElements) * 4, m.ctx.max_allocation() ? m.ctx.max_allocation() : size_t(1) << 30);
   const size_t limit = m.segment_bytes_opt ? m.segment_bytes_opt : device_seg;
-  m.dense_shift = 2;  // at least one texel
+  m.dense_shift = 0;
   while ((size_t(4) << (m.dense_shift + 1)) <= limit) ++m.dense_shift;
   const size_t seg = size_t(1) << m.dense_shift;
   const size_t nseg = std::max<size_t>(1, (voxels.size() + seg - 1) / seg);
@@ -217,7 +217,7 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
   m.voxels.clear();
   for (size_t i = 0; i < nseg; ++i) {
     const size_t at = i * seg, n = std::min(seg, voxels.size() - at);
-    m.voxels.emplace_back(m.ctx, (n + 3) / 4 * 16, Buffer::Memory::Mapped, Buffer::Usage::Texel);  // whole texels
+    m.voxels.emplace_back(m.ctx, n * sizeof(float), Buffer::Memory::Mapped, Buffer::Usage::Texel);
     m.voxels.back().upload(voxels.data() + at, n * sizeof(float));
   }
   // The macrocell ranges, computed once; which of them the TF makes transparent, per frame.

@@ -10,27 +10,22 @@
 layout(binding = BT_BINDING_DENSE) uniform samplerBuffer voxels[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
 
-// Four floats to a texel, a fetch per segment in use (see pool_word() in bricktree.comp).
+// One float to a texel (four to a texel made the baseline slower: 353 -> 695 ms at 1024x768 on
+// the sample), a fetch per segment in use (see pool_word() in bricktree.comp).
 float voxel(int x, int y, int z) {
   int i = (z * P.dims.y + y) * P.dims.x + x;
-  vec4 t;
-  int at = i;
-  if (kSegments == 1) {
-    t = texelFetch(voxels[0], at >> 2);
-  } else {
-    int seg = i >> P.forest.w;
-    at = i & ((1 << P.forest.w) - 1);
-    t = texelFetch(voxels[0], at >> 2);
-    if (kSegments > 1 && seg == 1) t = texelFetch(voxels[1], at >> 2);
-    if (kSegments > 2 && seg == 2) t = texelFetch(voxels[2], at >> 2);
-    if (kSegments > 3 && seg == 3) t = texelFetch(voxels[3], at >> 2);
-    if (kSegments > 4 && seg == 4) t = texelFetch(voxels[4], at >> 2);
-    if (kSegments > 5 && seg == 5) t = texelFetch(voxels[5], at >> 2);
-    if (kSegments > 6 && seg == 6) t = texelFetch(voxels[6], at >> 2);
-    if (kSegments > 7 && seg == 7) t = texelFetch(voxels[7], at >> 2);
-  }
-  int c = at & 3;
-  return c == 0 ? t.x : c == 1 ? t.y : c == 2 ? t.z : t.w;
+  if (kSegments == 1) return texelFetch(voxels[0], i).x;
+  int seg = i >> P.forest.w;
+  int at = i & ((1 << P.forest.w) - 1);
+  float v = texelFetch(voxels[0], at).x;
+  if (kSegments > 1 && seg == 1) v = texelFetch(voxels[1], at).x;
+  if (kSegments > 2 && seg == 2) v = texelFetch(voxels[2], at).x;
+  if (kSegments > 3 && seg == 3) v = texelFetch(voxels[3], at).x;
+  if (kSegments > 4 && seg == 4) v = texelFetch(voxels[4], at).x;
+  if (kSegments > 5 && seg == 5) v = texelFetch(voxels[5], at).x;
+  if (kSegments > 6 && seg == 6) v = texelFetch(voxels[6], at).x;
+  if (kSegments > 7 && seg == 7) v = texelFetch(voxels[7], at).x;
+  return v;
 }
 
 float voxel_at(ivec3 v) { return voxel(v.x, v.y, v.z); }

@@ -74,8 +74,8 @@ def main():
         raw_bytes = n ** 3 * TYPE_BYTES[dtype]
         common = ["-o", img, "--size", str(a.size)]
         configs = {"bricktree, first frame": [f"{a.bin}/bt-render", forest, "--frames", "1"] + common}
-        # Eight texel-buffer segments of 2 GiB on lavapipe; the volume as float twice (host, device).
-        if n ** 3 * 4 <= 8 * (2 << 30) and 2 * n ** 3 * 4 <= mem // 2:
+        # Eight texel-buffer segments of 512 MiB of floats on lavapipe; the volume as float twice (host, device).
+        if n ** 3 * 4 <= 8 * (512 << 20) and 2 * n ** 3 * 4 <= mem // 2:
             configs["dense baseline (vulkan)"] = [f"{a.bin}/bt-render", raw] + common
         elif n ** 3 * 4 <= mem // 3:
             configs["dense baseline (cpu reference)"] = [f"{a.bin}/bt-render", raw, "--cpu"] + common
