@@ -422,7 +422,7 @@ struct ExactCase {
   int w;
 };
 static void expect_unchanged_by(const vk::RendererOptions& off, const std::vector<ExactCase>& cases, uint64_t seed, unsigned rng_seed,
-                                bool isosurface = false) {
+                                bool isosurface = false, bool iso_requests = true) {
   test::TempDir dir;
   vk::VulkanRenderer with(test_options()), without(off);
   for (const ExactCase& c : cases) {
@@ -462,7 +462,9 @@ static void expect_unchanged_by(const vk::RendererOptions& off, const std::vecto
       iso.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
       const std::string what = "N " + std::to_string(c.n) + " pattern " + std::to_string(pattern) + " isosurface";
       EXPECT_TRUE(test::identical(with.render(iso), without.render(iso))) << what;
-      EXPECT_EQ(with.requested(), without.requested()) << what;
+      if (iso_requests) {
+        EXPECT_EQ(with.requested(), without.requested()) << what;
+      }
     }
   }
   EXPECT_EQ(with.context().validation_messages(), 0);
@@ -476,7 +478,11 @@ static void expect_unchanged_by(const vk::RendererOptions& off, const std::vecto
 TEST(VulkanExactness, RunsChangeNothing) {
   vk::RendererOptions off = test_options();
   off.runs = false;
-  expect_unchanged_by(off, {{{34, 30, 27}, 2, 0, 0.0, 40}, {{60, 52, 47}, 4, 0, 0.15, 36}, {{128, 128, 128}, 4, 0, 0.0, 24}}, 3, 7);
+  // Isosurfaces: the image only. A ray samples the first step of every skipped region (a crossing
+  // may lie between it and the step before), and where a run ends decides which step that is,
+  // so the bricks it asks for can differ; the converged image cannot (RENDERING.md "Runs").
+  expect_unchanged_by(off, {{{34, 30, 27}, 2, 0, 0.0, 40}, {{60, 52, 47}, 4, 0, 0.15, 36}, {{128, 128, 128}, 4, 0, 0.0, 24}}, 3, 7, true,
+                      false);
 }
 
 // Block records (bricktree.comp): one walk per N-aligned block of a sample's taps must give the
