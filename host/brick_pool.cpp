@@ -77,16 +77,16 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   const VkPhysicalDeviceLimits& lim = ctx.properties().limits;
   // Segments are uniform texel buffers of 16-byte texels (four words of values, two child
   // entries), never bound as storage buffers: as large as a view may be and an allocation may
-  // be (2 GiB on lavapipe, against 128 MiB as storage buffers). The pool's default budget then
-  // fits one or two segments, and the shader's pick among segments (a fetch from each on
-  // lavapipe) is not paid at all for pools up to that size.
+  // be (2 GiB on lavapipe, against 128 MiB as storage buffers). The default budget fits one
+  // segment (default_budget), so the shader's pick among segments (a fetch from each on
+  // lavapipe) is not paid unless a user asks for a larger pool.
   const size_t device_seg = std::min(size_t(lim.maxTexelBufferElements) * 16, ctx.max_allocation() ? ctx.max_allocation() : size_t(1) << 30);
   const size_t limit = segment_bytes ? segment_bytes : device_seg;
   segment_shift_ = 2;  // at least one texel
   while ((size_t(4) << (segment_shift_ + 1)) <= limit) ++segment_shift_;
   const size_t seg = size_t(4) << segment_shift_;
   // Device limits cap the pool whatever the budget: BT_POOL_SEGMENTS value segments and
-  // BT_CHILD_SEGMENTS child-table segments, each within one binding.
+  // BT_CHILD_SEGMENTS child-table segments, each one texel-buffer view.
   sv = std::min(sv, BT_POOL_SEGMENTS * (seg / vbytes_));
   // The stamps the shader writes (a word per value slot) and the request bits (a bit per child
   // entry) are storage buffers: one binding each.
