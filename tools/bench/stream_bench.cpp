@@ -87,9 +87,17 @@ int main(int argc, char** argv) {
       bt::Scene s;
       s.camera = bt::default_camera(bt::frame_of(f.meta()), size, size);
       s.tf = bt::default_transfer_function(f.meta());
-      for (auto strategy : {bt::vk::Strategy::Level, bt::vk::Strategy::Brick, bt::vk::Strategy::Tree}) {
-        std::vector<double> spk, load_mbs, read_mbs;
-        for (int r = 0; r < reps; ++r) {
+      // Strategies alternate within each repetition, in an order that rotates between
+      // repetitions (BENCH.md): the first run after the build or the bandwidth read is no
+      // strategy's in particular.
+      const bt::vk::Strategy all[3] = {bt::vk::Strategy::Level, bt::vk::Strategy::Brick, bt::vk::Strategy::Tree};
+      std::vector<double> spk[3], load_mbs[3], read_mbs[3];
+      size_t loaded[3] = {0, 0, 0};
+      double load_last[3] = {0, 0, 0};
+      for (int r = 0; r < reps; ++r) {
+        for (int i = 0; i < 3; ++i) {
+          const int k = (i + r) % 3;
+          const bt::vk::Strategy strategy = all[k];
           // Bandwidth and streaming alternate within the run, on the same files.
           const double bw = read_bandwidth(f, cold);
           bt::vk::RendererOptions ro;
@@ -112,19 +120,20 @@ int main(int argc, char** argv) {
           const double load_s = st.load_seconds();
           const size_t bricks = st.bricks_loaded();
           const double bytes = double(bricks) * double(vr.pool().value_brick_bytes());
-          const double s1000 = bricks ? load_s / double(bricks) * 1000.0 : 0;
-          spk.push_back(s1000);
-          load_mbs.push_back(load_s > 0 ? bytes / load_s / 1e6 : 0);
-          read_mbs.push_back(bw / 1e6);
+          spk[k].push_back(bricks ? load_s / double(bricks) * 1000.0 : 0);
+          load_mbs[k].push_back(load_s > 0 ? bytes / load_s / 1e6 : 0);
+          read_mbs[k].push_back(bw / 1e6);
+          loaded[k] = bricks;
+          load_last[k] = load_s;
           out << rev << "," << std::thread::hardware_concurrency() << "," << raw << "," << n << "," << bt::vk::strategy_name(strategy)
-              << "," << cold << "," << r << "," << bricks << "," << bytes << "," << load_s << "," << s1000 << ","
-              << load_mbs.back() << "," << read_mbs.back() << "\n";
-          if (r == reps - 1)
-            std::printf("%-3u %-7s %9zu %12.3f %14.4f %10.1f %10.1f %6.2fx\n", n, bt::vk::strategy_name(strategy), bricks, load_s,
-                        bt::bench::median(spk), bt::bench::median(load_mbs), bt::bench::median(read_mbs),
-                        bt::bench::median(read_mbs) / std::max(1e-9, bt::bench::median(load_mbs)));
+              << "," << cold << "," << r << "," << bricks << "," << bytes << "," << load_s << "," << spk[k].back() << ","
+              << load_mbs[k].back() << "," << read_mbs[k].back() << "\n";
         }
       }
+      for (int k = 0; k < 3; ++k)
+        std::printf("%-3u %-7s %9zu %12.3f %14.4f %10.1f %10.1f %6.2fx\n", n, bt::vk::strategy_name(all[k]), loaded[k], load_last[k],
+                    bt::bench::median(spk[k]), bt::bench::median(load_mbs[k]), bt::bench::median(read_mbs[k]),
+                    bt::bench::median(read_mbs[k]) / std::max(1e-9, bt::bench::median(load_mbs[k])));
     }
     std::printf("CSV: %s (ratio: read bandwidth / streaming bandwidth; target <= 2)\n", csv.c_str());
     return 0;
