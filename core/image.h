@@ -1,10 +1,19 @@
 #pragma once
 // A linear-float RGBA image, row 0 at the top: what every renderer produces.
 #include <glm/glm.hpp>
+#include <cctype>
+#include <filesystem>
 #include <string>
 #include <vector>
 
 namespace bt {
+
+// ".png", ".exr", ...: how an image file's type is chosen (inline: the formats module shares it).
+inline std::string image_extension(const std::string& path) {
+  std::string e = std::filesystem::path(path).extension().string();
+  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
 
 struct Image {
   int width = 0, height = 0;

@@ -9,13 +9,6 @@
 #include "png_io.h"
 
 namespace bt {
-namespace {
-std::string lower_ext(const std::string& path) {
-  std::string e = std::filesystem::path(path).extension().string();
-  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e;
-}
-}  // namespace
 
 std::vector<unsigned char> to_srgb8(const Image& img) {
   // The composited colour, opaque, in sRGB: PNG readers treat alpha as straight transparency,
@@ -30,7 +23,7 @@ std::vector<unsigned char> to_srgb8(const Image& img) {
 }
 
 void write_png8(const std::string& path, int width, int height, const std::vector<unsigned char>& rgba) {
-  if (lower_ext(path) != ".png") fail(path, "not a .png name");
+  if (image_extension(path) != ".png") fail(path, "not a .png name");
   if (rgba.size() != size_t(width) * size_t(height) * 4) fail(path, "pixel buffer does not match the image size");
   std::vector<unsigned char> c(size_t(width) * size_t(height) * 3);
   for (size_t i = 0; i < size_t(width) * size_t(height); ++i)
@@ -39,7 +32,7 @@ void write_png8(const std::string& path, int width, int height, const std::vecto
 }
 
 void write_image(const std::string& path, const Image& img) {
-  const std::string ext = lower_ext(path);
+  const std::string ext = image_extension(path);
   if (ext != ".png" && ext != ".exr") fail(path, "unknown image type (use .png or .exr)");
   if (ext == ".png") {
     write_png8(path, img.width, img.height, to_srgb8(img));
@@ -50,7 +43,7 @@ void write_image(const std::string& path, const Image& img) {
 
 Image read_image(const std::string& path) {
   Image img;
-  if (lower_ext(path) != ".png") {
+  if (image_extension(path) != ".png") {
     reinterpret_cast<bt_read_image_fn*>(module_symbol("bt_read_image", path))(path, img);
     return img;
   }

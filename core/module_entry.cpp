@@ -10,14 +10,6 @@
 #include "formats_module.h"
 #include "module_api.h"
 
-namespace {
-std::string lower_ext(const std::string& path) {
-  std::string e = std::filesystem::path(path).extension().string();
-  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e;
-}
-}  // namespace
-
 extern "C" {
 
 __attribute__((visibility("default"))) void bt_open_tiff(const std::string& path, std::unique_ptr<bt::VolumeReader>& out) {
@@ -35,7 +27,7 @@ __attribute__((visibility("default"))) void bt_write_exr(const std::string& path
   OIIO::ImageBuf out;
   out.copy(src);
   out.set_write_format(OIIO::TypeDesc::FLOAT);
-  const std::string tmp = path + ".partial" + lower_ext(path);
+  const std::string tmp = path + ".partial" + bt::image_extension(path);
   if (!out.write(tmp)) {
     std::remove(tmp.c_str());
     bt::fail(path, "cannot write image (" + out.geterror() + ")");

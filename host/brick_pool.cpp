@@ -24,17 +24,28 @@ Buffer make_buffer(const Context& ctx, size_t bytes, int fill, Buffer::Usage usa
   if (fill >= 0) std::memset(b.data(), fill, b.size());
   return b;
 }
+
+// Bytes per value slot and per index slot across all the pool's tables, and the index slots a
+// value slot gets: inner nodes are a small share of a forest but a large one of a coarse, partly
+// loaded view, so four times the forest's own share, at most one per value slot.
+struct SlotCosts {
+  double per_value, per_index, index_share;
+  explicit SlotCosts(const ForestMeta& m) {
+    const double cells = double(m.brick_size) * m.brick_size * m.brick_size;
+    per_value = cells * double(dtype_size(m.dtype)) + 8.0 + 1.0 / 8.0;
+    per_index = cells * (8.0 + 1.0 / 8.0);
+    index_share = std::min(1.0, 4.0 * double(m.num_index_bricks) / double(std::max<size_t>(m.num_value_bricks, 1)));
+  }
+};
 }  // namespace
 
 size_t BrickPool::default_budget(const Context& ctx, const Forest& f) {
   const ForestMeta& m = f.meta();
   const size_t ram = size_t(sysconf(_SC_PHYS_PAGES)) * size_t(sysconf(_SC_PAGESIZE)) / 4;
-  const double cells = double(m.brick_size) * m.brick_size * m.brick_size, vbytes = cells * double(dtype_size(m.dtype));
-  const double per_v = vbytes + 8.0 + 1.0 / 8.0, per_i = cells * (8.0 + 1.0 / 8.0);
-  const double r = std::min(1.0, 4.0 * double(m.num_index_bricks) / double(std::max<size_t>(m.num_value_bricks, 1)));
-  const VkPhysicalDeviceLimits& lim = ctx.properties().limits;
-  const double seg = double(std::min(size_t(lim.maxTexelBufferElements) * 16, ctx.max_allocation() ? ctx.max_allocation() : size_t(1) << 30));
-  const double one_segment = 16.0 * double(m.num_trees()) + std::floor(seg / vbytes) * (per_v + r * per_i);
+  const SlotCosts c(m);
+  const double vbytes = double(m.brick_size) * m.brick_size * m.brick_size * double(dtype_size(m.dtype));
+  const double seg = double(ctx.max_texel_view_bytes(16));
+  const double one_segment = 16.0 * double(m.num_trees()) + std::floor(seg / vbytes) * (c.per_value + c.index_share * c.per_index);
   return std::min(ram, size_t(one_segment));
 }
 
@@ -46,13 +57,11 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   vbytes_ = size_t(cells_) * dtype_size(meta_.dtype);
   const size_t ntrees = size_t(meta_.num_trees());
   const size_t all_v = meta_.num_value_bricks, all_i = meta_.num_index_bricks;
-  const double per_v = double(vbytes_) + 8.0 + 1.0 / 8.0, per_i = double(cells_) * (8.0 + 1.0 / 8.0);
+  const SlotCosts costs(meta_);
+  const double per_v = costs.per_value, per_i = costs.per_index, r = costs.index_share;
   const double fixed = 16.0 * double(ntrees);
   size_t sv = all_v, si = all_i;
   if (budget > 0 && double(budget) < fixed + per_v * double(all_v) + per_i * double(all_i)) {
-    // Inner nodes are a small share of a forest but a large one of a coarse, partly loaded
-    // view: index slots get four times the forest's own share, at most one per value slot.
-    const double r = std::min(1.0, 4.0 * double(all_i) / double(std::max<size_t>(all_v, 1)));
     sv = size_t(std::max(0.0, (double(budget) - fixed) / (per_v + r * per_i)));
     si = std::min(all_i, size_t(double(sv) * r + 0.999));
     const size_t inner_roots = meta_.depth > 1 ? ntrees : 0;
@@ -80,7 +89,7 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   // be (2 GiB on lavapipe, against 128 MiB as storage buffers). The default budget fits one
   // segment (default_budget), so the shader's pick among segments (a fetch from each on
   // lavapipe) is not paid unless a user asks for a larger pool.
-  const size_t device_seg = std::min(size_t(lim.maxTexelBufferElements) * 16, ctx.max_allocation() ? ctx.max_allocation() : size_t(1) << 30);
+  const size_t device_seg = ctx.max_texel_view_bytes(16);
   const size_t limit = segment_bytes ? segment_bytes : device_seg;
   segment_shift_ = 2;  // at least one texel
   while ((size_t(4) << (segment_shift_ + 1)) <= limit) ++segment_shift_;
@@ -99,7 +108,6 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   if (si > si_device) {
     // With fewer index slots, fewer value slots are useful (the same share as above), and the
     // budget is not spent on slots that cannot fill.
-    const double r = std::min(1.0, 4.0 * double(all_i) / double(std::max<size_t>(all_v, 1)));
     si = si_device;
     if (r > 0) sv = std::min(sv, std::max(ntrees, size_t(double(si) / r)));
   }

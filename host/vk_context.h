@@ -3,6 +3,8 @@
 // device (lavapipe by default, or chosen by name or index), one compute queue.
 #include <vulkan/vulkan.h>
 
+#include <algorithm>
+
 #include <atomic>
 #include <string>
 #include <vector>
@@ -31,6 +33,12 @@ class Context {
   // VkPhysicalDeviceMaintenance3Properties::maxMemoryAllocationSize: a buffer's own limit once
   // it is not bound as a storage buffer (Buffer::Usage::Texel).
   size_t max_allocation() const { return max_allocation_; }
+  // The largest buffer one uniform texel-buffer view of texel_bytes texels can cover here:
+  // maxTexelBufferElements texels, within one allocation.
+  size_t max_texel_view_bytes(size_t texel_bytes) const {
+    const size_t view = size_t(props_.limits.maxTexelBufferElements) * texel_bytes;
+    return max_allocation_ ? std::min(view, max_allocation_) : view;
+  }
   // Validation messages of severity warning or error seen so far.
   int validation_messages() const { return messages_.load(); }
   bool validation_enabled() const { return messenger_ != VK_NULL_HANDLE; }

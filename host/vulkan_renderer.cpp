@@ -203,8 +203,7 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
   m.frame.dims = dims;
   // Segments of 2^k floats, each one texel-buffer view of R32 texels (512 MiB on lavapipe), in
   // buffers never bound as storage buffers.
-  const VkPhysicalDeviceLimits& lim = m.ctx.properties().limits;
-  const size_t device_seg = std::min(size_t(lim.maxTexelBufferElements) * 4, m.ctx.max_allocation() ? m.ctx.max_allocation() : size_t(1) << 30);
+  const size_t device_seg = m.ctx.max_texel_view_bytes(4);
   const size_t limit = m.segment_bytes_opt ? m.segment_bytes_opt : device_seg;
   m.dense_shift = 0;
   while ((size_t(4) << (m.dense_shift + 1)) <= limit) ++m.dense_shift;
