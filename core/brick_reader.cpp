@@ -21,6 +21,7 @@ const File& BrickReader::file(int tree) const {
 
 int BrickReader::level_of(int tree, uint32_t brick) const {
   const TreeInfo& t = f_.tree(tree);
+  if (t.standin && brick == 0) return 0;
   for (size_t l = 0; l < t.levels.size(); ++l) {
     const auto& e = t.levels[l];
     if (brick >= e.first_value_brick && brick - e.first_value_brick < e.num_value_bricks) return int(l);
@@ -34,6 +35,21 @@ NodeData BrickReader::read(int tree, uint32_t brick, std::byte* values) const {
 
 std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* const* values) const {
   const TreeInfo& t = f_.tree(tree);
+  if (t.standin) {
+    if (first != 0 || count != 1) throw Error(f_.dir() + ": tree " + std::to_string(tree) + " is not built yet");
+    // An inner root whose cells are all final (collapsed), when the forest is deeper than one
+    // level: its index slot is then held for the built root, which will need one.
+    const StandIn& st = *t.standin;
+    NodeData d;
+    d.range[0] = st.range[0];
+    d.range[1] = st.range[1];
+    if (f_.meta().depth > 1) {
+      d.index_brick = 0;
+      d.children.assign(size_t(f_.meta().brick_size) * f_.meta().brick_size * f_.meta().brick_size, format::kNoBrick);
+    }
+    std::memcpy(values[0], st.values.data(), value_bytes_);
+    return {std::move(d)};
+  }
   const int level = level_of(tree, first);
   const auto& e = t.levels[size_t(level)];
   if (count == 0 || first + uint64_t(count) > uint64_t(e.first_value_brick) + e.num_value_bricks)

@@ -19,6 +19,7 @@
 #include "interrupt.h"
 #include "metadata.h"
 #include "tree_builder.h"
+#include "value_keys.h"
 
 namespace bt {
 namespace fs = std::filesystem;
@@ -38,27 +39,6 @@ uint64_t default_memory_limit() {
 }
 
 namespace {
-
-// 16-bit keys that order values, for a histogram that needs no first pass over the data.
-template <class T> uint16_t hist_key(T v) {
-  if constexpr (std::is_same_v<T, uint8_t> || std::is_same_v<T, uint16_t>) return uint16_t(v);
-  else if constexpr (std::is_same_v<T, int16_t>) return uint16_t(int32_t(v) + 32768);
-  else {
-    uint32_t u = std::bit_cast<uint32_t>(v);
-    u = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
-    return uint16_t(u >> 16);
-  }
-}
-template <class T> double hist_key_value(uint16_t k) {
-  if constexpr (std::is_same_v<T, uint8_t> || std::is_same_v<T, uint16_t>) return k;
-  else if constexpr (std::is_same_v<T, int16_t>) return double(int32_t(k) - 32768);
-  else {
-    uint32_t u = uint32_t(k) << 16;
-    u = (u & 0x80000000u) ? (u & 0x7fffffffu) : ~u;
-    float f = std::bit_cast<float>(u);
-    return std::isfinite(f) ? f : 0.0;
-  }
-}
 
 struct BadVoxel {
   uint64_t index = std::numeric_limits<uint64_t>::max();
@@ -128,13 +108,15 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   const auto t0 = std::chrono::steady_clock::now();
   const RawDesc& in = raw.desc();
   const Dims dims = in.dims;
-  const uint32_t n = o.brick_size;
-  const uint32_t depth = o.depth ? o.depth : default_depth(n, dims);
-  int64_t s = 1;
-  for (uint32_t i = 0; i < depth; ++i) s *= n;
-  if (s > 1024) fail("", "tree size " + std::to_string(s) + " = " + std::to_string(n) + "^" + std::to_string(depth) +
-                             " voxels per axis is too large (at most 1024); choose a smaller --depth");
-  const Dims grid{(dims[0] + s - 1) / s, (dims[1] + s - 1) / s, (dims[2] + s - 1) / s};
+  const ForestMeta layout = build_layout(in, o);
+  const uint32_t n = layout.brick_size;
+  const uint32_t depth = layout.depth;
+  const int64_t s = layout.tree_size;
+  const Dims grid = layout.tree_grid;
+  const auto stopping = [&] { return interrupt_requested() || (o.cancel && o.cancel->load()); };
+  const auto check_stop = [&] {
+    if (stopping()) throw Interrupted();
+  };
   const int workers = o.workers > 0 ? o.workers : int(std::max(1u, std::thread::hardware_concurrency()));
   const size_t src_size = dtype_size(in.dtype);
 
@@ -181,7 +163,7 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   arena.execute([&] {
     for (int64_t tz = 0; tz < grid[2]; ++tz)
       for (int64_t ty = 0; ty < grid[1]; ++ty) {
-        throw_if_interrupted();
+        check_stop();
         const int64_t gy0 = std::max<int64_t>(ty * s - 1, 0), gy1 = std::min<int64_t>(ty * s + s + 1, dims[1]);
         const int64_t gz0 = std::max<int64_t>(tz * s - 1, 0), gz1 = std::min<int64_t>(tz * s + s + 1, dims[2]);
         const int64_t oy0 = ty * s, oy1 = std::min<int64_t>(oy0 + s, dims[1]);
@@ -221,6 +203,8 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
             f.write_all(js.data(), js.size());
             f.close();
           }
+          r.info.meta_path = stem + ".json";
+          if (o.tree_done) o.tree_done(r.info);
           infos[size_t(p.id)] = std::move(r.info);
           const uint64_t in_bytes = uint64_t(p.extent[0]) * p.extent[1] * p.extent[2] * src_size;
           std::lock_guard lk(count_mu);
@@ -238,19 +222,19 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
           if (cl) clamped += uint64_t(dims[0]) * uint64_t(gy1 - gy0) * uint64_t(gz1 - gz0);
           hist[hist_key(value)] += uint64_t(dims[0]) * uint64_t(oy1 - oy0) * uint64_t(oz1 - oz0);
           tbb::parallel_for(int64_t(0), grid[0], [&](int64_t tx) {
-            if (interrupt_requested()) return;
+            if (stopping()) return;
             const TreeBuildParams p = params_for(tx);
             emit(p, build_uniform_tree<T>(p, value));
           });
           rep.uniform_trees += uint64_t(grid[0]);
-          throw_if_interrupted();
+          check_stop();
           continue;
         }
         slab.resize(size_t(plane * (gz1 - gz0)));
         BadVoxel bad;
         std::mutex bad_mu;
         tbb::parallel_for(gz0, gz1, [&](int64_t z) {
-          if (interrupt_requested()) return;
+          if (stopping()) return;
           dispatch_any(in.dtype, [&](auto stag) {
             using Src = decltype(stag);
             T* dst = slab.data() + (z - gz0) * plane;
@@ -283,7 +267,7 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
             }
           });
         });
-        throw_if_interrupted();
+        check_stop();
         if (bad.index != std::numeric_limits<uint64_t>::max()) {
           const uint64_t x = bad.index % dims[0], y = (bad.index / dims[0]) % dims[1], z = bad.index / (dims[0] * dims[1]);
           fail(in.path, std::string(std::isnan(bad.value) ? "NaN" : "infinite value") + " at voxel (" +
@@ -293,7 +277,7 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
         for (int64_t tx0 = 0; tx0 < grid[0]; tx0 += k) {
           const int64_t tx1 = std::min<int64_t>(tx0 + k, grid[0]);
           tbb::parallel_for(tx0, tx1, [&](int64_t tx) {
-            if (interrupt_requested()) return;
+            if (stopping()) return;
             const TreeBuildParams p = params_for(tx);
             VoxelView<T> v;
             v.lo = {std::max<int64_t>(tx * s - 1, 0), gy0, gz0};
@@ -303,22 +287,13 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
             v.sz = plane;
             emit(p, build_tree<T>(v, p));
           });
-          throw_if_interrupted();
+          check_stop();
         }
       }
   });
 
   ForestMeta& m = rep.meta;
-  m.dims = dims;
-  m.dtype = dtype_of<T>();
-  m.source_dtype = in.dtype;
-  m.brick_size = n;
-  m.depth = depth;
-  m.tree_size = s;
-  m.tree_grid = grid;
-  m.spacing = in.spacing;
-  m.origin = in.origin;
-  m.threshold = o.threshold;
+  m = layout;
   m.value_min = std::numeric_limits<double>::infinity();
   m.value_max = -std::numeric_limits<double>::infinity();
   for (const TreeInfo& t : infos) {
@@ -328,21 +303,12 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
     m.num_index_bricks += t.num_index_bricks;
     m.tree_bytes += t.file_bytes;
   }
-  m.histogram.lo = m.value_min;
-  m.histogram.hi = m.value_max;
-  m.histogram.counts.assign(256, 0);
-  const double w = (m.value_max - m.value_min) / 256.0;
-  for (size_t key = 0; key < hist.size(); ++key) {
-    if (!hist[key]) continue;
-    const double v = hist_key_value<T>(uint16_t(key));
-    int b = w > 0 ? int(std::floor((v - m.value_min) / w)) : 0;
-    m.histogram.counts[size_t(std::clamp(b, 0, 255))] += hist[key];
-  }
+  m.histogram = histogram_of_keys<T>(hist, m.value_min, m.value_max);
 
   if (o.fsync) {
     // Durable before it becomes visible: every tree file, then the folder, then the rename.
     for (const TreeInfo& t : infos) {
-      throw_if_interrupted();
+      check_stop();
       fsync_path(t.bin_path);
       fsync_path(t.bin_path.substr(0, t.bin_path.size() - 4) + ".json");
     }
@@ -376,8 +342,7 @@ BuildReport build_forest(const RawDesc& in, const std::string& out_dir, const Bu
   return build_forest(*open_raw(in), out_dir, o);
 }
 
-BuildReport build_forest(const VolumeReader& input, const std::string& out_dir, const BuildOptions& o) {
-  const RawDesc& in = input.desc();
+ForestMeta build_layout(const RawDesc& in, const BuildOptions& o) {
   for (int a = 0; a < 3; ++a) {
     if (!(in.spacing[a] > 0) || !std::isfinite(in.spacing[a]))
       fail(in.path, "spacing " + std::to_string(in.spacing[a]) + " must be a finite number > 0");
@@ -390,6 +355,27 @@ BuildReport build_forest(const VolumeReader& input, const std::string& out_dir, 
   if (o.nan_value && !std::isfinite(*o.nan_value)) fail("", "--nan-value must be finite");
   DType t = o.out_type.value_or(in.dtype == DType::Float64 ? DType::Float32 : in.dtype);
   if (!dtype_storable(t)) fail("", "output type float64 is not storable; use float32");
+  ForestMeta m;
+  m.dims = in.dims;
+  m.dtype = t;
+  m.source_dtype = in.dtype;
+  m.brick_size = o.brick_size;
+  m.depth = o.depth ? o.depth : default_depth(o.brick_size, in.dims);
+  int64_t s = 1;
+  for (uint32_t i = 0; i < m.depth; ++i) s *= o.brick_size;
+  if (s > 1024)
+    fail("", "tree size " + std::to_string(s) + " = " + std::to_string(o.brick_size) + "^" + std::to_string(m.depth) +
+                 " voxels per axis is too large (at most 1024); choose a smaller --depth");
+  m.tree_size = s;
+  m.tree_grid = {(in.dims[0] + s - 1) / s, (in.dims[1] + s - 1) / s, (in.dims[2] + s - 1) / s};
+  m.spacing = in.spacing;
+  m.origin = in.origin;
+  m.threshold = o.threshold;
+  return m;
+}
+
+BuildReport build_forest(const VolumeReader& input, const std::string& out_dir, const BuildOptions& o) {
+  const DType t = build_layout(input.desc(), o).dtype;
   return dispatch_storable(t, [&](auto tag) { return build_typed<decltype(tag)>(input, out_dir, o); });
 }
 

@@ -2,6 +2,7 @@
 // The out-of-core, parallel forest builder behind bt-build: reads the raw input one row of trees
 // at a time (a slab of whole z-planes), builds the trees of the row concurrently with oneTBB,
 // and writes into a temporary folder that is renamed into place only when complete.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -24,6 +25,10 @@ struct BuildOptions {
   bool fsync = true;
   std::function<void(uint64_t done, uint64_t total)> progress;
   std::function<void(const std::string&)> log;
+  // Called once per tree, from a builder thread, as soon as its files are complete in the
+  // temporary folder (the TreeInfo's paths name them there): bt-view shows trees as they land.
+  std::function<void(const TreeInfo&)> tree_done;
+  const std::atomic<bool>* cancel = nullptr;  // set: the build stops as if interrupted
 };
 
 struct BuildReport {
@@ -40,6 +45,11 @@ struct BuildReport {
 // float32 per tree in flight), but no deeper than needed for one tree to cover the volume.
 uint32_t default_depth(uint32_t n, const Dims& dims);
 uint64_t default_memory_limit();  // a quarter of physical memory
+
+// The forest a build of `in` will make, known before reading a voxel: dims, types, N, D, tree
+// size and grid, spacing, origin, threshold (value range, histogram and counts left zero).
+// Throws bt::Error for options the builder refuses.
+ForestMeta build_layout(const RawDesc& in, const BuildOptions& o);
 
 BuildReport build_forest(const VolumeReader& input, const std::string& out_dir, const BuildOptions& opt);
 // A headerless raw input of known dims and type.

@@ -116,6 +116,47 @@ Forest Forest::open(const std::string& dir) {
   return f;
 }
 
+Forest Forest::live(const ForestMeta& layout, const std::string& dir, std::vector<StandIn> roots) {
+  Forest f;
+  f.dir_ = dir;
+  f.meta_ = layout;
+  const int nt = layout.num_trees();
+  if (roots.size() != size_t(nt)) fail(dir, "live forest: " + std::to_string(roots.size()) + " stand-ins for " + std::to_string(nt) + " trees");
+  const uint64_t cells = uint64_t(layout.brick_size) * layout.brick_size * layout.brick_size;
+  const size_t vbytes = size_t(cells) * dtype_size(layout.dtype);
+  // Full trees' counts: what the pool is sized by until the real ones are known.
+  uint64_t full_v = 0, full_i = 0, level = 1;
+  for (uint32_t l = 0; l < layout.depth; ++l, level *= cells) {
+    full_v += level;
+    if (l + 1 < layout.depth) full_i += level;
+  }
+  f.meta_.num_value_bricks = full_v * uint64_t(nt);
+  f.meta_.num_index_bricks = full_i * uint64_t(nt);
+  f.trees_.resize(size_t(nt));
+  for (int id = 0; id < nt; ++id) {
+    if (roots[size_t(id)].values.size() != vbytes) fail(dir, "live forest: stand-in " + std::to_string(id) + " has the wrong size");
+    TreeInfo& t = f.trees_[size_t(id)];
+    t.id = id;
+    t.coord = {id % layout.tree_grid[0], (id / layout.tree_grid[0]) % layout.tree_grid[1], id / (layout.tree_grid[0] * layout.tree_grid[1])};
+    for (int a = 0; a < 3; ++a) {
+      t.origin[a] = t.coord[a] * layout.tree_size;
+      t.extent[a] = std::min<int64_t>(layout.tree_size, layout.dims[a] - t.origin[a]);
+    }
+    t.value_min = roots[size_t(id)].range[0];
+    t.value_max = roots[size_t(id)].range[1];
+    t.standin = std::make_shared<const StandIn>(std::move(roots[size_t(id)]));
+  }
+  return f;
+}
+
+void Forest::set_tree(const TreeInfo& info) {
+  if (info.id < 0 || info.id >= num_trees()) fail(info.meta_path, "tree id " + std::to_string(info.id) + " is not in this forest");
+  TreeInfo t = info;
+  t.standin.reset();
+  check_tree(meta_, t.id, t);
+  trees_[size_t(t.id)] = std::move(t);
+}
+
 int Forest::tree_of_voxel(int64_t x, int64_t y, int64_t z) const {
   const auto& m = meta_;
   const int64_t s = m.tree_size;

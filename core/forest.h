@@ -4,6 +4,7 @@
 // verified against their checksum each time they are read.
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,13 @@ struct ForestMeta {
   int num_trees() const { return int(tree_grid[0] * tree_grid[1] * tree_grid[2]); }
 };
 
+// A tree of a forest still being built (bt-view's background build): a root brick of coarse
+// values (standin.h) with no children, shown until the tree's files land.
+struct StandIn {
+  std::vector<std::byte> values;  // N^3 cells in the stored type
+  float range[2] = {0, 0};        // bounds every value a sample near this tree can interpolate
+};
+
 struct TreeInfo {
   int id = 0;
   Dims coord{}, origin{}, extent{};   // extent: voxels of the volume inside this tree
@@ -43,6 +51,7 @@ struct TreeInfo {
   std::string meta_path, bin_path;
   uint64_t file_bytes = 0, num_value_bricks = 0, num_index_bricks = 0;
   std::vector<format::LevelEntry> levels;
+  std::shared_ptr<const StandIn> standin;  // set while the tree is not built
 };
 
 // One level block as read from disk, checksum verified.
@@ -82,6 +91,14 @@ bool is_forest_folder(const std::string& path);
 class Forest {
  public:
   static Forest open(const std::string& dir);
+  // A forest being built into `dir`: the builder's layout (build_layout) and one stand-in root
+  // per tree, in tree id order. The layout's value range and histogram are kept (an estimate
+  // from the stand-ins' samples until the build ends); the brick counts become full trees'.
+  static Forest live(const ForestMeta& layout, const std::string& dir, std::vector<StandIn> roots);
+  bool built(int tree) const { return !trees_.at(size_t(tree)).standin; }
+  // Puts a built tree in place of its stand-in, after checking its file as open() does. Changes
+  // only that tree's entry: readers of other trees may run meanwhile.
+  void set_tree(const TreeInfo& t);
 
   const std::string& dir() const { return dir_; }
   const ForestMeta& meta() const { return meta_; }

@@ -288,29 +288,7 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, con
   if (staging_) copies_.emplace_back(ring_of_.at(vs), vs);
   set_cull_bit(vs, d.range);
   static_cast<uint32_t*>(used_.data())[vs] = frame_;
-  if (is >= 0) {
-    index_owner_[size_t(is)] = k.packed();
-    int32_t* e = child_entries(is);
-    for (uint32_t c = 0; c < cells_; ++c) {
-      const int32_t ch = d.children[c];
-      e[2 * c + 1] = -1;
-      if (ch < 0) {
-        e[2 * c] = kChildCollapsed;
-        continue;
-      }
-      auto it = nodes_.find(NodeKey{k.tree, uint32_t(ch)}.packed());
-      if (it != nodes_.end()) {  // resident before its parent (set_resident): link it now
-        e[2 * c] = it->second.value_slot;
-        e[2 * c + 1] = it->second.index_slot;
-        it->second.parent = Link{k, int(c)};
-        it->second.has_parent = true;
-        it->second.org = child_org(node, int(c));
-        ++node.resident_children;
-      } else {
-        e[2 * c] = kChildMissing;
-      }
-    }
-  }
+  if (is >= 0) link_children(k, node);
   if (k.brick == 0) {
     auto* rec = static_cast<gpu::TreeRecord*>(trees_.data());
     rec[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(is), 0, 0);
@@ -321,6 +299,58 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, con
     ++parent->resident_children;
   }
   nodes_.emplace(k.packed(), std::move(node));
+}
+
+void BrickPool::link_children(NodeKey k, Node& node) {
+  index_owner_[size_t(node.index_slot)] = k.packed();
+  int32_t* e = child_entries(node.index_slot);
+  for (uint32_t c = 0; c < cells_; ++c) {
+    const int32_t ch = node.children[c];
+    e[2 * c + 1] = -1;
+    if (ch < 0) {
+      e[2 * c] = kChildCollapsed;
+      continue;
+    }
+    auto it = nodes_.find(NodeKey{k.tree, uint32_t(ch)}.packed());
+    if (it != nodes_.end()) {  // resident before its parent (set_resident): link it now
+      e[2 * c] = it->second.value_slot;
+      e[2 * c + 1] = it->second.index_slot;
+      it->second.parent = Link{k, int(c)};
+      it->second.has_parent = true;
+      it->second.org = child_org(node, int(c));
+      ++node.resident_children;
+    } else {
+      e[2 * c] = kChildMissing;
+    }
+  }
+}
+
+void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std::byte* values) {
+  const NodeKey k{info.id, 0};
+  auto it = nodes_.find(k.packed());
+  if (it == nodes_.end()) throw Error("brick pool: tree " + std::to_string(info.id) + " has no root to replace");
+  Node& node = it->second;
+  if (node.resident_children > 0) throw Error("brick pool: the root of tree " + std::to_string(info.id) + " has resident children");
+  const bool inner = !d.children.empty();
+  if (inner && node.index_slot < 0) {
+    if (free_index_.empty()) throw Error("brick pool: no index slot left for the root of tree " + std::to_string(info.id));
+    node.index_slot = free_index_.take();
+  } else if (!inner && node.index_slot >= 0) {
+    index_owner_[size_t(node.index_slot)] = kFree;
+    free_index_.released.push_back(node.index_slot);
+    node.index_slot = -1;
+  }
+  write_values(node.value_slot, values);
+  node.level = d.level;
+  node.range[0] = d.range[0];
+  node.range[1] = d.range[1];
+  node.children = d.children;
+  node.resident_children = 0;
+  set_cull_bit(node.value_slot, d.range);
+  static_cast<uint32_t*>(used_.data())[node.value_slot] = frame_;
+  if (inner) link_children(k, node);
+  static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base = glm::uvec4(uint32_t(node.value_slot), uint32_t(node.index_slot), 0, 0);
+  trees_info_.at(size_t(k.tree)) = info;
 }
 
 void BrickPool::evict(NodeKey k) {

@@ -76,6 +76,9 @@ class BrickPool {
   // Publishes a loaded node (its values already in its slot) between frames, linking it below
   // its parent (given, or found among the resident nodes) and above its resident children.
   void commit(NodeKey k, const NodeData& d, int32_t value_slot, int32_t index_slot, const Link* parent = nullptr);
+  // A live forest's tree built at last (Forest::live): its stand-in root, which has no resident
+  // children, becomes the built root `d` with `values`, in the same value slot, between frames.
+  void replace_root(const TreeInfo& built, const NodeData& d, const std::byte* values);
   // Unlinks and frees a node; its resident descendants stay in the pool, unreachable.
   void evict(NodeKey k);
   // Resident non-root nodes with no resident child and not used by the last `frame`, least
@@ -132,6 +135,7 @@ class BrickPool {
     Dims org{};  // voxel origin; known once the parent is
   };
   Dims child_org(const Node& parent, int cell) const;
+  void link_children(NodeKey k, Node& node);  // writes node's child entries into its index slot
   void set_cull_bit(int32_t slot, const float range[2]);
   int32_t* child_entries(int32_t index_slot);
 

@@ -72,6 +72,17 @@ void Streamer::wait_for_loads() {
   done_cv_.wait(lock, [&] { return in_flight_ == 0; });
 }
 
+void Streamer::replace_tree(const TreeInfo& built) {
+  r_.replace_tree(built);
+  ++trees_replaced_;
+}
+
+void Streamer::adopt_forest(const Forest& f) {
+  wait_for_loads();  // loaders name tree files by their paths: none may open one meanwhile
+  r_.adopt_forest(f);
+  ++trees_replaced_;
+}
+
 std::vector<std::string> Streamer::errors() const { return errors_; }
 
 double Streamer::load_seconds() const {
@@ -125,6 +136,8 @@ Image Streamer::frame(const Scene& s, FrameStats* out) {
   FrameStats st;
   const uint64_t bytes_before = bytes_loaded_;
   commit_finished(st);
+  st.committed += trees_replaced_;  // a new root is new data: the view is not settled
+  trees_replaced_ = 0;
   Scene fs = s;
   if (o_.accumulate) {
     const std::string view = scene_to_json(s);

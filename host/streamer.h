@@ -64,6 +64,10 @@ class Streamer {
   // Commits the loads that have finished, renders, and schedules loads for what it asked for.
   Image frame(const Scene& s, FrameStats* stats = nullptr);
   void wait_for_loads();  // blocks until every scheduled load has finished (not committed)
+  // A live forest's build (VulkanRenderer::replace_tree, adopt_forest), between frames; the
+  // accumulation restarts.
+  void replace_tree(const TreeInfo& built);
+  void adopt_forest(const Forest& f);
   // Read errors, once per tree file: "path: problem".
   std::vector<std::string> errors() const;
   // Wall-clock seconds during which at least one load was in flight, and bricks committed.
@@ -98,6 +102,7 @@ class Streamer {
   std::set<std::string> error_files_;
   std::vector<std::string> errors_;
   uint64_t bytes_loaded_ = 0, bricks_loaded_ = 0;
+  size_t trees_replaced_ = 0;  // since the last frame
   double busy_seconds_ = 0;  // under mu_
   std::chrono::steady_clock::time_point busy_since_;
   std::chrono::steady_clock::time_point last_frame_ = std::chrono::steady_clock::now();

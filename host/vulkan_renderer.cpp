@@ -409,6 +409,28 @@ void VulkanRenderer::set_resident(int tree, uint32_t brick, bool resident) {
   pool.commit(k, d, vs, is);
 }
 
+void VulkanRenderer::replace_tree(const TreeInfo& built) {
+  Impl& m = *impl_;
+  if (!m.is_forest || built.id < 0 || built.id >= m.forest->num_trees()) throw Error("Vulkan renderer: no such tree");
+  if (m.forest->built(built.id)) throw Error("Vulkan renderer: tree " + std::to_string(built.id) + " is built already");
+  m.forest->set_tree(built);
+  std::vector<std::byte> values(m.pool->value_brick_bytes());
+  const NodeData d = m.reader->read(built.id, 0, values.data());
+  m.pool->replace_root(m.forest->tree(built.id), d, values.data());
+}
+
+void VulkanRenderer::adopt_forest(const Forest& f) {
+  Impl& m = *impl_;
+  if (!m.is_forest) throw Error("Vulkan renderer: no forest open");
+  const ForestMeta &a = m.forest->meta(), &b = f.meta();
+  if (a.dims != b.dims || a.dtype != b.dtype || a.brick_size != b.brick_size || a.depth != b.depth || a.tree_grid != b.tree_grid)
+    throw Error(f.dir() + ": not the forest that is being built (its layout differs)");
+  for (int t = 0; t < f.num_trees(); ++t)
+    if (!m.forest->built(t)) replace_tree(f.tree(t));
+  *m.forest = f;  // the reader keeps its open files: they were renamed, not replaced
+  m.meta = f.meta();
+}
+
 void VulkanRenderer::write_brick(int tree, uint32_t brick, const std::byte* values) {
   Impl& m = *impl_;
   if (!m.is_forest || !m.pool->resident(NodeKey{tree, brick}))

@@ -66,6 +66,13 @@ class VulkanRenderer {
   // load_forest. A frame reads only resident bricks and records the missing ones it wanted.
   // Making a brick resident reads it from its tree file now.
   void set_resident(int tree, uint32_t brick, bool resident);
+  // A live forest (Forest::live, opened with open_forest): puts a tree whose build has finished
+  // (its files complete, TreeInfo naming them) in place of its stand-in; between frames.
+  void replace_tree(const TreeInfo& built);
+  // The finished forest, at its final place, takes over from the live one: trees not yet
+  // replaced are, and the tree files are named by their final paths. No loads may be in flight
+  // (Streamer::adopt_forest waits for them).
+  void adopt_forest(const Forest& f);
   // Writes one Valuebrick's N^3 values (in the forest's type) into its pool slot: how streamed
   // bricks arrive, and how a test perturbs the shader's copy only.
   void write_brick(int tree, uint32_t brick, const std::byte* values);
