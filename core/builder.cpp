@@ -313,6 +313,8 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
       fsync_path(t.bin_path.substr(0, t.bin_path.size() - 4) + ".json");
     }
   }
+  check_stop();
+  if (o.before_publish) o.before_publish();
   write_text_file_atomic(tmp.path + "/" + kForestFile, forest_meta_to_json(m));
   if (o.fsync) fsync_dir(tmp.path);
   if (fs::exists(out, ec)) {

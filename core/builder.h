@@ -28,6 +28,9 @@ struct BuildOptions {
   // Called once per tree, from a builder thread, as soon as its files are complete in the
   // temporary folder (the TreeInfo's paths name them there): bt-view shows trees as they land.
   std::function<void(const TreeInfo&)> tree_done;
+  // Called once every tree is written, before the folder is renamed into place: after it, the
+  // paths tree_done gave are gone.
+  std::function<void()> before_publish;
   const std::atomic<bool>* cancel = nullptr;  // set: the build stops as if interrupted
 };
 

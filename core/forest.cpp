@@ -133,6 +133,7 @@ Forest Forest::live(const ForestMeta& layout, const std::string& dir, std::vecto
   f.meta_.num_value_bricks = full_v * uint64_t(nt);
   f.meta_.num_index_bricks = full_i * uint64_t(nt);
   f.trees_.resize(size_t(nt));
+  f.stand_ins_ = nt;
   for (int id = 0; id < nt; ++id) {
     if (roots[size_t(id)].values.size() != vbytes) fail(dir, "live forest: stand-in " + std::to_string(id) + " has the wrong size");
     TreeInfo& t = f.trees_[size_t(id)];
@@ -154,6 +155,7 @@ void Forest::set_tree(const TreeInfo& info) {
   TreeInfo t = info;
   t.standin.reset();
   check_tree(meta_, t.id, t);
+  if (trees_[size_t(t.id)].standin) --stand_ins_;
   trees_[size_t(t.id)] = std::move(t);
 }
 

@@ -96,6 +96,7 @@ class Forest {
   // from the stand-ins' samples until the build ends); the brick counts become full trees'.
   static Forest live(const ForestMeta& layout, const std::string& dir, std::vector<StandIn> roots);
   bool built(int tree) const { return !trees_.at(size_t(tree)).standin; }
+  int stand_ins() const { return stand_ins_; }  // trees not built yet
   // Puts a built tree in place of its stand-in, after checking its file as open() does. Changes
   // only that tree's entry: readers of other trees may run meanwhile.
   void set_tree(const TreeInfo& t);
@@ -119,6 +120,7 @@ class Forest {
   std::string dir_;
   ForestMeta meta_;
   std::vector<TreeInfo> trees_;
+  int stand_ins_ = 0;
 };
 
 std::string tree_file_stem(int id);  // "tree_000042"

@@ -148,6 +148,7 @@ Image Streamer::frame(const Scene& s, FrameStats* out) {
     fs.params.jitter_frame = uint32_t(acc_.count() + 1);
   }
   const auto t0 = clock::now();
+  st.stand_ins = r_.stand_ins();
   Image img = r_.render(fs);
   st.render_ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
   if (o_.accumulate) {

@@ -52,6 +52,7 @@ struct FrameStats {
   // frames of this view are identical.
   bool settled = false;
   int accumulated = 0;  // frames in the returned average (0: accumulation off)
+  int stand_ins = 0;    // trees of a live forest that were stand-ins in this frame (not final)
 };
 
 class Streamer {

@@ -431,6 +431,8 @@ void VulkanRenderer::adopt_forest(const Forest& f) {
   m.meta = f.meta();
 }
 
+int VulkanRenderer::stand_ins() const { return impl_->is_forest ? impl_->forest->stand_ins() : 0; }
+
 void VulkanRenderer::write_brick(int tree, uint32_t brick, const std::byte* values) {
   Impl& m = *impl_;
   if (!m.is_forest || !m.pool->resident(NodeKey{tree, brick}))

@@ -73,6 +73,7 @@ class VulkanRenderer {
   // replaced are, and the tree files are named by their final paths. No loads may be in flight
   // (Streamer::adopt_forest waits for them).
   void adopt_forest(const Forest& f);
+  int stand_ins() const;  // trees of the open forest shown by stand-ins (0 unless live)
   // Writes one Valuebrick's N^3 values (in the forest's type) into its pool slot: how streamed
   // bricks arrive, and how a test perturbs the shader's copy only.
   void write_brick(int tree, uint32_t brick, const std::byte* values);

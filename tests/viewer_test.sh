@@ -78,13 +78,28 @@ check "--no-ui: no window with panels to save is a one-line error" '[ $rc -eq 1 
 # Another input format: built once into the cache (the forest bt-build makes), reused next time.
 "$bin/bt-view" "$raw" --cache "$tmp/cache" --size 64 --accumulate 0 --screenshot "$tmp/raw.png" --screenshot-after 1 --quit >"$tmp/r1" 2>&1; rc=$?
 cached=$(ls -d "$tmp"/cache/*.btf 2>/dev/null | head -1)
-check "raw input is built into the cache and shown" '[ $rc -eq 0 ] && grep -q "building a lossless forest" "$tmp/r1" && [ -s "$tmp/raw.png" ] || { cat "$tmp/r1"; false; }'
+check "raw input is built into the cache in the background and shown" '[ $rc -eq 0 ] && grep -q "building a lossless forest.*showing it meanwhile" "$tmp/r1" && grep -q "bt-view: built [0-9]* trees" "$tmp/r1" && [ -s "$tmp/raw.png" ] || { cat "$tmp/r1"; false; }'
 check "the cached forest is the one bt-build makes" '[ -n "$cached" ] && diff -r "$cached" "$tmp/f.btf" >/dev/null'
+"$bin/bt-render" "$tmp/f.btf" --scene "$tmp/raw.json" -o "$tmp/raw_ref.png" >/dev/null
+check "the screenshot after the background build equals bt-render of the built forest" '"$bin/bt-compare" "$tmp/raw.png" "$tmp/raw_ref.png" -t 2e-3 >"$tmp/rawcmp" || { cat "$tmp/rawcmp" "$tmp/r1"; false; }'
+check "nothing is left of the build but the forest" '[ $(ls -A "$tmp/cache" | wc -l) -eq 1 ] || ls -A "$tmp/cache"'
+"$bin/bt-view" "$raw" --cache "$tmp/cache_first" --build-first --size 64 --accumulate 0 --screenshot "$tmp/raw3.png" --screenshot-after 1 --quit >"$tmp/r3" 2>&1; rc=$?
+check "--build-first builds before the window opens" '[ $rc -eq 0 ] && grep -q "building a lossless forest" "$tmp/r3" && ! grep -q "showing it meanwhile" "$tmp/r3" && diff -r "$tmp"/cache_first/*.btf "$tmp/f.btf" >/dev/null || { cat "$tmp/r3"; false; }'
 "$bin/bt-view" "$raw" --cache "$tmp/cache" --size 64 --accumulate 0 --screenshot "$tmp/raw2.png" --screenshot-after 1 --quit >"$tmp/r2" 2>&1; rc=$?
 check "a second start reuses it" '[ $rc -eq 0 ] && grep -q "using the forest built earlier" "$tmp/r2" && ! grep -q building "$tmp/r2"'
 printf 'NRRD0004\ntype: complex\n' >"$tmp/bad.nrrd"
 "$bin/bt-view" "$tmp/bad.nrrd" --cache "$tmp/cache" >"$tmp/e1" 2>&1; rc=$?
 check "unreadable input: one-line error, nothing cached" '[ $rc -eq 1 ] && [ $(wc -l <"$tmp/e1") -eq 1 ] && grep -q "bad.nrrd: NRRD header" "$tmp/e1" && [ $(ls -d "$tmp"/cache/*.btf | wc -l) -eq 1 ]'
+python3 - "$tmp/nan.raw" <<'EOF'
+import json, struct, sys
+n = 20
+v = [float(i % 7) for i in range(n * n * n)]
+v[n * n * n // 2] = float("nan")
+open(sys.argv[1], "wb").write(struct.pack("<%df" % len(v), *v))
+json.dump({"dims": [n, n, n], "dtype": "float32"}, open(sys.argv[1][:-4] + ".json", "w"))
+EOF
+"$bin/bt-view" "$tmp/nan.raw" --cache "$tmp/cache_nan" --size 64 --accumulate 0 --screenshot-after 1 --quit >"$tmp/e6" 2>&1; rc=$?
+check "a background build that fails: its one-line error, status 1, nothing cached" '[ $rc -eq 1 ] && grep -q "nan.raw: NaN at voxel (0, 0, 10)" "$tmp/e6" && [ -z "$(ls -A "$tmp/cache_nan")" ] || { cat "$tmp/e6"; ls -A "$tmp/cache_nan"; false; }'
 printf 'orbit 1\n' >"$tmp/bad.txt"
 "$bin/bt-view" "$tmp/f.btf" --script "$tmp/bad.txt" >"$tmp/e2" 2>&1; rc=$?
 check "bad script line named" '[ $rc -eq 1 ] && grep -q "bad.txt:1: orbit needs two numbers" "$tmp/e2"'

@@ -1,9 +1,8 @@
 #pragma once
 // A forest for any input the readers take: the input itself when it is a forest folder, else a
 // lossless forest built once into a cache folder and reused while the input is unchanged (same
-// absolute path, size and modification time). bt-view opens raw, NRRD, NIfTI, ... this way.
-// Building happens before the window opens (with a progress bar); building in the background
-// while rendering is not implemented.
+// absolute path, size and modification time). bt-view opens raw, NRRD, NIfTI, ... this way, and
+// builds in the background while it shows the forest growing (viewer/live_build.h).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -43,13 +42,17 @@ inline std::string input_key(const std::string& input) {
   return hex;
 }
 
-// The forest folder to open for `input`; builds it into `cache_dir` when needed. `say` gets one
-// line about what happened.
-template <class Say>
-std::string forest_for(const std::string& input, const std::string& cache_dir, uint32_t brick_size, Say&& say) {
+// Where the forest of a non-forest `input` is cached, and whether a valid one is there already
+// (a damaged one is removed). `spec` may name a dataset inside a file (FILE.h5:/dataset).
+struct CacheEntry {
+  std::string spec, out;
+  bool ready = false;
+};
+
+inline CacheEntry cache_entry(const std::string& input, const std::string& cache_dir) {
   namespace fs = std::filesystem;
-  if (is_forest_folder(input)) return input;
-  const std::string spec = input;  // FILE.h5:/dataset names a file plus a path inside it
+  CacheEntry e;
+  e.spec = input;
   std::string file = input;
   for (const char* ext : {".h5:", ".hdf5:", ".he5:"})
     if (const size_t at = input.find(ext); at != std::string::npos && !fs::exists(input)) {
@@ -58,32 +61,56 @@ std::string forest_for(const std::string& input, const std::string& cache_dir, u
     }
   if (!fs::exists(file)) fail(file, "no such file or folder");
   const std::string stem = fs::path(file).filename().string();
-  const fs::path out = fs::path(cache_dir) / (stem + "-" + input_key(file) + (spec != file ? "-" + input_key(spec) : "") + ".btf");
+  e.out = (fs::path(cache_dir) / (stem + "-" + input_key(file) + (input != file ? "-" + input_key(input) : "") + ".btf")).string();
   std::error_code ec;
-  if (fs::exists(out / "forest.json", ec)) {
+  if (fs::exists(fs::path(e.out) / "forest.json", ec)) {
     try {
-      Forest::open(out.string());
-      say("using the forest built earlier: " + out.string());
-      return out.string();
+      Forest::open(e.out);
+      e.ready = true;
     } catch (const Error&) {
-      fs::remove_all(out, ec);  // damaged: build it again
+      fs::remove_all(e.out, ec);  // damaged: build it again
     }
   }
-  fs::create_directories(cache_dir, ec);
-  if (ec) fail(cache_dir, "cannot create the cache folder (" + ec.message() + ")");
-  ProgressBar inflate("inflating"), bar("building");
+  if (!e.ready) {
+    fs::create_directories(cache_dir, ec);
+    if (ec) fail(cache_dir, "cannot create the cache folder (" + ec.message() + ")");
+  }
+  return e;
+}
+
+// The input's reader, its inflating (gzip) shown with a progress bar.
+inline std::unique_ptr<VolumeReader> open_for_cache(const CacheEntry& e) {
+  ProgressBar inflate("inflating");
   ReaderHints hints;
   hints.progress = [&](uint64_t a, uint64_t b) { inflate.update(a, b); };
-  const auto reader = open_volume(spec, hints);
-  const auto& d = reader->desc();
-  say("building a lossless forest of " + input + " (" + std::to_string(d.dims[0]) + " x " + std::to_string(d.dims[1]) +
-      " x " + std::to_string(d.dims[2]) + " " + std::string(dtype_name(d.dtype)) + ", " + reader->format() + ") into " + out.string());
+  return open_volume(e.spec, hints);
+}
+
+inline std::string describe_input(const CacheEntry& e, const VolumeReader& r) {
+  const auto& d = r.desc();
+  return e.spec + " (" + std::to_string(d.dims[0]) + " x " + std::to_string(d.dims[1]) + " x " + std::to_string(d.dims[2]) + " " +
+         std::string(dtype_name(d.dtype)) + ", " + r.format() + ")";
+}
+
+// The forest folder to open for `input`; builds it into `cache_dir` first when needed. `say`
+// gets one line about what happened.
+template <class Say>
+std::string forest_for(const std::string& input, const std::string& cache_dir, uint32_t brick_size, Say&& say) {
+  if (is_forest_folder(input)) return input;
+  const CacheEntry e = cache_entry(input, cache_dir);
+  if (e.ready) {
+    say("using the forest built earlier: " + e.out);
+    return e.out;
+  }
+  const auto reader = open_for_cache(e);
+  say("building a lossless forest of " + describe_input(e, *reader) + " into " + e.out);
+  ProgressBar bar("building");
   BuildOptions o;
   o.brick_size = brick_size;
   o.progress = [&](uint64_t a, uint64_t b) { bar.update(a, b); };
-  const BuildReport r = build_forest(*reader, out.string(), o);
+  const BuildReport r = build_forest(*reader, e.out, o);
   say("built in " + std::to_string(r.seconds) + " s");
-  return out.string();
+  return e.out;
 }
 
 }  // namespace bt::tool

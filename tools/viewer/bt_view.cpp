@@ -21,6 +21,7 @@
 
 #include "forest.h"
 #include "forest_cache.h"
+#include "live_build.h"
 #include "image.h"
 #include "orbit.h"
 #include "panels.h"
@@ -108,6 +109,9 @@ int main(int argc, char** argv) {
   uint32_t cache_n = 4;
   app.add_option("--cache", cache_dir, "where forests built from other inputs are kept (default $BT_CACHE_DIR, else ~/.cache/bricktree)");
   app.add_option("-N,--brick-size", cache_n, "brick size of a forest built from another input")->check(CLI::IsMember({2u, 4u, 8u, 16u}));
+  bool build_first = false;
+  app.add_flag("--build-first", build_first,
+               "build another input's forest before opening the window (default: in the background, showing each tree as it is built)");
   app.add_option("--scene", scene_path, "scene JSON to start from (camera, transfer function, params)");
   app.add_option("--tf", tf_path, "transfer function JSON (overrides the scene's)");
   app.add_option("--tf-dir", tf_dir, "folder of transfer-function JSON files that P cycles through");
@@ -149,8 +153,26 @@ int main(int argc, char** argv) {
       std::sort(tf_files.begin(), tf_files.end());
       if (tf_files.empty()) throw bt::Error(tf_dir + ": no .json transfer functions");
     }
-    input = bt::tool::forest_for(input, cache_dir, cache_n, [](const std::string& line) { std::printf("bt-view: %s\n", line.c_str()); });
-    bt::Forest forest = bt::Forest::open(input);
+    // A non-forest input is built into the cache while the window shows it growing: stand-ins
+    // at once, each tree as it lands (viewer/live_build.h); --build-first builds it beforehand.
+    std::unique_ptr<bt::view::LiveBuild> live;
+    const auto say = [](const std::string& line) { std::printf("bt-view: %s\n", line.c_str()); };
+    if (build_first || bt::is_forest_folder(input)) {
+      input = bt::tool::forest_for(input, cache_dir, cache_n, say);
+    } else {
+      const bt::tool::CacheEntry e = bt::tool::cache_entry(input, cache_dir);
+      if (e.ready) {
+        say("using the forest built earlier: " + e.out);
+      } else {
+        auto reader = bt::tool::open_for_cache(e);
+        say("building a lossless forest of " + bt::tool::describe_input(e, *reader) + " into " + e.out + ", showing it meanwhile");
+        bt::BuildOptions bo;
+        bo.brick_size = cache_n;
+        live = std::make_unique<bt::view::LiveBuild>(std::move(reader), e.out, bo);
+      }
+      input = e.out;
+    }
+    bt::Forest forest = live ? live->forest() : bt::Forest::open(input);
     const bt::VolumeFrame frame = bt::frame_of(forest.meta());
     bt::Scene scene;
     if (!scene_path.empty()) {
@@ -199,7 +221,7 @@ int main(int argc, char** argv) {
     if (!bench_csv.empty()) {
       bench = std::fopen((bench_csv + ".partial").c_str(), "w");
       if (!bench) throw bt::Error(bench_csv + ": cannot write");
-      std::fprintf(bench, "seconds,frame,frame_ms,width,height,scale,moving,resident,pending,settled,converged,accumulated\n");
+      std::fprintf(bench, "seconds,frame,frame_ms,width,height,scale,moving,resident,pending,settled,converged,accumulated,trees_built\n");
     }
     size_t step_at = 0;
     int still_left = 0;
@@ -228,7 +250,10 @@ int main(int argc, char** argv) {
 
     // The render thread; the window thread below handles input, presents and never waits for a
     // frame. Declared last among the things it uses, so it is stopped (joined) first.
-    bt::view::RenderLoop loop(vr, so, accumulate);
+    bt::view::RenderLoop loop(vr, so, accumulate,
+                              live ? bt::view::RenderLoop::Between([&](bt::vk::Streamer& st) { return live->apply(st); })
+                                   : bt::view::RenderLoop::Between{});
+    bool said_built = !live;
     uint64_t want_version = 0;
     bt::Scene requested;
     bool requested_moving = false;
@@ -263,6 +288,7 @@ int main(int argc, char** argv) {
     while (!done && !glfwWindowShouldClose(window)) {
       bt::throw_if_interrupted();
       glfwWaitEventsTimeout(0.02);
+      if (live && !live->started() && (shown_first || clock::now() - t_open > std::chrono::seconds(5))) live->start();
       if (exit_after > 0 && std::chrono::duration<double>(clock::now() - t_open).count() >= exit_after) break;
       bool scripted_motion = false;
       // A settled view renders no more frames: the script goes on without one.
@@ -351,7 +377,8 @@ int main(int argc, char** argv) {
       // A scripted move stays a move until its frame is on screen (a step per frame, whatever the
       // frame time); a user's input counts for 250 ms.
       if (scripted_motion) script_moving = true;
-      const bool moving = script_moving || clock::now() - last_input < std::chrono::milliseconds(250);
+      // The first frame is a motion frame too: an image at once, the full one next.
+      const bool moving = script_moving || clock::now() - last_input < std::chrono::milliseconds(250) || !shown_first;
       bt::Scene want = scene;
       const float s = moving ? scale : 1.0f;
       want.camera.width = std::max(8, int(std::lround(float(fw) * s)));
@@ -371,11 +398,19 @@ int main(int argc, char** argv) {
 
       std::optional<bt::view::Frame> f = loop.take();
       const bool script_done = step_at >= script.size() && still_left == 0;
+      // The HUD follows the build; a frame with stand-ins in it (stats.stand_ins) is never final.
+      const bool built = !live || live->finished();
+      if (built && !said_built) {
+        said_built = true;
+        std::printf("bt-view: built %d trees in %.1f s: %s\n", forest.num_trees(),
+                    std::chrono::duration<double>(clock::now() - t_open).count(), input.c_str());
+      }
+      ps.build_progress = built ? -1.0f : float(live->progress());
       if (!f) {
         // Nothing new. A pending screenshot of a settled view that can no longer change is taken
         // from the frame on screen.
         if (last && shot_after && script_done && !script_waits && last->version == want_version && loop.idle() &&
-            last->stats.settled && last->image.width == fw && last->image.height == fh && settled_frames < shot_after) {
+            last->stats.settled && last->stats.stand_ins == 0 && last->image.width == fw && last->image.height == fh && settled_frames < shot_after) {
           settled_frames = shot_after;
           f = std::move(last);
         } else {
@@ -391,7 +426,7 @@ int main(int argc, char** argv) {
         if (f->version == want_version) script_moving = false;
         if (f->moving) scale = std::clamp(float(f->scene.camera.width) / float(std::max(fw, 1)) * float(std::sqrt(motion_ms / std::max(f->ms, 1.0))),
                                           1.0f / 16.0f, 1.0f);
-        if (!f->moving && script_done && f->version == want_version && f->stats.settled) ++settled_frames;
+        if (!f->moving && script_done && f->version == want_version && f->stats.settled && f->stats.stand_ins == 0) ++settled_frames;
       }
       const bt::vk::FrameStats& fs = f->stats;
       const bool full = f->image.width == fw && f->image.height == fh && !f->moving;
@@ -403,6 +438,7 @@ int main(int argc, char** argv) {
       if (shown && !shown_first) {
         shown_first = true;
         std::printf("bt-view: first image %.0f ms after opening\n", std::chrono::duration<double, std::milli>(clock::now() - t_open).count());
+
       }
       if (capture && shown) {
         int cw = 0, ch = 0;
@@ -420,18 +456,21 @@ int main(int argc, char** argv) {
       }
       const double sc = double(f->image.width) / double(std::max(fw, 1));
       char title[256];
-      std::snprintf(title, sizeof title, "bt-view  %s  %.0f ms  %dx%d (x%.2f)  resident %zu  pending %zu  %.1f MB/s%s%s",
+      char building[64] = "";
+      if (!built) std::snprintf(building, sizeof building, "  building %.0f%% (%d of %d trees)", 100.0 * live->progress(), live->trees_built(), forest.num_trees());
+      std::snprintf(title, sizeof title, "bt-view  %s  %.0f ms  %dx%d (x%.2f)  resident %zu  pending %zu  %.1f MB/s%s%s%s",
                     scene.params.mode == bt::RenderMode::Iso ? ("iso " + std::to_string(scene.params.iso_value)).c_str() : bt::mode_name(scene.params.mode),
                     f->ms, f->image.width,
-                    f->image.height, sc, fs.resident, fs.pending, fs.load_mb_s, fs.converged ? "  converged" : "",
-                    fs.accumulated > 1 ? ("  avg " + std::to_string(fs.accumulated)).c_str() : "");
+                    f->image.height, sc, fs.resident, fs.pending, fs.load_mb_s, fs.converged && built ? "  converged" : "",
+                    fs.accumulated > 1 ? ("  avg " + std::to_string(fs.accumulated)).c_str() : "", building);
       glfwSetWindowTitle(window, title);
       ps.hud = title + 9;
       const double secs = std::chrono::duration<double>(clock::now() - t_open).count();
       if (stats) std::printf("%s\n", title + 9);
       if (bench)
-        std::fprintf(bench, "%.3f,%u,%.2f,%d,%d,%.3f,%d,%zu,%zu,%d,%d,%d\n", secs, fs.frame, f->ms, f->image.width, f->image.height, sc,
-                     f->moving ? 1 : 0, fs.resident, fs.pending, fs.settled ? 1 : 0, fs.converged ? 1 : 0, fs.accumulated);
+        std::fprintf(bench, "%.3f,%u,%.2f,%d,%d,%.3f,%d,%zu,%zu,%d,%d,%d,%d\n", secs, fs.frame, f->ms, f->image.width, f->image.height, sc,
+                     f->moving ? 1 : 0, fs.resident, fs.pending, fs.settled ? 1 : 0, fs.converged ? 1 : 0, fs.accumulated,
+                     built ? forest.num_trees() : live->trees_built());
       if (exit_after > 0 && secs >= exit_after) done = true;
       last = std::move(f);
       last_px = std::move(px);

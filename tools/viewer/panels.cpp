@@ -95,6 +95,7 @@ void Panels::build(PanelState& s) {
     ImGui::SetNextWindowBgAlpha(0.75f);
     ImGui::Begin("Bricktree (F1 hides)");
     ImGui::TextWrapped("%s", s.hud.c_str());
+    if (s.build_progress >= 0) ImGui::ProgressBar(s.build_progress, ImVec2(-1, 0), "building the forest");
     int mode = int(p.mode);
     const char* modes[] = {"direct volume rendering", "maximum intensity", "isosurface"};
     if (ImGui::Combo("mode", &mode, modes, 3)) p.mode = RenderMode(mode);

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <exception>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -32,8 +33,11 @@ struct Frame {
 
 class RenderLoop {
  public:
-  RenderLoop(vk::VulkanRenderer& r, const vk::StreamOptions& o, int accumulate)
-      : r_(r), opts_(o), accumulate_(accumulate), streamer_(std::make_unique<vk::Streamer>(r, o)) {
+  // between: called on this thread before each frame and every 50 ms while idle (a live build
+  // putting trees in); true when it changed what a frame would show.
+  using Between = std::function<bool(vk::Streamer&)>;
+  RenderLoop(vk::VulkanRenderer& r, const vk::StreamOptions& o, int accumulate, Between between = {})
+      : r_(r), opts_(o), accumulate_(accumulate), between_(std::move(between)), streamer_(std::make_unique<vk::Streamer>(r, o)) {
     r_.set_cancel_flag(&cancel_);
     thread_ = std::thread([this] { run(); });
   }
@@ -89,9 +93,24 @@ class RenderLoop {
       Scene s;
       bool moving;
       uint64_t v;
+      if (between_) {
+        try {
+          if (between_(*streamer_)) more = true;
+        } catch (...) {
+          std::lock_guard<std::mutex> l(mu_);
+          error_ = std::current_exception();
+          idle_ = true;
+          return;
+        }
+      }
       {
         std::unique_lock<std::mutex> l(mu_);
-        cv_.wait(l, [&] { return quit_ || version_ != have || more || new_strategy_; });
+        const auto ready = [&] { return quit_ || version_ != have || more || new_strategy_; };
+        if (!between_) {
+          cv_.wait(l, ready);
+        } else if (!cv_.wait_for(l, std::chrono::milliseconds(50), ready)) {
+          continue;
+        }
         if (quit_) return;
         if (new_strategy_) {
           opts_.strategy = *new_strategy_;
@@ -141,6 +160,7 @@ class RenderLoop {
   vk::VulkanRenderer& r_;
   vk::StreamOptions opts_;
   int accumulate_;
+  Between between_;
   std::unique_ptr<vk::Streamer> streamer_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
