@@ -13,7 +13,7 @@
 namespace bt::vk {
 
 namespace {
-constexpr uint64_t kFree = ~uint64_t(0), kReserved = ~uint64_t(0) - 1;
+constexpr int32_t kFreeSlot = -1, kReservedSlot = -2;  // index_owner_ entries
 
 constexpr size_t round16(size_t b) { return (b + 15) / 16 * 16; }
 
@@ -25,15 +25,26 @@ Buffer make_buffer(const Context& ctx, size_t bytes, int fill, Buffer::Usage usa
   return b;
 }
 
-// Bytes per value slot and per index slot across all the pool's tables, and the index slots a
-// value slot gets: inner nodes are a small share of a forest but a large one of a coarse, partly
-// loaded view, so four times the forest's own share, at most one per value slot.
+// What the host keeps per value slot in use: its Slot record and its entry in the key -> slot
+// map (a libstdc++ node of 32 bytes and about a bucket pointer). Counted in the budget, so that a
+// full pool stays within it: at N = 4 and uint8 the bookkeeping is larger than the values.
+constexpr double kHostBytesPerValueSlot = 40.0 + 48.0;
+constexpr double kHostBytesPerIndexSlot = 4.0;  // its owner
+
+// Bytes per value slot and per index slot across all the pool's tables and the host's records,
+// and the index slots a value slot gets: inner nodes are a small share of a forest but a large
+// one of a coarse, partly loaded view, so four times the forest's own share, at most one per
+// value slot.
+size_t host_bytes(size_t value_slots, size_t index_slots) {
+  return size_t(double(value_slots) * kHostBytesPerValueSlot + double(index_slots) * kHostBytesPerIndexSlot);
+}
+
 struct SlotCosts {
   double per_value, per_index, index_share;
   explicit SlotCosts(const ForestMeta& m) {
     const double cells = double(m.brick_size) * m.brick_size * m.brick_size;
-    per_value = cells * double(dtype_size(m.dtype)) + 8.0 + 1.0 / 8.0;
-    per_index = cells * (8.0 + 1.0 / 8.0);
+    per_value = cells * double(dtype_size(m.dtype)) + 8.0 + 1.0 / 8.0 + kHostBytesPerValueSlot;
+    per_index = cells * (8.0 + 1.0 / 8.0) + kHostBytesPerIndexSlot;
     index_share = std::min(1.0, 4.0 * double(m.num_index_bricks) / double(std::max<size_t>(m.num_value_bricks, 1)));
   }
 };
@@ -77,7 +88,7 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   const auto exact = [&](size_t v, size_t i) {
     const auto at_least = [](size_t b) { return std::max<size_t>(b, 16); };
     return round16(v * vbytes_) + ring_slots(v) * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((v + 31) / 32 * 4) + 2 * at_least(v * 4) +
-           at_least((i * cells_ + 31) / 32 * 4);
+           at_least((i * cells_ + 31) / 32 * 4) + host_bytes(v, i);
   };
   while (budget > 0 && sv > ntrees && exact(sv, si) > budget) {
     --sv;
@@ -134,9 +145,10 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   mip_bound_ = make_buffer(ctx, sv * 4, -1, Buffer::Usage::Texel);
   used_ = make_buffer(ctx, sv * 4, -1);
   requests_ = make_buffer(ctx, (si * cells_ + 31) / 32 * 4, 0);
-  bytes_ = round16(vals) + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + used_.size() + requests_.size();
+  bytes_ = round16(vals) + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + used_.size() + requests_.size() +
+           host_bytes(sv, si);
   for (const Buffer& b : children_) bytes_ += b.size();
-  index_owner_.assign(si, kFree);
+  index_owner_.assign(si, kFreeSlot);
   free_values_.slots = sv;
   free_index_.slots = si;
 }
@@ -152,13 +164,14 @@ bool BrickPool::reserve(bool inner, int32_t& value_slot, int32_t& index_slot) {
   value_slot = index_slot = -1;
   if (free_values_.empty() || (inner && free_index_.empty()) || !can_stage()) return false;
   value_slot = free_values_.take();
+  if (size_t(value_slot) >= slots_.size()) slots_.resize(free_values_.next);  // grows with the high-water mark
   if (staging_) {
     ring_of_[value_slot] = free_ring_.back();
     free_ring_.pop_back();
   }
   if (inner) {
     index_slot = free_index_.take();
-    index_owner_[size_t(index_slot)] = kReserved;
+    index_owner_[size_t(index_slot)] = kReservedSlot;
   }
   return true;
 }
@@ -173,7 +186,7 @@ void BrickPool::release(int32_t value_slot, int32_t index_slot) {
     free_values_.released.push_back(value_slot);
   }
   if (index_slot >= 0) {
-    index_owner_[size_t(index_slot)] = kFree;
+    index_owner_[size_t(index_slot)] = kFreeSlot;
     free_index_.released.push_back(index_slot);
   }
 }
@@ -237,6 +250,13 @@ int32_t* BrickPool::child_entries(int32_t index_slot) {
   const size_t at = size_t(index_slot) * cells_;
   return static_cast<int32_t*>(children_.at(at >> child_shift_).data()) + (at & ((size_t(1) << child_shift_) - 1)) * 2;
 }
+const int32_t* BrickPool::child_entries(int32_t index_slot) const { return const_cast<BrickPool*>(this)->child_entries(index_slot); }
+
+int32_t BrickPool::child_id(int32_t index_slot, int cell) const {
+  const int32_t* e = child_entries(index_slot) + 2 * cell;
+  if (e[0] >= 0) return int32_t(uint32_t(slots_[size_t(e[0])].key));
+  return e[0] == kChildMissing ? e[1] : -1;
+}
 
 void BrickPool::set_cull_bit(int32_t slot, const float range[2]) {
   uint32_t* bits = static_cast<uint32_t*>(cull_.data());
@@ -246,143 +266,171 @@ void BrickPool::set_cull_bit(int32_t slot, const float range[2]) {
   static_cast<float*>(mip_bound_.data())[slot] = range[1] + SkipTest::widen(range[0], range[1]);
 }
 
-Dims BrickPool::child_org(const Node& parent, int cell) const {
+void BrickPool::set_child_org(Slot& child, const Slot& parent, int cell) const {
   const int64_t cs = meta_.tree_size >> (uint32_t(std::countr_zero(meta_.brick_size)) * uint32_t(parent.level + 1));
   const uint32_t n = meta_.brick_size, c = uint32_t(cell);
-  return Dims{parent.org[0] + int64_t(c % n) * cs, parent.org[1] + int64_t(c / n % n) * cs, parent.org[2] + int64_t(c / (n * n)) * cs};
+  child.org[0] = int32_t(parent.org[0] + int64_t(c % n) * cs);
+  child.org[1] = int32_t(parent.org[1] + int64_t(c / n % n) * cs);
+  child.org[2] = int32_t(parent.org[2] + int64_t(c / (n * n)) * cs);
+}
+
+bool BrickPool::resident(NodeKey k) const { return slot_of_.count(k.packed()) != 0; }
+
+int32_t BrickPool::value_slot(NodeKey k) const {
+  auto it = slot_of_.find(k.packed());
+  if (it == slot_of_.end()) throw Error("brick pool: brick " + std::to_string(k.brick) + " of tree " + std::to_string(k.tree) + " is not resident");
+  return it->second;
 }
 
 void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, const Link* link) {
-  if (nodes_.count(k.packed())) throw Error("brick pool: brick " + std::to_string(k.brick) + " committed twice");
+  if (slot_of_.count(k.packed())) throw Error("brick pool: brick " + std::to_string(k.brick) + " committed twice");
   if ((is >= 0) != !d.children.empty()) throw Error("brick pool: index slot does not match the node");
-  Node node;
-  node.value_slot = vs;
-  node.index_slot = is;
-  node.level = d.level;
-  node.range[0] = d.range[0];
-  node.range[1] = d.range[1];
-  node.children = d.children;
+  if (d.level > int(format::kMaxDepth)) throw Error("brick pool: level out of range");
+  Slot& node = slots_.at(size_t(vs));
+  node = Slot{};  // not in use until its child entries are written (link_children)
+  int32_t parent = -1;
+  int cell = 0;
   if (k.brick == 0) {
-    node.org = trees_info_.at(size_t(k.tree)).origin;
+    const Dims& o = trees_info_.at(size_t(k.tree)).origin;
+    for (int a = 0; a < 3; ++a) node.org[a] = int32_t(o[a]);
   } else if (link) {
-    node.parent = *link;
-    node.has_parent = true;
+    if (auto p = slot_of_.find(link->parent.packed()); p != slot_of_.end()) parent = p->second, cell = link->cell;
   } else {
-    // No parent given (set_resident in tests): find it among the resident nodes, if there.
-    for (const auto& [packed, n] : nodes_)
-      if (int(packed >> 32) == k.tree)
-        for (size_t c = 0; c < n.children.size(); ++c)
-          if (n.children[c] == int32_t(k.brick)) {
-            node.parent = Link{NodeKey{k.tree, uint32_t(packed)}, int(c)};
-            node.has_parent = true;
-          }
-  }
-  Node* parent = nullptr;
-  if (node.has_parent) {
-    auto p = nodes_.find(node.parent.parent.packed());
-    if (p != nodes_.end()) {
-      parent = &p->second;
-      node.org = child_org(*parent, node.parent.cell);
+    // No parent given (set_resident in tests): find it among the resident inner nodes, if there.
+    for (size_t s = 0; s < slots_.size() && parent < 0; ++s) {
+      const Slot& c = slots_[s];
+      if (c.key == kNoKey || c.index_slot < 0 || int(c.key >> 32) != k.tree) continue;
+      for (uint32_t i = 0; i < cells_; ++i)
+        if (child_id(c.index_slot, int(i)) == int32_t(k.brick)) {
+          parent = int32_t(s), cell = int(i);
+          break;
+        }
     }
   }
+  node.key = k.packed();
+  node.index_slot = is;
+  node.level = uint32_t(d.level);
+  node.range[0] = d.range[0];
+  node.range[1] = d.range[1];
+  slot_of_.emplace(k.packed(), vs);
   if (staging_) copies_.emplace_back(ring_of_.at(vs), vs);
   set_cull_bit(vs, d.range);
   static_cast<uint32_t*>(used_.data())[vs] = frame_;
-  if (is >= 0) link_children(k, node);
+  if (parent >= 0) {
+    Slot& p = slots_[size_t(parent)];
+    node.parent = parent;
+    node.cell = uint32_t(cell);
+    set_child_org(node, p, cell);
+  }
+  if (is >= 0) link_children(k, vs, d.children);
   if (k.brick == 0) {
-    auto* rec = static_cast<gpu::TreeRecord*>(trees_.data());
-    rec[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(is), 0, 0);
-  } else if (parent) {
-    int32_t* e = child_entries(parent->index_slot) + 2 * node.parent.cell;
+    static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(is), 0, 0);
+  } else if (parent >= 0) {
+    Slot& p = slots_[size_t(parent)];
+    int32_t* e = child_entries(p.index_slot) + 2 * cell;
     e[0] = vs;
     e[1] = is;
-    ++parent->resident_children;
+    ++p.resident_children;
   }
-  nodes_.emplace(k.packed(), std::move(node));
 }
 
-void BrickPool::link_children(NodeKey k, Node& node) {
-  index_owner_[size_t(node.index_slot)] = k.packed();
+// A missing child's entry keeps its id in the second word, which the shader reads only for a
+// resident child (its index slot): the host needs no copy of the Indexbrick.
+void BrickPool::link_children(NodeKey k, int32_t vs, const std::vector<int32_t>& children) {
+  Slot& node = slots_[size_t(vs)];
+  index_owner_[size_t(node.index_slot)] = vs;
   int32_t* e = child_entries(node.index_slot);
+  node.resident_children = 0;
   for (uint32_t c = 0; c < cells_; ++c) {
-    const int32_t ch = node.children[c];
-    e[2 * c + 1] = -1;
+    const int32_t ch = children[c];
     if (ch < 0) {
       e[2 * c] = kChildCollapsed;
+      e[2 * c + 1] = -1;
       continue;
     }
-    auto it = nodes_.find(NodeKey{k.tree, uint32_t(ch)}.packed());
-    if (it != nodes_.end()) {  // resident before its parent (set_resident): link it now
-      e[2 * c] = it->second.value_slot;
-      e[2 * c + 1] = it->second.index_slot;
-      it->second.parent = Link{k, int(c)};
-      it->second.has_parent = true;
-      it->second.org = child_org(node, int(c));
+    auto it = slot_of_.find(NodeKey{k.tree, uint32_t(ch)}.packed());
+    if (it != slot_of_.end()) {  // resident before its parent (set_resident): link it now
+      Slot& child = slots_[size_t(it->second)];
+      e[2 * c] = it->second;
+      e[2 * c + 1] = child.index_slot;
+      child.parent = vs;
+      child.cell = c;
+      set_child_org(child, node, int(c));
       ++node.resident_children;
     } else {
       e[2 * c] = kChildMissing;
+      e[2 * c + 1] = ch;
     }
   }
 }
 
 void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std::byte* values) {
   const NodeKey k{info.id, 0};
-  auto it = nodes_.find(k.packed());
-  if (it == nodes_.end()) throw Error("brick pool: tree " + std::to_string(info.id) + " has no root to replace");
-  Node& node = it->second;
+  auto it = slot_of_.find(k.packed());
+  if (it == slot_of_.end()) throw Error("brick pool: tree " + std::to_string(info.id) + " has no root to replace");
+  const int32_t vs = it->second;
+  Slot& node = slots_[size_t(vs)];
   if (node.resident_children > 0) throw Error("brick pool: the root of tree " + std::to_string(info.id) + " has resident children");
   const bool inner = !d.children.empty();
   if (inner && node.index_slot < 0) {
     if (free_index_.empty()) throw Error("brick pool: no index slot left for the root of tree " + std::to_string(info.id));
     node.index_slot = free_index_.take();
   } else if (!inner && node.index_slot >= 0) {
-    index_owner_[size_t(node.index_slot)] = kFree;
+    index_owner_[size_t(node.index_slot)] = kFreeSlot;
     free_index_.released.push_back(node.index_slot);
     node.index_slot = -1;
   }
-  write_values(node.value_slot, values);
-  node.level = d.level;
+  write_values(vs, values);
+  node.level = uint32_t(d.level);
   node.range[0] = d.range[0];
   node.range[1] = d.range[1];
-  node.children = d.children;
-  node.resident_children = 0;
-  set_cull_bit(node.value_slot, d.range);
-  static_cast<uint32_t*>(used_.data())[node.value_slot] = frame_;
-  if (inner) link_children(k, node);
-  static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base = glm::uvec4(uint32_t(node.value_slot), uint32_t(node.index_slot), 0, 0);
+  set_cull_bit(vs, d.range);
+  static_cast<uint32_t*>(used_.data())[vs] = frame_;
+  if (inner) link_children(k, vs, d.children);
+  static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(node.index_slot), 0, 0);
   trees_info_.at(size_t(k.tree)) = info;
 }
 
 void BrickPool::evict(NodeKey k) {
-  auto it = nodes_.find(k.packed());
-  if (it == nodes_.end()) return;
+  auto it = slot_of_.find(k.packed());
+  if (it == slot_of_.end()) return;
   if (k.brick == 0) throw Error("brick pool: roots stay resident");
-  if (it->second.has_parent) {
-    auto p = nodes_.find(it->second.parent.parent.packed());
-    if (p != nodes_.end()) {
-      int32_t* e = child_entries(p->second.index_slot) + 2 * it->second.parent.cell;
-      e[0] = kChildMissing;
-      e[1] = -1;
-      --p->second.resident_children;
-    }
+  const int32_t vs = it->second;
+  Slot& n = slots_[size_t(vs)];
+  if (n.parent >= 0) {
+    Slot& p = slots_[size_t(n.parent)];
+    int32_t* e = child_entries(p.index_slot) + 2 * n.cell;
+    e[0] = kChildMissing;
+    e[1] = int32_t(k.brick);
+    --p.resident_children;
   }
-  const Node& n = it->second;
-  release(n.value_slot, n.index_slot);
-  nodes_.erase(it);
+  if (n.index_slot >= 0 && n.resident_children > 0) {
+    // Its resident children stay in the pool, unreachable, until it comes back (tests only:
+    // the streamer evicts nodes without resident children).
+    const int32_t* e = child_entries(n.index_slot);
+    for (uint32_t c = 0; c < cells_; ++c)
+      if (e[2 * c] >= 0) slots_[size_t(e[2 * c])].parent = -1;
+  }
+  const int32_t is = n.index_slot;
+  n = Slot{};
+  slot_of_.erase(it);
+  release(vs, is);
 }
 
 bool BrickPool::has_resident_children(NodeKey k) const {
-  auto it = nodes_.find(k.packed());
-  return it != nodes_.end() && it->second.resident_children > 0;
+  auto it = slot_of_.find(k.packed());
+  return it != slot_of_.end() && slots_[size_t(it->second)].resident_children > 0;
 }
 
 std::vector<NodeKey> BrickPool::eviction_candidates(uint32_t frame, size_t max, bool inner_only) const {
   const uint32_t* used = static_cast<const uint32_t*>(used_.data());
   std::vector<std::pair<uint32_t, NodeKey>> c;
-  for (const auto& [packed, n] : nodes_) {
-    const NodeKey k{int(packed >> 32), uint32_t(packed)};
+  for (size_t s = 0; s < slots_.size(); ++s) {
+    const Slot& n = slots_[s];
+    if (n.key == kNoKey) continue;
+    const NodeKey k{int(n.key >> 32), uint32_t(n.key)};
     if (k.brick == 0 || n.resident_children > 0 || (inner_only && n.index_slot < 0)) continue;
-    const uint32_t u = used[n.value_slot];
+    const uint32_t u = used[s];
     if (u >= frame) continue;  // the last frame needed it
     c.emplace_back(u, k);
   }
@@ -404,12 +452,13 @@ std::vector<BrickPool::Request> BrickPool::requests() const {
       const size_t at = w * 32 + size_t(std::countr_zero(b));
       const size_t is = at / cells_, cell = at % cells_;
       if (is >= index_owner_.size()) continue;
-      const uint64_t owner = index_owner_[is];
-      auto it = nodes_.find(owner);
-      if (it == nodes_.end()) continue;
-      const NodeKey parent{int(owner >> 32), uint32_t(owner)};
-      const int32_t ch = it->second.children[cell];
-      if (ch >= 0) out.push_back({NodeKey{parent.tree, uint32_t(ch)}, parent, int(cell)});
+      const int32_t owner = index_owner_[is];
+      if (owner < 0) continue;
+      const Slot& p = slots_[size_t(owner)];
+      const int32_t* e = child_entries(int32_t(is)) + 2 * cell;
+      if (e[0] != kChildMissing) continue;  // arrived since
+      const NodeKey parent{int(p.key >> 32), uint32_t(p.key)};
+      out.push_back({NodeKey{parent.tree, uint32_t(e[1])}, parent, int(cell)});
     }
   }
   std::sort(out.begin(), out.end(), [](const Request& a, const Request& b) { return a.key.packed() < b.key.packed(); });
@@ -418,13 +467,12 @@ std::vector<BrickPool::Request> BrickPool::requests() const {
 
 std::vector<BrickPool::Request> BrickPool::missing_children(int tree) const {
   std::vector<Request> out;
-  for (const auto& [packed, n] : nodes_) {
-    if (int(packed >> 32) != tree) continue;
-    const NodeKey parent{tree, uint32_t(packed)};
-    for (size_t c = 0; c < n.children.size(); ++c) {
-      const int32_t ch = n.children[c];
-      if (ch >= 0 && !nodes_.count(NodeKey{tree, uint32_t(ch)}.packed())) out.push_back({NodeKey{tree, uint32_t(ch)}, parent, int(c)});
-    }
+  for (const Slot& n : slots_) {
+    if (n.key == kNoKey || n.index_slot < 0 || int(n.key >> 32) != tree) continue;
+    const NodeKey parent{tree, uint32_t(n.key)};
+    const int32_t* e = child_entries(n.index_slot);
+    for (uint32_t c = 0; c < cells_; ++c)
+      if (e[2 * c] == kChildMissing) out.push_back({NodeKey{tree, uint32_t(e[2 * c + 1])}, parent, int(c)});
   }
   std::sort(out.begin(), out.end(), [](const Request& a, const Request& b) { return a.key.packed() < b.key.packed(); });
   return out;
@@ -433,16 +481,19 @@ std::vector<BrickPool::Request> BrickPool::missing_children(int tree) const {
 void BrickPool::clear_requests() { std::memset(requests_.data(), 0, requests_.size()); }
 
 bool BrickPool::region(const Request& q, Dims& org, int64_t& span) const {
-  auto p = nodes_.find(q.parent.packed());
-  if (p == nodes_.end()) return false;
-  org = child_org(p->second, q.cell);
-  span = meta_.tree_size >> (uint32_t(std::countr_zero(meta_.brick_size)) * uint32_t(p->second.level + 1));
+  auto p = slot_of_.find(q.parent.packed());
+  if (p == slot_of_.end()) return false;
+  const Slot& parent = slots_[size_t(p->second)];
+  Slot child;
+  set_child_org(child, parent, q.cell);
+  org = {child.org[0], child.org[1], child.org[2]};
+  span = meta_.tree_size >> (uint32_t(std::countr_zero(meta_.brick_size)) * uint32_t(parent.level + 1));
   return true;
 }
 
 int BrickPool::level(const Request& q) const {
-  auto p = nodes_.find(q.parent.packed());
-  return p == nodes_.end() ? 0 : p->second.level + 1;
+  auto p = slot_of_.find(q.parent.packed());
+  return p == slot_of_.end() ? 0 : slots_[size_t(p->second)].level + 1;
 }
 
 void BrickPool::update_culling(const TransferFunction& tf, RenderMode mode, float iso) {
@@ -462,8 +513,8 @@ void BrickPool::update_culling(const TransferFunction& tf, RenderMode mode, floa
   cull_set_ = true;
   uint32_t* bits = static_cast<uint32_t*>(cull_.data());
   std::memset(bits, 0, cull_.size());
-  for (const auto& [packed, n] : nodes_)
-    if (cull_test_.skip(n.range[0], n.range[1])) bits[n.value_slot >> 5] |= 1u << (uint32_t(n.value_slot) & 31);
+  for (size_t v = 0; v < slots_.size(); ++v)
+    if (slots_[v].key != kNoKey && cull_test_.skip(slots_[v].range[0], slots_[v].range[1])) bits[v >> 5] |= 1u << (uint32_t(v) & 31);
 }
 
 }  // namespace bt::vk

@@ -46,15 +46,16 @@ class BrickPool {
 
   uint32_t value_slots() const { return uint32_t(free_values_.slots); }
   uint32_t index_slots() const { return uint32_t(index_owner_.size()); }
+  // The budget's bytes: the device tables and the host's records of a full pool.
   size_t bytes() const { return bytes_; }
   size_t value_brick_bytes() const { return vbytes_; }
   uint32_t cells() const { return cells_; }
   int segment_shift() const { return segment_shift_; }
   const ForestMeta& meta() const { return meta_; }
 
-  bool resident(NodeKey k) const { return nodes_.count(k.packed()) != 0; }
-  int32_t value_slot(NodeKey k) const { return nodes_.at(k.packed()).value_slot; }
-  size_t num_resident() const { return nodes_.size(); }
+  bool resident(NodeKey k) const;
+  int32_t value_slot(NodeKey k) const;
+  size_t num_resident() const { return slot_of_.size(); }
   // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
   // none is free; evict first. The slot is not visible to the shader until commit().
   bool reserve(bool inner, int32_t& value_slot, int32_t& index_slot);
@@ -124,20 +125,26 @@ class BrickPool {
   const Buffer& requests_buffer() const { return requests_; }
 
  private:
-  struct Node {
-    int32_t value_slot = -1, index_slot = -1;
-    int level = 0;
+  // What the host keeps of a resident node, per value slot (40 bytes). Its child ids are in
+  // its index slot's child table (link_children), not copied here.
+  static constexpr uint64_t kNoKey = ~uint64_t(0);
+  struct Slot {
+    uint64_t key = kNoKey;  // packed NodeKey; kNoKey: slot not in use
+    int32_t index_slot = -1;
+    int32_t parent = -1;  // the parent's value slot, while the parent is resident and linked
     float range[2] = {0, 0};
-    std::vector<int32_t> children;
-    int resident_children = 0;
-    Link parent;
-    bool has_parent = false;
-    Dims org{};  // voxel origin; known once the parent is
+    int32_t org[3] = {0, 0, 0};  // voxel origin; known once the parent is
+    uint32_t cell : 12 = 0;               // in the parent (N^3 <= 4096)
+    uint32_t level : 5 = 0;               // depth <= 24
+    uint32_t resident_children : 13 = 0;  // up to N^3
   };
-  Dims child_org(const Node& parent, int cell) const;
-  void link_children(NodeKey k, Node& node);  // writes node's child entries into its index slot
+  static_assert(sizeof(Slot) == 40, "brick_pool.cpp's kHostBytesPerValueSlot counts a 40-byte Slot");
+  void set_child_org(Slot& child, const Slot& parent, int cell) const;
+  void link_children(NodeKey k, int32_t value_slot, const std::vector<int32_t>& children);
   void set_cull_bit(int32_t slot, const float range[2]);
   int32_t* child_entries(int32_t index_slot);
+  const int32_t* child_entries(int32_t index_slot) const;
+  int32_t child_id(int32_t index_slot, int cell) const;  // -1: collapsed
 
   Context& ctx_;
   ForestMeta meta_;
@@ -163,9 +170,10 @@ class BrickPool {
     bool empty() const { return released.empty() && next == slots; }
     int32_t take();
   };
-  std::vector<uint64_t> index_owner_;  // packed key, or kFree / kReserved
+  std::vector<int32_t> index_owner_;  // value slot of the node owning it; -1 free, -2 reserved
   FreeSlots free_values_, free_index_;
-  std::unordered_map<uint64_t, Node> nodes_;
+  std::vector<Slot> slots_;                          // up to the highest value slot handed out
+  std::unordered_map<uint64_t, int32_t> slot_of_;  // packed key -> value slot, resident nodes
   std::optional<TransferFunction> cull_tf_;
   std::unique_ptr<TfCulling> cull_tf_test_;  // on cull_tf_
   SkipTest cull_test_;

@@ -124,7 +124,7 @@ void Streamer::commit_finished(FrameStats& st) {
     }
     const BrickPool::Link link{it.parent, it.cell};
     pool_.commit(it.key, it.data, it.value_slot, it.index_slot, &link);
-    ++load_counts_[it.key.packed()];
+    if (o_.count_loads) ++load_counts_[it.key.packed()];
     ++bricks_loaded_;
     bytes_loaded_ += pool_.value_brick_bytes() + it.data.children.size() * sizeof(int32_t);
     ++st.committed;

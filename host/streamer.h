@@ -33,6 +33,9 @@ struct StreamOptions {
   // Progressive accumulation, a switch apart from streaming: while the view stays the same and
   // no brick arrives, frames are jittered (rm::jitter) and averaged; anything else restarts it.
   bool accumulate = false;
+  // Tests: count the loads of every brick (load_counts()); a map entry per brick ever loaded,
+  // so off by default.
+  bool count_loads = false;
 };
 
 struct FrameStats {
@@ -74,7 +77,7 @@ class Streamer {
   // Wall-clock seconds during which at least one load was in flight, and bricks committed.
   double load_seconds() const;
   uint64_t bricks_loaded() const { return bricks_loaded_; }
-  // How many times each brick was loaded (tests bound reloads).
+  // How many times each brick was loaded, with StreamOptions::count_loads (tests bound reloads).
   const std::map<uint64_t, int>& load_counts() const { return load_counts_; }
 
  private:

@@ -142,7 +142,9 @@ TEST(Streaming, TooSmallABudgetSettlesWithoutCyclingOrOverspending) {
   r.open_forest(f, budget);
   EXPECT_LE(r.pool().bytes(), budget);
   EXPECT_LT(r.pool().value_slots(), f.meta().num_value_bricks);
-  vk::Streamer st(r, vk::StreamOptions{});
+  vk::StreamOptions so;
+  so.count_loads = true;
+  vk::Streamer st(r, so);
   Image prev;
   int same = 0, frames = 0;
   bool limited = false;
@@ -157,6 +159,7 @@ TEST(Streaming, TooSmallABudgetSettlesWithoutCyclingOrOverspending) {
   }
   EXPECT_EQ(same, 5) << "the image must stop changing";
   EXPECT_TRUE(limited) << "the budget must be reported as limiting quality";
+  EXPECT_FALSE(st.load_counts().empty());
   for (const auto& [key, count] : st.load_counts()) EXPECT_LE(count, 2) << "brick " << uint32_t(key) << " reloaded";
   EXPECT_EQ(r.context().validation_messages(), 0);
 }

@@ -156,7 +156,26 @@ def section_viewer(bench, targets):
         targets.append((f"viewer >= 10 frames/s while moving, {r['volume']}, {r['width']}x{r['height']} window",
                         f"{fps:.1f} fps at resolution scale {r['motion_scale']}", fps >= 10.0))
     return (f"tools/bench/viewer_bench.py under Xvfb (rev {revs(rs)}): a scripted orbit, then still.\n\n" +
-            table(["volume", "window", "motion frame ms", "motion fps", "resolution scale", "converge after stop s", "converged"], body))
+            table(["volume", "window", "motion frame render ms", "motion frames/s on screen", "resolution scale", "converge after stop s",
+                   "converged"], body))
+
+
+def section_pool_rss(bench, targets):
+    rs = rows(bench, "pool_rss.csv")
+    if not rs:
+        return "No pool_rss.csv in this run (tools/bench/pool_rss.py needs the 8 GiB forest).\n"
+    body = []
+    for r in rs:
+        body.append([r["forest"], r["budget_MiB"], f"{r['size']}x{r['size']}", r["resident_bricks"], r["resident_values_MiB"],
+                     r["rss_constant_MiB"], r["metadata_MiB"], r["rss_opened_MiB"], r["rss_converged_MiB"], r["bound_MiB"],
+                     r["other_bytes_per_resident_brick"]])
+        targets.append((f"peak RSS with a {float(r['budget_MiB']):.0f} MiB pool, {r['forest']}: pool + metadata + constant",
+                        f"{float(r['rss_converged_MiB']):.0f} MiB against {float(r['bound_MiB']):.0f} MiB", r["within_bound"] == "1"))
+    return (f"tools/bench/pool_rss.py (rev {revs(rs)}): bt-render streamed to convergence with a budget, peak RSS of the "
+            "process; the constant is the same binary on a one-tree forest for one frame. The budget counts the device tables "
+            "and the host's records of a full pool (STREAMING.md).\n\n" +
+            table(["forest", "budget MiB", "image", "resident bricks", "their values MiB", "constant MiB", "metadata MiB",
+                   "opened MiB", "converged MiB", "budget + metadata + constant MiB", "other bytes per resident brick"], body))
 
 
 def section_grouped(bench, name, key, header, fmt, note):
@@ -213,6 +232,7 @@ def main():
     parts.append("## Time to first frame (Figure 6)\n\n" + section_first_frame(a.bench, targets))
     parts.append("## Streaming cost\n\n" + section_stream(a.bench, targets))
     parts.append("## Viewer\n\n" + section_viewer(a.bench, targets))
+    parts.append("## Memory while streaming\n\n" + section_pool_rss(a.bench, targets))
     parts.append("## Second start with the pipeline cache\n\n" + section_simple(
         a.bench, "pipeline_cache.csv", ["shader", "empty cache s", "warm cache s", "ratio", "reps"],
         lambda r: [r["shader"], r["no_cache_s"], r["cache_s"], r["ratio"], r["reps"]],

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """bt-view under a virtual X display (started here): a scripted orbit (every frame moves the
 camera, so the viewer renders at reduced resolution), then the camera stops and the view refines
-to full resolution. Reports per volume, in one run: motion frame time and frames/s, the
+to full resolution. Reports per volume, in one run: motion frames/s on screen and render time, the
 resolution scale it settled on, one full-resolution still frame's time, their ratio, and the time
 from the end of the motion to the first converged full-resolution frame (or 'not converged' at
 --limit seconds). Writes CSV (BENCH.md)."""
@@ -35,10 +35,12 @@ def run_view(a, display, forest, tf, tmp, label):
             f.write(f"orbit {360.0 / a.motion_frames / 4:.3f} 0\n")
     bench = os.path.join(tmp, f"{label}.csv")
     cmd = [f"{a.bin}/bt-view", forest, "--size", str(a.width), "--height", str(a.height), "--script", script,
-           "--motion-ms", str(a.motion_ms), "--accumulate", "0", "--screenshot", os.path.join(tmp, f"{label}.png"),
+           "--accumulate", "0", "--screenshot", os.path.join(tmp, f"{label}.png"),
            "--screenshot-after", "1", "--quit", "--exit-after", str(a.limit), "--bench", bench]
     if tf:
         cmd += ["--tf", tf]
+    if a.motion_ms:
+        cmd += ["--motion-ms", str(a.motion_ms)]
     if a.budget:
         cmd += ["--budget", a.budget]
     env = dict(os.environ, DISPLAY=display)
@@ -48,6 +50,11 @@ def run_view(a, display, forest, tf, tmp, label):
     # The first motion frames size the resolution; measure the rest.
     steady = motion[len(motion) // 3:] or motion
     ms = [float(r["frame_ms"]) for r in steady]
+    # What the user sees: frames on screen per second (intervals between shown motion frames,
+    # presenting and the window thread included), besides the render time alone.
+    t = [float(r["seconds"]) for r in steady]
+    gaps = [b - a for a, b in zip(t, t[1:])]
+    wall_fps = 1.0 / statistics.median(gaps) if gaps else float("nan")
     scale = statistics.median(float(r["scale"]) for r in steady)
     end_motion = float(motion[-1]["seconds"]) if motion else 0.0
     still = [r for r in rows if r["moving"] == "0" and float(r["scale"]) == 1.0]
@@ -55,7 +62,8 @@ def run_view(a, display, forest, tf, tmp, label):
     conv = [r for r in still if r["converged"] == "1"]
     converge_s = float(conv[0]["seconds"]) - end_motion if conv else None
     return {"volume": label, "width": a.width, "height": a.height, "motion_frames": len(motion),
-            "motion_frame_ms": statistics.median(ms), "motion_fps": 1000.0 / statistics.median(ms), "motion_scale": scale,
+            "motion_frame_ms": statistics.median(ms), "motion_fps": wall_fps, "motion_render_fps": 1000.0 / statistics.median(ms),
+            "motion_scale": scale,
             "still_full_frame_ms": full_ms, "still_over_motion": full_ms / statistics.median(ms),
             "converge_after_motion_s": converge_s if converge_s is not None else "",
             "converged": int(converge_s is not None), "limit_s": a.limit}
@@ -70,7 +78,7 @@ def main():
     ap.add_argument("--width", type=int, default=1024)
     ap.add_argument("--height", type=int, default=768)
     ap.add_argument("--motion-frames", type=int, default=30)
-    ap.add_argument("--motion-ms", type=float, default=100)
+    ap.add_argument("--motion-ms", type=float, default=None, help="bt-view --motion-ms (default: bt-view's)")
     ap.add_argument("--limit", type=float, default=120, help="seconds per volume before giving up on convergence")
     ap.add_argument("--budget", default="", help="pool budget for both (default: bt-view's)")
     ap.add_argument("--csv", default="out/bench/viewer.csv")
@@ -101,7 +109,8 @@ def main():
     os.replace(a.csv + ".partial", a.csv)
     for r in rows:
         conv = f"{r['converge_after_motion_s']:.1f} s" if r["converged"] else f"not converged in {a.limit:.0f} s"
-        print(f"{r['volume']}: motion {r['motion_frame_ms']:.0f} ms/frame ({r['motion_fps']:.1f} fps) at scale {r['motion_scale']:.2f}; "
+        print(f"{r['volume']}: motion {r['motion_fps']:.1f} frames/s on screen ({r['motion_frame_ms']:.0f} ms to render one, "
+              f"{r['motion_render_fps']:.1f} fps) at scale {r['motion_scale']:.2f}; "
               f"full-resolution frame {r['still_full_frame_ms']:.0f} ms ({r['still_over_motion']:.1f}x a motion frame); "
               f"converged {conv} after the motion stopped")
     print(f"csv: {a.csv}")

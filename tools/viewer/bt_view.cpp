@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
                "(DVR, MIP, isosurface), , . iso-value, R reset view, F1 panels on/off, Q or Esc quit."};
   std::string input, scene_path, tf_path, tf_dir, budget_s, strategy_s = "level", device, script_path, shot_path, bench_csv;
   int width = 1024, height = 768, accumulate = 16, shot_after = 0;
-  double motion_ms = 100, exit_after = 0;
+  double motion_ms = 80, exit_after = 0;
   float motion_step = 4.0f, motion_lod = 2.0f;
   bool validation = false, quit = false, stats = false;
   app.add_option("input", input, "forest folder, or any volume bt-build reads (built once into --cache, then reused)")->required();
@@ -122,7 +122,9 @@ int main(int argc, char** argv) {
   app.add_option("--device", device, "Vulkan device for rendering and presenting: index or name substring (default: lavapipe)");
   app.add_flag("--validation", validation, "enable the Khronos validation layer (a message makes the exit status 1)");
   app.add_option("--accumulate", accumulate, "jittered frames averaged while the view is still (0: off)")->check(CLI::Range(0, 100000));
-  app.add_option("--motion-ms", motion_ms, "target frame time while the camera moves")->check(CLI::Range(5.0, 10000.0));
+  app.add_option("--motion-ms", motion_ms,
+                 "target render time of a frame while the camera moves (default 80: with presenting, 10 frames/s on screen)")
+      ->check(CLI::Range(5.0, 10000.0));
   app.add_option("--motion-step", motion_step, "step size multiplier while the camera moves (1: the still step)")->check(CLI::Range(1.0, 64.0));
   app.add_option("--motion-lod", motion_lod,
                  "level of detail while the camera moves, in pixels of the reduced image (0: the still view's)")
@@ -287,7 +289,9 @@ int main(int argc, char** argv) {
 
     while (!done && !glfwWindowShouldClose(window)) {
       bt::throw_if_interrupted();
-      glfwWaitEventsTimeout(0.02);
+      // Waiting for a frame, the window thread looks for it often: a scripted or dragged motion
+      // shows each frame as soon as it is done.
+      glfwWaitEventsTimeout(have_request && (!last || last->version != want_version) ? 0.003 : 0.02);
       if (live && !live->started() && (shown_first || clock::now() - t_open > std::chrono::seconds(5))) live->start();
       if (exit_after > 0 && std::chrono::duration<double>(clock::now() - t_open).count() >= exit_after) break;
       bool scripted_motion = false;
