@@ -49,11 +49,14 @@ void Streamer::worker() {
       queue_.pop_front();
     }
     try {
-      // The slots are reserved and unlinked: no frame reads them until the commit.
-      std::vector<std::byte*> dst;
-      for (const Item& it : j.items) dst.push_back(pool_.value_ptr(it.value_slot));
-      auto data = r_.reader().read_run(j.items[0].key.tree, j.items[0].key.brick, uint32_t(j.items.size()), dst.data());
-      for (size_t i = 0; i < data.size(); ++i) j.items[i].data = std::move(data[i]);
+      // The slots are reserved and unlinked: no frame reads them until the commit. Bricks in
+      // the gaps between the job's items are read into a scratch brick and dropped.
+      const uint32_t first = j.items.front().key.brick, span = j.items.back().key.brick - first + 1;
+      std::vector<std::byte> scratch(pool_.value_brick_bytes());
+      std::vector<std::byte*> dst(span, scratch.data());
+      for (const Item& it : j.items) dst[it.key.brick - first] = pool_.value_ptr(it.value_slot);
+      auto data = r_.reader().read_run(j.items[0].key.tree, first, span, dst.data());
+      for (Item& it : j.items) it.data = std::move(data[it.key.brick - first]);
     } catch (const std::exception& e) {
       j.error = e.what();
     }
@@ -263,34 +266,40 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
     }
     pending_.insert(q.key.packed());
     ++pending_parents_[q.parent.packed()];
-    items.push_back(Item{q.key, q.parent, q.cell, vs, is, {}});
+    items.push_back(Item{q.key, q.parent, q.cell, pool_.level(q), vs, is, {}});
   }
   st.scheduled = items.size();
   if (items.empty()) return;
-  // Siblings have consecutive ids: group each parent's children (groups in strategy order),
-  // and read each run of consecutive ids at once.
-  std::vector<std::vector<Item>> groups;
-  std::map<uint64_t, size_t> group_of;
-  for (Item& it : items) {
-    auto [g, fresh] = group_of.try_emplace(it.parent.packed(), groups.size());
-    if (fresh) groups.emplace_back();
-    groups[g->second].push_back(std::move(it));
-  }
-  std::vector<Job> jobs;
-  for (auto& g : groups) {
-    std::sort(g.begin(), g.end(), [](const Item& a, const Item& b) { return a.key.brick < b.key.brick; });
-    for (Item& it : g) {
-      if (jobs.empty() || jobs.back().items.back().key.tree != it.key.tree ||
-          jobs.back().items.back().key.brick + 1 != it.key.brick || jobs.back().items.back().parent.packed() != it.parent.packed())
-        jobs.emplace_back();
-      jobs.back().items.push_back(std::move(it));
+  // Ids are breadth first, so the bricks a frame asks for of one level of one tree lie close
+  // together in its file: one job reads a whole stretch of them (four preads), gaps of up to
+  // kGapBytes of values included, rather than a job per run of siblings. Jobs go out in the
+  // strategy's order of their most urgent brick.
+  constexpr size_t kGapBytes = 8192, kMaxSpan = 4096;
+  const uint32_t gap = uint32_t(kGapBytes / pool_.value_brick_bytes());
+  std::vector<size_t> by_id(items.size());
+  for (size_t i = 0; i < by_id.size(); ++i) by_id[i] = i;
+  std::sort(by_id.begin(), by_id.end(), [&](size_t a, size_t b) { return items[a].key.packed() < items[b].key.packed(); });
+  std::vector<std::pair<size_t, Job>> ranked;  // (rank of its first-scheduled item, job)
+  for (size_t i : by_id) {
+    Item& it = items[i];
+    if (ranked.empty()) {
+      ranked.emplace_back(i, Job{});
+    } else {
+      const Item& last = ranked.back().second.items.back();
+      const Item& head = ranked.back().second.items.front();
+      if (last.key.tree != it.key.tree || last.level != it.level || it.key.brick - last.key.brick - 1 > gap ||
+          it.key.brick - head.key.brick >= kMaxSpan)
+        ranked.emplace_back(i, Job{});
     }
+    ranked.back().first = std::min(ranked.back().first, i);
+    ranked.back().second.items.push_back(std::move(it));
   }
+  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (in_flight_ == 0) busy_since_ = std::chrono::steady_clock::now();
     in_flight_ += st.scheduled;
-    for (auto& j : jobs) queue_.push_back(std::move(j));
+    for (auto& [rank, j] : ranked) queue_.push_back(std::move(j));
   }
   work_cv_.notify_all();
 }

@@ -77,6 +77,7 @@ class Streamer {
   // Wall-clock seconds during which at least one load was in flight, and bricks committed.
   double load_seconds() const;
   uint64_t bricks_loaded() const { return bricks_loaded_; }
+  uint64_t bytes_loaded() const { return bytes_loaded_; }  // their values and Indexbricks
   // How many times each brick was loaded, with StreamOptions::count_loads (tests bound reloads).
   const std::map<uint64_t, int>& load_counts() const { return load_counts_; }
 
@@ -85,10 +86,12 @@ class Streamer {
     NodeKey key;
     NodeKey parent;
     int cell = 0;
+    int level = 0;
     int32_t value_slot = -1, index_slot = -1;
     NodeData data;
   };
-  // A run of siblings with consecutive ids: one read per array (BrickReader::read_run).
+  // Bricks of one level of one tree, in id order, near each other in its file: one read per
+  // array over their span (BrickReader::read_run).
   struct Job {
     std::vector<Item> items;
     std::string error;

@@ -119,7 +119,8 @@ int main(int argc, char** argv) {
           // each frame waits for its loads).
           const double load_s = st.load_seconds();
           const size_t bricks = st.bricks_loaded();
-          const double bytes = double(bricks) * double(vr.pool().value_brick_bytes());
+          // What the loads brought: the bricks' values and the Indexbricks of the inner ones.
+          const double bytes = double(st.bytes_loaded());
           spk[k].push_back(bricks ? load_s / double(bricks) * 1000.0 : 0);
           load_mbs[k].push_back(load_s > 0 ? bytes / load_s / 1e6 : 0);
           read_mbs[k].push_back(bw / 1e6);
