@@ -69,6 +69,34 @@ check "--until-converged with --frames is a usage error" 'one_line_error 2 "excl
 check "a bundled preset by name" '[ -s "$tmp/preset.png" ]'
 check "unknown preset lists the presets" 'one_line_error 1 "presets: ct-bone-skin" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --tf nosuch'
 check "bad orbit count" 'one_line_error 2 "orbit" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --orbit 0'
+# Camera and background as options: --eye/--center/--up/--fov over a scene equal a scene file with
+# that camera; a background everywhere the rays miss, as the CPU reference draws it.
+python3 - "$tmp/s.json" "$tmp/cam.json" <<'EOF'
+import json, sys
+s = json.load(open(sys.argv[1]))
+c = s["camera"]
+c["eye"] = [c["center"][0] + 60.0, c["center"][1] - 70.0, c["center"][2] + 40.0]
+c["up"] = [0.0, 0.0, 1.0]
+c["fov_y"] = 33.0
+json.dump(s, open(sys.argv[2], "w"))
+print(" ".join(str(v) for v in c["eye"] + c["center"]), file=open(sys.argv[2] + ".args", "w"))
+EOF
+read -r ex ey ez cx cy cz <"$tmp/cam.json.args"
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/cam.exr" --scene "$tmp/cam.json" --preload >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/camopt.exr" --scene "$tmp/s.json" --eye "$ex" "$ey" "$ez" --center "$cx" "$cy" "$cz" --up 0 0 1 --fov 33 --preload >/dev/null
+check "camera options equal a scene file with that camera" '"$bin/bt-compare" "$tmp/cam.exr" "$tmp/camopt.exr" -t 0 >/dev/null && ! "$bin/bt-compare" "$tmp/cam.exr" "$tmp/pre.exr" -t 2e-3 >/dev/null'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/away.png" --size 16 --eye 1000 1000 1000 --center 2000 2000 2000 --up 0 0 1 --preload >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/bg.png" --size 16 --eye 1000 1000 1000 --center 2000 2000 2000 --up 0 0 1 --background 0.25 0.5 0.75 --preload >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/bgcpu.png" --size 16 --eye 1000 1000 1000 --center 2000 2000 2000 --up 0 0 1 --background 0.25 0.5 0.75 --cpu >/dev/null
+check "--background fills every pixel a ray misses, as the reference does" '[ "$(python3 "$(dirname "$0")/png_regions.py" "$tmp/away.png" "$tmp/bg.png" 0 0 0 0)" = "0 256" ] && "$bin/bt-compare" "$tmp/bg.png" "$tmp/bgcpu.png" -t 0 >/dev/null'
+check "--background out of range" 'one_line_error 1 "background: components must lie in" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --background 0 2 0'
+check "--eye equal to --center" 'one_line_error 1 "must differ" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --eye 1 2 3 --center 1 2 3'
+check "--up along the view" 'one_line_error 1 "parallel" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --eye 0 0 0 --center 0 0 5 --up 0 0 1'
+# --stats FILE.csv: one row per streamed frame, the last one converged.
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/sc.exr" --scene "$tmp/s.json" --stats "$tmp/stats.csv" >"$tmp/sc.log"
+check "--stats FILE writes a row per frame" '[ "$(head -1 "$tmp/stats.csv" | cut -d, -f1-5)" = "view,frame,seconds,render_ms,resident" ] && [ $(($(wc -l <"$tmp/stats.csv") - 1)) -eq "$(grep -c "^frame " "$tmp/sc.log")" ] && tail -1 "$tmp/stats.csv" | grep -q ",1$"'
+check "--stats FILE must be .csv" 'one_line_error 1 "writes a .csv file" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --stats "$tmp/st.txt"'
+check "--stats FILE with the CPU reference" 'one_line_error 1 "needs a streamed forest" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --cpu --stats "$tmp/s2.csv" && [ ! -e "$tmp/s2.csv" ] && [ ! -e "$tmp/x.png" ]'
 # Render modes and cropping: options reach the renderer, a saved scene keeps them, bad values fail.
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/mip.exr" --scene "$tmp/s.json" --mode mip --preload --save-scene "$tmp/mip.json" >/dev/null
 check "MIP differs from DVR" '! "$bin/bt-compare" "$tmp/pre.exr" "$tmp/mip.exr" -t 2e-3 >/dev/null'

@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
   app.add_option("input", input, "forest folder, or raw volume (.raw with .json sidecar)")->required();
   app.add_option("-o,--output", output, "image to write (.png or .exr)")->required();
   app.add_option("--scene", scene_path, "scene JSON (camera, transfer function, params)");
-  app.add_option("--tf", tf_path, "transfer function JSON (overrides the scene's)");
+  app.add_option("--tf", tf_path, "transfer function: a JSON file (ours or a ParaView preset) or a bundled preset's name (overrides the scene's)");
   app.add_option("--size", width, "image width")->check(CLI::Range(1, 16384));
   app.add_option("--height", height, "image height (default: width)")->check(CLI::Range(1, 16384));
   app.add_option("--step", step, "step in voxels (default 0.5)")->check([](const std::string& v) {
@@ -54,6 +54,13 @@ int main(int argc, char** argv) {
         return "--lod-pixels must be a number >= 0, not '" + v + "'";
       });
   app.add_flag("--orthographic", ortho, "orthographic default camera");
+  std::vector<float> eye, center, up, background;
+  float fov = 0;
+  app.add_option("--eye", eye, "camera position X Y Z in world coordinates (overrides the scene's)")->expected(3);
+  app.add_option("--center", center, "point the camera looks at, X Y Z in world coordinates")->expected(3);
+  app.add_option("--up", up, "camera up direction X Y Z")->expected(3);
+  app.add_option("--fov", fov, "vertical field of view in degrees (perspective)")->check(CLI::Range(1.0, 179.0));
+  app.add_option("--background", background, "background colour R G B, linear, 0 to 1 (default black)")->expected(3);
   app.add_flag("--no-shading", no_shading, "no gradient shading");
   app.add_flag("--no-culling", no_culling, "no empty-space skipping");
   std::string mode;
@@ -86,7 +93,10 @@ int main(int argc, char** argv) {
   bool until_converged = false;
   app.add_flag("--until-converged", until_converged, "stream until nothing is pending (the default; says so in scripts)")->excludes(frames_opt);
   app.add_option("--time-budget", time_budget, "stop streaming after this many seconds")->check(CLI::PositiveNumber);
-  app.add_flag("--stats", stats, "print one line of streaming statistics per frame");
+  std::string stats_csv;
+  app.add_option("--stats", stats_csv,
+                 "print one line of streaming statistics per frame; with a FILE.csv, also write them there, one row per frame")
+      ->expected(0, 1);
   app.add_flag("--preload", preload, "load every brick before the first frame instead of streaming");
   std::string save_frames;
   app.add_option("--save-frames", save_frames, "also write every streamed frame to this folder, with frames.csv (frame, seconds)");
@@ -101,6 +111,9 @@ int main(int argc, char** argv) {
     const auto t0 = clock::now();
     bt::trace("main");
     if (!app.get_option("--height")->count()) height = width;
+    stats = app.get_option("--stats")->count() > 0;
+    if (!stats_csv.empty() && std::filesystem::path(stats_csv).extension() != ".csv")
+      throw bt::Error(stats_csv + ": --stats writes a .csv file");
     const bool is_forest = bt::is_forest_folder(input);
     bt::VolumeFrame frame;
     std::optional<bt::Forest> forest;  // opened once: metadata only until a renderer loads it
@@ -142,6 +155,27 @@ int main(int argc, char** argv) {
       data.value_min = vmin, data.value_max = vmax;
       if (is_forest) data = forest->meta();
       bt::resolve_window(scene.tf, data);  // presets' data-relative windows
+    }
+    const auto vec3_of = [](const char* what, const std::vector<float>& v) {
+      for (float x : v)
+        if (!std::isfinite(x)) throw bt::Error(std::string(what) + ": coordinates must be finite numbers");
+      return glm::vec3(v[0], v[1], v[2]);
+    };
+    if (!eye.empty()) scene.camera.eye = vec3_of("--eye", eye);
+    if (!center.empty()) scene.camera.center = vec3_of("--center", center);
+    if (!up.empty()) scene.camera.up = vec3_of("--up", up);
+    if (fov > 0) scene.camera.fov_y = fov;
+    {
+      const glm::vec3 d = scene.camera.center - scene.camera.eye;
+      if (!(glm::dot(d, d) > 0)) throw bt::Error("--eye and --center must differ");
+      const glm::vec3 side = glm::cross(d, scene.camera.up);
+      if (!(glm::dot(side, side) > 0)) throw bt::Error("--up must not be parallel to the view direction");
+    }
+    if (!background.empty()) {
+      const glm::vec3 b = vec3_of("--background", background);
+      if (glm::any(glm::lessThan(b, glm::vec3(0))) || glm::any(glm::greaterThan(b, glm::vec3(1))))
+        throw bt::Error("--background: components must lie in [0, 1]");
+      scene.params.background = b;
     }
     if (step > 0) scene.params.step = step;
     if (lod >= 0) scene.params.lod_pixels = lod;
@@ -209,7 +243,12 @@ int main(int argc, char** argv) {
         vr->load_dense(dense.dims, dense.v, frame);
       }
     }
+    if (!stats_csv.empty() && !streamer)
+      throw bt::Error(stats_csv + ": --stats FILE needs a streamed forest (not --cpu, --gold, --preload or a raw input)");
     std::string frames_csv = "frame,seconds,resident,pending,image\n";
+    std::string stats_rows =
+        "view,frame,seconds,render_ms,resident,resident_MiB,pool_MiB,requested,pending,loaded,evicted,failed,load_MBps,accumulated,"
+        "budget_limited,converged\n";
     if (!save_frames.empty()) std::filesystem::create_directories(save_frames);
     const auto render_view = [&](const bt::Scene& view, int view_no) -> bt::Image {
       if (!vr) return (is_forest && !gold) ? bt::ref::render_forest(fd, view, nullptr, &st) : bt::ref::render_dense(dense, frame, view, &st);
@@ -239,6 +278,14 @@ int main(int argc, char** argv) {
                       fs.frame, fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0, double(fs.pool_bytes) / 1048576.0,
                       fs.requested, fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s, fs.accumulated,
                       fs.budget_limited ? "  budget-limited" : "", fs.converged ? "  converged" : "");
+        if (!stats_csv.empty()) {
+          char row[320];
+          std::snprintf(row, sizeof row, "%d,%u,%.4f,%.2f,%zu,%.3f,%.3f,%zu,%zu,%zu,%zu,%zu,%.2f,%d,%d,%d\n", view_no + 1, fs.frame, secs,
+                        fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0, double(fs.pool_bytes) / 1048576.0, fs.requested,
+                        fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s, fs.accumulated, fs.budget_limited ? 1 : 0,
+                        fs.converged ? 1 : 0);
+          stats_rows += row;
+        }
         const bool done = (fs.converged || fs.settled) && fs.accumulated >= accumulate;
         const double view_secs = std::chrono::duration<double>(clock::now() - t_view).count();
         if (done || (time_budget > 0 && view_secs >= time_budget)) break;
@@ -271,6 +318,7 @@ int main(int argc, char** argv) {
       if (orbit > 0 && stats) std::printf("view %d of %d -> %s\n", v + 1, orbit, view_output(v).c_str());
     }
     if (!save_frames.empty()) bt::write_text_file_atomic(save_frames + "/frames.csv", frames_csv);
+    if (!stats_csv.empty()) bt::write_text_file_atomic(stats_csv, stats_rows);
     if (streamer)
       for (const auto& e : streamer->errors()) std::fprintf(stderr, "bt-render: warning: %s (those bricks stay coarse)\n", e.c_str());
     streamer.reset();
