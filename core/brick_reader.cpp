@@ -59,17 +59,19 @@ std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t c
   const uint64_t i = first - e.first_value_brick;
   const File& fh = file(tree);
   std::vector<NodeData> out(count);
-  std::vector<std::byte> vals(size_t(count) * value_bytes_);
+  // Not zeroed: the read fills it, and a span of gaps can be megabytes.
+  const size_t vals_bytes = size_t(count) * value_bytes_;
+  const std::unique_ptr<std::byte[]> vals(new std::byte[vals_bytes]);
   std::vector<int32_t> ids(count);
   std::vector<float> ranges(size_t(count) * 2);
-  fh.pread_exact(vals.data(), vals.size(), e.offset + lay.values + i * lay.value_brick_bytes);
+  fh.pread_exact(vals.get(), vals_bytes, e.offset + lay.values + i * lay.value_brick_bytes);
   fh.pread_exact(ids.data(), ids.size() * sizeof(int32_t), e.offset + lay.index_ids + i * sizeof(int32_t));
   fh.pread_exact(ranges.data(), ranges.size() * sizeof(float), e.offset + lay.ranges + i * 2 * sizeof(float));
   // The Indexbricks of a level's nodes are that level's, in the same order: one read from the
   // first to the last one the run needs.
   int32_t lo = -1, hi = -1;
-  for (int32_t ib : ids)
-    if (ib >= 0) {
+  for (uint32_t k = 0; k < count; ++k)
+    if (const int32_t ib = ids[k]; ib >= 0 && values[k]) {
       if (uint32_t(ib) < e.first_index_brick || uint32_t(ib) - e.first_index_brick >= e.num_index_bricks)
         throw Error(t.bin_path + ": a brick of level " + std::to_string(level) + " names index brick " + std::to_string(ib) +
                     " outside its level");
@@ -84,12 +86,13 @@ std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t c
                    e.offset + lay.index + uint64_t(uint32_t(lo) - e.first_index_brick) * lay.index_brick_bytes);
   }
   for (uint32_t k = 0; k < count; ++k) {
+    if (!values[k]) continue;  // a brick the caller reads past
     NodeData& d = out[k];
     d.level = level;
     d.index_brick = ids[k];
     d.range[0] = ranges[2 * k];
     d.range[1] = ranges[2 * k + 1];
-    std::memcpy(values[k], vals.data() + size_t(k) * value_bytes_, value_bytes_);
+    std::memcpy(values[k], vals.get() + size_t(k) * value_bytes_, value_bytes_);
     if (d.index_brick < 0) continue;
     const int32_t* src = index.data() + size_t(d.index_brick - lo) * cells;
     d.children.assign(src, src + cells);

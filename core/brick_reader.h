@@ -27,7 +27,8 @@ class BrickReader {
   // Throws bt::Error naming the file on a short read.
   NodeData read(int tree, uint32_t brick, std::byte* values) const;
   // Nodes first .. first + count - 1 of one level, with one pread per array: the values of node i
-  // go to values[i]. The breadth-first order makes a level's requested bricks mostly runs.
+  // go to values[i]. The breadth-first order makes a level's requested bricks mostly runs; a null
+  // values[i] is a brick in a gap between them, read past (its NodeData left empty).
   std::vector<NodeData> read_run(int tree, uint32_t first, uint32_t count, std::byte* const* values) const;
   int level_of(int tree, uint32_t brick) const;
   size_t value_brick_bytes() const { return value_bytes_; }

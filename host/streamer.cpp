@@ -50,23 +50,26 @@ void Streamer::worker() {
     }
     try {
       // The slots are reserved and unlinked: no frame reads them until the commit. Bricks in
-      // the gaps between the job's items are read into a scratch brick and dropped.
+      // the gaps between the job's items are read past.
       const uint32_t first = j.items.front().key.brick, span = j.items.back().key.brick - first + 1;
-      std::vector<std::byte> scratch(pool_.value_brick_bytes());
-      std::vector<std::byte*> dst(span, scratch.data());
-      for (const Item& it : j.items) dst[it.key.brick - first] = pool_.value_ptr(it.value_slot);
+      std::vector<std::byte*> dst(span, nullptr);
+      for (const Item& it : j.items) dst[it.key.brick - first] = it.dst;
       auto data = r_.reader().read_run(j.items[0].key.tree, first, span, dst.data());
       for (Item& it : j.items) it.data = std::move(data[it.key.brick - first]);
     } catch (const std::exception& e) {
       j.error = e.what();
     }
+    bool idle;
     {
       std::lock_guard<std::mutex> lock(mu_);
       in_flight_ -= j.items.size();
-      if (in_flight_ == 0) busy_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - busy_since_).count();
+      idle = in_flight_ == 0;
+      if (idle) busy_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - busy_since_).count();
       done_.push_back(std::move(j));
     }
-    done_cv_.notify_all();
+    // Only wait_for_loads waits, for no load in flight: waking it after every job cost a
+    // context switch per job on two cores.
+    if (idle) done_cv_.notify_all();
   }
 }
 
@@ -266,7 +269,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
     }
     pending_.insert(q.key.packed());
     ++pending_parents_[q.parent.packed()];
-    items.push_back(Item{q.key, q.parent, q.cell, pool_.level(q), vs, is, {}});
+    items.push_back(Item{q.key, q.parent, q.cell, pool_.level(q), vs, is, nullptr, {}});
   }
   st.scheduled = items.size();
   if (items.empty()) return;
@@ -279,6 +282,27 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
   std::vector<size_t> by_id(items.size());
   for (size_t i = 0; i < by_id.size(); ++i) by_id[i] = i;
   std::sort(by_id.begin(), by_id.end(), [&](size_t a, size_t b) { return items[a].key.packed() < items[b].key.packed(); });
+  {
+    // The slots were reserved in the strategy's order; handed out again in id order, a job
+    // writes ascending slots (consecutive ones in a fresh pool) rather than a scatter over the
+    // frame's share of the pool: for the level order's scattered picks that halved nothing
+    // else could.
+    std::vector<int32_t> vs, is;
+    for (const Item& it : items) {
+      vs.push_back(it.value_slot);
+      if (it.index_slot >= 0) is.push_back(it.index_slot);
+    }
+    std::sort(vs.begin(), vs.end());
+    std::sort(is.begin(), is.end());
+    size_t nv = 0, ni = 0;
+    for (size_t i : by_id) {
+      Item& it = items[i];
+      it.value_slot = vs[nv++];
+      if (it.index_slot >= 0) it.index_slot = is[ni++];
+      // Where the loader writes, found here: the staging ring's map changes on this thread.
+      it.dst = pool_.value_ptr(it.value_slot);
+    }
+  }
   std::vector<std::pair<size_t, Job>> ranked;  // (rank of its first-scheduled item, job)
   for (size_t i : by_id) {
     Item& it = items[i];

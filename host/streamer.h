@@ -88,6 +88,7 @@ class Streamer {
     int cell = 0;
     int level = 0;
     int32_t value_slot = -1, index_slot = -1;
+    std::byte* dst = nullptr;  // the slot's values, or its staging ring slot
     NodeData data;
   };
   // Bricks of one level of one tree, in id order, near each other in its file: one read per

@@ -406,6 +406,8 @@ int main(int argc, char** argv) {
       const bool built = !live || live->finished();
       if (built && !said_built) {
         said_built = true;
+        forest = bt::Forest::open(input);  // the real value range and histogram, for presets' windows
+        ps.meta = forest.meta();
         std::printf("bt-view: built %d trees in %.1f s: %s\n", forest.num_trees(),
                     std::chrono::duration<double>(clock::now() - t_open).count(), input.c_str());
       }
