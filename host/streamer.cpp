@@ -285,8 +285,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
   {
     // The slots were reserved in the strategy's order; handed out again in id order, a job
     // writes ascending slots (consecutive ones in a fresh pool) rather than a scatter over the
-    // frame's share of the pool: for the level order's scattered picks that halved nothing
-    // else could.
+    // frame's share of the pool (level order on 512^3: 0.76 -> 0.62 s of loads, one run each).
     std::vector<int32_t> vs, is;
     for (const Item& it : items) {
       vs.push_back(it.value_slot);
