@@ -1,10 +1,10 @@
 #include "vulkan_renderer.h"
 
+#include <algorithm>
 #include <cfloat>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <algorithm>
 #include <cstring>
 #include <map>
 #include <optional>
@@ -79,6 +79,7 @@ struct VulkanRenderer::Impl {
   bool runs = true;
   bool blocks = true;
   bool cull_everything = false;
+  int pass_iterations = 0, run_steps = 0;  // RendererOptions::debug_*
   const std::atomic<bool>* cancel = nullptr;
   bool probe = false;  // the next render() is a probe()
   // The render target, kept while frames keep their size: a new image per frame cost an
@@ -87,7 +88,8 @@ struct VulkanRenderer::Impl {
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), blocks(o.blocks), cull_everything(o.debug_cull_everything) {
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), blocks(o.blocks), cull_everything(o.debug_cull_everything),
+        pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
     bool shared = false;
@@ -356,31 +358,42 @@ Image VulkanRenderer::render(const Scene& s) {
   if (!m.is_forest) {
     pl.dispatch(gx, gy);
   } else {
-    // Passes that keep each invocation under lavapipe's 65535 loop iterations (march.glsl). A
-    // step costs at most: the march loop, a skip's two searches (or a transparent cell's), and
-    // 32 corner fetches (a sample's 8 and its gradient's 24) x a walk of at most depth
-    // iterations (the corner and tap loops are unrolled), and skip_box's walk; a step inside a
-    // run costs one iteration of its loop. Counted with a margin (one more per walk, 50000 of
-    // 65535).
+    // Passes that keep each SIMD group under lavapipe's 65535 loop iterations (march.glsl). A
+    // group runs each loop as long as its longest lane, and every loop at least once. One
+    // iteration of the march loop costs at most: itself, skip_box's walk, a skip's two searches
+    // (or a transparent cell's, or an isosurface's cropped pair: three searches of two loops each), the sample's walks - one per block the taps touch (8 at most,
+    // for the corners and the gradient together, in two loops) or, without block records, one
+    // per tap (32) - each of at most depth iterations, and a DVR run cut after run_steps steps.
+    // Counted with a margin (one more per walk, 50000 of 65535). A pass is counted in
+    // iterations, not steps: a run of many steps is one iteration (and its loop's), so coarse
+    // frames of long rays need few passes (2048^3 roots only: 34 passes of 210 steps before).
     const double diag = std::sqrt(double(d[0]) * double(d[0]) + double(d[1]) * double(d[1]) + double(d[2]) * double(d[2]));
     const int max_steps = int(std::ceil(diag / double(p.step))) + 2;
-    // Block records (bricktree.comp) walk at most 8 blocks for the corners and 8 for the gradient
-    // instead of 32 taps, in a loop of at most 8 iterations each: 16 more iterations, fewer walks.
-    int per_step = 4 + 4 * (log2i(max_steps) + 1) + 33 * (int(m.meta.depth) + 1) + 16;
-    if (probe) per_step = 0;
+    const int run_steps = m.run_steps > 0 ? m.run_steps : 64;
+    const int walks = block_records ? 9 : 33;
+    int per_iteration = 4 + 6 * (log2i(max_steps) + 1) + walks * (int(m.meta.depth) + 1) + (block_records ? 18 : 0) +
+                        (p.mode == RenderMode::Dvr && m.runs ? run_steps + 1 : 0);
+    if (probe) per_iteration = 0;
     // An isosurface hit costs, once per ray, its bisections' samples and a gradient.
     const int reserve = p.mode == RenderMode::Iso ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) + 8 * (BT_ISO_BISECTIONS + 2) : 0;
-    const int steps = per_step ? std::max(1, (50000 - reserve) / per_step) : 0;
-    const bool cpu = m.ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
-    const int passes = (cpu && steps && max_steps > steps) ? (max_steps + steps - 1) / steps : 1;
+    const int iterations = m.pass_iterations > 0 && !probe ? m.pass_iterations : per_iteration ? std::max(1, (50000 - reserve) / per_iteration) : 0;
+    const bool cpu = m.ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU || m.pass_iterations > 0;
+    // Every iteration takes at least one step: a ray of max_steps needs no more passes than this.
+    const int passes = (cpu && iterations && max_steps > iterations) ? (max_steps + iterations - 1) / iterations : 1;
     Buffer rays(m.ctx, size_t(out_w) * size_t(out_h) * sizeof(int32_t));
     pl.bind(BT_BINDING_RAYS, rays);
     bt::trace("frame: bound");
     for (int i = 0; i < passes; ++i) {
       if (i > 0 && m.cancel && m.cancel->load()) throw FrameCancelled();
-      fp.passes = glm::ivec4(i == 0 ? 1 : 0, passes > 1 ? steps : 0, 0, 0);
+      fp.passes = glm::ivec4(i == 0 ? 1 : 0, passes > 1 ? iterations : 0, run_steps, 0);
       frame.upload(&fp, sizeof fp);
       pl.dispatch(gx, gy);
+      // The count of passes is for the longest ray that takes one step per iteration; most
+      // rays finish long before (runs, early termination): stop once none is left.
+      if (i + 1 < passes) {
+        const int32_t* next = static_cast<const int32_t*>(rays.data());
+        if (std::all_of(next, next + size_t(out_w) * size_t(out_h), [](int32_t k) { return k < 0; })) break;
+      }
     }
     bt::trace("frame: passes done");
   }

@@ -38,6 +38,10 @@ struct RendererOptions {
   // Tests only: mark every dense macrocell transparent, whatever the TF, to show that the dense
   // shader skips by those marks (its image must then be the background).
   bool debug_cull_everything = false;
+  // Tests only: march in passes of this many iterations, with DVR runs cut after this many
+  // steps (0: what keeps lavapipe under its loop limit), on any device: the same image.
+  int debug_pass_iterations = 0;
+  int debug_run_steps = 0;
 };
 
 // Thrown by render() when its cancel flag is set between two passes of a frame.

@@ -110,10 +110,14 @@ void crop_bounds(vec3 o, vec3 d, float t0, float j, float h, inout int k_first, 
 }
 
 // Lavapipe ends every loop of an invocation once all its loops together have run 65535
-// iterations (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS, one counter per shader invocation): long
+// iterations (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS, one counter per SIMD group of lanes): long
 // rays whose samples each walk a tree ran into it and came back wrong. The bricktree shader
-// therefore marches in passes of at most P.passes.y steps (0: no limit), keeping each ray's
-// colour and opacity in its pixel and its next step in rays[] (-1: finished) between passes.
+// therefore marches in passes of at most P.passes.y iterations of its march loop (0: no limit),
+// keeping each ray's colour and opacity in its pixel and its next step in rays[] (-1: finished)
+// between passes. The loops inside one iteration have bounds the host can count (walks, skip
+// searches), except DVR's run loop, which is cut after P.passes.z steps (the next iteration
+// takes the run's next sample the full way, which is what a run step equals): a pass is bounded
+// by iterations, not steps, so the long runs of a coarse frame need few passes.
 #ifdef BT_PASSES
 layout(std430, binding = BT_BINDING_RAYS) restrict buffer Rays { int rays[]; };
 #endif
@@ -121,9 +125,9 @@ layout(std430, binding = BT_BINDING_RAYS) restrict buffer Rays { int rays[]; };
 // A ray's span in the volume box and this pass's range of sample indices (the first pass from
 // 0, or where the last pass stopped; cropping narrows it): false, and the ray finished, when it
 // misses the box.
-bool ray_begin(vec3 o, vec3 d, float j, int idx, out float t0, out float t1, out int k_first, out int k_end, out int k_resume) {
+bool ray_begin(vec3 o, vec3 d, float j, int idx, out float t0, out float t1, out int k_first, out int it_end, out int k_resume) {
   k_first = 0;
-  k_end = 1 << 30;
+  it_end = 1 << 30;
   k_resume = -1;
   if (!clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), t0, t1)) {
 #ifdef BT_PASSES
@@ -133,7 +137,7 @@ bool ray_begin(vec3 o, vec3 d, float j, int idx, out float t0, out float t1, out
   }
 #ifdef BT_PASSES
   if (P.passes.x == 0) k_first = rays[idx];
-  if (P.passes.y > 0) k_end = k_first + P.passes.y;
+  if (P.passes.y > 0) it_end = P.passes.y;
 #endif
   crop_bounds(o, d, t0, j, P.march.x, k_first, t1, k_resume);
   return true;
@@ -143,8 +147,8 @@ bool ray_begin(vec3 o, vec3 d, float j, int idx, out float t0, out float t1, out
 vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
   vec3 bg = P.background.rgb;
   float t0, t1;
-  int k_first, k_end, k_resume;
-  if (!ray_begin(o, d, j, idx, t0, t1, k_first, k_end, k_resume)) return vec4(bg, 0.0);
+  int k_first, it_end, k_resume;
+  if (!ray_begin(o, d, j, idx, t0, t1, k_first, it_end, k_resume)) return vec4(bg, 0.0);
   float h = P.march.x;
   vec3 eye = eye_world(-d);
   vec3 c = vec3(0.0);
@@ -157,11 +161,12 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
     acc = s.a;
   }
 #endif
+  int it = 0;  // iterations of this loop in this pass
   for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;
     if (t > t1) break;
 #ifdef BT_PASSES
-    if (k >= k_end) {
+    if (it++ >= it_end) {
       rays[idx] = k;
       return vec4(c, acc);
     }
@@ -203,11 +208,12 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
       } else {
         float a = correct_opacity(tc.a, h);
         ivec3 run_lo = kShading ? clo + 1 : clo, run_hi = kShading ? chi - 1 : chi;
-        for (;;) {
+        int run_max = P.passes.y > 0 ? P.passes.z : 1 << 30;
+        for (int r = 0;; ++r) {
           int kn = k + 1;
           float tn = t0 + (float(kn) + j) * h;
           vec3 pn = point_at(o, d, tn);
-          if (tn > t1 || kn >= k_end || !in_box(pn, run_lo, run_hi) || !keeps(pn)) break;
+          if (tn > t1 || r >= run_max || !in_box(pn, run_lo, run_hi) || !keeps(pn)) break;
           k = kn;
           float w = (1.0 - acc) * a;
           c += w * tc.rgb;
@@ -232,19 +238,20 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
 vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
   vec3 bg = P.background.rgb;
   float t0, t1;
-  int k_first, k_end, k_resume;
-  if (!ray_begin(o, d, j, idx, t0, t1, k_first, k_end, k_resume)) return vec4(bg, 0.0);
+  int k_first, it_end, k_resume;
+  if (!ray_begin(o, d, j, idx, t0, t1, k_first, it_end, k_resume)) return vec4(bg, 0.0);
   float h = P.march.x;
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
   float mx = -BT_INF;
 #ifdef BT_PASSES
   if (P.passes.x == 0) mx = imageLoad(target, ivec2(gl_GlobalInvocationID.xy)).x;
 #endif
+  int it = 0;  // iterations of this loop in this pass
   for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;
     if (t > t1) break;
 #ifdef BT_PASSES
-    if (k >= k_end) {
+    if (it++ >= it_end) {
       rays[idx] = k;
       return vec4(mx, 0.0, 0.0, 0.0);
     }
@@ -302,8 +309,8 @@ vec4 iso_hit(vec3 o, vec3 d, float a, float b, bool below_a, float iso) {
 vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
   vec3 bg = P.background.rgb;
   float t0, t1;
-  int k_first, k_end, k_resume;
-  if (!ray_begin(o, d, j, idx, t0, t1, k_first, k_end, k_resume)) return vec4(bg, 0.0);
+  int k_first, it_end, k_resume;
+  if (!ray_begin(o, d, j, idx, t0, t1, k_first, it_end, k_resume)) return vec4(bg, 0.0);
   float h = P.march.x, iso = P.background.w;
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
   bool have = false, below_prev = false;
@@ -317,11 +324,12 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
   }
 #endif
   bool crop = P.crop_lo.w != 0.0;
+  int it = 0;  // iterations of this loop in this pass
   for (int k = k_first;; ++k) {
     float t = t0 + (float(k) + j) * h;
     if (t > t1) break;
 #ifdef BT_PASSES
-    if (k >= k_end) {
+    if (it++ >= it_end) {
       rays[idx] = k;
       return vec4(t_prev, below_prev ? 1.0 : 0.0, have ? 1.0 : 0.0, 0.0);
     }

@@ -498,6 +498,16 @@ TEST(VulkanExactness, BlockRecordsChangeNothing) {
                       5, 11, true);
 }
 
+// Passes (march.glsl): a frame marched in passes of a few iterations, with DVR runs cut after a
+// few steps, must give the one-pass image bit for bit and ask for the same bricks - coarse cells
+// (roots only, half resident, lossy) are where runs are long, shaded and not, isosurfaces too.
+TEST(VulkanExactness, PassesChangeNothing) {
+  vk::RendererOptions small = test_options();
+  small.debug_pass_iterations = 5;
+  small.debug_run_steps = 3;
+  expect_unchanged_by(small, {{{60, 52, 47}, 4, 0, 0.15, 28}, {{61, 45, 38}, 4, 2, 0.0, 24}, {{34, 30, 27}, 2, 0, 0.0, 24}}, 7, 13, true);
+}
+
 // A cancel flag ends a multi-pass frame between passes, and the renderer stays usable: the
 // next frame equals one from a fresh renderer.
 TEST(VulkanRenderer, CancelledFrameLeavesTheRendererUsable) {
