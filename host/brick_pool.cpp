@@ -111,6 +111,10 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   // The stamps the shader writes (a word per value slot) and the request bits (a bit per child
   // entry) are storage buffers: one binding each.
   sv = std::min(sv, size_t(lim.maxStorageBufferRange) / 4);
+  // The shader addresses a value by one signed 32-bit index, slot * N^3 + cell (bricktree.comp
+  // pool_value, and block records' bases): 2^31 values at most, which only a budget well above
+  // the default reaches (8 segments of N >= 8 bricks; the default fits one segment).
+  sv = std::min(sv, (size_t(1) << 31) / cells_);
   const size_t child_limit = child_segment_bytes ? child_segment_bytes : device_seg;
   child_shift_ = 0;  // log2 of the ivec2 entries per child segment, at least one index slot
   while ((size_t(8) << (child_shift_ + 1)) <= child_limit || (size_t(1) << child_shift_) < cells_) ++child_shift_;

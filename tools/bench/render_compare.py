@@ -20,22 +20,24 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--bin", default="build/bin")
     ap.add_argument("--raw", default="assets/volumes/md_water_density_nachr.raw")
-    ap.add_argument("--tf", default="assets/tf/water_density.json")
+    ap.add_argument("--tf", default="assets/tf/water_density.json", help="transfer function ('': bt-render's default for the volume)")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--csv", default="out/bench/render.csv")
     ap.add_argument("--out", default="out/bench")
     ap.add_argument("--sizes", default="512x512,1024x768", help="image sizes, WxH comma-separated")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
-    forest = os.path.join(a.out, "render-bench.btf")
+    stem = os.path.splitext(os.path.basename(a.raw))[0]
+    forest = os.path.join(a.out, "render-bench.btf" if stem == "md_water_density_nachr" else f"render-bench-{stem}.btf")
     subprocess.run([f"{a.bin}/bt-build", a.raw, "-o", forest, "--force", "-q"], check=True)
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() or "unknown"
     machine = f"{os.uname().nodename} {os.cpu_count()} cores"
     rows = []
     for w, h in [tuple(int(v) for v in sz.split("x")) for sz in a.sizes.split(",")]:
-        scene = os.path.join(a.out, f"render-bench-{w}x{h}.json")
-        subprocess.run([f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--tf", a.tf, "--size", str(w),
-                        "--height", str(h), "--save-scene", scene, "--cpu"], check=True, capture_output=True)
+        scene = os.path.join(a.out, f"render-bench-{w}x{h}.json" if stem == "md_water_density_nachr" else f"render-bench-{stem}-{w}x{h}.json")
+        tf = ["--tf", a.tf] if a.tf else []
+        subprocess.run([f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--size", str(w),
+                        "--height", str(h), "--save-scene", scene, "--cpu"] + tf, check=True, capture_output=True)
         configs = {
             "bricktree shader": [f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--preload"],
             "dense shader": [f"{a.bin}/bt-render", a.raw, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene],
@@ -47,7 +49,7 @@ def main():
             for name, cmd in configs.items():
                 ms = render_ms(cmd)
                 times[name].append(ms)
-                rows.append({"git_rev": rev, "machine": machine, "volume": a.raw, "tf": a.tf, "size": f"{w}x{h}",
+                rows.append({"git_rev": rev, "machine": machine, "volume": a.raw, "tf": a.tf or "default", "size": f"{w}x{h}",
                              "renderer": name, "rep": r, "render_ms": ms})
         med = {k: statistics.median(v) for k, v in times.items()}
         for k, v in med.items():

@@ -94,10 +94,26 @@ def section_render(bench, targets):
         targets.append((f"bricktree shader >= 0.8x the dense shader's frame rate, fully resident, {s}", f"{dense / bt:.3f}x",
                         dense / bt >= 0.8))
     vol = os.path.basename(rs[0]["volume"])
-    return (f"Every brick loaded, {vol}, TF {os.path.basename(rs[0]['tf'])}; bt-render's own render time, median of the "
-            f"repetitions, the configurations alternated in one run (rev {revs(rs)}).\n\n" +
-            table(["image", "bricktree shader ms", "dense shader ms", "CPU reference (bricktree) ms", "bricktree fps / dense fps",
-                   "shader fps / reference fps"], body))
+    out = (f"Every brick loaded, {vol}, TF {os.path.basename(rs[0]['tf'])}; bt-render's own render time, median of the "
+           f"repetitions, the configurations alternated in one run (rev {revs(rs)}).\n\n" +
+           table(["image", "bricktree shader ms", "dense shader ms", "CPU reference (bricktree) ms", "bricktree fps / dense fps",
+                  "shader fps / reference fps"], body))
+    # The absolute target: 256^3 float32 at 1024x768, semi-transparent TF, in <= 0.3 s
+    # (3x VTK's CPU ray caster); tools/bench/render_compare.py --raw turb256_float32.raw --tf ''.
+    r2 = rows(bench, "render256.csv")
+    if r2:
+        by2 = defaultdict(list)
+        for r in r2:
+            by2[(r["size"], r["renderer"])].append(float(r["render_ms"]))
+        body2 = []
+        for (size, renderer), v in sorted(by2.items()):
+            body2.append([size, renderer, f"{med(v):.0f}", str(len(v))])
+            if renderer == "bricktree shader":
+                targets.append((f"bricktree shader frame <= 0.3 s, {os.path.basename(r2[0]['volume'])}, {size}, fully resident",
+                                f"{med(v) / 1000:.2f} s", med(v) <= 300))
+        out += (f"\n{os.path.basename(r2[0]['volume'])}, bt-render's default camera and TF (semi-transparent), shaded, "
+                f"step 0.5, every brick loaded (rev {revs(r2)}):\n\n" + table(["image", "renderer", "ms (median)", "reps"], body2))
+    return out
 
 
 def section_first_frame(bench, targets):
