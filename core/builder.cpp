@@ -1,6 +1,7 @@
 #include "builder.h"
 
 #include <tbb/global_control.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <unistd.h>
@@ -9,6 +10,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <limits>
 #include <mutex>
@@ -117,7 +119,9 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   const auto check_stop = [&] {
     if (stopping()) throw Interrupted();
   };
-  const int workers = o.workers > 0 ? o.workers : int(std::max(1u, std::thread::hardware_concurrency()));
+  // Default: the cores this process may run on (its affinity mask: one each under mpirun's
+  // default binding of a rank to a core), not every core of the machine.
+  const int workers = o.workers > 0 ? o.workers : std::max(1, tbb::info::default_concurrency());
   const size_t src_size = dtype_size(in.dtype);
 
   // Memory: one slab of z-planes for a row of trees, raw read buffers, and k trees in flight.
@@ -144,11 +148,35 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   fs::path out = fs::path(out_dir);
   if (out.filename().empty()) out = out.parent_path();
   std::error_code ec;
-  if (fs::exists(out, ec) && !o.force) fail(out.string(), "already exists (use --force to replace it)");
+  BuildGroup* const g = o.group;
+  const int rank = g ? g->rank() : 0, ranks = g ? g->size() : 1;
+  // Rank 0 makes the folder and owns it (removes it if the build fails); the others write into
+  // the folder it names.
   TempDir tmp;
-  tmp.path = out.string() + ".partial-" + std::to_string(::getpid());
-  fs::remove_all(tmp.path, ec);
-  if (!fs::create_directory(tmp.path, ec)) fail(tmp.path, "cannot create output folder (" + ec.message() + ")");
+  std::string setup_error;
+  if (rank == 0) {
+    try {
+      if (fs::exists(out, ec) && !o.force) fail(out.string(), "already exists (use --force to replace it)");
+      tmp.path = out.string() + ".partial-" + std::to_string(::getpid());
+      fs::remove_all(tmp.path, ec);
+      if (!fs::create_directory(tmp.path, ec)) fail(tmp.path, "cannot create output folder (" + ec.message() + ")");
+    } catch (const Error& e) {
+      if (!g) throw;
+      tmp.path.clear();
+      setup_error = e.what();
+    }
+  }
+  if (g) {
+    const std::string named = g->broadcast(setup_error.empty() ? "ok:" + tmp.path : "error:" + setup_error);
+    if (named.rfind("error:", 0) == 0) {
+      if (rank == 0) throw Error(setup_error);
+      throw GroupFailed();
+    }
+    if (rank != 0) {
+      tmp.path = named.substr(3);
+      tmp.keep = true;  // rank 0's to remove
+    }
+  }
 
   std::vector<TreeInfo> infos(static_cast<size_t>(grid[0] * grid[1] * grid[2]));
   std::vector<uint64_t> hist(65536, 0);
@@ -159,10 +187,35 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   const uint64_t total = in.bytes();
   std::mutex count_mu;
 
-  tbb::task_arena arena(workers);
-  arena.execute([&] {
+  // Rows of trees (one slab of z-planes each) and which rank builds each; cost: voxels read,
+  // or one per tree for a row in a hole of a sparse input (made without reading).
+  std::vector<int> owner(size_t(grid[1] * grid[2]), 0);
+  uint64_t my_total = total;
+  if (ranks > 1) {
+    std::vector<uint64_t> cost(owner.size());
     for (int64_t tz = 0; tz < grid[2]; ++tz)
       for (int64_t ty = 0; ty < grid[1]; ++ty) {
+        const int64_t y0 = std::max<int64_t>(ty * s - 1, 0), y1 = std::min<int64_t>(ty * s + s + 1, dims[1]);
+        const int64_t z0 = std::max<int64_t>(tz * s - 1, 0), z1 = std::min<int64_t>(tz * s + s + 1, dims[2]);
+        cost[size_t(ty + grid[1] * tz)] =
+            raw.uniform_region(z0, z1, y0, y1) ? uint64_t(grid[0]) : uint64_t(dims[0]) * uint64_t(y1 - y0) * uint64_t(z1 - z0);
+      }
+    owner = assign_rows(cost, ranks);
+    my_total = 0;
+    for (int64_t tz = 0; tz < grid[2]; ++tz)
+      for (int64_t ty = 0; ty < grid[1]; ++ty)
+        if (owner[size_t(ty + grid[1] * tz)] == rank)
+          my_total += uint64_t(dims[0]) * uint64_t(std::min<int64_t>(ty * s + s, dims[1]) - ty * s) *
+                      uint64_t(std::min<int64_t>(tz * s + s, dims[2]) - tz * s) * src_size;
+  }
+  std::vector<int> my_trees;  // ids of the trees this process built
+  std::exception_ptr my_failure;
+
+  tbb::task_arena arena(workers);
+  const auto build_rows = [&] {
+    for (int64_t tz = 0; tz < grid[2]; ++tz)
+      for (int64_t ty = 0; ty < grid[1]; ++ty) {
+        if (owner[size_t(ty + grid[1] * tz)] != rank) continue;
         check_stop();
         const int64_t gy0 = std::max<int64_t>(ty * s - 1, 0), gy1 = std::min<int64_t>(ty * s + s + 1, dims[1]);
         const int64_t gz0 = std::max<int64_t>(tz * s - 1, 0), gz1 = std::min<int64_t>(tz * s + s + 1, dims[2]);
@@ -208,8 +261,9 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
           infos[size_t(p.id)] = std::move(r.info);
           const uint64_t in_bytes = uint64_t(p.extent[0]) * p.extent[1] * p.extent[2] * src_size;
           std::lock_guard lk(count_mu);
+          my_trees.push_back(p.id);
           done += in_bytes;
-          if (o.progress) o.progress(done, total);
+          if (o.progress) o.progress(done, my_total);
         };
         // A row whose voxels, aprons included, all have one known value (the holes of a sparse
         // file): its trees are uniform, made without reading or building them voxel by voxel.
@@ -290,7 +344,47 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
           check_stop();
         }
       }
-  });
+  };
+  if (!g) {
+    arena.execute(build_rows);
+  } else {
+    // A rank that fails keeps its place in the collectives below, so that every rank learns of
+    // it and none publishes; its own trees are made durable first, as a single build's are.
+    try {
+      arena.execute(build_rows);
+      if (o.fsync)
+        for (int id : my_trees) {
+          fsync_path(infos[size_t(id)].bin_path);
+          fsync_path(infos[size_t(id)].meta_path);
+        }
+    } catch (...) {
+      my_failure = std::current_exception();
+    }
+    const bool failed = g->any(my_failure != nullptr);
+    if (my_failure) std::rethrow_exception(my_failure);
+    if (failed) throw GroupFailed();
+    uint64_t counts[4] = {clamped, replaced, rep.uniform_trees, 0};
+    g->sum(counts, 4);
+    clamped = counts[0];
+    replaced = counts[1];
+    rep.uniform_trees = counts[2];
+    g->sum(hist.data(), hist.size());
+    if (rank != 0) {
+      rep.meta = layout;
+      rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      rep.input_bytes = my_total;
+      return rep;
+    }
+    // Rank 0 reads the other ranks' trees from what they wrote.
+    for (size_t id = 0; id < infos.size(); ++id)
+      if (owner[id / size_t(grid[0])] != 0) {
+        const std::string mp = tmp.path + "/" + tree_file_stem(int(id)) + ".json";
+        TreeInfo t = tree_info_from_json(read_text_file(mp), mp);
+        t.meta_path = mp;
+        t.bin_path = tmp.path + "/" + t.bin_path;
+        infos[id] = std::move(t);
+      }
+  }
 
   ForestMeta& m = rep.meta;
   m = layout;
@@ -305,7 +399,7 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   }
   m.histogram = histogram_of_keys<T>(hist, m.value_min, m.value_max);
 
-  if (o.fsync) {
+  if (o.fsync && !g) {
     // Durable before it becomes visible: every tree file, then the folder, then the rename.
     for (const TreeInfo& t : infos) {
       check_stop();
@@ -339,6 +433,21 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
 }
 
 }  // namespace
+
+std::vector<int> assign_rows(const std::vector<uint64_t>& cost, int ranks) {
+  std::vector<size_t> order(cost.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  // Costliest first, ties by row number: every rank computes the same assignment.
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return cost[a] > cost[b]; });
+  std::vector<uint64_t> load(size_t(std::max(ranks, 1)), 0);
+  std::vector<int> owner(cost.size(), 0);
+  for (size_t i : order) {
+    const size_t r = size_t(std::min_element(load.begin(), load.end()) - load.begin());
+    owner[i] = int(r);
+    load[r] += cost[i];
+  }
+  return owner;
+}
 
 BuildReport build_forest(const RawDesc& in, const std::string& out_dir, const BuildOptions& o) {
   return build_forest(*open_raw(in), out_dir, o);

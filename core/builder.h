@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 
+#include "build_group.h"
 #include "forest.h"
 #include "volume_reader.h"
 
@@ -32,6 +33,10 @@ struct BuildOptions {
   // paths tree_done gave are gone.
   std::function<void()> before_publish;
   const std::atomic<bool>* cancel = nullptr;  // set: the build stops as if interrupted
+  // Several processes build this forest together (core/build_group.h), into the same output on
+  // a shared filesystem; nullptr: this process alone. Rank 0 returns the whole build's report;
+  // the others return one whose meta is only the layout. progress counts this rank's share.
+  BuildGroup* group = nullptr;
 };
 
 struct BuildReport {

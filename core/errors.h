@@ -22,4 +22,11 @@ class Interrupted : public Error {
   Interrupted() : Error("interrupted") {}
 };
 
+// This process stops because another one of its build group failed, and that one reports why:
+// tools print nothing for it (an empty message) and exit with 1.
+class GroupFailed : public Error {
+ public:
+  GroupFailed() : Error("") {}
+};
+
 }  // namespace bt

@@ -23,11 +23,13 @@
 #   zlib1g-dev            - gzip/zlib-compressed inputs (NRRD gzip, MetaImage zlib, .nii.gz)
 #   libhdf5-dev           - HDF5 input datasets (the C library; hyperslab reads stream big ones), in
 #                           the formats module too
+#   libopenmpi-dev, openmpi-bin - MPI (OpenMPI) for `mpirun -n K bt-build`: ranks share the trees
+#                           of a build; optional in CMake, but installed so that its tests run
 set -euo pipefail
 pkgs=(cmake ninja-build g++ pkg-config libtbb-dev libxxhash-dev nlohmann-json3-dev libgtest-dev
       libglm-dev libpng-dev libopenimageio-dev libcli11-dev python3-numpy
       libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-validationlayers libglfw3-dev xvfb xauth
-      zlib1g-dev libhdf5-dev libimgui-dev)
+      zlib1g-dev libhdf5-dev libimgui-dev libopenmpi-dev openmpi-bin)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -25,6 +25,8 @@ set_tests_properties(readers PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME viewer_xvfb COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${CMAKE_BINARY_DIR}/bin
          ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw ${PROJECT_SOURCE_DIR}/assets/tf/water_density.json)
 set_tests_properties(viewer_xvfb PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME mpi_build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_build_test.sh ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(mpi_build PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The benchmark suite's quick mode end to end, so that no benchmark rots; not under the
 # sanitizers, whose slowdown says nothing about the benchmarks.
 if(NOT BT_SANITIZE)

@@ -2,6 +2,7 @@
 // and that a failed build leaves nothing that looks like a forest.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -173,3 +174,25 @@ TEST(Builder, NarrowingConversionRoundsAndCountsClamps) {
 }
 
 }  // namespace
+
+// Rows of trees go to the ranks of a distributed build by longest processing time first: the
+// costliest rows spread first, each to the least loaded rank, ties to the lower rank, so every
+// rank computes the same assignment without talking to the others.
+TEST(BuildGroup, RowsGoToTheLeastLoadedRankCostliestFirst) {
+  const std::vector<uint64_t> cost = {10, 1, 1, 1, 7, 3};
+  EXPECT_EQ(bt::assign_rows(cost, 2), (std::vector<int>{0, 0, 1, 0, 1, 1}));
+  EXPECT_EQ(bt::assign_rows(cost, 1), std::vector<int>(6, 0));
+  // Three ranks and many uneven rows: every rank gets work, loads within one row of each other.
+  std::vector<uint64_t> many;
+  for (int i = 0; i < 40; ++i) many.push_back(uint64_t((i * 7919) % 97 + 1));
+  const std::vector<int> owner = bt::assign_rows(many, 3);
+  uint64_t load[3] = {0, 0, 0};
+  for (size_t i = 0; i < many.size(); ++i) {
+    ASSERT_GE(owner[i], 0);
+    ASSERT_LT(owner[i], 3);
+    load[owner[i]] += many[i];
+  }
+  const uint64_t hi = std::max({load[0], load[1], load[2]}), lo = std::min({load[0], load[1], load[2]});
+  EXPECT_LE(hi - lo, *std::max_element(many.begin(), many.end()));
+  EXPECT_EQ(bt::assign_rows(many, 3), owner);
+}

@@ -9,6 +9,17 @@ foreach(tool bt-build bt-info bt-extract bt-synth)
   target_link_libraries(${tool} PRIVATE bt_tool_common nlohmann_json::nlohmann_json)
 endforeach()
 target_link_libraries(bt-build PRIVATE bt_readers)
+# MPI (OpenMPI from Debian) is optional: with it, `mpirun -n K bt-build` shares a build's trees
+# among K processes (tools/mpi_group.h); without it, or run alone, bt-build is one process.
+find_package(MPI COMPONENTS CXX QUIET)
+target_sources(bt-build PRIVATE mpi_group.cpp)
+if(MPI_CXX_FOUND)
+  target_compile_definitions(bt-build PRIVATE BT_HAVE_MPI)
+  target_link_libraries(bt-build PRIVATE MPI::MPI_CXX)
+  message(STATUS "MPI found: mpirun -n K bt-build shares a build among K processes")
+else()
+  message(STATUS "MPI not found: bt-build runs as one process (install libopenmpi-dev for mpirun builds)")
+endif()
 
 add_executable(bt-render bt_render.cpp)
 target_link_libraries(bt-render PRIVATE bt_tool_common bt_reference bt_image bt_vulkan bt_readers)

@@ -2,15 +2,20 @@
 #include <malloc.h>
 
 #include <csignal>
+#include <cstdlib>
+#include <memory>
 #include <cstdio>
 #include <filesystem>
 
 #include "builder.h"
+#include "mpi_group.h"
 #include "open_volume.h"
 #include "tool_main.h"
 
 
 int main(int argc, char** argv) {
+  // Under mpirun the ranks share the build (tools/mpi_group.h); alone, this is nullptr.
+  const std::unique_ptr<bt::BuildGroup> world = bt::tool::mpi_world(&argc, &argv);
   CLI::App app{"Build a Bricktree forest from a volume: NRRD (.nrrd/.nhdr), MetaImage (.mhd/.mha), NIfTI-1\n"
                "(.nii/.nii.gz), TIFF (multi-page .tif or a folder of pages), HDF5 (FILE.h5:/dataset), or headerless\n"
                "raw (x fastest, then y, then z) described by --dims/--type, a JSON sidecar (INPUT.json by default)\n"
@@ -39,9 +44,15 @@ int main(int argc, char** argv) {
   app.add_flag("--force", o.force, "replace an existing output forest");
   app.add_flag("--no-fsync", no_fsync, "do not fsync output files (faster, unsafe on power loss)");
   app.add_flag("-q,--quiet", quiet, "no progress and no summary");
+  app.footer(bt::tool::have_mpi()
+                 ? "MPI: yes. Under `mpirun -n K` the K ranks share the trees of one build into the same output on a shared\n"
+                   "filesystem (each reads only its slabs of the input); the forest equals a one-process build byte for byte."
+                 : "MPI: no (built without it: install libopenmpi-dev and rebuild for `mpirun -n K bt-build`).");
 
   return bt::tool::run("bt-build", app, argc, argv, [&]() -> int {
     std::signal(SIGXFSZ, SIG_IGN);  // a file size limit becomes a write error, not a kill
+    // Rank 0 speaks for the build (its progress is its own share); the others stay quiet.
+    if (world && world->rank() != 0) quiet = true;
     // Tree images and statistics are tens of MiB, allocated and freed per tree on several threads.
     // A fixed mmap threshold returns them to the system at once instead of letting glibc's
     // per-thread arenas keep them, which kept peak RSS ~60% above the builder's memory bound.
@@ -84,6 +95,10 @@ int main(int argc, char** argv) {
       o.out_type = *t;
     }
     if (!memory.empty()) o.memory_limit = bt::tool::parse_size("--memory", memory);
+    o.group = world.get();
+    // Fault injection for the tests: this rank dies as if killed once it has written a tree.
+    if (const char* k = std::getenv("BT_TEST_KILL_RANK"); k && world && std::atoi(k) == world->rank())
+      o.tree_done = [](const bt::TreeInfo&) { std::raise(SIGKILL); };
     if (nan_opt->count()) o.nan_value = nan_value;
     o.fsync = !no_fsync;
     bt::tool::ProgressBar bar("building");
@@ -100,9 +115,10 @@ int main(int argc, char** argv) {
                   std::string(bt::dtype_name(m.source_dtype)).c_str(), std::string(bt::dtype_name(m.dtype)).c_str(),
                   m.brick_size, m.depth, m.num_trees(), (unsigned long long)m.num_value_bricks,
                   (unsigned long long)m.num_index_bricks);
-      std::printf("  %.3f s, %.1f MB/s of input, tree/raw size %.4f, %d workers, peak-memory bound %.0f MiB\n",
+      std::printf("  %.3f s, %.1f MB/s of input, tree/raw size %.4f, %d workers, peak-memory bound %.0f MiB%s\n",
                   r.seconds, double(r.input_bytes) / 1e6 / r.seconds, double(m.tree_bytes) / double(r.input_bytes),
-                  r.workers, double(r.memory_estimate) / 1048576.0);
+                  r.workers, double(r.memory_estimate) / 1048576.0,
+                  world ? (", each of " + std::to_string(world->size()) + " MPI ranks").c_str() : "");
       if (r.clamped) std::printf("  warning: %llu voxels clamped to the range of %s\n", (unsigned long long)r.clamped,
                                  std::string(bt::dtype_name(m.dtype)).c_str());
       if (r.uniform_trees)

@@ -31,6 +31,8 @@ inline int run(const char* name, CLI::App& app, int argc, char** argv, const std
   } catch (const Interrupted&) {
     std::fprintf(stderr, "\n%s: interrupted; nothing was left that looks complete\n", name);
     return 130;
+  } catch (const GroupFailed&) {
+    return 1;  // the rank that failed said why
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", name, e.what());
     return 1;

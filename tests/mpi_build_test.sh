@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# `mpirun -n K bt-build` (tools/mpi_group.h, core/build_group.h): builds by 1, 2 and 3 ranks are
+# byte-identical to the one-process build, on a volume whose rows of trees cost very different
+# amounts (a third dense, the rest a hole of the sparse file, border trees cut short); a NaN
+# found by one rank is one line naming the voxel, exit 1, nothing left behind; a rank killed
+# mid-build fails the whole build with no forest at the output; an existing output is refused
+# once. Skipped (77) when bt-build has no MPI or mpirun is missing.
+set -u
+bin=$1
+if ! command -v mpirun >/dev/null || ! "$bin/bt-build" --help | grep -q '^MPI: yes'; then
+  echo "SKIP: bt-build built without MPI or no mpirun (scripts/deps.sh installs libopenmpi-dev)"; exit 77
+fi
+[ "$(id -u)" -eq 0 ] && export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# The ASan build: OpenMPI keeps allocations until exit in plugins it has unloaded by then, so
+# the leak checker can neither name nor suppress them; it stays on for the one-process builds
+# here and in the rest of the suite, and is off for the ranks only.
+mpi() { local n=$1; shift; ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" mpirun -n "$n" --oversubscribe "$@"; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0; passes=0
+ok() { passes=$((passes+1)); }
+bad() { echo "FAIL: $*"; fails=$((fails+1)); }
+
+# 150 x 140 x 300 float32: z < 100 from a synthetic volume, the rest a hole of the file.
+"$bin/bt-synth" -o "$tmp/src.raw" --dims 150 140 300 --kind turbulence --type float32 >/dev/null || bad "synth"
+plane=$((150 * 140 * 4))
+dd if="$tmp/src.raw" of="$tmp/v.raw" bs=$plane count=100 status=none || bad "dd"
+truncate -s $((plane * 300)) "$tmp/v.raw"
+sed 's/src.raw/v.raw/' "$tmp/src.json" > "$tmp/v.json"
+opts=(-N 4 -D 3 --out-type uint16 --no-fsync -q)
+"$bin/bt-build" "$tmp/v.raw" -o "$tmp/plain.btf" "${opts[@]}" || bad "plain build"
+for n in 1 2 3; do
+  if mpi $n "$bin/bt-build" "$tmp/v.raw" -o "$tmp/mpi$n.btf" "${opts[@]}" 2>"$tmp/err$n"; then
+    if diff -r "$tmp/plain.btf" "$tmp/mpi$n.btf" >/dev/null; then ok; else bad "mpirun -n $n: forest differs from the plain build"; fi
+  else
+    bad "mpirun -n $n failed: $(head -3 "$tmp/err$n")"
+  fi
+done
+# The summary says how many ranks built it.
+mpi 2 "$bin/bt-build" "$tmp/v.raw" -o "$tmp/said.btf" -N 4 -D 3 --no-fsync >"$tmp/out" 2>/dev/null
+grep -q 'each of 2 MPI ranks' "$tmp/out" && ok || bad "summary does not name the ranks: $(tail -1 "$tmp/out")"
+[ "$(grep -c 'bt-build:.*->' "$tmp/out")" -eq 1 ] && ok || bad "more than one rank printed a summary"
+
+# A NaN in the dense part: whichever rank reads it says so, in the one-process build's words.
+cp "$tmp/v.raw" "$tmp/nan.raw"; sed 's/v.raw/nan.raw/' "$tmp/v.json" > "$tmp/nan.json"
+printf '\x00\x00\xc0\x7f' | dd of="$tmp/nan.raw" bs=4 seek=$(( (50 * 140 + 70) * 150 + 140 )) conv=notrunc status=none
+"$bin/bt-build" "$tmp/nan.raw" -o "$tmp/nan1.btf" -N 4 -D 3 -q 2>"$tmp/want"
+mpi 3 "$bin/bt-build" "$tmp/nan.raw" -o "$tmp/nan.btf" -N 4 -D 3 -q 2>"$tmp/got"; rc=$?
+[ $rc -ne 0 ] && ok || bad "NaN: exit 0"
+grep -q 'NaN at voxel (140, 70, 50)' "$tmp/want" && ok || bad "plain NaN error: $(cat "$tmp/want")"
+[ "$(grep -c '^bt-build:' "$tmp/got")" -eq 1 ] && grep -qF "$(cat "$tmp/want")" "$tmp/got" && ok ||
+  bad "NaN under mpirun: want one line '$(cat "$tmp/want")', got: $(grep '^bt-build' "$tmp/got")"
+ls -d "$tmp"/nan.btf* >/dev/null 2>&1 && bad "NaN build left $(ls -d "$tmp"/nan.btf*)" || ok
+
+# A rank killed once it has written a tree (test hook): the build fails, no forest appears.
+BT_TEST_KILL_RANK=1 mpi 2 "$bin/bt-build" "$tmp/v.raw" -o "$tmp/killed.btf" "${opts[@]}" >/dev/null 2>&1; rc=$?
+[ $rc -ne 0 ] && ok || bad "killed rank: exit 0"
+[ ! -e "$tmp/killed.btf" ] && ok || bad "killed rank: $tmp/killed.btf exists"
+"$bin/bt-info" "$tmp/killed.btf" >/dev/null 2>&1 && bad "killed rank: bt-info opens the output" || ok
+
+# An existing output is refused once (by rank 0), and the others say nothing.
+mpi 3 "$bin/bt-build" "$tmp/v.raw" -o "$tmp/mpi2.btf" "${opts[@]}" 2>"$tmp/exists"; rc=$?
+[ $rc -ne 0 ] && [ "$(grep -c 'already exists' "$tmp/exists")" -eq 1 ] && [ "$(grep -c '^bt-build:' "$tmp/exists")" -eq 1 ] && ok ||
+  bad "existing output: rc $rc, $(grep '^bt-build' "$tmp/exists")"
+
+echo "mpi_build: $passes passed, $fails failed"
+[ $fails -eq 0 ]
