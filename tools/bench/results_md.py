@@ -116,6 +116,21 @@ def section_render(bench, targets):
     return out
 
 
+def section_mpi_build(bench, targets):
+    rs = rows(bench, "mpi_build.csv")
+    if not rs:
+        return "No mpi_build.csv in this run.\n"
+    by = defaultdict(list)
+    for r in rs:
+        by[r["config"]].append(float(r["seconds"]))
+    base = med(by.get("1 process, 1 worker", [])) or 0
+    body = [[c, f"{med(v):.2f}", f"{base / med(v):.2f}" if base else "-", str(len(v))] for c, v in by.items()]
+    mib = int(rs[0]["raw_bytes"]) / 2**20
+    return (f"tools/bench/mpi_build.py (rev {revs(rs)}): {rs[0]['volume']} ({mib:.0f} MiB), N 4, alternated, every output "
+            f"byte-identical to the first; mpirun binds each rank to one core.\n\n" +
+            table(["configuration", "s (median)", "speed-up over one worker", "reps"], body))
+
+
 def section_first_frame(bench, targets):
     out = []
     for name, label in (("first_frame.csv", "warm page cache"), ("first_frame_cold.csv", "page cache dropped first")):
@@ -240,6 +255,7 @@ def main():
         "bt-bench-build: the parallel builder from a raw file"))
     parts.append("## Table 1 (the paper's, on this machine)\n\n" + paper_figures.table1(a.bench))
     parts.append("## Vulkan renderer against the dense baseline and the CPU reference\n\n" + section_render(a.bench, targets))
+    parts.append("## Build under MPI\n\n" + section_mpi_build(a.bench, targets))
     parts.append("## CPU reference renderer\n\n" + section_grouped(
         a.bench, "reference.csv", lambda r: (r["volume"], r["renderer"], r["width"], r["height"], r["threads"]),
         ["volume", "renderer", "image", "threads", "s (median)", "samples", "skipped", "reps"],
