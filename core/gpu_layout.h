@@ -50,6 +50,7 @@ using uvec4 = glm::uvec4;
                             // fetch and the sample at that voxel + 0.25 (VulkanRenderer::probe)
 #define BT_SPEC_CHILD_SEGMENTS 6  // child-table segments in use, 1..BT_CHILD_SEGMENTS
 #define BT_SPEC_RUNS 7      // composite runs of samples inside one final cell without fetching (exact)
+#define BT_SPEC_OWNED 8     // sort-last (mpirun bt-render): march only samples in trees whose record has z = 1
 // Not specialisation constants but separate SPIR-V modules, built per value (host/CMakeLists.txt):
 // BT_VARIANT_MODE, bt::RenderMode (BT_MODE_DVR, BT_MODE_MIP, BT_MODE_ISO); and for the bricktree
 // shader BT_VARIANT_BLOCKS, one walk per N-aligned block of a sample's taps (N >= 4 or unshaded).
@@ -90,7 +91,8 @@ struct FrameParams {       // size 288
 
 // One tree: where its root sits in the pool.
 struct TreeRecord {        // size 16
-  uvec4 base;              // x = value slot of the root brick, y = its index slot (or -1); zw unused
+  uvec4 base;              // x = value slot of the root brick, y = its index slot (or -1); z = 1 when this
+                           // process renders the tree's samples (BT_SPEC_OWNED); w unused
 };
 
 #ifdef __cplusplus

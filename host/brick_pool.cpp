@@ -139,6 +139,7 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
     for (size_t i = r; i-- > 0;) free_ring_.push_back(int32_t(i));
   }
   trees_ = make_buffer(ctx, ntrees * sizeof(gpu::TreeRecord), 0);
+  owned_.assign(ntrees, 1u);
   const size_t entries = std::max<size_t>(si, 1) * cells_;
   // An index slot's child entries, a value slot's bounds and stamp are all written at commit;
   // the shader reaches a slot only through a committed reference. The cull bits are shared
@@ -328,7 +329,7 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, con
   }
   if (is >= 0) link_children(k, vs, d.children);
   if (k.brick == 0) {
-    static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(is), 0, 0);
+    static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(is), owned_[size_t(k.tree)], 0);
   } else if (parent >= 0) {
     Slot& p = slots_[size_t(parent)];
     int32_t* e = child_entries(p.index_slot) + 2 * cell;
@@ -391,7 +392,7 @@ void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std:
   set_cull_bit(vs, d.range);
   static_cast<uint32_t*>(used_.data())[vs] = frame_;
   if (inner) link_children(k, vs, d.children);
-  static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(node.index_slot), 0, 0);
+  static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(node.index_slot), owned_[size_t(k.tree)], 0);
   trees_info_.at(size_t(k.tree)) = info;
 }
 
@@ -519,6 +520,15 @@ void BrickPool::update_culling(const TransferFunction& tf, RenderMode mode, floa
   std::memset(bits, 0, cull_.size());
   for (size_t v = 0; v < slots_.size(); ++v)
     if (slots_[v].key != kNoKey && cull_test_.skip(slots_[v].range[0], slots_[v].range[1])) bits[v >> 5] |= 1u << (uint32_t(v) & 31);
+}
+
+void BrickPool::set_owned(const std::vector<bool>& owned) {
+  if (!owned.empty() && owned.size() != owned_.size()) throw Error("brick pool: ownership for " + std::to_string(owned.size()) + " trees, the forest has " + std::to_string(owned_.size()));
+  auto* rec = static_cast<gpu::TreeRecord*>(trees_.data());
+  for (size_t t = 0; t < owned_.size(); ++t) {
+    owned_[t] = owned.empty() || owned[t] ? 1u : 0u;
+    rec[t].base.z = owned_[t];
+  }
 }
 
 }  // namespace bt::vk

@@ -4,6 +4,7 @@
 // holds, per cell, the child's value slot (resident), -2 (exists, not resident: the shader
 // requests it) or -1 (collapsed). The shader therefore touches only pool memory, and opening a
 // forest of any size costs its metadata and one root brick per tree.
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -118,6 +119,10 @@ class BrickPool {
   // Buffers the shader binds.
   const std::vector<Buffer>& segments() const { return segments_; }
   const Buffer& trees() const { return trees_; }
+  // Sort-last rendering: the trees whose samples this process renders (tree records' z); empty:
+  // all. Between frames.
+  void set_owned(const std::vector<bool>& owned);
+  bool owns_all() const { return std::all_of(owned_.begin(), owned_.end(), [](uint32_t o) { return o != 0; }); }
   const std::vector<Buffer>& children() const { return children_; }
   int child_shift() const { return child_shift_; }
   const Buffer& cull() const { return cull_mode_ == RenderMode::Mip ? mip_bound_ : cull_; }
@@ -159,6 +164,7 @@ class BrickPool {
   int segment_shift_ = 0;
   std::vector<Buffer> segments_;
   Buffer trees_, cull_, mip_bound_, used_, requests_;
+  std::vector<uint32_t> owned_;  // per tree, 1: its samples are this process's (set_owned)
   std::vector<Buffer> children_;  // the child table in segments of 2^child_shift_ entries
   int child_shift_ = 0;
   // Free slots: those released (reused first, last released first), then those never used in

@@ -100,14 +100,15 @@ struct VulkanRenderer::Impl {
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
                             RenderMode mode, bool block_records) {
     block_records = block_records && forest;
+    const bool owned = forest && pool && !pool->owns_all();
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
-                          (block_records ? 1u << 17 : 0u);
+                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
-                                           runs ? 1u : 0u};
+                                           runs ? 1u : 0u, owned ? 1u : 0u};
       const Spirv code = spirv(forest, mode, block_records);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
@@ -361,7 +362,8 @@ Image VulkanRenderer::render(const Scene& s) {
     // Passes that keep each SIMD group under lavapipe's 65535 loop iterations (march.glsl). A
     // group runs each loop as long as its longest lane, and every loop at least once. One
     // iteration of the march loop costs at most: itself, skip_box's walk, a skip's two searches
-    // (or a transparent cell's, or an isosurface's cropped pair: three searches of two loops each), the sample's walks - one per block the taps touch (8 at most,
+    // (or a transparent cell's, or an isosurface's cropped pair: three searches of two loops each; and under sort-last the
+    // search to the end of another process's tree), the sample's walks - one per block the taps touch (8 at most,
     // for the corners and the gradient together, in two loops) or, without block records, one
     // per tap (32) - each of at most depth iterations, and a DVR run cut after run_steps steps.
     // Counted with a margin (one more per walk, 50000 of 65535). A pass is counted in
@@ -371,7 +373,7 @@ Image VulkanRenderer::render(const Scene& s) {
     const int max_steps = int(std::ceil(diag / double(p.step))) + 2;
     const int run_steps = m.run_steps > 0 ? m.run_steps : 64;
     const int walks = block_records ? 9 : 33;
-    int per_iteration = 4 + 6 * (log2i(max_steps) + 1) + walks * (int(m.meta.depth) + 1) + (block_records ? 18 : 0) +
+    int per_iteration = 4 + 8 * (log2i(max_steps) + 1) + walks * (int(m.meta.depth) + 1) + (block_records ? 18 : 0) +
                         (p.mode == RenderMode::Dvr && m.runs ? run_steps + 1 : 0);
     if (probe) per_iteration = 0;
     // An isosurface hit costs, once per ray, its bisections' samples and a gradient.
@@ -401,6 +403,12 @@ Image VulkanRenderer::render(const Scene& s) {
   Image out(out_w, out_h);
   std::memcpy(out.rgba.data(), image.data(), out.rgba.size() * sizeof(float));
   return out;
+}
+
+void VulkanRenderer::set_owned_trees(const std::vector<bool>& owned) {
+  Impl& m = *impl_;
+  if (!m.is_forest) throw Error("Vulkan renderer: sort-last rendering needs a forest");
+  m.pool->set_owned(owned);
 }
 
 void VulkanRenderer::set_resident(int tree, uint32_t brick, bool resident) {

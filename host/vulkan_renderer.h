@@ -64,6 +64,12 @@ class VulkanRenderer {
   // A flag that, once set, ends a frame at its next pass boundary with FrameCancelled (frames
   // march in passes on CPU devices; a one-pass frame runs to its end). nullptr: none.
   void set_cancel_flag(const std::atomic<bool>* flag);
+  // Sort-last rendering (mpirun bt-render): DVR frames composite only the samples whose voxel
+  // lies in a tree marked true, into a partial image (colour premultiplied by its own opacity
+  // when the background is black) that blends with the other trees' by "over" in their order
+  // along each ray; corners and gradient taps still read across tree borders. Empty: every tree.
+  // Between frames; MIP and isosurfaces do not compose this way and ignore it.
+  void set_owned_trees(const std::vector<bool>& owned);
   Context& context();
 
   // Residency of the loaded forest's Valuebricks (roots are always resident); all resident after

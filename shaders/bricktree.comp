@@ -379,8 +379,27 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   return false;
 }
 
+// Sort-last rendering (tools/bt_render.cpp under mpirun): this process composites only the
+// samples whose voxel floor(p) lies in a tree it owns (tree record z), into a partial image that
+// is blended with the other processes' in the order of their boxes along each ray. Ownership
+// goes by tree, so every jump (a skip, a run) stays inside one owner's samples.
+layout(constant_id = BT_SPEC_OWNED) const bool kOwned = false;
+bool owned_at(vec3 p, out ivec3 lo, out ivec3 hi) {
+  ivec3 v = clamp(ivec3(floor(p)), ivec3(0), P.dims.xyz - 1);
+  int tree_shift = P.tree_grid.w + P.forest.y;
+  ivec3 t = v >> tree_shift;
+  lo = t << tree_shift;
+  hi = min(lo + (1 << tree_shift), P.dims.xyz);
+  return texelFetch(trees, t.x + P.tree_grid.x * (t.y + P.tree_grid.y * t.z)).z != 0u;
+}
+bool in_tree_box(vec3 p, ivec3 lo, ivec3 hi) {
+  ivec3 v = clamp(ivec3(floor(p)), ivec3(0), P.dims.xyz - 1);
+  return all(greaterThanEqual(v, lo)) && all(lessThan(v, hi));
+}
+
 layout(constant_id = BT_SPEC_PROBE) const bool kProbe = false;
 #define BT_PROBE
 #define BT_PASSES
+#define BT_OWNED
 #define BT_RUNS
 #include "march.glsl"

@@ -65,6 +65,24 @@ int last_in_box(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, ive
   return a;
 }
 
+#ifdef BT_OWNED
+// As last_in_box, for the samples whose voxel floor(p) stays in the tree box [lo, hi).
+int last_in_tree(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, ivec3 lo, ivec3 hi) {
+  int a = k, b = k + 1;
+  while (t0 + (float(b) + j) * h <= t1 && in_tree_box(point_at(o, d, t0 + (float(b) + j) * h), lo, hi)) {
+    a = b;
+    b = k + 2 * (b - k);
+  }
+  while (b - a > 1) {
+    int mid = a + (b - a) / 2;
+    float tm = t0 + (float(mid) + j) * h;
+    if (tm <= t1 && in_tree_box(point_at(o, d, tm), lo, hi)) a = mid;
+    else b = mid;
+  }
+  return a;
+}
+#endif
+
 // The crop box (RENDERING.md "Cropping"), as bt::Crop::keeps.
 bool keeps(vec3 p) {
   if (P.crop_lo.w == 0.0) return true;
@@ -177,6 +195,12 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
       continue;
     }
     ivec3 blo, bhi;
+#ifdef BT_OWNED
+    if (kOwned && !owned_at(p, blo, bhi)) {  // another process's samples: on to the tree's end
+      k = last_in_tree(o, d, t0, t1, j, h, k, blo, bhi);
+      continue;
+    }
+#endif
     if (cull && skip_box(p, blo, bhi)) {
       k = last_in_box(o, d, t0, t1, j, h, k, blo, bhi);
       continue;

@@ -4,7 +4,7 @@ include(GoogleTest)
 add_executable(bt_tests
   test_util.cpp
   format_test.cpp roundtrip_test.cpp semantics_test.cpp lossy_test.cpp
-  corruption_test.cpp builder_options_test.cpp live_build_test.cpp reference_test.cpp vulkan_test.cpp streaming_test.cpp modes_test.cpp large_volume_test.cpp stability_test.cpp)
+  corruption_test.cpp builder_options_test.cpp live_build_test.cpp reference_test.cpp vulkan_test.cpp streaming_test.cpp modes_test.cpp sort_last_test.cpp large_volume_test.cpp stability_test.cpp)
 target_link_libraries(bt_tests PRIVATE bt_core bt_reference bt_image bt_vulkan GTest::gtest_main)
 target_compile_definitions(bt_tests PRIVATE
   BT_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets"
@@ -27,6 +27,8 @@ add_test(NAME viewer_xvfb COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.s
 set_tests_properties(viewer_xvfb PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME mpi_build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_build_test.sh ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(mpi_build PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+add_test(NAME mpi_render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_render_test.sh ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(mpi_render PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The benchmark suite's quick mode end to end, so that no benchmark rots; not under the
 # sanitizers, whose slowdown says nothing about the benchmarks.
 if(NOT BT_SANITIZE)

@@ -9,20 +9,25 @@ foreach(tool bt-build bt-info bt-extract bt-synth)
   target_link_libraries(${tool} PRIVATE bt_tool_common nlohmann_json::nlohmann_json)
 endforeach()
 target_link_libraries(bt-build PRIVATE bt_readers)
-# MPI (OpenMPI from Debian) is optional: with it, `mpirun -n K bt-build` shares a build's trees
-# among K processes (tools/mpi_group.h); without it, or run alone, bt-build is one process.
-find_package(MPI COMPONENTS CXX QUIET)
-target_sources(bt-build PRIVATE mpi_group.cpp)
-if(MPI_CXX_FOUND)
-  target_compile_definitions(bt-build PRIVATE BT_HAVE_MPI)
-  target_link_libraries(bt-build PRIVATE MPI::MPI_CXX)
-  message(STATUS "MPI found: mpirun -n K bt-build shares a build among K processes")
-else()
-  message(STATUS "MPI not found: bt-build runs as one process (install libopenmpi-dev for mpirun builds)")
-endif()
 
 add_executable(bt-render bt_render.cpp)
 target_link_libraries(bt-render PRIVATE bt_tool_common bt_reference bt_image bt_vulkan bt_readers)
+# MPI (OpenMPI from Debian) is optional: with it, `mpirun -n K bt-build` shares a build's trees
+# among K processes and `mpirun -n K bt-render` renders slabs of trees sort-last
+# (tools/mpi_group.h, docs/MPI.md); without it, or run alone, each is one process.
+find_package(MPI COMPONENTS CXX QUIET)
+foreach(tool bt-build bt-render)
+  target_sources(${tool} PRIVATE mpi_group.cpp)
+  if(MPI_CXX_FOUND)
+    target_compile_definitions(${tool} PRIVATE BT_HAVE_MPI)
+    target_link_libraries(${tool} PRIVATE MPI::MPI_CXX)
+  endif()
+endforeach()
+if(MPI_CXX_FOUND)
+  message(STATUS "MPI found: mpirun -n K bt-build / bt-render share a build or a frame among K processes")
+else()
+  message(STATUS "MPI not found: bt-build runs as one process (install libopenmpi-dev for mpirun builds)")
+endif()
 add_executable(bt-compare bt_compare.cpp)
 target_link_libraries(bt-compare PRIVATE bt_tool_common bt_image)
 

@@ -15,7 +15,7 @@
 
 int main(int argc, char** argv) {
   // Under mpirun the ranks share the build (tools/mpi_group.h); alone, this is nullptr.
-  const std::unique_ptr<bt::BuildGroup> world = bt::tool::mpi_world(&argc, &argv);
+  const std::unique_ptr<bt::tool::MpiGroup> world = bt::tool::mpi_world(&argc, &argv);
   CLI::App app{"Build a Bricktree forest from a volume: NRRD (.nrrd/.nhdr), MetaImage (.mhd/.mha), NIfTI-1\n"
                "(.nii/.nii.gz), TIFF (multi-page .tif or a folder of pages), HDF5 (FILE.h5:/dataset), or headerless\n"
                "raw (x fastest, then y, then z) described by --dims/--type, a JSON sidecar (INPUT.json by default)\n"

@@ -18,13 +18,17 @@
 #include "image.h"
 #include "orbit.h"
 #include "reference_renderer.h"
+#include "mpi_group.h"
 #include "scene.h"
+#include "sort_last.h"
 #include "streamer.h"
 #include "tool_main.h"
 #include "trace.h"
 #include "vulkan_renderer.h"
 
 int main(int argc, char** argv) {
+  // Under mpirun the ranks render slabs of trees, sort-last (docs/MPI.md); alone, nullptr.
+  const std::unique_ptr<bt::tool::MpiGroup> world = bt::tool::mpi_world(&argc, &argv);
   CLI::App app{"Render a Bricktree forest (or a raw volume with its sidecar, dense) to PNG or EXR."};
   std::string input, output, scene_path, tf_path, save_scene;
   int width = 512, height = 512;
@@ -106,7 +110,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100000));
   app.add_option("--accumulate", accumulate, "average this many jittered frames once streaming has settled")
       ->check(CLI::Range(1, 100000));
-  return bt::tool::run("bt-render", app, argc, argv, [&]() -> int {
+  app.footer(bt::tool::have_mpi() ? "MPI: yes. Under `mpirun -n K` each rank streams and renders one slab of the forest's trees and rank 0\n"
+                                    "composites the partial images front to back and writes the image (DVR only)."
+                                  : "MPI: no (built without it).");
+  const std::function<int()> body = [&]() -> int {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     bt::trace("main");
@@ -211,7 +218,23 @@ int main(int argc, char** argv) {
                    scene_path.c_str(), scene.source.threshold, threshold);
     scene.source.path = input;
     scene.source.threshold = threshold;
-    if (!save_scene.empty()) bt::save_scene(save_scene, scene);
+    if (!save_scene.empty() && (!world || world->rank() == 0)) bt::save_scene(save_scene, scene);
+    // Sort-last under mpirun: this rank's slab of trees into a partial image over black; rank 0
+    // blends the partials over the real background and writes the image.
+    const bool sort_last = world && world->size() > 1;
+    const bool speaks = !world || world->rank() == 0;
+    std::optional<bt::SlabSplit> split;
+    const glm::vec3 final_background = scene.params.background;
+    if (sort_last) {
+      if (!is_forest || cpu || gold) throw bt::Error("under mpirun, bt-render renders a forest with the Vulkan renderer (not a raw volume, --cpu or --gold)");
+      if (scene.params.mode != bt::RenderMode::Dvr)
+        throw bt::Error("under mpirun, only --mode dvr: maximum intensity and isosurfaces do not blend slab by slab");
+      if (orbit > 0 || accumulate > 0 || !save_frames.empty())
+        throw bt::Error("under mpirun, --orbit, --accumulate and --save-frames are not supported");
+      split = bt::split_slabs(forest->meta(), world->size());
+      scene.params.background = glm::vec3(0.0f);
+    }
+    if (!speaks) stats = false, stats_csv.clear();
     bt::ref::RenderStats st;
     int frames_done = 0;
     double first_frame_ms = 0;
@@ -231,9 +254,11 @@ int main(int argc, char** argv) {
       backend = "vulkan: " + vr->context().device_name();
       if (is_forest && preload) {
         vr->load_forest(*forest);
+        if (split) vr->set_owned_trees(split->owned(forest->meta(), world->rank()));
       } else if (is_forest) {
         size_t budget = budget_s.empty() ? vr->default_budget(*forest) : size_t(bt::tool::parse_size("--budget", budget_s));
         vr->open_forest(*forest, budget);
+        if (split) vr->set_owned_trees(split->owned(forest->meta(), world->rank()));
         bt::trace("pool allocated, roots resident");
         bt::vk::StreamOptions so;
         so.strategy = bt::vk::parse_strategy(strategy_s);
@@ -311,6 +336,15 @@ int main(int argc, char** argv) {
       bt::Scene view = scene;
       if (orbit > 0) bt::view::orbit(view.camera, 360.0f * float(v) / float(orbit), 0.0f);
       img = render_view(view, v);
+      if (split) {
+        const size_t n = img.rgba.size();
+        std::vector<float> all(speaks ? n * size_t(world->size()) : 0);
+        world->gather(img.rgba.data(), n, speaks ? all.data() : nullptr);
+        if (!speaks) continue;
+        std::vector<bt::Image> partials(size_t(world->size()), bt::Image(img.width, img.height));
+        for (int r = 0; r < world->size(); ++r) std::copy(all.begin() + ptrdiff_t(size_t(r) * n), all.begin() + ptrdiff_t(size_t(r + 1) * n), partials[size_t(r)].rgba.begin());
+        img = bt::composite_slabs(partials, *split, view.camera, frame, final_background);
+      }
       const auto t_w = clock::now();
       bt::write_image(view_output(v), img);
       bt::trace("image written");
@@ -325,6 +359,7 @@ int main(int argc, char** argv) {
     if (vr && vr->context().validation_messages() > 0)
       throw bt::Error(std::to_string(vr->context().validation_messages()) + " Vulkan validation messages");
     const auto t_end = clock::now();
+    if (!speaks) return 0;
     auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
     std::printf("bt-render: %s -> %s (%dx%d, %s, %s)\n", input.c_str(), orbit ? (view_output(0) + " ...").c_str() : output.c_str(),
                 img.width, img.height, backend.c_str(), (is_forest && !gold) ? "bricktree" : "dense");
@@ -333,8 +368,24 @@ int main(int argc, char** argv) {
       std::printf("; %llu samples, %llu skipped by culling", (unsigned long long)st.samples, (unsigned long long)st.skipped);
     std::printf("\n");
     if (frames_done > 0)
-      std::printf("  streamed %d frames (%s), first frame %.1f ms after opening; %s%s\n", frames_done, strategy_s.c_str(),
-                  first_frame_ms, converged ? "converged" : "not converged", limited ? ", quality limited by the pool budget" : "");
+      std::printf("  streamed %d frames (%s), first frame %.1f ms after opening; %s%s%s\n", frames_done, strategy_s.c_str(),
+                  first_frame_ms, converged ? "converged" : "not converged", limited ? ", quality limited by the pool budget" : "",
+                  sort_last ? (" (rank 0 of " + std::to_string(world->size()) + ", sort-last)").c_str() : "");
     return 0;
+  };
+  return bt::tool::run("bt-render", app, argc, argv, [&]() -> int {
+    try {
+      return body();
+    } catch (const bt::Interrupted&) {
+      throw;
+    } catch (const std::exception& e) {
+      // The other ranks may wait for this one in a collective: end the job.
+      if (world && world->size() > 1) {
+        std::fprintf(stderr, "bt-render: %s\n", e.what());
+        std::fflush(stderr);
+        world->abort(1);
+      }
+      throw;
+    }
   });
 }

@@ -1,5 +1,6 @@
 #include "mpi_group.h"
 
+#include <algorithm>
 #include <cstdlib>
 
 #include "errors.h"
@@ -24,7 +25,7 @@ void check(int rc, const char* what) {
   if (rc != MPI_SUCCESS) throw Error(std::string("MPI: ") + what + " failed");
 }
 
-class MpiWorld : public BuildGroup {
+class MpiWorld : public MpiGroup {
  public:
   MpiWorld(int* argc, char*** argv) {
     int provided = 0;
@@ -46,6 +47,26 @@ class MpiWorld : public BuildGroup {
   void sum(uint64_t* values, size_t count) override {
     check(MPI_Allreduce(MPI_IN_PLACE, values, int(count), MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD), "MPI_Allreduce");
   }
+  void gather(const float* mine, size_t count, float* all) override {
+    // In pieces of at most 2^30 floats: MPI counts are ints.
+    constexpr size_t kPiece = size_t(1) << 30;
+    for (size_t at = 0; at < count; at += kPiece) {
+      const int n = int(std::min(kPiece, count - at));
+      if (count <= kPiece) {
+        check(MPI_Gather(mine, n, MPI_FLOAT, all, n, MPI_FLOAT, 0, MPI_COMM_WORLD), "MPI_Gather");
+      } else {
+        for (int r = 0; r < size_; ++r) {  // large images: one rank's piece at a time
+          if (rank_ == 0 && r == 0) std::copy(mine + at, mine + at + n, all + at);
+          else if (rank_ == 0) check(MPI_Recv(all + size_t(r) * count + at, n, MPI_FLOAT, r, 7, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
+          else if (rank_ == r) check(MPI_Send(mine + at, n, MPI_FLOAT, 0, 7, MPI_COMM_WORLD), "MPI_Send");
+        }
+      }
+    }
+  }
+  [[noreturn]] void abort(int code) override {
+    MPI_Abort(MPI_COMM_WORLD, code);
+    std::_Exit(code);
+  }
   bool any(bool mine) override {
     int v = mine ? 1 : 0;
     check(MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_INT, MPI_LOR, MPI_COMM_WORLD), "MPI_Allreduce");
@@ -58,13 +79,13 @@ class MpiWorld : public BuildGroup {
 
 }  // namespace
 
-std::unique_ptr<BuildGroup> mpi_world(int* argc, char*** argv) {
+std::unique_ptr<MpiGroup> mpi_world(int* argc, char*** argv) {
   if (!launched_by_mpi()) return nullptr;
   return std::make_unique<MpiWorld>(argc, argv);
 }
 bool have_mpi() { return true; }
 #else
-std::unique_ptr<BuildGroup> mpi_world(int*, char***) { return nullptr; }
+std::unique_ptr<MpiGroup> mpi_world(int*, char***) { return nullptr; }
 bool have_mpi() { return false; }
 #endif
 

@@ -8,9 +8,19 @@
 
 namespace bt::tool {
 
+// What bt-render needs beyond the builder's collectives: gathering partial images, and ending
+// the whole job when one rank fails (the others may wait in a collective it will never reach).
+class MpiGroup : public BuildGroup {
+ public:
+  // Rank 0 receives every rank's `count` floats in rank order into `all` (size() * count); the
+  // others pass nullptr.
+  virtual void gather(const float* mine, size_t count, float* all) = 0;
+  [[noreturn]] virtual void abort(int code) = 0;
+};
+
 // The world's ranks, or nullptr when no MPI launcher started this process (or the build has no
 // MPI: BT_HAVE_MPI). MPI is finalised when the returned object is destroyed.
-std::unique_ptr<BuildGroup> mpi_world(int* argc, char*** argv);
+std::unique_ptr<MpiGroup> mpi_world(int* argc, char*** argv);
 
 // True when this binary was built with MPI.
 bool have_mpi();
