@@ -126,9 +126,20 @@ def section_mpi_build(bench, targets):
     base = med(by.get("1 process, 1 worker", [])) or 0
     body = [[c, f"{med(v):.2f}", f"{base / med(v):.2f}" if base else "-", str(len(v))] for c, v in by.items()]
     mib = int(rs[0]["raw_bytes"]) / 2**20
-    return (f"tools/bench/mpi_build.py (rev {revs(rs)}): {rs[0]['volume']} ({mib:.0f} MiB), N 4, alternated, every output "
-            f"byte-identical to the first; mpirun binds each rank to one core.\n\n" +
-            table(["configuration", "s (median)", "speed-up over one worker", "reps"], body))
+    out = (f"tools/bench/mpi_bench.py (rev {revs(rs)}): {rs[0]['volume']} ({mib:.0f} MiB), N 4, alternated, every output "
+           f"byte-identical to the first; mpirun binds each rank to one core.\n\n" +
+           table(["configuration", "s (median)", "speed-up over one worker", "reps"], body))
+    rr = rows(bench, "mpi_render.csv")
+    if rr:
+        byr = defaultdict(list)
+        for r in rr:
+            byr[r["config"]].append(float(r["seconds"]))
+        one = med(byr.get("bt-render, 1 process", [])) or 0
+        body = [[c, f"{med(v):.2f}", f"{one / med(v):.2f}" if one else "-", str(len(v))] for c, v in byr.items()]
+        out += (f"\nThat forest streamed from its roots to convergence at {rr[0]['image']}, process start to image written, "
+                f"one process against sort-last ranks (each with lavapipe's threads on the same two cores), alternated "
+                f"(rev {revs(rr)}):\n\n" + table(["configuration", "s (median)", "speed-up over one process", "reps"], body))
+    return out
 
 
 def section_first_frame(bench, targets):

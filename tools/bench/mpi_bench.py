@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
-"""Build time under MPI on this machine (issue 8): the same raw volume built by one process with
-all cores, one process with one core, and `mpirun -n K` (one core per rank, mpirun's default
-binding), alternated within one run, median of --reps; the outputs are checked byte-identical.
-Also writes each tree's build cost (seconds per tree, from one rank's total over its trees) for
-the model in docs/MPI.md. CSV: one row per run."""
+"""Build and render time under MPI on this machine (issue 8). Build: the same raw volume built by
+one process with all cores, one process with one core, and `mpirun -n K` (one core per rank,
+mpirun's default binding), alternated, median of --reps; every output checked byte-identical.
+Render: the built forest streamed from its roots to convergence at --size, one process against
+`mpirun -n K` sort-last, alternated; the images compared. On one 2-core machine this shows the
+overhead of the ranks, not a cluster's scaling (docs/MPI.md has the model). CSV: one row per run
+(--csv for the build, --render-csv for rendering)."""
 import argparse
 import filecmp
 import os
@@ -32,6 +34,8 @@ def main():
     ap.add_argument("--ranks", default="1,2")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--csv", default="out/bench/mpi_build.csv")
+    ap.add_argument("--render-csv", default="out/bench/mpi_render.csv")
+    ap.add_argument("--size", type=int, default=256, help="rendered image width and height")
     a = ap.parse_args()
     if not shutil.which("mpirun"):
         print("mpi_build: no mpirun (scripts/deps.sh installs OpenMPI); skipped")
@@ -75,6 +79,32 @@ def main():
         m = statistics.median(v)
         print(f"  {name:28s} {m:7.2f} s   {base / m:4.2f}x the one-worker process")
     write_csv(a.csv, rows)
+
+    # Rendering the forest just built: one process against K ranks, to convergence.
+    img = os.path.join(a.data, "mpi-render")
+    rconfigs = {"bt-render, 1 process": [f"{a.bin}/bt-render", reference, "--size", str(a.size)]}
+    for k in [int(x) for x in a.ranks.split(",") if int(x) > 1]:
+        rconfigs[f"mpirun -n {k} bt-render"] = ["mpirun", "-n", str(k), "--oversubscribe", f"{a.bin}/bt-render", reference, "--size", str(a.size)]
+    rtimes = {c: [] for c in rconfigs}
+    rrows = []
+    for rep in range(a.reps):
+        for i, (name, cmd) in enumerate(rconfigs.items()):
+            t = time.perf_counter()
+            subprocess.run(cmd + ["-o", f"{img}-{i}.exr"], check=True, env=env, stdout=subprocess.DEVNULL)
+            s = time.perf_counter() - t
+            rtimes[name].append(s)
+            rrows.append({"git_rev": rev, "machine": machine, "volume": os.path.basename(raw), "image": f"{a.size}x{a.size}",
+                          "config": name, "rep": rep, "seconds": round(s, 4)})
+    for i in range(1, len(rconfigs)):
+        r = subprocess.run([f"{a.bin}/bt-compare", f"{img}-0.exr", f"{img}-{i}.exr", "--tolerance", "0.011"], capture_output=True, text=True)
+        if r.returncode != 0:
+            print(f"mpi_bench: sort-last image {i} differs by more than early termination allows: {r.stdout.strip()}", file=sys.stderr)
+            return 1
+    print(f"render of the forest to convergence at {a.size}x{a.size}, process start to image written, median of {a.reps}:")
+    one = statistics.median(rtimes["bt-render, 1 process"])
+    for name, v in rtimes.items():
+        print(f"  {name:28s} {statistics.median(v):7.2f} s   {one / statistics.median(v):4.2f}x one process")
+    write_csv(a.render_csv, rrows)
     return 0
 
 
