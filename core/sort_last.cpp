@@ -34,7 +34,7 @@ SlabSplit split_slabs(const ForestMeta& m, int k) {
 }
 
 Image composite_slabs(const std::vector<Image>& partials, const SlabSplit& s, const Camera& camera, const VolumeFrame& frame,
-                      glm::vec3 background) {
+                      glm::vec3 background, float termination) {
   const int k = s.slabs();
   if (int(partials.size()) != k) throw Error("composite: " + std::to_string(partials.size()) + " partial images for " + std::to_string(k) + " slabs");
   const int w = camera.width, h = camera.height;
@@ -46,7 +46,7 @@ Image composite_slabs(const std::vector<Image>& partials, const SlabSplit& s, co
       const bool forward = rm::camera_ray(camera, frame, x, y).d[s.axis] >= 0.0f;
       glm::vec3 c(0.0f);
       float a = 0.0f;
-      for (int i = 0; i < k; ++i) {
+      for (int i = 0; i < k && a < termination; ++i) {
         const glm::vec4 p = partials[size_t(forward ? i : k - 1 - i)].at(x, y);
         const float rest = 1.0f - a;
         c += rest * glm::vec3(p);

@@ -27,7 +27,11 @@ SlabSplit split_slabs(const ForestMeta& m, int k);
 
 // The final image: partials[r] is slab r's (premultiplied colour, opacity), composited per pixel
 // front to back over `background`, as the one-process march does (C + (1 - A) background, A).
+// Early ray termination at `termination` (RenderParams::termination) applies between slabs: once
+// the opacity in front reaches it, the slabs behind are left out, as the one-process ray leaves
+// their samples out. (Within the slab where it is reached that slab's ray, which began at zero
+// opacity, went on further: at most 1 - termination of the light differs.)
 Image composite_slabs(const std::vector<Image>& partials, const SlabSplit& s, const Camera& camera, const VolumeFrame& frame,
-                      glm::vec3 background);
+                      glm::vec3 background, float termination = 1.0f);
 
 }  // namespace bt

@@ -44,7 +44,7 @@ Image render_split(vk::VulkanRenderer& r, const Forest& f, const Scene& s, int k
     partials.push_back(r.render(black));
   }
   r.set_owned_trees({});
-  return composite_slabs(partials, split, s.camera, frame_of(f.meta()), s.params.background);
+  return composite_slabs(partials, split, s.camera, frame_of(f.meta()), s.params.background, s.params.termination);
 }
 
 }  // namespace

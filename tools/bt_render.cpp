@@ -343,7 +343,7 @@ int main(int argc, char** argv) {
         if (!speaks) continue;
         std::vector<bt::Image> partials(size_t(world->size()), bt::Image(img.width, img.height));
         for (int r = 0; r < world->size(); ++r) std::copy(all.begin() + ptrdiff_t(size_t(r) * n), all.begin() + ptrdiff_t(size_t(r + 1) * n), partials[size_t(r)].rgba.begin());
-        img = bt::composite_slabs(partials, *split, view.camera, frame, final_background);
+        img = bt::composite_slabs(partials, *split, view.camera, frame, final_background, view.params.termination);
       }
       const auto t_w = clock::now();
       bt::write_image(view_output(v), img);
