@@ -33,6 +33,52 @@ NodeData BrickReader::read(int tree, uint32_t brick, std::byte* values) const {
   return std::move(read_run(tree, brick, 1, &values).front());
 }
 
+// The values of a run go straight to their slots where those follow one another (a fresh pool
+// hands out consecutive slots), the rest through a buffer each thread keeps: a fresh buffer per
+// run and a second copy cost loaders as much as the read itself (STREAMING.md "Reads").
+void BrickReader::read_values(const File& fh, uint64_t at, uint32_t count, std::byte* const* values) const {
+  const size_t vb = value_bytes_;
+  const auto run_at = [&](uint32_t k) {
+    uint32_t n = 1;
+    while (k + n < count && values[k + n] == values[k] + size_t(n) * vb) ++n;
+    return n;
+  };
+  constexpr size_t kDirect = 4096, kChunk = size_t(4) << 20;
+  const uint32_t per = uint32_t(std::max<size_t>(1, kChunk / vb));
+  thread_local std::vector<std::byte> buf;
+  uint32_t k = 0;
+  while (k < count) {
+    if (!values[k]) {  // a brick in a gap: not read
+      ++k;
+      continue;
+    }
+    const uint32_t n = run_at(k);
+    if (size_t(n) * vb >= kDirect) {
+      fh.pread_exact(values[k], size_t(n) * vb, at + uint64_t(k) * vb);
+      k += n;
+      continue;
+    }
+    // Short runs and scattered slots: one read up to the next long run, then copies.
+    uint32_t end = k + n;
+    while (end < count && end - k < per) {
+      if (!values[end]) {
+        ++end;
+        continue;
+      }
+      const uint32_t m = run_at(end);
+      if (size_t(m) * vb >= kDirect) break;
+      end += m;
+    }
+    while (!values[end - 1]) --end;
+    const size_t bytes = size_t(end - k) * vb;
+    if (buf.size() < bytes) buf.resize(bytes);
+    fh.pread_exact(buf.data(), bytes, at + uint64_t(k) * vb);
+    for (uint32_t q = k; q < end; ++q)
+      if (values[q]) std::memcpy(values[q], buf.data() + size_t(q - k) * vb, vb);
+    k = end;
+  }
+}
+
 std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* const* values) const {
   const TreeInfo& t = f_.tree(tree);
   if (t.standin) {
@@ -59,12 +105,9 @@ std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t c
   const uint64_t i = first - e.first_value_brick;
   const File& fh = file(tree);
   std::vector<NodeData> out(count);
-  // Not zeroed: the read fills it, and a span of gaps can be megabytes.
-  const size_t vals_bytes = size_t(count) * value_bytes_;
-  const std::unique_ptr<std::byte[]> vals(new std::byte[vals_bytes]);
+  read_values(fh, e.offset + lay.values + i * lay.value_brick_bytes, count, values);
   std::vector<int32_t> ids(count);
   std::vector<float> ranges(size_t(count) * 2);
-  fh.pread_exact(vals.get(), vals_bytes, e.offset + lay.values + i * lay.value_brick_bytes);
   fh.pread_exact(ids.data(), ids.size() * sizeof(int32_t), e.offset + lay.index_ids + i * sizeof(int32_t));
   fh.pread_exact(ranges.data(), ranges.size() * sizeof(float), e.offset + lay.ranges + i * 2 * sizeof(float));
   // The Indexbricks of a level's nodes are that level's, in the same order: one read from the
@@ -92,7 +135,6 @@ std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t c
     d.index_brick = ids[k];
     d.range[0] = ranges[2 * k];
     d.range[1] = ranges[2 * k + 1];
-    std::memcpy(values[k], vals.get() + size_t(k) * value_bytes_, value_bytes_);
     if (d.index_brick < 0) continue;
     const int32_t* src = index.data() + size_t(d.index_brick - lo) * cells;
     d.children.assign(src, src + cells);

@@ -35,6 +35,7 @@ class BrickReader {
 
  private:
   const File& file(int tree) const;
+  void read_values(const File& fh, uint64_t at, uint32_t count, std::byte* const* values) const;
   const Forest& f_;
   size_t value_bytes_;
   mutable std::mutex mu_;

@@ -1,5 +1,9 @@
 #include "vk_context.h"
 
+#if defined(__SANITIZE_ADDRESS__)
+#include <dlfcn.h>
+#endif
+
 #include <cstdio>
 #include <cstring>
 
@@ -41,7 +45,20 @@ bool layer_available(const char* name) {
   return false;
 }
 
+// Debian 12's lavapipe since its security update (mesa 22.3.6-1+deb12u2) keeps a realloc'd block
+// in a global. The Vulkan loader unloads the driver at vkDestroyInstance, after which
+// LeakSanitizer sees the block referenced by nothing and reports a leak from an unknown module in
+// every process that made a device. Under AddressSanitizer the driver stays loaded, so the block
+// stays reachable, as it would in a process that had not unloaded it.
+void keep_driver_loaded() {
+#if defined(__SANITIZE_ADDRESS__)
+  static void* const pinned = ::dlopen("libvulkan_lvp.so", RTLD_LAZY | RTLD_NODELETE);
+  (void)pinned;
+#endif
+}
+
 VkInstance make_instance(bool validation) {
+  keep_driver_loaded();
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "bricktree";
   app.apiVersion = VK_API_VERSION_1_1;

@@ -364,8 +364,9 @@ Image VulkanRenderer::render(const Scene& s) {
     // iteration of the march loop costs at most: itself, skip_box's walk, a skip's two searches
     // (or a transparent cell's, or an isosurface's cropped pair: three searches of two loops each; and under sort-last the
     // search to the end of another process's tree), the sample's walks - one per block the taps touch (8 at most,
-    // for the corners and the gradient together, in two loops) or, without block records, one
-    // per tap (32) - each of at most depth iterations, and a DVR run cut after run_steps steps.
+    // for the corners and the gradient together, in two loops; in DVR one loop of walks and one
+    // of the requests they found, 8 at most) or, without block records, one per tap (32) - each
+    // of at most depth iterations, and a DVR run cut after run_steps steps.
     // Counted with a margin (one more per walk, 50000 of 65535). A pass is counted in
     // iterations, not steps: a run of many steps is one iteration (and its loop's), so coarse
     // frames of long rays need few passes (2048^3 roots only: 34 passes of 210 steps before).

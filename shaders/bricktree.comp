@@ -151,6 +151,18 @@ bool descend(ivec4 id, ivec4 org, ivec3 v, out ivec4 cid, out ivec4 corg, out in
 ivec4 g_id = ivec4(-1, 0, 0, 0), g_org = ivec4(0);
 ivec4 g_pid = ivec4(-1, 0, 0, 0), g_porg = ivec4(0);
 int g_requested = -1;  // the child entry this invocation requested last
+int g_missing = -1;    // the child entry the last walk found missing, or -1
+
+// Not in the pool: the parent's cell stands in, and the brick is asked for. Atomics are slow
+// on lavapipe (one lane at a time) and every sample near a missing brick asks again: skip the
+// entries this invocation just asked for, and the bits already set.
+void request_entry(int missing) {
+  if (missing >= 0 && missing != g_requested) {
+    g_requested = missing;
+    uint bit = 1u << (missing & 31);
+    if ((requests[missing >> 5] & bit) == 0u) atomicOr(requests[missing >> 5], bit);
+  }
+}
 
 // Moves the cursor (g_id, g_org) to the brick where voxel v's walk ends, asking for the brick
 // the walk found missing.
@@ -179,14 +191,7 @@ void walk_to(ivec3 v) {
     g_id = cid;
     g_org = corg;
   }
-  // Not in the pool: the parent's cell stands in, and the brick is asked for. Atomics are slow
-  // on lavapipe (one lane at a time) and every sample near a missing brick asks again: skip the
-  // entries this invocation just asked for, and the bits already set.
-  if (missing >= 0 && missing != g_requested) {
-    g_requested = missing;
-    uint bit = 1u << (missing & 31);
-    if ((requests[missing >> 5] & bit) == 0u) atomicOr(requests[missing >> 5], bit);
-  }
+  g_missing = missing;
   // Only the brick a walk ends in is stamped: a brick is evictable only when none of its
   // children is resident, and then every walk through it ends in it. The host turns stamping on
   // only when it needs to evict.
@@ -195,6 +200,7 @@ void walk_to(ivec3 v) {
 
 float fetch(ivec3 v) {
   walk_to(v);
+  request_entry(g_missing);
   int nlog = P.forest.y;
   ivec3 cc = (v - g_org.xyz) >> g_id.z;
   return pool_value((g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x);
@@ -213,7 +219,14 @@ float fetch(ivec3 v) {
 #error "BT_VARIANT_BLOCKS: the build compiles the bricktree shader with and without block records"
 #endif
 const bool kBlocks = BT_VARIANT_BLOCKS != 0;
-int g_blk_base[8], g_blk_lin[8];
+// DVR walks a shaded sample's gradient blocks with its corners' (one copy of the walk in the
+// march loop instead of two: lavapipe runs every copy for every lane) and asks for what a block's
+// walk found missing only once a tap uses the block (sample_done), so that the requests are
+// still exactly those of the taps' own walks.
+const bool kDefer = BT_VARIANT_MODE == BT_MODE_DVR;
+int g_blk_base[8], g_blk_lin[8], g_blk_miss[8];
+int g_miss_mask = 0;          // bit b: block b's walk found a brick missing, not yet asked for
+int g_cneed = 0, g_gneed = 0;  // the blocks the last sample's corners / gradient taps touch
 ivec4 g_blk_cell[8];  // the final cell of the block's walk: (first voxel, log2 of its size)
 ivec3 g_split = ivec3(0);  // per axis, the first voxel of the upper block
 ivec3 g_key_lo = ivec3(-1), g_key_hi = ivec3(-1);  // the blocks the records hold
@@ -227,6 +240,12 @@ void forget_cursors() {  // neighbour reuse off, and the probe between its fetch
 
 void block_record(int b, ivec3 r) {
   walk_to(r);
+  if (kDefer) {
+    g_blk_miss[b] = g_missing;
+    if (g_missing >= 0) g_miss_mask |= 1 << b;
+  } else {
+    request_entry(g_missing);
+  }
   int nlog = P.forest.y;
   if (g_org.w < 0 && g_id.z == 0) {
     g_blk_base[b] = (g_id.y << (3 * nlog)) - (g_org.x + (g_org.y << nlog) + (g_org.z << (2 * nlog)));
@@ -256,19 +275,21 @@ void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
     g_key_hi = bhi;
     g_split = (blo + 1) << nlog;  // one block on an axis: no tap reaches the next
     g_walked = 0;
+    g_miss_mask = 0;
   }
   ivec3 c = ivec3(sides(i0.x, i1.x, g_split.x), sides(i0.y, i1.y, g_split.y), sides(i0.z, i1.z, g_split.z));
   ivec3 g = gradient ? ivec3(sides(lo.x, hi.x, g_split.x), sides(lo.y, hi.y, g_split.y), sides(lo.z, hi.z, g_split.z)) : ivec3(0);
-  int need = 0;
+  int cneed = 0, gneed = 0;
   // A constant bound: unrolled, so that it adds nothing to lavapipe's loop-iteration budget.
   for (int b = 0; b < 8; ++b) {
     ivec3 side = ivec3((b & 1) != 0 ? 2 : 1, (b & 2) != 0 ? 2 : 1, (b & 4) != 0 ? 2 : 1);
     bvec3 cs = notEqual(c & side, ivec3(0)), gs = notEqual(g & side, ivec3(0));
-    bool corner = all(cs);
-    bool grad = (gs.x && cs.y && cs.z) || (cs.x && gs.y && cs.z) || (cs.x && cs.y && gs.z);
-    if (corner || grad) need |= 1 << b;
+    if (all(cs)) cneed |= 1 << b;
+    if ((gs.x && cs.y && cs.z) || (cs.x && gs.y && cs.z) || (cs.x && cs.y && gs.z)) gneed |= 1 << b;
   }
-  int todo = need & ~g_walked;
+  g_cneed = cneed;
+  g_gneed = gneed;
+  int todo = (cneed | gneed) & ~g_walked;
   g_walked |= todo;
   // One walk per block still to do, in a loop rather than unrolled: a single copy of the walk
   // (lavapipe runs every copy for every lane), and no lane enters it while its taps stay in the
@@ -281,15 +302,29 @@ void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
   }
 }
 
+// After a DVR sample (march.glsl): the requests of the blocks its taps used, the gradient's
+// when it was taken. One site for the atomics of the march loop.
+void sample_done(bool gradient) {
+  if (!kBlocks || !kDefer) return;
+  int req = (g_cneed | (gradient ? g_gneed : 0)) & g_miss_mask;
+  g_miss_mask &= ~req;
+  while (req != 0) {  // at most 8 iterations (host: counted with the walks)
+    int b = findLSB(req);
+    req &= req - 1;
+    request_entry(g_blk_miss[b]);
+  }
+}
+
 float block_voxel(ivec3 v) {
   int b = (v.x >= g_split.x ? 1 : 0) | (v.y >= g_split.y ? 2 : 0) | (v.z >= g_split.z ? 4 : 0);
   int nlog = P.forest.y;
   return pool_value(g_blk_base[b] + g_blk_lin[b] * (v.x + (v.y << nlog) + (v.z << (2 * nlog))));
 }
 
-// Before gradient_at(p)'s taps (march.glsl): their blocks, after sample_at(p) set up the corners'.
+// Before gradient_at(p)'s taps (march.glsl): their blocks, after sample_at(p) set up the corners'
+// (DVR: sample_at walked them already).
 void gradient_taps(vec3 p) {
-  if (!kBlocks) return;
+  if (!kBlocks || (kDefer && kShading)) return;
   ivec3 i0, i1;
   corners(p, i0, i1);
   ivec3 fl = ivec3(floor(p));
@@ -316,7 +351,7 @@ float sample_at(vec3 p, out float v[8]) {
   corners(p, i0, i1);
 #if BT_VARIANT_BLOCKS
   ivec3 fl = ivec3(floor(p));
-  if (kShading) blocks_for(i0, i1, clamp(fl - 1, ivec3(0), P.dims.xyz - 1), clamp(fl + 2, ivec3(0), P.dims.xyz - 1), false);
+  if (kShading) blocks_for(i0, i1, clamp(fl - 1, ivec3(0), P.dims.xyz - 1), clamp(fl + 2, ivec3(0), P.dims.xyz - 1), kDefer);
   else blocks_for(i0, i1, i0, i1, false);
   int b = (i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0);
   g_cell_lo = g_blk_cell[b].xyz;

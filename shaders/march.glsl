@@ -215,8 +215,9 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
       float w = (1.0 - acc) * a;
       c += w * rgb;
       acc += w;
-      if (acc >= P.march.y) break;
     }
+    sample_done(kShading && tf.a > 0.0);
+    if (acc >= P.march.y) break;
 #ifdef BT_RUNS
     // A run: the next samples whose corners all lie in the final cell that this sample's first
     // corner came from have that cell's value (cv[0]); shaded, with their taps one voxel further

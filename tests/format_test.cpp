@@ -2,6 +2,7 @@
 
 #include <cstring>
 
+#include "brick_reader.h"
 #include "format.h"
 #include "raw_volume.h"
 #include "test_util.h"
@@ -83,4 +84,41 @@ TEST(RawName, DimsAndTypeFromTheScivisNamingConvention) {
   EXPECT_FALSE(raw_desc_from_name("bonsai_256x256x256_uint8.raw.gz", none));
   EXPECT_FALSE(raw_desc_from_name("bonsai_99999999999x2x2_uint8.raw", none));
   EXPECT_EQ(none.dims, (Dims{0, 0, 0}));
+}
+
+// Streaming reads a level's bricks in runs into pool slots: straight into slots that follow one
+// another, through a buffer into scattered ones, skipping gaps. Every slot must get its brick.
+TEST(Format, RunReadsPutEachBrickInItsOwnSlot) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {64, 64, 64}, DType::Float32);
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
+  Forest f = Forest::open(dir / "f.btf");
+  const TreeData t = f.load_tree(0);
+  const auto& e = f.tree(0).levels.back();
+  ASSERT_GE(e.num_value_bricks, 200u);
+  BrickReader r(f);
+  const size_t bb = r.value_brick_bytes();
+  ASSERT_EQ(bb, 64 * sizeof(float));
+  const uint32_t count = 150, first = e.first_value_brick + 7;
+  // Slots: 40 consecutive (one direct read), a gap of 5, 10 scattered backwards elsewhere, 3
+  // consecutive (too short to read directly), a gap of 1, then the rest consecutive.
+  std::vector<std::byte> pool(size_t(count) * 2 * bb, std::byte{0x5a});
+  std::vector<std::byte*> dst(count, nullptr);
+  size_t next = 0;
+  for (uint32_t k = 0; k < count; ++k) {
+    if ((k >= 40 && k < 45) || k == 58) continue;
+    if (k >= 45 && k < 55) dst[k] = pool.data() + (size_t(count) + 100 - k) * bb;
+    else dst[k] = pool.data() + (next++) * bb;
+  }
+  const auto nodes = r.read_run(0, first, count, dst.data());
+  ASSERT_EQ(nodes.size(), count);
+  for (uint32_t k = 0; k < count; ++k) {
+    if (!dst[k]) continue;
+    EXPECT_EQ(std::memcmp(dst[k], t.values.data() + size_t(first + k) * bb, bb), 0) << "brick " << first + k;
+    EXPECT_EQ(nodes[k].range[0], t.ranges[2 * (first + k)]);
+    EXPECT_EQ(nodes[k].index_brick, t.index_brick_of[first + k]);
+  }
+  // Nothing outside the slots was written.
+  for (size_t b = next; b < size_t(count) + 100 - 54; ++b)
+    for (size_t i = 0; i < bb; ++i) ASSERT_EQ(pool[b * bb + i], std::byte{0x5a}) << "slot " << b;
 }
