@@ -4,14 +4,18 @@
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <bit>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -41,6 +45,44 @@ uint64_t default_memory_limit() {
 }
 
 namespace {
+// A build's temporary folder is named for its host and process, so that one left behind by a
+// build that was killed (SIGKILL, a lost node, a rank killed under mpirun: nothing runs its
+// clean-up) can be told from one still being written, on a filesystem shared by several hosts.
+std::string partial_prefix(const fs::path& out) {
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0 || !host[0]) std::strcpy(host, "host");
+  return out.string() + ".partial-" + host + "-";
+}
+
+// No such process, or only its zombie (a killed MPI rank whose parent has not reaped it yet).
+bool process_gone(long pid) {
+  if (::kill(pid_t(pid), 0) != 0) return errno == ESRCH;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return false;
+  const size_t close = line.rfind(')');
+  return close != std::string::npos && close + 2 < line.size() && (line[close + 2] == 'Z' || line[close + 2] == 'X');
+}
+
+// Removes this host's temporary folders for `out` whose process is gone. Another host's, or
+// one whose process id now belongs to a running process, are left alone.
+void remove_stale_partials(const fs::path& out, const BuildOptions& o) {
+  const std::string prefix = fs::path(partial_prefix(out)).filename().string();
+  const fs::path dir = out.parent_path().empty() ? fs::path(".") : out.parent_path();
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string pid = name.substr(prefix.size());
+    if (pid.size() > 9 || !std::all_of(pid.begin(), pid.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
+    const long p = std::stol(pid);
+    if (p <= 0 || !process_gone(p)) continue;
+    std::error_code rm;
+    fs::remove_all(it->path(), rm);
+    if (o.log && !rm) o.log("removed " + it->path().string() + ", left by a build that was killed (process " + pid + " is gone)");
+  }
+}
+
 
 struct BadVoxel {
   uint64_t index = std::numeric_limits<uint64_t>::max();
@@ -157,7 +199,8 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   if (rank == 0) {
     try {
       if (fs::exists(out, ec) && !o.force) fail(out.string(), "already exists (use --force to replace it)");
-      tmp.path = out.string() + ".partial-" + std::to_string(::getpid());
+      remove_stale_partials(out, o);
+      tmp.path = partial_prefix(out) + std::to_string(::getpid());
       fs::remove_all(tmp.path, ec);
       if (!fs::create_directory(tmp.path, ec)) fail(tmp.path, "cannot create output folder (" + ec.message() + ")");
     } catch (const Error& e) {

@@ -8,6 +8,9 @@
 #include <filesystem>
 #include <limits>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include "errors.h"
 #include "interrupt.h"
 #include "test_util.h"
@@ -195,4 +198,42 @@ TEST(BuildGroup, RowsGoToTheLeastLoadedRankCostliestFirst) {
   const uint64_t hi = std::max({load[0], load[1], load[2]}), lo = std::min({load[0], load[1], load[2]});
   EXPECT_LE(hi - lo, *std::max_element(many.begin(), many.end()));
   EXPECT_EQ(bt::assign_rows(many, 3), owner);
+}
+
+// A build killed outright leaves its temporary folder; the next build of the same output removes
+// this host's folders whose process is gone, and only those.
+TEST(Builder, TemporaryFoldersOfKilledBuildsAreRemovedByTheNext) {
+  test::TempDir dir;
+  auto v = test::synth_volume(dir, SynthKind::Turbulence, {20, 9, 13}, DType::UInt8);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) ::_exit(0);
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);  // reaped: its id names no process now
+  const pid_t zombie = ::fork();  // exits and is not reaped until the end: a zombie
+  ASSERT_GE(zombie, 0);
+  if (zombie == 0) ::_exit(0);
+  siginfo_t info{};
+  ASSERT_EQ(::waitid(P_PID, id_t(zombie), &info, WEXITED | WNOWAIT), 0);  // exited, still unreaped
+  char host[256] = {};
+  ASSERT_EQ(::gethostname(host, sizeof host - 1), 0);
+  const std::string out = dir / "f.btf";
+  const std::string dead = out + ".partial-" + host + "-" + std::to_string(child);
+  const std::string alive = out + ".partial-" + host + "-" + std::to_string(::getppid());  // a running process
+  const std::string elsewhere = out + ".partial-another-host-" + std::to_string(child);
+  const std::string undead = out + ".partial-" + host + "-" + std::to_string(zombie);
+  for (const auto& d : {dead, alive, elsewhere, undead}) {
+    fs::create_directory(d);
+    test::write_all(d + "/tree_000000.bin", std::vector<std::byte>(16, std::byte{1}));
+  }
+  std::vector<std::string> log;
+  BuildOptions o = test::quiet_options(4);
+  o.log = [&](const std::string& m) { log.push_back(m); };
+  build_forest(v.desc, out, o);
+  EXPECT_TRUE(fs::exists(out + "/forest.json"));
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_TRUE(fs::exists(alive));
+  EXPECT_TRUE(fs::exists(elsewhere));
+  EXPECT_FALSE(fs::exists(undead));
+  ::waitpid(zombie, nullptr, 0);
+  EXPECT_EQ(std::count_if(log.begin(), log.end(), [&](const std::string& m) { return m.find(dead) != std::string::npos; }), 1);
 }

@@ -57,6 +57,11 @@ BT_TEST_KILL_RANK=1 mpi 2 "$bin/bt-build" "$tmp/v.raw" -o "$tmp/killed.btf" "${o
 [ $rc -ne 0 ] && ok || bad "killed rank: exit 0"
 [ ! -e "$tmp/killed.btf" ] && ok || bad "killed rank: $tmp/killed.btf exists"
 "$bin/bt-info" "$tmp/killed.btf" >/dev/null 2>&1 && bad "killed rank: bt-info opens the output" || ok
+# What the killed job left behind (rank 0's temporary folder, if it was killed too) goes with the
+# next build of the same output, once the job's processes are gone (mpirun may return first).
+for _ in $(seq 100); do pgrep -f -- "-o $tmp/killed.btf" >/dev/null || break; sleep 0.1; done
+"$bin/bt-build" "$tmp/v.raw" -o "$tmp/killed.btf" "${opts[@]}" >/dev/null 2>&1 && "$bin/bt-info" "$tmp/killed.btf" >/dev/null 2>&1 &&
+  ! ls -d "$tmp"/killed.btf.partial-* >/dev/null 2>&1 && ok || bad "rebuild after the killed job: $(ls -d "$tmp"/killed.btf* | tr '\n' ' ')"
 
 # An existing output is refused once (by rank 0), and the others say nothing.
 mpi 3 "$bin/bt-build" "$tmp/v.raw" -o "$tmp/mpi2.btf" "${opts[@]}" 2>"$tmp/exists"; rc=$?
