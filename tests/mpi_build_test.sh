@@ -7,19 +7,8 @@
 # once. Skipped (77) when bt-build has no MPI or mpirun is missing.
 set -u
 bin=$1
-if ! command -v mpirun >/dev/null || ! "$bin/bt-build" --help | grep -q '^MPI: yes'; then
-  echo "SKIP: bt-build built without MPI or no mpirun (scripts/deps.sh installs libopenmpi-dev)"; exit 77
-fi
-[ "$(id -u)" -eq 0 ] && export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-# The ASan build: OpenMPI keeps allocations until exit in plugins it has unloaded by then, so
-# the leak checker can neither name nor suppress them; it stays on for the one-process builds
-# here and in the rest of the suite, and is off for the ranks only.
-mpi() { local n=$1; shift; ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" mpirun -n "$n" --oversubscribe "$@"; }
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0; passes=0
-ok() { passes=$((passes+1)); }
-bad() { echo "FAIL: $*"; fails=$((fails+1)); }
+# shellcheck source=tests/mpi_common.sh
+. "$(dirname "$0")/mpi_common.sh" bt-build
 
 # 150 x 140 x 300 float32: z < 100 from a synthetic volume, the rest a hole of the file.
 "$bin/bt-synth" -o "$tmp/src.raw" --dims 150 140 300 --kind turbulence --type float32 >/dev/null || bad "synth"

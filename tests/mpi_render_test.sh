@@ -9,17 +9,8 @@
 # one-line errors. Skipped (77) without MPI.
 set -u
 bin=$1
-if ! command -v mpirun >/dev/null || ! "$bin/bt-render" --help | grep -q '^MPI: yes'; then
-  echo "SKIP: bt-render built without MPI or no mpirun (scripts/deps.sh installs libopenmpi-dev)"; exit 77
-fi
-[ "$(id -u)" -eq 0 ] && export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-# As in mpi_build_test.sh: no leak checking of OpenMPI's unloaded plugins under ASan.
-mpi() { local n=$1; shift; ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" mpirun -n "$n" --oversubscribe "$@"; }
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0; passes=0
-ok() { passes=$((passes+1)); }
-bad() { echo "FAIL: $*"; fails=$((fails+1)); }
+# shellcheck source=tests/mpi_common.sh
+. "$(dirname "$0")/mpi_common.sh" bt-render
 
 # 96 x 80 x 120 at N 4, D 2: a 6 x 5 x 8 grid of 16^3 trees, slabs along z.
 "$bin/bt-synth" -o "$tmp/t.raw" --dims 96 80 120 --kind turbulence --type float32 >/dev/null || bad "synth"
