@@ -164,8 +164,8 @@ void request_entry(int missing) {
   }
 }
 
-// Moves the cursor (g_id, g_org) to the brick where voxel v's walk ends, asking for the brick
-// the walk found missing.
+// Moves the cursor (g_id, g_org) to the brick where voxel v's walk ends, and leaves in g_missing
+// the child entry of the brick the walk found missing (or -1), for the caller to ask for.
 void walk_to(ivec3 v) {
   ivec4 cid, corg;
   if (!contains(g_id, g_org, v)) {
