@@ -136,6 +136,20 @@ void crop_bounds(vec3 o, vec3 d, float t0, float j, float h, inout int k_first, 
 // searches), except DVR's run loop, which is cut after P.passes.z steps (the next iteration
 // takes the run's next sample the full way, which is what a run step equals): a pass is bounded
 // by iterations, not steps, so the long runs of a coarse frame need few passes.
+// The pixel of this invocation in its workgroup's 8x8 tile. Lavapipe runs a workgroup eight
+// invocations at a time, in the order of gl_LocalInvocationIndex, in lockstep: each group of
+// eight takes a 4x2 block of pixels rather than a row of eight, so that its rays stay closer
+// together (the loops of a group run as long as its longest lane's). Bricktree frames 4-5%
+// faster, dense 1-2% (RESULTS_HISTORY.md, tenth session); any bijection is correct on any device.
+#if BT_LOCAL_SIZE != 8
+#error "pixel(): tiles of 8x8 invocations"
+#endif
+ivec2 pixel() {
+  uint i = gl_LocalInvocationIndex;
+  uint lane = i & 7u, tile = i >> 3;
+  ivec2 l = ivec2(int((tile & 1u) * 4u + (lane & 3u)), int((tile >> 1) * 2u + (lane >> 2)));
+  return ivec2(gl_WorkGroupID.xy) * BT_LOCAL_SIZE + l;
+}
 #ifdef BT_PASSES
 layout(std430, binding = BT_BINDING_RAYS) restrict buffer Rays { int rays[]; };
 #endif
@@ -174,7 +188,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
 #ifdef BT_PASSES
   if (P.passes.x == 0) {  // a later pass: go on where the last one stopped
-    vec4 s = imageLoad(target, ivec2(gl_GlobalInvocationID.xy));
+    vec4 s = imageLoad(target, pixel());
     c = s.rgb;
     acc = s.a;
   }
@@ -269,7 +283,7 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
   bool cull = (P.image.w & BT_FLAG_CULLING) != 0;
   float mx = -BT_INF;
 #ifdef BT_PASSES
-  if (P.passes.x == 0) mx = imageLoad(target, ivec2(gl_GlobalInvocationID.xy)).x;
+  if (P.passes.x == 0) mx = imageLoad(target, pixel()).x;
 #endif
   int it = 0;  // iterations of this loop in this pass
   for (int k = k_first;; ++k) {
@@ -342,7 +356,7 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
   float t_prev = 0.0;
 #ifdef BT_PASSES
   if (P.passes.x == 0) {
-    vec4 s = imageLoad(target, ivec2(gl_GlobalInvocationID.xy));
+    vec4 s = imageLoad(target, pixel());
     t_prev = s.x;
     below_prev = s.y != 0.0;
     have = s.z != 0.0;
@@ -404,7 +418,7 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
 
 void main() {
   load_frame();
-  ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+  ivec2 px = pixel();
 #ifdef BT_PROBE
   if (kProbe) {
     if (px.x >= P.dims.x || px.y >= P.dims.y * P.dims.z) return;
