@@ -62,7 +62,10 @@ size_t BrickPool::default_budget(const Context& ctx, const Forest& f) {
 
 BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segment_bytes, bool staging, size_t child_segment_bytes)
     : ctx_(ctx), meta_(f.meta()), staging_(staging) {
-  for (int t = 0; t < f.num_trees(); ++t) trees_info_.push_back(f.tree(t));
+  for (int t = 0; t < f.num_trees(); ++t) {
+    trees_info_.push_back(f.tree(t));
+    coarse_trees_ += every_cell_refined(trees_info_.back(), meta_) ? 0 : 1;
+  }
   const uint32_t n = meta_.brick_size;
   cells_ = n * n * n;
   vbytes_ = size_t(cells_) * dtype_size(meta_.dtype);
@@ -333,6 +336,7 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, con
   } else if (parent >= 0) {
     Slot& p = slots_[size_t(parent)];
     int32_t* e = child_entries(p.index_slot) + 2 * cell;
+    if (e[0] == kChildMissing) --missing_;
     e[0] = vs;
     e[1] = is;
     ++p.resident_children;
@@ -365,8 +369,21 @@ void BrickPool::link_children(NodeKey k, int32_t vs, const std::vector<int32_t>&
     } else {
       e[2 * c] = kChildMissing;
       e[2 * c + 1] = ch;
+      ++missing_;
     }
   }
+}
+
+bool BrickPool::every_cell_refined(const TreeInfo& t, const ForestMeta& m) {
+  if (t.standin || t.levels.size() != m.depth) return false;
+  for (uint32_t l = 0; l + 1 < m.depth; ++l) {
+    uint64_t cell = 1;  // voxels per axis of a cell of level l: N^(D-1-l)
+    for (uint32_t i = l + 1; i < m.depth; ++i) cell *= m.brick_size;
+    uint64_t inside = 1;
+    for (int a = 0; a < 3; ++a) inside *= (t.extent[a] + cell - 1) / cell;
+    if (t.levels[l + 1].num_value_bricks != inside) return false;
+  }
+  return true;
 }
 
 void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std::byte* values) {
@@ -377,6 +394,12 @@ void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std:
   Slot& node = slots_[size_t(vs)];
   if (node.resident_children > 0) throw Error("brick pool: the root of tree " + std::to_string(info.id) + " has resident children");
   const bool inner = !d.children.empty();
+  if (node.index_slot >= 0) {
+    const int32_t* e = child_entries(node.index_slot);
+    for (uint32_t c = 0; c < cells_; ++c) missing_ -= e[2 * c] == kChildMissing ? 1 : 0;
+  }
+  coarse_trees_ -= every_cell_refined(trees_info_.at(size_t(k.tree)), meta_) ? 0 : 1;
+  coarse_trees_ += every_cell_refined(info, meta_) ? 0 : 1;
   if (inner && node.index_slot < 0) {
     if (free_index_.empty()) throw Error("brick pool: no index slot left for the root of tree " + std::to_string(info.id));
     node.index_slot = free_index_.take();
@@ -407,7 +430,12 @@ void BrickPool::evict(NodeKey k) {
     int32_t* e = child_entries(p.index_slot) + 2 * n.cell;
     e[0] = kChildMissing;
     e[1] = int32_t(k.brick);
+    ++missing_;
     --p.resident_children;
+  }
+  if (n.index_slot >= 0) {
+    const int32_t* e = child_entries(n.index_slot);
+    for (uint32_t c = 0; c < cells_; ++c) missing_ -= e[2 * c] == kChildMissing ? 1 : 0;
   }
   if (n.index_slot >= 0 && n.resident_children > 0) {
     // Its resident children stay in the pool, unreachable, until it comes back (tests only:

@@ -57,6 +57,16 @@ class BrickPool {
   bool resident(NodeKey k) const;
   int32_t value_slot(NodeKey k) const;
   size_t num_resident() const { return slot_of_.size(); }
+  // Whether a walk can meet a child that is not resident (some resident Indexbrick has a missing
+  // child), and whether a walk can end in a cell larger than a voxel (that, or a tree with
+  // collapsed cells inside the volume, or a stand-in). Neither: the frame needs no requests and
+  // no runs, and the renderer specialises them away (lavapipe runs all code of the march loop
+  // for every lane).
+  bool can_miss() const { return missing_ > 0; }
+  bool has_coarse_cells() const { return missing_ > 0 || coarse_trees_ > 0; }
+  // A tree whose every cell inside the volume, at every level above the voxels, has a child
+  // brick: its levels' brick counts are the counts of those cells.
+  static bool every_cell_refined(const TreeInfo& t, const ForestMeta& m);
   // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
   // none is free; evict first. The slot is not visible to the shader until commit().
   bool reserve(bool inner, int32_t& value_slot, int32_t& index_slot);
@@ -162,6 +172,8 @@ class BrickPool {
   uint32_t cells_ = 0;
   size_t vbytes_ = 0, bytes_ = 0;
   int segment_shift_ = 0;
+  size_t missing_ = 0;       // child entries of resident nodes that are missing
+  size_t coarse_trees_ = 0;  // trees not every_cell_refined
   std::vector<Buffer> segments_;
   Buffer trees_, cull_, mip_bound_, used_, requests_;
   std::vector<uint32_t> owned_;  // per tree, 1: its samples are this process's (set_owned)

@@ -76,7 +76,7 @@ struct VulkanRenderer::Impl {
   std::unique_ptr<BrickPool> pool;
   size_t segment_bytes_opt = 0, child_segment_bytes_opt = 0;
   bool staging = false;
-  bool runs = true;
+  bool runs = true, specialise = true;
   bool blocks = true;
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0;  // RendererOptions::debug_*
@@ -88,7 +88,7 @@ struct VulkanRenderer::Impl {
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), blocks(o.blocks), cull_everything(o.debug_cull_everything),
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), cull_everything(o.debug_cull_everything),
         pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
@@ -98,17 +98,17 @@ struct VulkanRenderer::Impl {
     staging = staging || !shared;
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
-                            RenderMode mode, bool block_records) {
+                            RenderMode mode, bool block_records, bool runs, bool requests) {
     block_records = block_records && forest;
     const bool owned = forest && pool && !pool->owns_all();
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
-                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u);
+                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
-                                           runs ? 1u : 0u, owned ? 1u : 0u};
+                                           runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u};
       const Spirv code = spirv(forest, mode, block_records);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
@@ -303,10 +303,16 @@ Image VulkanRenderer::render(const Scene& s) {
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
   // N 2: a gradient's taps span three blocks per axis; isosurfaces take one even unshaded.
   const bool block_records = m.is_forest && m.blocks && (m.meta.brick_size >= 4 || (!p.shading.enabled && p.mode != RenderMode::Iso));
-  ComputePipeline& pl = m.pipeline(m.is_forest, m.is_forest && p.lod_pixels > 0, p.shading.enabled,
-                                   m.is_forest ? m.meta.dtype : DType::Float32,
+  // A pool where no walk can meet a missing brick needs no request code, and one where every
+  // walk also ends in a voxel (no LOD, no collapsed cells or coarse leaves) no runs: both are
+  // specialised away, which changes no image (runs are exact) and saves 10-14% of a fully
+  // resident frame on lavapipe, which runs the code for every lane whether it is taken or not.
+  const bool lod = m.is_forest && p.lod_pixels > 0;
+  const bool runs = m.runs && (!m.specialise || !m.is_forest || lod || m.pool->has_coarse_cells());
+  const bool requests = m.is_forest && (!m.specialise || m.pool->can_miss());
+  ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : DType::Float32,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
-                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records);
+                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
@@ -375,7 +381,7 @@ Image VulkanRenderer::render(const Scene& s) {
     const int run_steps = m.run_steps > 0 ? m.run_steps : 64;
     const int walks = block_records ? 9 : 33;
     int per_iteration = 4 + 8 * (log2i(max_steps) + 1) + walks * (int(m.meta.depth) + 1) + (block_records ? 18 : 0) +
-                        (p.mode == RenderMode::Dvr && m.runs ? run_steps + 1 : 0);
+                        (p.mode == RenderMode::Dvr && runs ? run_steps + 1 : 0);
     if (probe) per_iteration = 0;
     // An isosurface hit costs, once per ray, its bisections' samples and a gradient.
     const int reserve = p.mode == RenderMode::Iso ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) + 8 * (BT_ISO_BISECTIONS + 2) : 0;

@@ -35,6 +35,10 @@ struct RendererOptions {
   // One walk per N-aligned block of a sample's taps (bricktree.comp "Block records"), where it
   // applies (N >= 4, or unshaded); off: a walk per tap. The same image either way (tests).
   bool blocks = true;
+  // A pool where no walk can meet a missing brick renders without the request code, and one
+  // where every walk also ends in a voxel without the run code (specialisation constants); off
+  // only to test that this changes nothing.
+  bool specialise = true;
   // Tests only: mark every dense macrocell transparent, whatever the TF, to show that the dense
   // shader skips by those marks (its image must then be the background).
   bool debug_cull_everything = false;

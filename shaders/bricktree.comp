@@ -74,6 +74,7 @@ ivec2 child_entry(int i) {
 layout(std430, binding = BT_BINDING_USED) restrict writeonly buffer Used { uint used[]; };
 layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };
 layout(constant_id = BT_SPEC_MARK_USED) const bool kMarkUsed = false;
+layout(constant_id = BT_SPEC_REQUESTS) const bool kRequests = true;
 // Which bricks a ray may skip: the host evaluates the reference's own test (core/tf_culling.h,
 // SkipTest) per brick, so both renderers skip the same bricks, at one load here: a bit per
 // slot, or for MIP the bound per slot that the ray's maximum must reach.
@@ -157,7 +158,7 @@ int g_missing = -1;    // the child entry the last walk found missing, or -1
 // on lavapipe (one lane at a time) and every sample near a missing brick asks again: skip the
 // entries this invocation just asked for, and the bits already set.
 void request_entry(int missing) {
-  if (missing >= 0 && missing != g_requested) {
+  if (kRequests && missing >= 0 && missing != g_requested) {
     g_requested = missing;
     uint bit = 1u << (missing & 31);
     if ((requests[missing >> 5] & bit) == 0u) atomicOr(requests[missing >> 5], bit);
@@ -305,7 +306,7 @@ void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
 // After a DVR sample (march.glsl): the requests of the blocks its taps used, the gradient's
 // when it was taken. One site for the atomics of the march loop.
 void sample_done(bool gradient) {
-  if (!kBlocks || !kDefer) return;
+  if (!kBlocks || !kDefer || !kRequests) return;
   int req = (g_cneed | (gradient ? g_gneed : 0)) & g_miss_mask;
   g_miss_mask &= ~req;
   while (req != 0) {  // at most 8 iterations (host: counted with the walks)

@@ -508,6 +508,49 @@ TEST(VulkanExactness, PassesChangeNothing) {
   expect_unchanged_by(small, {{{60, 52, 47}, 4, 0, 0.15, 28}, {{61, 45, 38}, 4, 2, 0.0, 24}, {{34, 30, 27}, 2, 0, 0.0, 24}}, 7, 13, true);
 }
 
+// The pool's counts of what a walk can meet (BrickPool::can_miss, has_coarse_cells), which decide
+// whether a frame is rendered without its request and run code, against a scan of the pool:
+// roots only, full, and through a random sequence of evictions and returns.
+TEST(VulkanPool, KnowsWhetherAWalkCanMeetAMissingBrickOrACoarseCell) {
+  test::TempDir dense_dir, sparse_dir;
+  const Forest dense = test::synth_forest(dense_dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 3, test::quiet_options(4, 2));
+  const Forest sparse = test::synth_forest(sparse_dir, SynthKind::Sparse, {40, 36, 30}, DType::Float32, 3, test::quiet_options(4, 2));
+  vk::VulkanRenderer r(test_options());
+  auto scan_misses = [&](const Forest& f) {
+    for (int t = 0; t < f.num_trees(); ++t)
+      if (!r.pool().missing_children(t).empty()) return true;
+    return false;
+  };
+  r.open_forest(dense, 0);
+  EXPECT_TRUE(r.pool().can_miss());
+  EXPECT_TRUE(r.pool().has_coarse_cells());
+  r.load_forest(dense);
+  EXPECT_FALSE(r.pool().can_miss());
+  EXPECT_FALSE(r.pool().has_coarse_cells()) << "turbulence, lossless: every walk ends in a voxel";
+  std::mt19937 rng(17);
+  for (int step = 0; step < 60; ++step) {
+    const int t = int(rng() % uint32_t(dense.num_trees()));
+    const uint32_t b = 1 + rng() % (dense.tree(t).num_value_bricks - 1);
+    r.set_resident(t, b, rng() % 3 == 0);
+    ASSERT_EQ(r.pool().can_miss(), scan_misses(dense)) << "step " << step;
+    ASSERT_EQ(r.pool().has_coarse_cells(), r.pool().can_miss()) << "step " << step;
+  }
+  r.load_forest(sparse);
+  EXPECT_FALSE(r.pool().can_miss());
+  EXPECT_TRUE(r.pool().has_coarse_cells()) << "sparse: collapsed cells";
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+// A pool where no walk can meet a missing brick is rendered without the request code, and one
+// where every walk ends in a voxel also without the run code: the same image and requests as
+// with both left in, bit for bit (the full pools of these cases are where it applies: lossless
+// turbulence leaves out both, the lossy forest only the requests).
+TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothing) {
+  vk::RendererOptions off = test_options();
+  off.specialise = false;
+  expect_unchanged_by(off, {{{40, 36, 30}, 4, 2, 0.0, 28}, {{60, 52, 47}, 4, 0, 0.15, 28}, {{90, 70, 65}, 16, 0, 0.0, 24}}, 9, 19, true);
+}
+
 // A cancel flag ends a multi-pass frame between passes, and the renderer stays usable: the
 // next frame equals one from a fresh renderer.
 TEST(VulkanRenderer, CancelledFrameLeavesTheRendererUsable) {
