@@ -292,6 +292,7 @@ int32_t BrickPool::value_slot(NodeKey k) const {
 
 void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, const Link* link) {
   if (slot_of_.count(k.packed())) throw Error("brick pool: brick " + std::to_string(k.brick) + " committed twice");
+  ++generation_;
   if ((is >= 0) != !d.children.empty()) throw Error("brick pool: index slot does not match the node");
   if (d.level > int(format::kMaxDepth)) throw Error("brick pool: level out of range");
   Slot& node = slots_.at(size_t(vs));
@@ -374,6 +375,26 @@ void BrickPool::link_children(NodeKey k, int32_t vs, const std::vector<int32_t>&
   }
 }
 
+double BrickPool::run_fraction() const {
+  const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
+  const Dims& d = meta_.dims;
+  double weighted = 0;
+  for (const Slot& s : slots_) {
+    if (s.key == kNoKey) continue;
+    const int64_t cs = int64_t(meta_.tree_size) >> (nlog * (s.level + 1));
+    if (cs <= 3) continue;  // no shaded run fits a cell this small
+    const int32_t* e = s.index_slot >= 0 ? child_entries(s.index_slot) : nullptr;
+    for (uint32_t c = 0; c < cells_; ++c) {
+      if (e && e[2 * c] != kChildCollapsed) continue;
+      const int64_t at[3] = {s.org[0] + int64_t(c % n) * cs, s.org[1] + int64_t(c / n % n) * cs, s.org[2] + int64_t(c / (n * n)) * cs};
+      double inside = 1;
+      for (int a = 0; a < 3; ++a) inside *= double(std::clamp<int64_t>(int64_t(d[a]) - at[a], 0, cs));
+      weighted += inside * double(cs - 3) / double(cs);
+    }
+  }
+  return weighted / (double(d[0]) * double(d[1]) * double(d[2]));
+}
+
 bool BrickPool::every_cell_refined(const TreeInfo& t, const ForestMeta& m) {
   if (t.standin || t.levels.size() != m.depth) return false;
   for (uint32_t l = 0; l + 1 < m.depth; ++l) {
@@ -393,6 +414,7 @@ void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std:
   const int32_t vs = it->second;
   Slot& node = slots_[size_t(vs)];
   if (node.resident_children > 0) throw Error("brick pool: the root of tree " + std::to_string(info.id) + " has resident children");
+  ++generation_;
   const bool inner = !d.children.empty();
   if (node.index_slot >= 0) {
     const int32_t* e = child_entries(node.index_slot);
@@ -423,6 +445,7 @@ void BrickPool::evict(NodeKey k) {
   auto it = slot_of_.find(k.packed());
   if (it == slot_of_.end()) return;
   if (k.brick == 0) throw Error("brick pool: roots stay resident");
+  ++generation_;
   const int32_t vs = it->second;
   Slot& n = slots_[size_t(vs)];
   if (n.parent >= 0) {

@@ -67,6 +67,14 @@ class BrickPool {
   // A tree whose every cell inside the volume, at every level above the voxels, has a child
   // brick: its levels' brick counts are the counts of those cells.
   static bool every_cell_refined(const TreeInfo& t, const ForestMeta& m);
+  // Of the samples of rays through the volume, the share that runs could take, estimated by
+  // volume: the voxels inside the volume of every coarse final cell (collapsed, or of a leaf
+  // above the finest level) of a resident node, each cell weighted by the part of it a shaded run
+  // covers, (s - 3) / s for a cell s voxels wide. A scan of the pool; where a walk can miss, the
+  // missing bricks' cells are not counted (their nodes' origins may not be known).
+  double run_fraction() const;
+  // Changes with every commit, eviction and replaced root.
+  uint64_t generation() const { return generation_; }
   // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
   // none is free; evict first. The slot is not visible to the shader until commit().
   bool reserve(bool inner, int32_t& value_slot, int32_t& index_slot);
@@ -173,6 +181,7 @@ class BrickPool {
   size_t vbytes_ = 0, bytes_ = 0;
   int segment_shift_ = 0;
   size_t missing_ = 0;       // child entries of resident nodes that are missing
+  uint64_t generation_ = 0;
   size_t coarse_trees_ = 0;  // trees not every_cell_refined
   std::vector<Buffer> segments_;
   Buffer trees_, cull_, mip_bound_, used_, requests_;

@@ -77,6 +77,8 @@ struct VulkanRenderer::Impl {
   size_t segment_bytes_opt = 0, child_segment_bytes_opt = 0;
   bool staging = false;
   bool runs = true, specialise = true;
+  uint64_t runs_generation = ~uint64_t(0);  // the pool generation runs_pay was found for
+  bool runs_pay = true;
   bool blocks = true;
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0;  // RendererOptions::debug_*
@@ -303,12 +305,22 @@ Image VulkanRenderer::render(const Scene& s) {
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
   // N 2: a gradient's taps span three blocks per axis; isosurfaces take one even unshaded.
   const bool block_records = m.is_forest && m.blocks && (m.meta.brick_size >= 4 || (!p.shading.enabled && p.mode != RenderMode::Iso));
-  // A pool where no walk can meet a missing brick needs no request code, and one where every
-  // walk also ends in a voxel (no LOD, no collapsed cells or coarse leaves) no runs: both are
-  // specialised away, which changes no image (runs are exact) and saves 10-14% of a fully
-  // resident frame on lavapipe, which runs the code for every lane whether it is taken or not.
+  // A pool where no walk can meet a missing brick needs no request code: it is specialised away.
+  // So is the run code where runs cannot pay for it: no LOD, nothing missing, and coarse cells
+  // (collapsed, coarse leaves) that could take under a tenth of the samples. On lavapipe, which
+  // runs the code of the march loop for every lane, taken or not, the run code costs 10-14% of a
+  // frame of voxel-sized cells, and runs save most of a sample's cost where they apply (water,
+  // 7% of its samples in runs by this estimate: 14% faster without; a sparse volume, 90%: 2.3x
+  // slower without). Neither changes the image (runs are exact).
   const bool lod = m.is_forest && p.lod_pixels > 0;
-  const bool runs = m.runs && (!m.specialise || !m.is_forest || lod || m.pool->has_coarse_cells());
+  bool runs = m.runs;
+  if (runs && m.specialise && m.is_forest && !lod && !m.pool->can_miss()) {
+    if (m.pool->generation() != m.runs_generation) {
+      m.runs_generation = m.pool->generation();
+      m.runs_pay = m.pool->has_coarse_cells() && m.pool->run_fraction() > 0.1;
+    }
+    runs = m.runs_pay;
+  }
   const bool requests = m.is_forest && (!m.specialise || m.pool->can_miss());
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : DType::Float32,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,

@@ -412,9 +412,10 @@ TEST(VulkanExactness, DenseMacrocellSkippingIsExact) {
   EXPECT_EQ(d.context().validation_messages(), 0);
 }
 
-// Renders each case with default options and with `off` (one optimisation switched off), over
-// roots-only, a random half and a full pool, shading on and off, LOD off and on: the images must
-// be identical bit for bit and the requested bricks the same.
+// Renders each case with default options (with specialise_on false: the request and run code
+// kept for full pools too) and with `off` (one optimisation switched off), over roots-only, a
+// random half and a full pool, shading on and off, LOD off and on: the images must be identical
+// bit for bit and the requested bricks the same.
 struct ExactCase {
   Dims dims;
   uint32_t n, depth;
@@ -422,9 +423,11 @@ struct ExactCase {
   int w;
 };
 static void expect_unchanged_by(const vk::RendererOptions& off, const std::vector<ExactCase>& cases, uint64_t seed, unsigned rng_seed,
-                                bool isosurface = false, bool iso_requests = true) {
+                                bool isosurface = false, bool iso_requests = true, bool specialise_on = true) {
   test::TempDir dir;
-  vk::VulkanRenderer with(test_options()), without(off);
+  vk::RendererOptions on = test_options();
+  on.specialise = specialise_on;
+  vk::VulkanRenderer with(on), without(off);
   for (const ExactCase& c : cases) {
     auto o = test::quiet_options(c.n, c.depth);
     o.threshold = c.threshold;
@@ -474,7 +477,8 @@ static void expect_unchanged_by(const vk::RendererOptions& off, const std::vecto
 // Runs (march.glsl): samples inside one final cell composited without fetching must give the
 // image of the full path bit for bit, and ask for the same bricks. Coarse cells are where runs
 // happen: roots only, a random half of the pool, a lossy forest (collapsed cells that are not
-// constant), LOD, shading on and off, and rays long enough for several passes.
+// constant), LOD, shading on and off, and rays long enough for several passes; full pools with
+// the run code kept (the renderer leaves it out where runs would be rare).
 TEST(VulkanExactness, RunsChangeNothing) {
   vk::RendererOptions off = test_options();
   off.runs = false;
@@ -482,7 +486,7 @@ TEST(VulkanExactness, RunsChangeNothing) {
   // may lie between it and the step before), and where a run ends decides which step that is,
   // so the bricks it asks for can differ; the converged image cannot (RENDERING.md "Runs").
   expect_unchanged_by(off, {{{34, 30, 27}, 2, 0, 0.0, 40}, {{60, 52, 47}, 4, 0, 0.15, 36}, {{128, 128, 128}, 4, 0, 0.0, 24}}, 3, 7, true,
-                      false);
+                      false, false);
 }
 
 // Block records (bricktree.comp): one walk per N-aligned block of a sample's taps must give the
@@ -538,6 +542,14 @@ TEST(VulkanPool, KnowsWhetherAWalkCanMeetAMissingBrickOrACoarseCell) {
   r.load_forest(sparse);
   EXPECT_FALSE(r.pool().can_miss());
   EXPECT_TRUE(r.pool().has_coarse_cells()) << "sparse: collapsed cells";
+  // Its zero background is collapsed: enough samples could be runs for the renderer to keep them.
+  EXPECT_GT(r.pool().run_fraction(), 0.1);
+  int tree = 0;
+  while (sparse.tree(tree).num_value_bricks < 2) ++tree;
+  const uint64_t g = r.pool().generation();
+  r.set_resident(tree, 1, false);
+  EXPECT_NE(r.pool().generation(), g);
+  EXPECT_TRUE(r.pool().can_miss());
   EXPECT_EQ(r.context().validation_messages(), 0);
 }
 
