@@ -571,12 +571,14 @@ TEST(VulkanRenderer, CancelledFrameLeavesTheRendererUsable) {
   Scene s;
   s.camera = default_camera(frame_of(f.meta()), 24, 20);
   s.tf = default_transfer_function(f.meta());
-  vk::VulkanRenderer r(test_options()), fresh(test_options());
+  vk::RendererOptions o = test_options();
+  o.debug_pass_iterations = 50;  // several passes whatever the code of the frame costs
+  vk::VulkanRenderer r(o), fresh(o);
   r.load_forest(f);
   fresh.load_forest(f);
   std::atomic<bool> cancel{true};
   r.set_cancel_flag(&cancel);
-  EXPECT_THROW(r.render(s), vk::FrameCancelled);  // 128^3 shaded rays need more than one pass here
+  EXPECT_THROW(r.render(s), vk::FrameCancelled);
   cancel = false;
   EXPECT_TRUE(test::identical(r.render(s), fresh.render(s)));
   r.set_cancel_flag(nullptr);
