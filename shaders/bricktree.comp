@@ -225,7 +225,26 @@ const bool kBlocks = BT_VARIANT_BLOCKS != 0;
 // walk found missing only once a tap uses the block (sample_done), so that the requests are
 // still exactly those of the taps' own walks.
 const bool kDefer = BT_VARIANT_MODE == BT_MODE_DVR;
-int g_blk_base[8], g_blk_miss[8];
+int g_blk_miss[8];
+// Block b's base, in eight variables read through a tree of selects on b's bits: a private
+// array indexed per lane costs a load per lane on lavapipe, and every tap reads one.
+int g_base0 = 0, g_base1 = 0, g_base2 = 0, g_base3 = 0, g_base4 = 0, g_base5 = 0, g_base6 = 0, g_base7 = 0;
+void set_base(int b, int v) {
+  if (b == 0) g_base0 = v;
+  if (b == 1) g_base1 = v;
+  if (b == 2) g_base2 = v;
+  if (b == 3) g_base3 = v;
+  if (b == 4) g_base4 = v;
+  if (b == 5) g_base5 = v;
+  if (b == 6) g_base6 = v;
+  if (b == 7) g_base7 = v;
+}
+int block_base(int b) {
+  bool x = (b & 1) != 0, y = (b & 2) != 0;
+  int lo = y ? (x ? g_base3 : g_base2) : (x ? g_base1 : g_base0);
+  int hi = y ? (x ? g_base7 : g_base6) : (x ? g_base5 : g_base4);
+  return (b & 4) != 0 ? hi : lo;
+}
 int g_blk_lin = 0;  // bit b: block b's cells are voxels (lin 1); a mask, not an array: one
                     // fewer per-lane index into a private array per tap
 int g_miss_mask = 0;          // bit b: block b's walk found a brick missing, not yet asked for
@@ -251,12 +270,12 @@ void block_record(int b, ivec3 r) {
   }
   int nlog = P.forest.y;
   if (g_org.w < 0 && g_id.z == 0) {
-    g_blk_base[b] = (g_id.y << (3 * nlog)) - (g_org.x + (g_org.y << nlog) + (g_org.z << (2 * nlog)));
+    set_base(b, (g_id.y << (3 * nlog)) - (g_org.x + (g_org.y << nlog) + (g_org.z << (2 * nlog))));
     g_blk_lin |= 1 << b;
     g_blk_cell[b] = ivec4(r, 0);
   } else {
     ivec3 cc = (r - g_org.xyz) >> g_id.z;
-    g_blk_base[b] = (g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
+    set_base(b, (g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x);
     g_blk_lin &= ~(1 << b);
     g_blk_cell[b] = ivec4(g_org.xyz + (cc << g_id.z), g_id.z);
   }
@@ -321,7 +340,7 @@ void sample_done(bool gradient) {
 float block_voxel(ivec3 v) {
   int b = (v.x >= g_split.x ? 1 : 0) | (v.y >= g_split.y ? 2 : 0) | (v.z >= g_split.z ? 4 : 0);
   int nlog = P.forest.y;
-  return pool_value(g_blk_base[b] + ((g_blk_lin >> b) & 1) * (v.x + (v.y << nlog) + (v.z << (2 * nlog))));
+  return pool_value(block_base(b) + ((g_blk_lin >> b) & 1) * (v.x + (v.y << nlog) + (v.z << (2 * nlog))));
 }
 
 // Before gradient_at(p)'s taps (march.glsl): their blocks, after sample_at(p) set up the corners'
