@@ -225,9 +225,9 @@ const bool kBlocks = BT_VARIANT_BLOCKS != 0;
 // walk found missing only once a tap uses the block (sample_done), so that the requests are
 // still exactly those of the taps' own walks.
 const bool kDefer = BT_VARIANT_MODE == BT_MODE_DVR;
-int g_blk_miss[8];
-// Block b's base, in eight variables read through a tree of selects on b's bits: a private
-// array indexed per lane costs a load per lane on lavapipe, and every tap reads one.
+// Per block b: its base, final cell and missing child, each in eight variables read through a
+// tree of selects on b's bits: a private array indexed per lane costs a load per lane on
+// lavapipe, and every tap reads a base.
 int g_base0 = 0, g_base1 = 0, g_base2 = 0, g_base3 = 0, g_base4 = 0, g_base5 = 0, g_base6 = 0, g_base7 = 0;
 void set_base(int b, int v) {
   if (b == 0) g_base0 = v;
@@ -245,11 +245,46 @@ int block_base(int b) {
   int hi = y ? (x ? g_base7 : g_base6) : (x ? g_base5 : g_base4);
   return (b & 4) != 0 ? hi : lo;
 }
+int g_miss0 = -1, g_miss1 = -1, g_miss2 = -1, g_miss3 = -1, g_miss4 = -1, g_miss5 = -1, g_miss6 = -1, g_miss7 = -1;
+void set_miss(int b, int v) {
+  if (b == 0) g_miss0 = v;
+  if (b == 1) g_miss1 = v;
+  if (b == 2) g_miss2 = v;
+  if (b == 3) g_miss3 = v;
+  if (b == 4) g_miss4 = v;
+  if (b == 5) g_miss5 = v;
+  if (b == 6) g_miss6 = v;
+  if (b == 7) g_miss7 = v;
+}
+int block_miss(int b) {
+  bool x = (b & 1) != 0, y = (b & 2) != 0;
+  int lo = y ? (x ? g_miss3 : g_miss2) : (x ? g_miss1 : g_miss0);
+  int hi = y ? (x ? g_miss7 : g_miss6) : (x ? g_miss5 : g_miss4);
+  return (b & 4) != 0 ? hi : lo;
+}
+// The final cell of the block's walk: (first voxel, log2 of its size).
+ivec4 g_cell0 = ivec4(0), g_cell1 = ivec4(0), g_cell2 = ivec4(0), g_cell3 = ivec4(0), g_cell4 = ivec4(0), g_cell5 = ivec4(0),
+      g_cell6 = ivec4(0), g_cell7 = ivec4(0);
+void set_cell(int b, ivec4 v) {
+  if (b == 0) g_cell0 = v;
+  if (b == 1) g_cell1 = v;
+  if (b == 2) g_cell2 = v;
+  if (b == 3) g_cell3 = v;
+  if (b == 4) g_cell4 = v;
+  if (b == 5) g_cell5 = v;
+  if (b == 6) g_cell6 = v;
+  if (b == 7) g_cell7 = v;
+}
+ivec4 block_cell(int b) {
+  bool x = (b & 1) != 0, y = (b & 2) != 0;
+  ivec4 lo = y ? (x ? g_cell3 : g_cell2) : (x ? g_cell1 : g_cell0);
+  ivec4 hi = y ? (x ? g_cell7 : g_cell6) : (x ? g_cell5 : g_cell4);
+  return (b & 4) != 0 ? hi : lo;
+}
 int g_blk_lin = 0;  // bit b: block b's cells are voxels (lin 1); a mask, not an array: one
                     // fewer per-lane index into a private array per tap
 int g_miss_mask = 0;          // bit b: block b's walk found a brick missing, not yet asked for
 int g_cneed = 0, g_gneed = 0;  // the blocks the last sample's corners / gradient taps touch
-ivec4 g_blk_cell[8];  // the final cell of the block's walk: (first voxel, log2 of its size)
 ivec3 g_split = ivec3(0);  // per axis, the first voxel of the upper block
 ivec3 g_key_lo = ivec3(-1), g_key_hi = ivec3(-1);  // the blocks the records hold
 int g_walked = 0;  // bit b: block b's record is set up
@@ -263,7 +298,7 @@ void forget_cursors() {  // neighbour reuse off, and the probe between its fetch
 void block_record(int b, ivec3 r) {
   walk_to(r);
   if (kDefer) {
-    g_blk_miss[b] = g_missing;
+    set_miss(b, g_missing);
     if (g_missing >= 0) g_miss_mask |= 1 << b;
   } else {
     request_entry(g_missing);
@@ -272,12 +307,12 @@ void block_record(int b, ivec3 r) {
   if (g_org.w < 0 && g_id.z == 0) {
     set_base(b, (g_id.y << (3 * nlog)) - (g_org.x + (g_org.y << nlog) + (g_org.z << (2 * nlog))));
     g_blk_lin |= 1 << b;
-    g_blk_cell[b] = ivec4(r, 0);
+    set_cell(b, ivec4(r, 0));
   } else {
     ivec3 cc = (r - g_org.xyz) >> g_id.z;
     set_base(b, (g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x);
     g_blk_lin &= ~(1 << b);
-    g_blk_cell[b] = ivec4(g_org.xyz + (cc << g_id.z), g_id.z);
+    set_cell(b, ivec4(g_org.xyz + (cc << g_id.z), g_id.z));
   }
 }
 
@@ -333,7 +368,7 @@ void sample_done(bool gradient) {
   while (req != 0) {  // at most 8 iterations (host: counted with the walks)
     int b = findLSB(req);
     req &= req - 1;
-    request_entry(g_blk_miss[b]);
+    request_entry(block_miss(b));
   }
 }
 
@@ -376,8 +411,9 @@ float sample_at(vec3 p, out float v[8]) {
   if (kShading) blocks_for(i0, i1, clamp(fl - 1, ivec3(0), P.dims.xyz - 1), clamp(fl + 2, ivec3(0), P.dims.xyz - 1), kDefer);
   else blocks_for(i0, i1, i0, i1, false);
   int b = (i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0);
-  g_cell_lo = g_blk_cell[b].xyz;
-  g_cell_log = g_blk_cell[b].w;
+  ivec4 cell = block_cell(b);
+  g_cell_lo = cell.xyz;
+  g_cell_log = cell.w;
   for (int i = 0; i < 8; ++i)  // constant bound: unrolled
     v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
