@@ -131,6 +131,10 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   }
   if (sv < ntrees) throw Error("brick pool: the device cannot hold the " + std::to_string(ntrees) + " root bricks of " + f.dir());
   const size_t vals = sv * vbytes_;
+  // Values that fit one view of 8-byte texels are read as such: the shader fetches two words
+  // instead of four (3-8% faster frames on lavapipe, RENDERING.md). Forced segment sizes (tests)
+  // keep 16-byte texels, so that both are tested.
+  texel_words_ = !segment_bytes && vals <= ctx.max_texel_view_bytes(8) ? 2 : 4;
   for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) {
     const size_t bytes = round16(std::min(seg, vals - at));  // whole texels
     if (staging) segments_.emplace_back(ctx, bytes, Buffer::Memory::DeviceLocal, Buffer::Usage::Texel);

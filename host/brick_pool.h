@@ -52,6 +52,8 @@ class BrickPool {
   size_t value_brick_bytes() const { return vbytes_; }
   uint32_t cells() const { return cells_; }
   int segment_shift() const { return segment_shift_; }
+  // Words of values per texel of the segments' views: 2 (one segment) or 4.
+  uint32_t texel_words() const { return texel_words_; }
   const ForestMeta& meta() const { return meta_; }
 
   bool resident(NodeKey k) const;
@@ -180,6 +182,7 @@ class BrickPool {
   uint32_t cells_ = 0;
   size_t vbytes_ = 0, bytes_ = 0;
   int segment_shift_ = 0;
+  uint32_t texel_words_ = 4;
   size_t missing_ = 0;       // child entries of resident nodes that are missing
   uint64_t generation_ = 0;
   size_t coarse_trees_ = 0;  // trees not every_cell_refined

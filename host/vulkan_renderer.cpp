@@ -100,17 +100,17 @@ struct VulkanRenderer::Impl {
     staging = staging || !shared;
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
-                            RenderMode mode, bool block_records, bool runs, bool requests) {
+                            RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words) {
     block_records = block_records && forest;
     const bool owned = forest && pool && !pool->owns_all();
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
-                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u);
+                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
-                                           runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u};
+                                           runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words};
       const Spirv code = spirv(forest, mode, block_records);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
@@ -118,7 +118,7 @@ struct VulkanRenderer::Impl {
         std::vector<VkFormat> texel(BT_BINDING_COUNT, none);
         texel[BT_BINDING_TF] = rgba_f;
         texel[BT_BINDING_TREES] = VK_FORMAT_R32G32B32A32_UINT;
-        texel[BT_BINDING_VALUES] = VK_FORMAT_R32G32B32A32_UINT;
+        texel[BT_BINDING_VALUES] = texel_words == 2 ? VK_FORMAT_R32G32_UINT : VK_FORMAT_R32G32B32A32_UINT;
         texel[BT_BINDING_CHILDREN] = VK_FORMAT_R32G32B32A32_SINT;
         texel[BT_BINDING_CULL] = u32;
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_BINDING_COUNT, cache_file(name), values,
@@ -324,7 +324,8 @@ Image VulkanRenderer::render(const Scene& s) {
   const bool requests = m.is_forest && (!m.specialise || m.pool->can_miss());
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : DType::Float32,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
-                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests);
+                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
+                                   m.is_forest ? m.pool->texel_words() : 4u);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);

@@ -9,15 +9,22 @@
 // gather on lavapipe, a storage-buffer load a loop over the lanes). trees: TreeRecord.base.
 layout(binding = BT_BINDING_TREES) uniform usamplerBuffer trees;
 // The pool holds values in the forest's own type, packed into 32-bit words, four to a texel, in
-// segments no larger than one texel-buffer view may be (2 GiB on lavapipe). A lane's segment
+// segments no larger than one texel-buffer view may be (2 GiB on lavapipe); or, where it fits
+// one view of 8-byte texels (1 GiB), two to a texel in one segment. A lane's segment
 // index is not dynamically uniform and this lavapipe has no descriptor indexing: each segment is
 // read through its own constant index, and on lavapipe every such read runs for every lane, so
 // the pick costs a fetch per segment in use - the constant bound leaves only those.
 layout(binding = BT_BINDING_VALUES) uniform usamplerBuffer pool[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 3;
 layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
+// A pool that fits one view of 8-byte texels is read two words to a texel (host/brick_pool.h).
+layout(constant_id = BT_SPEC_TEXEL_WORDS) const int kTexelWords = 4;
 
 uint pool_word(int i) {
+  if (kTexelWords == 2) {  // one segment
+    uvec2 t2 = texelFetch(pool[0], i >> 1).xy;
+    return (i & 1) == 0 ? t2.x : t2.y;
+  }
   uvec4 t;
   int at = i;
   if (kSegments == 1) {

@@ -275,6 +275,9 @@ TEST(VulkanPool, SegmentedPoolRendersTheSameImage) {
   ASSERT_LE(value_bytes, 8u * o.pool_segment_bytes);
   vk::VulkanRenderer seg(o);
   seg.load_forest(f);
+  // The whole pool is read two words to a texel, the segmented one four (BrickPool::texel_words).
+  EXPECT_EQ(one.pool().texel_words(), 2u);
+  EXPECT_EQ(seg.pool().texel_words(), 4u);
   EXPECT_TRUE(test::identical(seg.render(s), whole));
   expect_close(seg.render(s), ref::render_forest(ref::ForestData::load(f), s), "segmented pool");
   o.pool_segment_bytes = 4 << 10;  // would need more than 8 segments
