@@ -306,7 +306,7 @@ void block_record(int b, ivec3 r) {
   walk_to(r);
   if (kDefer) {
     set_miss(b, g_missing);
-    if (g_missing >= 0) g_miss_mask |= 1 << b;
+    if (g_missing >= 0 && g_missing != g_requested) g_miss_mask |= 1 << b;  // else asked for already
   } else {
     request_entry(g_missing);
   }
@@ -372,10 +372,16 @@ void sample_done(bool gradient) {
   if (!kBlocks || !kDefer || !kRequests) return;
   int req = (g_cneed | (gradient ? g_gneed : 0)) & g_miss_mask;
   g_miss_mask &= ~req;
+  // One iteration per distinct missing child, not per block: the blocks of one coarse cell all
+  // find the same child missing (a roots-only frame is made of such cells), and a SIMD group
+  // runs the loop for its lane with the most.
   while (req != 0) {  // at most 8 iterations (host: counted with the walks)
-    int b = findLSB(req);
-    req &= req - 1;
-    request_entry(block_miss(b));
+    int e = block_miss(findLSB(req));
+    request_entry(e);
+    int same = (g_miss0 == e ? 1 : 0) | (g_miss1 == e ? 2 : 0) | (g_miss2 == e ? 4 : 0) | (g_miss3 == e ? 8 : 0) |
+               (g_miss4 == e ? 16 : 0) | (g_miss5 == e ? 32 : 0) | (g_miss6 == e ? 64 : 0) | (g_miss7 == e ? 128 : 0);
+    req &= ~same;
+    g_miss_mask &= ~same;
   }
 }
 
