@@ -234,60 +234,29 @@ const bool kBlocks = BT_VARIANT_BLOCKS != 0;
 const bool kDefer = BT_VARIANT_MODE == BT_MODE_DVR;
 // Per block b: its base, final cell and missing child, each in eight variables read through a
 // tree of selects on b's bits: a private array indexed per lane costs a load per lane on
-// lavapipe, and every tap reads a base.
-int g_base0 = 0, g_base1 = 0, g_base2 = 0, g_base3 = 0, g_base4 = 0, g_base5 = 0, g_base6 = 0, g_base7 = 0;
-void set_base(int b, int v) {
-  if (b == 0) g_base0 = v;
-  if (b == 1) g_base1 = v;
-  if (b == 2) g_base2 = v;
-  if (b == 3) g_base3 = v;
-  if (b == 4) g_base4 = v;
-  if (b == 5) g_base5 = v;
-  if (b == 6) g_base6 = v;
-  if (b == 7) g_base7 = v;
-}
-int block_base(int b) {
-  bool x = (b & 1) != 0, y = (b & 2) != 0;
-  int lo = y ? (x ? g_base3 : g_base2) : (x ? g_base1 : g_base0);
-  int hi = y ? (x ? g_base7 : g_base6) : (x ? g_base5 : g_base4);
-  return (b & 4) != 0 ? hi : lo;
-}
-int g_miss0 = -1, g_miss1 = -1, g_miss2 = -1, g_miss3 = -1, g_miss4 = -1, g_miss5 = -1, g_miss6 = -1, g_miss7 = -1;
-void set_miss(int b, int v) {
-  if (b == 0) g_miss0 = v;
-  if (b == 1) g_miss1 = v;
-  if (b == 2) g_miss2 = v;
-  if (b == 3) g_miss3 = v;
-  if (b == 4) g_miss4 = v;
-  if (b == 5) g_miss5 = v;
-  if (b == 6) g_miss6 = v;
-  if (b == 7) g_miss7 = v;
-}
-int block_miss(int b) {
-  bool x = (b & 1) != 0, y = (b & 2) != 0;
-  int lo = y ? (x ? g_miss3 : g_miss2) : (x ? g_miss1 : g_miss0);
-  int hi = y ? (x ? g_miss7 : g_miss6) : (x ? g_miss5 : g_miss4);
-  return (b & 4) != 0 ? hi : lo;
-}
-// The final cell of the block's walk: (first voxel, log2 of its size).
-ivec4 g_cell0 = ivec4(0), g_cell1 = ivec4(0), g_cell2 = ivec4(0), g_cell3 = ivec4(0), g_cell4 = ivec4(0), g_cell5 = ivec4(0),
-      g_cell6 = ivec4(0), g_cell7 = ivec4(0);
-void set_cell(int b, ivec4 v) {
-  if (b == 0) g_cell0 = v;
-  if (b == 1) g_cell1 = v;
-  if (b == 2) g_cell2 = v;
-  if (b == 3) g_cell3 = v;
-  if (b == 4) g_cell4 = v;
-  if (b == 5) g_cell5 = v;
-  if (b == 6) g_cell6 = v;
-  if (b == 7) g_cell7 = v;
-}
-ivec4 block_cell(int b) {
-  bool x = (b & 1) != 0, y = (b & 2) != 0;
-  ivec4 lo = y ? (x ? g_cell3 : g_cell2) : (x ? g_cell1 : g_cell0);
-  ivec4 hi = y ? (x ? g_cell7 : g_cell6) : (x ? g_cell5 : g_cell4);
-  return (b & 4) != 0 ? hi : lo;
-}
+// lavapipe, and every tap reads a base. g_NAME0..7, set_NAME(b, v), block_NAME(b).
+#define BT_BLOCK_FIELD(T, NAME, INIT)                                                               \
+  T g_##NAME##0 = INIT, g_##NAME##1 = INIT, g_##NAME##2 = INIT, g_##NAME##3 = INIT, g_##NAME##4 = INIT, \
+    g_##NAME##5 = INIT, g_##NAME##6 = INIT, g_##NAME##7 = INIT;                                     \
+  void set_##NAME(int b, T v) {                                                                     \
+    if (b == 0) g_##NAME##0 = v;                                                                    \
+    if (b == 1) g_##NAME##1 = v;                                                                    \
+    if (b == 2) g_##NAME##2 = v;                                                                    \
+    if (b == 3) g_##NAME##3 = v;                                                                    \
+    if (b == 4) g_##NAME##4 = v;                                                                    \
+    if (b == 5) g_##NAME##5 = v;                                                                    \
+    if (b == 6) g_##NAME##6 = v;                                                                    \
+    if (b == 7) g_##NAME##7 = v;                                                                    \
+  }                                                                                                 \
+  T block_##NAME(int b) {                                                                           \
+    bool x = (b & 1) != 0, y = (b & 2) != 0;                                                        \
+    T lo = y ? (x ? g_##NAME##3 : g_##NAME##2) : (x ? g_##NAME##1 : g_##NAME##0);                   \
+    T hi = y ? (x ? g_##NAME##7 : g_##NAME##6) : (x ? g_##NAME##5 : g_##NAME##4);                   \
+    return (b & 4) != 0 ? hi : lo;                                                                  \
+  }
+BT_BLOCK_FIELD(int, base, 0)
+BT_BLOCK_FIELD(int, miss, -1)
+BT_BLOCK_FIELD(ivec4, cell, ivec4(0))  // the final cell of the block's walk: (first voxel, log2 of its size)
 int g_blk_lin = 0;  // bit b: block b's cells are voxels (lin 1); a mask, not an array: one
                     // fewer per-lane index into a private array per tap
 int g_miss_mask = 0;          // bit b: block b's walk found a brick missing, not yet asked for
