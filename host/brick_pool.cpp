@@ -379,6 +379,12 @@ void BrickPool::link_children(NodeKey k, int32_t vs, const std::vector<int32_t>&
   }
 }
 
+// A node's child entries leave the pool (eviction, a replaced root): its missing ones no longer count.
+void BrickPool::uncount_missing(int32_t index_slot) {
+  const int32_t* e = child_entries(index_slot);
+  for (uint32_t c = 0; c < cells_; ++c) missing_ -= e[2 * c] == kChildMissing ? 1 : 0;
+}
+
 double BrickPool::run_fraction() const {
   const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
   const Dims& d = meta_.dims;
@@ -420,10 +426,7 @@ void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std:
   if (node.resident_children > 0) throw Error("brick pool: the root of tree " + std::to_string(info.id) + " has resident children");
   ++generation_;
   const bool inner = !d.children.empty();
-  if (node.index_slot >= 0) {
-    const int32_t* e = child_entries(node.index_slot);
-    for (uint32_t c = 0; c < cells_; ++c) missing_ -= e[2 * c] == kChildMissing ? 1 : 0;
-  }
+  if (node.index_slot >= 0) uncount_missing(node.index_slot);
   coarse_trees_ -= every_cell_refined(trees_info_.at(size_t(k.tree)), meta_) ? 0 : 1;
   coarse_trees_ += every_cell_refined(info, meta_) ? 0 : 1;
   if (inner && node.index_slot < 0) {
@@ -460,10 +463,7 @@ void BrickPool::evict(NodeKey k) {
     ++missing_;
     --p.resident_children;
   }
-  if (n.index_slot >= 0) {
-    const int32_t* e = child_entries(n.index_slot);
-    for (uint32_t c = 0; c < cells_; ++c) missing_ -= e[2 * c] == kChildMissing ? 1 : 0;
-  }
+  if (n.index_slot >= 0) uncount_missing(n.index_slot);
   if (n.index_slot >= 0 && n.resident_children > 0) {
     // Its resident children stay in the pool, unreachable, until it comes back (tests only:
     // the streamer evicts nodes without resident children).

@@ -184,6 +184,7 @@ class BrickPool {
   int segment_shift_ = 0;
   uint32_t texel_words_ = 4;
   size_t missing_ = 0;       // child entries of resident nodes that are missing
+  void uncount_missing(int32_t index_slot);
   uint64_t generation_ = 0;
   size_t coarse_trees_ = 0;  // trees not every_cell_refined
   std::vector<Buffer> segments_;

@@ -156,6 +156,7 @@ void VulkanRenderer::open_forest(const Forest& f, size_t budget_bytes) {
   m.frame = frame_of(m.meta);
   m.reader = std::make_unique<BrickReader>(*m.forest);
   m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt, m.staging, m.child_segment_bytes_opt);
+  m.runs_generation = ~uint64_t(0);  // a new pool counts its generations from 0 again
   bt::trace("pool allocated");
   m.is_forest = true;
   m.loaded = true;
