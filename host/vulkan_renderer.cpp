@@ -311,7 +311,7 @@ Image VulkanRenderer::render(const Scene& s) {
   // (collapsed, coarse leaves) that could take under a tenth of the samples. On lavapipe, which
   // runs the code of the march loop for every lane, taken or not, the run code costs 10-14% of a
   // frame of voxel-sized cells, and runs save most of a sample's cost where they apply (water,
-  // 7% of its samples in runs by this estimate: 14% faster without; a sparse volume, 90%: 2.3x
+  // 7% of its samples in runs by this estimate: 14% faster without; a sparse volume, 83%: 2.3x
   // slower without). Neither changes the image (runs are exact).
   const bool lod = m.is_forest && p.lod_pixels > 0;
   bool runs = m.runs;
