@@ -294,6 +294,11 @@ void block_record(int b, ivec3 r) {
 
 // Sides of the split (bit 0 lower, bit 1 upper) that coordinates a and b reach on one axis.
 int sides(int a, int b, int split) { return (a >= split ? 2 : 1) | (b >= split ? 2 : 1); }
+// Per axis, the blocks (bit b, b = x + 2y + 4z) on the sides s of that axis.
+ivec3 block_bits(ivec3 s) {
+  return ivec3(((s.x & 1) != 0 ? 0x55 : 0) | ((s.x & 2) != 0 ? 0xAA : 0), ((s.y & 1) != 0 ? 0x33 : 0) | ((s.y & 2) != 0 ? 0xCC : 0),
+               ((s.z & 1) != 0 ? 0x0F : 0) | ((s.z & 2) != 0 ? 0xF0 : 0));
+}
 
 // The records for a sample's corners (i0/i1 on every axis) and, with `gradient`, its gradient
 // taps (lo/hi on one axis, i0/i1 on the others), at most four voxels per axis; [lo, hi] is the
@@ -312,14 +317,11 @@ void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
   }
   ivec3 c = ivec3(sides(i0.x, i1.x, g_split.x), sides(i0.y, i1.y, g_split.y), sides(i0.z, i1.z, g_split.z));
   ivec3 g = gradient ? ivec3(sides(lo.x, hi.x, g_split.x), sides(lo.y, hi.y, g_split.y), sides(lo.z, hi.z, g_split.z)) : ivec3(0);
-  int cneed = 0, gneed = 0;
-  // A constant bound: unrolled, so that it adds nothing to lavapipe's loop-iteration budget.
-  for (int b = 0; b < 8; ++b) {
-    ivec3 side = ivec3((b & 1) != 0 ? 2 : 1, (b & 2) != 0 ? 2 : 1, (b & 4) != 0 ? 2 : 1);
-    bvec3 cs = notEqual(c & side, ivec3(0)), gs = notEqual(g & side, ivec3(0));
-    if (all(cs)) cneed |= 1 << b;
-    if ((gs.x && cs.y && cs.z) || (cs.x && gs.y && cs.z) || (cs.x && cs.y && gs.z)) gneed |= 1 << b;
-  }
+  // Blocks are products of sides: the corners need C.x & C.y & C.z; a gradient tap leaves the
+  // corners' sides on one axis only.
+  ivec3 C = block_bits(c), G = block_bits(g);
+  int cneed = C.x & C.y & C.z;
+  int gneed = (G.x & C.y & C.z) | (C.x & G.y & C.z) | (C.x & C.y & G.z);
   g_cneed = cneed;
   g_gneed = gneed;
   int todo = (cneed | gneed) & ~g_walked;
