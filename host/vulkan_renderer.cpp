@@ -411,6 +411,7 @@ Image VulkanRenderer::render(const Scene& s) {
       fp.passes = glm::ivec4(i == 0 ? 1 : 0, passes > 1 ? iterations : 0, run_steps, 0);
       frame.upload(&fp, sizeof fp);
       pl.dispatch(gx, gy);
+      bt::trace("frame: pass");
       // The count of passes is for the longest ray that takes one step per iteration; most
       // rays finish long before (runs, early termination): stop once none is left.
       if (i + 1 < passes) {

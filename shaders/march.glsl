@@ -90,17 +90,27 @@ bool keeps(vec3 p) {
   return inside != (P.crop_hi.w != 0.0);
 }
 
-// As last_in_box, for the run of kept samples after k.
+// As last_in_box, for the run of kept samples after k (k itself kept). Kept samples inside a
+// box form one interval along the ray, and so do those outside it before the box, or after it:
+// with an inverted box the search stops a voxel short of the box when k lies before it, and finds
+// nothing when k lies within a voxel of it. Short is exact (the next sample takes the full path);
+// past a left-out sample is not, and the doubling could jump over a thin box.
 int last_kept(vec3 o, vec3 d, float t0, float t1, float j, float h, int k) {
+  float tlim = t1;
+  if (P.crop_lo.w != 0.0 && P.crop_hi.w != 0.0) {
+    float c0, c1;
+    float tk = t0 + (float(k) + j) * h;
+    if (clip_box(o, d, P.crop_lo.xyz, P.crop_hi.xyz, c0, c1)) tlim = tk < c0 - 1.0 ? min(t1, c0 - 1.0) : tk > c1 + 1.0 ? t1 : tk;
+  }
   int a = k, b = k + 1;
-  while (t0 + (float(b) + j) * h <= t1 && keeps(point_at(o, d, t0 + (float(b) + j) * h))) {
+  while (t0 + (float(b) + j) * h <= tlim && keeps(point_at(o, d, t0 + (float(b) + j) * h))) {
     a = b;
     b = k + 2 * (b - k);
   }
   while (b - a > 1) {
     int mid = a + (b - a) / 2;
     float tm = t0 + (float(mid) + j) * h;
-    if (tm <= t1 && keeps(point_at(o, d, tm))) a = mid;
+    if (tm <= tlim && keeps(point_at(o, d, tm))) a = mid;
     else b = mid;
   }
   return a;
@@ -235,25 +245,25 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
 #ifdef BT_RUNS
     // A run: the next samples whose corners all lie in the final cell that this sample's first
     // corner came from have that cell's value (cv[0]); shaded, with their taps one voxel further
-    // in the cell too, zero gradient. Transparent, they are jumped over (searched as a skip is);
-    // otherwise composited one step at a time as the full path would (bit for bit), in a loop of
-    // their own: lavapipe runs all code of a loop body for every lane, masked or not, so the
-    // fetches must not sit in the loop that walks through a run.
+    // in the cell too, zero gradient. Transparent, they are jumped over; otherwise composited one
+    // step at a time as the full path would (bit for bit). One search finds where either ends
+    // (a box and the crop are intervals along the ray), so that the loop through a run only
+    // composites: lavapipe runs all code of a loop body for every lane, masked or not, and a
+    // coarse frame spends most of its steps in runs.
     ivec3 clo, chi;
     if (sample_cell(clo, chi)) {
       vec4 tc = tf_lookup(cv[0]);
-      if (!(tc.a > 0.0)) {
-        k = last_in_box(o, d, t0, t1, j, h, k, clo, chi);
+      bool opaque = tc.a > 0.0;
+      ivec3 run_lo = opaque && kShading ? clo + 1 : clo, run_hi = opaque && kShading ? chi - 1 : chi;
+      int k_end = last_in_box(o, d, t0, t1, j, h, k, run_lo, run_hi);
+      if (!opaque) {
+        k = k_end;
       } else {
+        if (P.passes.y > 0) k_end = min(k_end, k + P.passes.z);
+        if (P.crop_lo.w != 0.0) k_end = min(k_end, last_kept(o, d, t0, t1, j, h, k));
         float a = correct_opacity(tc.a, h);
-        ivec3 run_lo = kShading ? clo + 1 : clo, run_hi = kShading ? chi - 1 : chi;
-        int run_max = P.passes.y > 0 ? P.passes.z : 1 << 30;
-        for (int r = 0;; ++r) {
-          int kn = k + 1;
-          float tn = t0 + (float(kn) + j) * h;
-          vec3 pn = point_at(o, d, tn);
-          if (tn > t1 || r >= run_max || !in_box(pn, run_lo, run_hi) || !keeps(pn)) break;
-          k = kn;
+        while (k < k_end) {
+          ++k;
           float w = (1.0 - acc) * a;
           c += w * tc.rgb;
           acc += w;
@@ -314,6 +324,8 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
     ivec3 clo, chi;
     if (sample_cell(clo, chi)) {
       int kl = last_in_box(o, d, t0, t1, j, h, k, clo, chi);
+      // Each of the run's samples is cv[0]: not past a left-out one, which must not count.
+      if (P.crop_lo.w != 0.0) kl = min(kl, last_kept(o, d, t0, t1, j, h, k));
       if (kl > k && cv[0] > mx) mx = cv[0];
       k = kl;
     }

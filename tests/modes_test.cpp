@@ -295,6 +295,41 @@ TEST(Cropping, ShaderMatchesReferenceEveryPixel) {
   EXPECT_EQ(r.context().validation_messages(), 0);
 }
 
+// Runs (march.glsl) end at a crop face: a run's samples all have the cell's value, and one that is
+// left out must not count. Roots only, so that every cell is 16 voxels wide and runs are long;
+// slabs thinner than a step, inverted or not, at and away from cell faces, seen from two sides.
+// A run that went on through a left-out sample (MIP), or a search that jumped over a thin left-out
+// slab (the doubling in last_kept: isosurfaces, DVR), shows as pixels off the reference.
+TEST(Cropping, RunsStopAtThinBoxes) {
+  test::TempDir dir;
+  vk::VulkanRenderer r(test::vulkan_options());
+  auto o = test::quiet_options(4, 3);
+  o.force = true;
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {64, 64, 64}, DType::Float32, 21, o);
+  const ref::ForestData fd = ref::ForestData::load(f);
+  r.open_forest(f, 0);
+  ref::Residency res(fd, false);
+  const float iso = float(0.5 * (f.meta().value_min + f.meta().value_max));
+  for (glm::vec3 eye : {glm::vec3(-70.0f, 20.0f, 25.0f), glm::vec3(110.0f, 90.0f, -40.0f)})
+    for (float x0 : {15.8f, 23.3f, 40.1f})
+      for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip, RenderMode::Iso})
+        for (bool invert : {false, true}) {
+          Scene s = test::test_scene(f.meta(), 40, 36);
+          s.camera.eye = eye;
+          s.params.mode = mode;
+          s.params.iso_value = iso;
+          s.params.shading.enabled = false;
+          s.params.crop.enabled = true;
+          s.params.crop.invert = invert;
+          s.params.crop.lo = {x0, -1.0f, -1.0f};
+          s.params.crop.hi = {x0 + 0.3f, 64.0f, 64.0f};
+          expect_close(r.render(s), ref::render_forest(fd, s, &res),
+                       std::string(mode_name(mode)) + (invert ? " inverted" : "") + " slab at x " + std::to_string(x0) + " eye x " +
+                           std::to_string(eye.x));
+        }
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
 // A crop box holding the whole volume changes nothing, bit for bit; and in MIP with a monotone
 // TF, the image of a box and the image of its inverse make the whole image pixel by pixel
 // (max of the two), which fails if either loses or duplicates a sample at the box's faces.
