@@ -52,12 +52,19 @@ struct SlotCosts {
 
 size_t BrickPool::default_budget(const Context& ctx, const Forest& f) {
   const ForestMeta& m = f.meta();
-  const size_t ram = size_t(sysconf(_SC_PHYS_PAGES)) * size_t(sysconf(_SC_PAGESIZE)) / 4;
+  const double ram = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE)) / 4.0;
   const SlotCosts c(m);
   const double vbytes = double(m.brick_size) * m.brick_size * m.brick_size * double(dtype_size(m.dtype));
-  const double seg = double(ctx.max_texel_view_bytes(16));
-  const double one_segment = 16.0 * double(m.num_trees()) + std::floor(seg / vbytes) * (c.per_value + c.index_share * c.per_index);
-  return std::min(ram, size_t(one_segment));
+  // One view of 8-byte texels: the shader then reads two words per value fetch, not four (5-6%
+  // faster frames on lavapipe, RENDERING.md), at half the values of a 16-byte view.
+  const double view_slots = std::floor(double(ctx.max_texel_view_bytes(8)) / vbytes);
+  const double fixed = 16.0 * double(m.num_trees());
+  double budget = std::min(ram, fixed + view_slots * (c.per_value + c.index_share * c.per_index));
+  // A budget that holds the whole forest takes all of it (the constructor), values beyond the
+  // view included: stay just below.
+  const double whole = fixed + c.per_value * double(m.num_value_bricks) + c.per_index * double(m.num_index_bricks);
+  if (double(m.num_value_bricks) > view_slots) budget = std::min(budget, whole - 1.0);
+  return size_t(budget);
 }
 
 BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segment_bytes, bool staging, size_t child_segment_bytes)

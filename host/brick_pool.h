@@ -40,9 +40,10 @@ class BrickPool {
   // mapped ring (for devices whose device-local memory is not host-visible; forced in tests).
   BrickPool(Context& ctx, const Forest& f, size_t budget_bytes, size_t segment_bytes, bool staging = false,
             size_t child_segment_bytes = 0);
-  // The budget when the user names none: a quarter of RAM, at most what one value segment's
-  // slots need with their share of the other tables (each segment in use costs the shader one
-  // fetch more per value it reads on lavapipe; RENDERING.md), at most the whole forest.
+  // The budget when the user names none: a quarter of RAM, at most what the values that fit one
+  // view of 8-byte texels (1 GiB on lavapipe) need with their share of the other tables: each
+  // segment in use costs the shader one fetch more per value it reads on lavapipe, and 16-byte
+  // texels cost more per fetch (RENDERING.md). At most the whole forest.
   static size_t default_budget(const Context& ctx, const Forest& f);
 
   uint32_t value_slots() const { return uint32_t(free_values_.slots); }

@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
   int frames = 0;
   double time_budget = 0;
   bool stats = false, preload = false;
-  app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most one pool segment and the forest)");
+  app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most one texel view of values (1 GiB on lavapipe) and the forest)");
   app.add_option("--strategy", strategy_s, "streaming order: level (coarse to fine), brick (request order), tree")
       ->check(CLI::IsMember({"level", "brick", "tree"}));
   auto* frames_opt = app.add_option("--frames", frames, "stop after this many frames (default: when converged)")->check(CLI::Range(1, 1000000));

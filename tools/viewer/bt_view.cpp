@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
   app.add_option("--tf-dir", tf_dir, "folder of transfer-function JSON files that P cycles through");
   app.add_option("--size", width, "window width")->check(CLI::Range(16, 8192));
   app.add_option("--height", height, "window height")->check(CLI::Range(16, 8192));
-  app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most one pool segment and the forest)");
+  app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most one texel view of values (1 GiB on lavapipe) and the forest)");
   app.add_option("--strategy", strategy_s, "streaming order: level, brick, tree")->check(CLI::IsMember({"level", "brick", "tree"}));
   app.add_option("--device", device, "Vulkan device for rendering and presenting: index or name substring (default: lavapipe)");
   app.add_flag("--validation", validation, "enable the Khronos validation layer (a message makes the exit status 1)");
