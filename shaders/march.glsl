@@ -47,19 +47,42 @@ bool in_box(vec3 p, ivec3 lo, ivec3 hi) {
 
 vec3 point_at(vec3 o, vec3 d, float t) { return vec3(o.x + t * d.x, o.y + t * d.y, o.z + t * d.z); }
 
-// The last sample k' >= k whose corners lie in [lo, hi), given that sample k's do: positions
-// along a ray are monotone, so the samples inside form one run (doubling, then bisection; as
-// the reference's skip).
-int last_in_box(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, ivec3 lo, ivec3 hi) {
+// The crop box (RENDERING.md "Cropping"), as bt::Crop::keeps.
+bool keeps(vec3 p) {
+  if (P.crop_lo.w == 0.0) return true;
+  bool inside = all(greaterThanEqual(p, P.crop_lo.xyz)) && all(lessThanEqual(p, P.crop_hi.xyz));
+  return inside != (P.crop_hi.w != 0.0);
+}
+
+// The last sample k' >= k such that samples k+1 ... k' have their corners in [lo, hi) and, with
+// `kept`, are kept by the crop (k when sample k+1 is not): positions along a ray are monotone, so
+// the samples in a box form one interval, and so do the kept ones - inside a crop box, or outside
+// an inverted one before it or after it (doubling, then bisection; as the reference's skip). With
+// an inverted box the search stops a voxel short of the box when k lies before it and finds
+// nothing when k lies within a voxel of it: short is exact (the next sample takes the full path),
+// but the doubling could jump over a box thinner than its step. One search site per march
+// iteration, for skips and runs alike: lavapipe runs every loop for every lane, at least once.
+int last_in_box(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, ivec3 lo, ivec3 hi, bool kept) {
+  float tlim = t1;
+  bool crop = kept && P.crop_lo.w != 0.0;
+  if (crop && P.crop_hi.w != 0.0) {
+    float c0, c1;
+    float tk = t0 + (float(k) + j) * h;
+    if (clip_box(o, d, P.crop_lo.xyz, P.crop_hi.xyz, c0, c1)) tlim = tk < c0 - 1.0 ? min(t1, c0 - 1.0) : tk > c1 + 1.0 ? t1 : tk;
+  }
   int a = k, b = k + 1;
-  while (t0 + (float(b) + j) * h <= t1 && in_box(point_at(o, d, t0 + (float(b) + j) * h), lo, hi)) {
+  for (;;) {
+    float tb = t0 + (float(b) + j) * h;
+    vec3 pb = point_at(o, d, tb);
+    if (!(tb <= tlim && in_box(pb, lo, hi) && (!crop || keeps(pb)))) break;
     a = b;
     b = k + 2 * (b - k);
   }
   while (b - a > 1) {
     int mid = a + (b - a) / 2;
     float tm = t0 + (float(mid) + j) * h;
-    if (tm <= t1 && in_box(point_at(o, d, tm), lo, hi)) a = mid;
+    vec3 pm = point_at(o, d, tm);
+    if (tm <= tlim && in_box(pm, lo, hi) && (!crop || keeps(pm))) a = mid;
     else b = mid;
   }
   return a;
@@ -82,39 +105,6 @@ int last_in_tree(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, iv
   return a;
 }
 #endif
-
-// The crop box (RENDERING.md "Cropping"), as bt::Crop::keeps.
-bool keeps(vec3 p) {
-  if (P.crop_lo.w == 0.0) return true;
-  bool inside = all(greaterThanEqual(p, P.crop_lo.xyz)) && all(lessThanEqual(p, P.crop_hi.xyz));
-  return inside != (P.crop_hi.w != 0.0);
-}
-
-// As last_in_box, for the run of kept samples after k (k itself kept). Kept samples inside a
-// box form one interval along the ray, and so do those outside it before the box, or after it:
-// with an inverted box the search stops a voxel short of the box when k lies before it, and finds
-// nothing when k lies within a voxel of it. Short is exact (the next sample takes the full path);
-// past a left-out sample is not, and the doubling could jump over a thin box.
-int last_kept(vec3 o, vec3 d, float t0, float t1, float j, float h, int k) {
-  float tlim = t1;
-  if (P.crop_lo.w != 0.0 && P.crop_hi.w != 0.0) {
-    float c0, c1;
-    float tk = t0 + (float(k) + j) * h;
-    if (clip_box(o, d, P.crop_lo.xyz, P.crop_hi.xyz, c0, c1)) tlim = tk < c0 - 1.0 ? min(t1, c0 - 1.0) : tk > c1 + 1.0 ? t1 : tk;
-  }
-  int a = k, b = k + 1;
-  while (t0 + (float(b) + j) * h <= tlim && keeps(point_at(o, d, t0 + (float(b) + j) * h))) {
-    a = b;
-    b = k + 2 * (b - k);
-  }
-  while (b - a > 1) {
-    int mid = a + (b - a) / 2;
-    float tm = t0 + (float(mid) + j) * h;
-    if (tm <= tlim && keeps(point_at(o, d, tm))) a = mid;
-    else b = mid;
-  }
-  return a;
-}
 
 // Bounds that spare a cropped ray its samples outside the box: keeps() still decides every
 // sample, so these only need to be conservative (an extra step of margin each way). Keeping the
@@ -225,54 +215,61 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
       continue;
     }
 #endif
-    if (cull && skip_box(p, blo, bhi)) {
-      k = last_in_box(o, d, t0, t1, j, h, k, blo, bhi);
-      continue;
-    }
-    float cv[8];
-    float v = sample_at(p, cv);
-    vec4 tf = tf_lookup(v);
-    if (tf.a > 0.0) {
-      float a = correct_opacity(tf.a, h);
-      vec3 rgb = tf.rgb;
-      if (kShading) rgb = shade(rgb, gradient_at(p, cv), eye);
-      float w = (1.0 - acc) * a;
-      c += w * rgb;
-      acc += w;
-    }
-    sample_done(kShading && tf.a > 0.0);
-    if (acc >= P.march.y) break;
+    // Where the samples after this one are jumped over or run through, one search finds how far
+    // (last_in_box): a skip's box, or a run's.
+    bool jump = cull && skip_box(p, blo, bhi), run = false;
+    vec3 run_rgb = vec3(0.0);
+    float run_a = 0.0;
+    if (!jump) {
+      float cv[8];
+      float v = sample_at(p, cv);
+      vec4 tf = tf_lookup(v);
+      if (tf.a > 0.0) {
+        float a = correct_opacity(tf.a, h);
+        vec3 rgb = tf.rgb;
+        if (kShading) rgb = shade(rgb, gradient_at(p, cv), eye);
+        float w = (1.0 - acc) * a;
+        c += w * rgb;
+        acc += w;
+      }
+      sample_done(kShading && tf.a > 0.0);
+      if (acc >= P.march.y) break;
 #ifdef BT_RUNS
-    // A run: the next samples whose corners all lie in the final cell that this sample's first
-    // corner came from have that cell's value (cv[0]); shaded, with their taps one voxel further
-    // in the cell too, zero gradient. Transparent, they are jumped over; otherwise composited one
-    // step at a time as the full path would (bit for bit). One search finds where either ends
-    // (a box and the crop are intervals along the ray), so that the loop through a run only
-    // composites: lavapipe runs all code of a loop body for every lane, masked or not, and a
-    // coarse frame spends most of its steps in runs.
-    ivec3 clo, chi;
-    if (sample_cell(clo, chi)) {
-      vec4 tc = tf_lookup(cv[0]);
-      bool opaque = tc.a > 0.0;
-      ivec3 run_lo = opaque && kShading ? clo + 1 : clo, run_hi = opaque && kShading ? chi - 1 : chi;
-      int k_end = last_in_box(o, d, t0, t1, j, h, k, run_lo, run_hi);
-      if (!opaque) {
+      // A run: the next samples whose corners all lie in the final cell that this sample's first
+      // corner came from have that cell's value (cv[0]); shaded, with their taps one voxel
+      // further in the cell too, zero gradient. Transparent, they are jumped over; otherwise
+      // composited one step at a time as the full path would (bit for bit), up to the last
+      // kept sample. Where the run ends is searched before its loop, so that the loop only
+      // composites: lavapipe runs all code of a loop body for every lane, masked or not, and a
+      // coarse frame spends most of its steps in runs.
+      ivec3 clo, chi;
+      if (sample_cell(clo, chi)) {
+        vec4 tc = tf_lookup(cv[0]);
+        run = tc.a > 0.0;
+        jump = !run;
+        blo = run && kShading ? clo + 1 : clo;
+        bhi = run && kShading ? chi - 1 : chi;
+        run_rgb = tc.rgb;
+        run_a = correct_opacity(tc.a, h);
+      }
+#endif
+    }
+    if (jump || run) {
+      int k_end = last_in_box(o, d, t0, t1, j, h, k, blo, bhi, run);
+      if (jump) {
         k = k_end;
       } else {
         if (P.passes.y > 0) k_end = min(k_end, k + P.passes.z);
-        if (P.crop_lo.w != 0.0) k_end = min(k_end, last_kept(o, d, t0, t1, j, h, k));
-        float a = correct_opacity(tc.a, h);
         while (k < k_end) {
           ++k;
-          float w = (1.0 - acc) * a;
-          c += w * tc.rgb;
+          float w = (1.0 - acc) * run_a;
+          c += w * run_rgb;
           acc += w;
           if (acc >= P.march.y) break;
         }
         if (acc >= P.march.y) break;
       }
     }
-#endif
   }
 #ifdef BT_PASSES
   rays[idx] = -1;
@@ -312,24 +309,27 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
     }
     g_ray_max = mx;
     ivec3 blo, bhi;
-    if (cull && skip_box(p, blo, bhi)) {
-      k = last_in_box(o, d, t0, t1, j, h, k, blo, bhi);
-      continue;
-    }
+    bool jump = cull && skip_box(p, blo, bhi), run = false;
     float cv[8];
-    float v = sample_at(p, cv);
-    if (v > mx) mx = v;
+    if (!jump) {
+      float v = sample_at(p, cv);
+      if (v > mx) mx = v;
 #ifdef BT_RUNS
-    // The samples whose corners all lie in corner 0's final cell have its value (as in DVR).
-    ivec3 clo, chi;
-    if (sample_cell(clo, chi)) {
-      int kl = last_in_box(o, d, t0, t1, j, h, k, clo, chi);
-      // Each of the run's samples is cv[0]: not past a left-out one, which must not count.
-      if (P.crop_lo.w != 0.0) kl = min(kl, last_kept(o, d, t0, t1, j, h, k));
-      if (kl > k && cv[0] > mx) mx = cv[0];
+      // The samples whose corners all lie in corner 0's final cell have its value (as in DVR):
+      // up to the last kept one, which must not count.
+      ivec3 clo, chi;
+      if (sample_cell(clo, chi)) {
+        run = true;
+        blo = clo;
+        bhi = chi;
+      }
+#endif
+    }
+    if (jump || run) {  // one search site for both (as in DVR)
+      int kl = last_in_box(o, d, t0, t1, j, h, k, blo, bhi, run);
+      if (run && kl > k && cv[0] > mx) mx = cv[0];
       k = kl;
     }
-#endif
   }
 #ifdef BT_PASSES
   rays[idx] = -1;
@@ -401,19 +401,19 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
 #endif
       return iso_hit(o, d, t_prev, t, below_prev, iso);
     }
+    // One search site (as in DVR): a skip's box or corner 0's final cell on this sample's side
+    // hold no crossing; not past a cropped-away sample, which must end the pair.
     int kj = k;
-    if (skip) {
-      kj = last_in_box(o, d, t0, t1, j, h, k, blo, bhi);
-    }
+    bool run = false;
 #ifdef BT_RUNS
-    else {
-      // Samples inside corner 0's final cell have its value: on this sample's side, no crossing.
-      ivec3 clo, chi;
-      if (sample_cell(clo, chi) && ((cv[0] < iso) == below)) kj = last_in_box(o, d, t0, t1, j, h, k, clo, chi);
+    ivec3 clo, chi;
+    if (!skip && sample_cell(clo, chi) && ((cv[0] < iso) == below)) {
+      run = true;
+      blo = clo;
+      bhi = chi;
     }
 #endif
-    // Not past a cropped-away sample: that one must end the pair.
-    if (crop && kj > k) kj = min(kj, last_kept(o, d, t0, t1, j, h, k));
+    if (skip || run) kj = last_in_box(o, d, t0, t1, j, h, k, blo, bhi, crop);
     if (kj > k) {
       k = kj;
       t = t0 + (float(k) + j) * h;
