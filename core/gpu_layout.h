@@ -55,7 +55,8 @@ using uvec4 = glm::uvec4;
 #define BT_SPEC_TEXEL_WORDS 10  // words of values per texel of the pool's views: 2 or 4 (BrickPool::texel_words)
 // Not specialisation constants but separate SPIR-V modules, built per value (host/CMakeLists.txt):
 // BT_VARIANT_MODE, bt::RenderMode (BT_MODE_DVR, BT_MODE_MIP, BT_MODE_ISO); and for the bricktree
-// shader BT_VARIANT_BLOCKS, one walk per N-aligned block of a sample's taps (N >= 4 or unshaded).
+// shader BT_VARIANT_BLOCKS, one walk per N-aligned block of a sample's taps (N >= 4 or unshaded):
+// 0 none, 1 block records, 2 block records for a pool without voxel cells (each block one value).
 // Lavapipe (Mesa 22.3) inlines every call before it removes the branches a constant rules out:
 // one module with every mode and both fetch paths cost 450-650 ms of pipeline creation at each
 // start, pipeline cache or not; one module per variant 110-140 ms.

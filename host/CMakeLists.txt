@@ -1,7 +1,8 @@
 # Shaders: GLSL -> SPIR-V by glslang at build time (an error fails the build with the GLSL line),
 # embedded as C arrays; depfiles track the included files. One module per render mode, and for
-# the bricktree shader with and without block records (gpu_layout.h, BT_VARIANT_*): lavapipe's
-# pipeline creation costs what the module holds, not what the constants leave alive.
+# the bricktree shader without block records, with them, and with them for pools without voxel
+# cells (gpu_layout.h, BT_VARIANT_*): lavapipe's pipeline creation costs what the module holds,
+# not what the constants leave alive.
 find_program(GLSLANG glslangValidator REQUIRED)
 set(BT_SHADER_DIR ${PROJECT_SOURCE_DIR}/shaders)
 set(BT_SPV_DIR ${CMAKE_CURRENT_BINARY_DIR}/shaders)
@@ -12,7 +13,7 @@ foreach(shader bricktree dense)
   foreach(mode 0 1 2)
     set(block_values 0)
     if(shader STREQUAL "bricktree")
-      set(block_values 0 1)
+      set(block_values 0 1 2)
     endif()
     foreach(blocks ${block_values})
       set(name bt_spv_${shader}_m${mode}_b${blocks})
@@ -24,7 +25,7 @@ foreach(shader bricktree dense)
                 --vn ${name} --depfile ${out}.d -o ${out} ${BT_SHADER_DIR}/${shader}.comp
         DEPENDS ${BT_SHADER_DIR}/${shader}.comp
         DEPFILE ${out}.d
-        COMMENT "glslang ${shader}.comp (mode ${mode}, block records ${blocks})"
+        COMMENT "glslang ${shader}.comp (mode ${mode}, block records variant ${blocks})"
         VERBATIM)
       list(APPEND BT_SPV_HEADERS ${out})
       string(APPEND BT_SPV_VARIANTS "#include \"${name}.spv.h\"\n")

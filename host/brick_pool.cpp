@@ -330,6 +330,7 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, con
   node.key = k.packed();
   node.index_slot = is;
   node.level = uint32_t(d.level);
+  voxel_bricks_ += voxel_level(node.level) ? 1 : 0;
   node.range[0] = d.range[0];
   node.range[1] = d.range[1];
   slot_of_.emplace(k.packed(), vs);
@@ -445,7 +446,9 @@ void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std:
     node.index_slot = -1;
   }
   write_values(vs, values);
+  voxel_bricks_ -= voxel_level(node.level) ? 1 : 0;
   node.level = uint32_t(d.level);
+  voxel_bricks_ += voxel_level(node.level) ? 1 : 0;
   node.range[0] = d.range[0];
   node.range[1] = d.range[1];
   set_cull_bit(vs, d.range);
@@ -479,6 +482,7 @@ void BrickPool::evict(NodeKey k) {
       if (e[2 * c] >= 0) slots_[size_t(e[2 * c])].parent = -1;
   }
   const int32_t is = n.index_slot;
+  voxel_bricks_ -= voxel_level(n.level) ? 1 : 0;
   n = Slot{};
   slot_of_.erase(it);
   release(vs, is);

@@ -67,6 +67,10 @@ class BrickPool {
   // for every lane).
   bool can_miss() const { return missing_ > 0; }
   bool has_coarse_cells() const { return missing_ > 0 || coarse_trees_ > 0; }
+  // Whether a resident brick has voxel-sized cells (one of the finest level): if none does, a
+  // walk ends in a cell larger than a voxel wherever it ends.
+  bool has_voxel_cells() const { return voxel_bricks_ > 0; }
+  bool voxel_level(uint32_t level) const { return level + 1 == meta_.depth; }
   // A tree whose every cell inside the volume, at every level above the voxels, has a child
   // brick: its levels' brick counts are the counts of those cells.
   static bool every_cell_refined(const TreeInfo& t, const ForestMeta& m);
@@ -188,6 +192,7 @@ class BrickPool {
   void uncount_missing(int32_t index_slot);
   uint64_t generation_ = 0;
   size_t coarse_trees_ = 0;  // trees not every_cell_refined
+  size_t voxel_bricks_ = 0;  // resident bricks of the finest level (voxel-sized cells)
   std::vector<Buffer> segments_;
   Buffer trees_, cull_, mip_bound_, used_, requests_;
   std::vector<uint32_t> owned_;  // per tree, 1: its samples are this process's (set_owned)

@@ -37,17 +37,18 @@ struct Spirv {
 };
 
 // The module built for a shader, render mode and fetch path (host/CMakeLists.txt).
-Spirv spirv(bool forest, RenderMode mode, bool blocks) {
+Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells) {
 #define BT_SPV(name) Spirv{name, sizeof(name)}
-  static const Spirv bricktree[3][2] = {{BT_SPV(bt_spv_bricktree_m0_b0), BT_SPV(bt_spv_bricktree_m0_b1)},
-                                        {BT_SPV(bt_spv_bricktree_m1_b0), BT_SPV(bt_spv_bricktree_m1_b1)},
-                                        {BT_SPV(bt_spv_bricktree_m2_b0), BT_SPV(bt_spv_bricktree_m2_b1)}};
+  static const Spirv bricktree[3][3] = {
+      {BT_SPV(bt_spv_bricktree_m0_b0), BT_SPV(bt_spv_bricktree_m0_b1), BT_SPV(bt_spv_bricktree_m0_b2)},
+      {BT_SPV(bt_spv_bricktree_m1_b0), BT_SPV(bt_spv_bricktree_m1_b1), BT_SPV(bt_spv_bricktree_m1_b2)},
+      {BT_SPV(bt_spv_bricktree_m2_b0), BT_SPV(bt_spv_bricktree_m2_b1), BT_SPV(bt_spv_bricktree_m2_b2)}};
   static const Spirv dense[3] = {BT_SPV(bt_spv_dense_m0_b0), BT_SPV(bt_spv_dense_m1_b0), BT_SPV(bt_spv_dense_m2_b0)};
 #undef BT_SPV
   static_assert(int(RenderMode::Dvr) == BT_MODE_DVR && int(RenderMode::Mip) == BT_MODE_MIP && int(RenderMode::Iso) == BT_MODE_ISO);
   const int m = int(mode);
   if (m < 0 || m > 2) throw Error("Vulkan renderer: no shader for render mode " + std::to_string(m));
-  return forest ? bricktree[m][blocks ? 1 : 0] : dense[m];
+  return forest ? bricktree[m][blocks ? (voxel_cells ? 1 : 2) : 0] : dense[m];
 }
 
 std::string cache_dir(const std::string& opt) {
@@ -100,18 +101,19 @@ struct VulkanRenderer::Impl {
     staging = staging || !shared;
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
-                            RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words) {
+                            RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words, bool voxel_cells) {
     block_records = block_records && forest;
     const bool owned = forest && pool && !pool->owns_all();
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
-                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : 0u);
+                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : 0u) |
+                          (voxel_cells ? 0u : 1u << 21);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
                                            runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words};
-      const Spirv code = spirv(forest, mode, block_records);
+      const Spirv code = spirv(forest, mode, block_records, voxel_cells);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
       if (forest) {
@@ -323,10 +325,16 @@ Image VulkanRenderer::render(const Scene& s) {
     runs = m.runs_pay;
   }
   const bool requests = m.is_forest && (!m.specialise || m.pool->can_miss());
+  // A pool with no brick of voxel-sized cells (the roots-only first frame, and the frames until
+  // the finest level arrives): every block a sample's taps touch is one cell's value, read once
+  // per block walk instead of once per tap (32 fetches a shaded sample). A module of its own
+  // (BT_VARIANT_BLOCKS 2): as a specialisation constant its dead code cost every other frame's
+  // pipeline 25-30 ms more to create.
+  const bool voxel_cells = !m.is_forest || !block_records || !m.specialise || m.pool->has_voxel_cells();
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : DType::Float32,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
-                                   m.is_forest ? m.pool->texel_words() : 4u);
+                                   m.is_forest ? m.pool->texel_words() : 4u, voxel_cells);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);

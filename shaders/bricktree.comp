@@ -257,6 +257,13 @@ const bool kDefer = BT_VARIANT_MODE == BT_MODE_DVR;
 BT_BLOCK_FIELD(int, base, 0)
 BT_BLOCK_FIELD(int, miss, -1)
 BT_BLOCK_FIELD(ivec4, cell, ivec4(0))  // the final cell of the block's walk: (first voxel, log2 of its size)
+// Where no resident brick has voxel-sized cells (BrickPool::has_voxel_cells: the roots-only
+// first frame, and the frames until the finest level arrives), every block is one cell's value:
+// read once by the block's walk, not by each of the taps (32 for a shaded sample). Its own
+// module (BT_VARIANT_BLOCKS 2), so that the others do not carry its code.
+#if BT_VARIANT_BLOCKS == 2
+BT_BLOCK_FIELD(float, value, 0.0)
+#endif
 int g_blk_lin = 0;  // bit b: block b's cells are voxels (lin 1); a mask, not an array: one
                     // fewer per-lane index into a private array per tap
 int g_miss_mask = 0;          // bit b: block b's walk found a brick missing, not yet asked for
@@ -290,6 +297,9 @@ void block_record(int b, ivec3 r) {
     g_blk_lin &= ~(1 << b);
     set_cell(b, ivec4(g_org.xyz + (cc << g_id.z), g_id.z));
   }
+#if BT_VARIANT_BLOCKS == 2
+  set_value(b, pool_value(block_base(b)));
+#endif
 }
 
 // Sides of the split (bit 0 lower, bit 1 upper) that coordinates a and b reach on one axis.
@@ -358,6 +368,9 @@ void sample_done(bool gradient) {
 
 float block_voxel(ivec3 v) {
   int b = (v.x >= g_split.x ? 1 : 0) | (v.y >= g_split.y ? 2 : 0) | (v.z >= g_split.z ? 4 : 0);
+#if BT_VARIANT_BLOCKS == 2
+  return block_value(b);
+#endif
   int nlog = P.forest.y;
   return pool_value(block_base(b) + ((g_blk_lin >> b) & 1) * (v.x + (v.y << nlog) + (v.z << (2 * nlog))));
 }

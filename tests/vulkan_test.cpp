@@ -13,6 +13,7 @@
 #include "vk_image.h"
 #include "dense_volume.h"
 #include "errors.h"
+#include "forest_walk.h"
 #include "gpu_layout.h"
 #include "image_compare.h"
 #include "reference_renderer.h"
@@ -564,6 +565,73 @@ TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothing) {
   vk::RendererOptions off = test_options();
   off.specialise = false;
   expect_unchanged_by(off, {{{40, 36, 30}, 4, 2, 0.0, 28}, {{60, 52, 47}, 4, 0, 0.15, 28}, {{90, 70, 65}, 16, 0, 0.0, 24}}, 9, 19, true);
+}
+
+// Pools with no brick of voxel-sized cells (roots only, or coarse levels only: the first frames
+// of a stream) are rendered with each block's value read once by its walk (BT_SPEC_VOXEL_CELLS
+// off): the same images and requests as the general code, bit for bit, in every mode, shaded or
+// not, LOD on and off, lossless and lossy; the pool's count of such bricks follows commits and
+// evictions; and one brick of the finest level turns the general code back on (were it left
+// off, that brick's voxels would read as one value, which the last comparison catches).
+TEST(VulkanExactness, PoolsWithoutVoxelCellsChangeNothing) {
+  test::TempDir dir;
+  vk::RendererOptions general = test_options();
+  general.specialise = false;
+  vk::VulkanRenderer on(test_options()), off(general);
+  for (double threshold : {0.0, 0.15}) {
+    auto o = test::quiet_options(4, 3);
+    o.threshold = threshold;
+    o.force = true;
+    const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {70, 60, 50}, DType::Float32, 23, o);
+    const ref::ForestData fd = ref::ForestData::load(f);
+    std::vector<std::pair<int, uint32_t>> coarse, finest;
+    for (int t = 0; t < f.num_trees(); ++t)
+      test::walk_bricks(fd.trees[size_t(t)], [&](const test::BrickVisit& v) {
+        if (v.brick != 0) (v.cell_size == 1 ? finest : coarse).emplace_back(t, v.brick);
+      });
+    ASSERT_FALSE(coarse.empty());
+    ASSERT_FALSE(finest.empty());
+    for (vk::VulkanRenderer* r : {&on, &off}) r->open_forest(f, 0);
+    EXPECT_FALSE(on.pool().has_voxel_cells());
+    std::mt19937 rng(5);
+    for (int pattern = 0; pattern < 3; ++pattern) {
+      if (pattern == 1)
+        for (const auto& [t, b] : coarse)
+          if (rng() % 2)
+            for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(t, b, true);
+      if (pattern == 2) {
+        for (const auto& [t, b] : coarse)
+          for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(t, b, true);
+        ASSERT_FALSE(on.pool().has_voxel_cells());
+        const auto [t, b] = finest[finest.size() / 2];
+        for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(t, b, true);
+        ASSERT_TRUE(on.pool().has_voxel_cells());
+      }
+      for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip, RenderMode::Iso})
+        for (bool shading : {true, false})
+          for (bool lod : {false, true}) {
+            Scene s = scene_for(f.meta(), 24, 20);
+            s.params.mode = mode;
+            s.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
+            s.params.shading.enabled = shading;
+            s.params.lod_pixels = lod ? 2.0f : 0.0f;
+            const std::string what = "threshold " + std::to_string(threshold) + " pattern " + std::to_string(pattern) + " " +
+                                     mode_name(mode) + (shading ? " shaded" : "") + (lod ? " lod" : "");
+            EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
+            EXPECT_EQ(on.requested(), off.requested()) << what;
+          }
+    }
+    // The count against the pool's contents through random evictions and returns.
+    for (int step = 0; step < 40; ++step) {
+      const auto& [t, b] = finest[rng() % finest.size()];
+      on.set_resident(t, b, rng() % 2 == 0);
+      bool any = false;
+      for (const auto& [ft, fb] : finest) any = any || on.pool().resident(vk::NodeKey{ft, fb});
+      ASSERT_EQ(on.pool().has_voxel_cells(), any) << "step " << step;
+    }
+  }
+  EXPECT_EQ(on.context().validation_messages(), 0);
+  EXPECT_EQ(off.context().validation_messages(), 0);
 }
 
 // A cancel flag ends a multi-pass frame between passes, and the renderer stays usable: the
