@@ -235,6 +235,14 @@ const bool kDefer = BT_VARIANT_MODE == BT_MODE_DVR;
 // Per block b: its base, final cell and missing child, each in eight variables read through a
 // tree of selects on b's bits: a private array indexed per lane costs a load per lane on
 // lavapipe, and every tap reads a base. g_NAME0..7, set_NAME(b, v), block_NAME(b).
+// A step of the blocks by one on an axis (d = 1: the upper block becomes the lower; -1: the
+// reverse): the block both keys share keeps its record.
+#define BT_SHIFT_PAIR(T, NAME, L, H, D)                                                             \
+  {                                                                                                 \
+    T l = g_##NAME##L, h = g_##NAME##H;                                                             \
+    g_##NAME##L = D == 1 ? h : l;                                                                   \
+    g_##NAME##H = D == -1 ? l : h;                                                                  \
+  }
 #define BT_BLOCK_FIELD(T, NAME, INIT)                                                               \
   T g_##NAME##0 = INIT, g_##NAME##1 = INIT, g_##NAME##2 = INIT, g_##NAME##3 = INIT, g_##NAME##4 = INIT, \
     g_##NAME##5 = INIT, g_##NAME##6 = INIT, g_##NAME##7 = INIT;                                     \
@@ -254,9 +262,23 @@ const bool kDefer = BT_VARIANT_MODE == BT_MODE_DVR;
     T hi = y ? (x ? g_##NAME##7 : g_##NAME##6) : (x ? g_##NAME##5 : g_##NAME##4);                   \
     return (b & 4) != 0 ? hi : lo;                                                                  \
   }
+#define BT_BLOCK_SHIFT(T, NAME)                                                                     \
+  void shift_##NAME(ivec3 d) {                                                                      \
+    BT_SHIFT_PAIR(T, NAME, 0, 1, d.x) BT_SHIFT_PAIR(T, NAME, 2, 3, d.x)                             \
+    BT_SHIFT_PAIR(T, NAME, 4, 5, d.x) BT_SHIFT_PAIR(T, NAME, 6, 7, d.x)                             \
+    BT_SHIFT_PAIR(T, NAME, 0, 2, d.y) BT_SHIFT_PAIR(T, NAME, 1, 3, d.y)                             \
+    BT_SHIFT_PAIR(T, NAME, 4, 6, d.y) BT_SHIFT_PAIR(T, NAME, 5, 7, d.y)                             \
+    BT_SHIFT_PAIR(T, NAME, 0, 4, d.z) BT_SHIFT_PAIR(T, NAME, 1, 5, d.z)                             \
+    BT_SHIFT_PAIR(T, NAME, 2, 6, d.z) BT_SHIFT_PAIR(T, NAME, 3, 7, d.z)                             \
+  }
 BT_BLOCK_FIELD(int, base, 0)
 BT_BLOCK_FIELD(int, miss, -1)
 BT_BLOCK_FIELD(ivec4, cell, ivec4(0))  // the final cell of the block's walk: (first voxel, log2 of its size)
+#if BT_VARIANT_BLOCKS == 1
+BT_BLOCK_SHIFT(int, base)
+BT_BLOCK_SHIFT(int, miss)
+BT_BLOCK_SHIFT(ivec4, cell)
+#endif
 // Where no resident brick has voxel-sized cells (BrickPool::has_voxel_cells: the roots-only
 // first frame, and the frames until the finest level arrives), every block is one cell's value:
 // read once by the block's walk, not by each of the taps (32 for a shaded sample). Its own
@@ -276,7 +298,17 @@ void forget_cursors() {  // neighbour reuse off, and the probe between its fetch
   g_id.x = -1;
   g_pid.x = -1;
   g_key_lo = ivec3(-1);
+  g_walked = 0;
 }
+
+#if BT_VARIANT_BLOCKS == 1
+// The bits of a block mask after a step of the blocks (shift_NAME): a block that leaves has none.
+int shift_mask(int m, ivec3 d) {
+  m = d.x == 1 ? (m >> 1) & 0x55 : d.x == -1 ? (m << 1) & 0xAA : m;
+  m = d.y == 1 ? (m >> 2) & 0x33 : d.y == -1 ? (m << 2) & 0xCC : m;
+  return d.z == 1 ? (m >> 4) & 0x0F : d.z == -1 ? (m << 4) & 0xF0 : m;
+}
+#endif
 
 void block_record(int b, ivec3 r) {
   walk_to(r);
@@ -319,11 +351,30 @@ void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
   int nlog = P.forest.y;
   ivec3 blo = lo >> nlog, bhi = hi >> nlog;
   if ((P.image.w & BT_FLAG_REUSE) == 0 || blo != g_key_lo || bhi != g_key_hi) {
+    // A record holds its block's walk whatever the key: a block both keys hold keeps it (a step
+    // by one block on an axis keeps half the records; every walk runs for all eight lanes).
+    // Not for a pool without voxel cells (BT_VARIANT_BLOCKS 2), whose walks are short: there the
+    // shift cost more than the walks it saved (roots-only first frame 1-6% slower, alternated).
+#if BT_VARIANT_BLOCKS == 1
+    ivec3 d = blo - g_key_lo;
+    if ((P.image.w & BT_FLAG_REUSE) == 0 || any(greaterThan(abs(d), ivec3(1)))) {
+      g_walked = 0;
+      g_miss_mask = 0;
+    } else {
+      shift_base(d);
+      shift_miss(d);
+      shift_cell(d);
+      g_walked = shift_mask(g_walked, d);
+      g_blk_lin = shift_mask(g_blk_lin, d);
+      g_miss_mask = shift_mask(g_miss_mask, d);
+    }
+#else
+    g_walked = 0;
+    g_miss_mask = 0;
+#endif
     g_key_lo = blo;
     g_key_hi = bhi;
     g_split = (blo + 1) << nlog;  // one block on an axis: no tap reaches the next
-    g_walked = 0;
-    g_miss_mask = 0;
   }
   ivec3 c = ivec3(sides(i0.x, i1.x, g_split.x), sides(i0.y, i1.y, g_split.y), sides(i0.z, i1.z, g_split.z));
   ivec3 g = gradient ? ivec3(sides(lo.x, hi.x, g_split.x), sides(lo.y, hi.y, g_split.y), sides(lo.z, hi.z, g_split.z)) : ivec3(0);
