@@ -15,20 +15,30 @@ foreach(shader bricktree dense)
     if(shader STREQUAL "bricktree")
       set(block_values 0 1 2)
     endif()
+    # The bricktree's probe (tests: VulkanRenderer::probe) has modules of its own, in DVR's.
+    set(probe_values 0)
+    if(shader STREQUAL "bricktree" AND mode EQUAL 0)
+      set(probe_values 0 1)
+    endif()
     foreach(blocks ${block_values})
-      set(name bt_spv_${shader}_m${mode}_b${blocks})
-      set(out ${BT_SPV_DIR}/${name}.spv.h)
-      add_custom_command(
-        OUTPUT ${out}
-        COMMAND ${GLSLANG} -V --target-env vulkan1.1 -I${PROJECT_SOURCE_DIR}/core -I${BT_SHADER_DIR}
-                -DBT_VARIANT_MODE=${mode} -DBT_VARIANT_BLOCKS=${blocks}
-                --vn ${name} --depfile ${out}.d -o ${out} ${BT_SHADER_DIR}/${shader}.comp
-        DEPENDS ${BT_SHADER_DIR}/${shader}.comp
-        DEPFILE ${out}.d
-        COMMENT "glslang ${shader}.comp (mode ${mode}, block records variant ${blocks})"
-        VERBATIM)
-      list(APPEND BT_SPV_HEADERS ${out})
-      string(APPEND BT_SPV_VARIANTS "#include \"${name}.spv.h\"\n")
+      foreach(probe ${probe_values})
+        set(name bt_spv_${shader}_m${mode}_b${blocks})
+        if(probe)
+          string(APPEND name _probe)
+        endif()
+        set(out ${BT_SPV_DIR}/${name}.spv.h)
+        add_custom_command(
+          OUTPUT ${out}
+          COMMAND ${GLSLANG} -V --target-env vulkan1.1 -I${PROJECT_SOURCE_DIR}/core -I${BT_SHADER_DIR}
+                  -DBT_VARIANT_MODE=${mode} -DBT_VARIANT_BLOCKS=${blocks} -DBT_VARIANT_PROBE=${probe}
+                  --vn ${name} --depfile ${out}.d -o ${out} ${BT_SHADER_DIR}/${shader}.comp
+          DEPENDS ${BT_SHADER_DIR}/${shader}.comp
+          DEPFILE ${out}.d
+          COMMENT "glslang ${shader}.comp (mode ${mode}, block records variant ${blocks}, probe ${probe})"
+          VERBATIM)
+        list(APPEND BT_SPV_HEADERS ${out})
+        string(APPEND BT_SPV_VARIANTS "#include \"${name}.spv.h\"\n")
+      endforeach()
     endforeach()
   endforeach()
 endforeach()

@@ -37,18 +37,21 @@ struct Spirv {
 };
 
 // The module built for a shader, render mode and fetch path (host/CMakeLists.txt).
-Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells) {
+Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool probe) {
 #define BT_SPV(name) Spirv{name, sizeof(name)}
   static const Spirv bricktree[3][3] = {
       {BT_SPV(bt_spv_bricktree_m0_b0), BT_SPV(bt_spv_bricktree_m0_b1), BT_SPV(bt_spv_bricktree_m0_b2)},
       {BT_SPV(bt_spv_bricktree_m1_b0), BT_SPV(bt_spv_bricktree_m1_b1), BT_SPV(bt_spv_bricktree_m1_b2)},
       {BT_SPV(bt_spv_bricktree_m2_b0), BT_SPV(bt_spv_bricktree_m2_b1), BT_SPV(bt_spv_bricktree_m2_b2)}};
+  static const Spirv probes[3] = {BT_SPV(bt_spv_bricktree_m0_b0_probe), BT_SPV(bt_spv_bricktree_m0_b1_probe),
+                                  BT_SPV(bt_spv_bricktree_m0_b2_probe)};
   static const Spirv dense[3] = {BT_SPV(bt_spv_dense_m0_b0), BT_SPV(bt_spv_dense_m1_b0), BT_SPV(bt_spv_dense_m2_b0)};
 #undef BT_SPV
   static_assert(int(RenderMode::Dvr) == BT_MODE_DVR && int(RenderMode::Mip) == BT_MODE_MIP && int(RenderMode::Iso) == BT_MODE_ISO);
   const int m = int(mode);
   if (m < 0 || m > 2) throw Error("Vulkan renderer: no shader for render mode " + std::to_string(m));
-  return forest ? bricktree[m][blocks ? (voxel_cells ? 1 : 2) : 0] : dense[m];
+  const int b = blocks ? (voxel_cells ? 1 : 2) : 0;
+  return forest ? (probe ? probes[b] : bricktree[m][b]) : dense[m];
 }
 
 std::string cache_dir(const std::string& opt) {
@@ -113,7 +116,7 @@ struct VulkanRenderer::Impl {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
                                            runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words};
-      const Spirv code = spirv(forest, mode, block_records, voxel_cells);
+      const Spirv code = spirv(forest, mode, block_records, voxel_cells, probe);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
       if (forest) {

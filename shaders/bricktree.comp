@@ -539,7 +539,14 @@ bool in_tree_box(vec3 p, ivec3 lo, ivec3 hi) {
 }
 
 layout(constant_id = BT_SPEC_PROBE) const bool kProbe = false;
+// The probe (tests) is a module of its own: its extra fetch and samples, inlined into every
+// module, cost 55 ms of each pipeline's creation (a third of it).
+#ifndef BT_VARIANT_PROBE
+#error "BT_VARIANT_PROBE: the build compiles the bricktree shader with and without the probe"
+#endif
+#if BT_VARIANT_PROBE
 #define BT_PROBE
+#endif
 #define BT_PASSES
 #define BT_OWNED
 #define BT_RUNS
