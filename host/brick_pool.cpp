@@ -43,7 +43,7 @@ struct SlotCosts {
   double per_value, per_index, index_share;
   explicit SlotCosts(const ForestMeta& m) {
     const double cells = double(m.brick_size) * m.brick_size * m.brick_size;
-    per_value = cells * double(dtype_size(m.dtype)) + 8.0 + 1.0 / 8.0 + kHostBytesPerValueSlot;
+    per_value = cells * double(dtype_size(m.dtype)) + 8.0 + 2.0 / 8.0 + kHostBytesPerValueSlot;
     per_index = cells * (8.0 + 1.0 / 8.0) + kHostBytesPerIndexSlot;
     index_share = std::min(1.0, 4.0 * double(m.num_index_bricks) / double(std::max<size_t>(m.num_value_bricks, 1)));
   }
@@ -97,7 +97,7 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   const auto ring_slots = [&](size_t v) { return staging ? std::min<size_t>(v, std::max<size_t>(64, (8u << 20) / vbytes_)) : 0; };
   const auto exact = [&](size_t v, size_t i) {
     const auto at_least = [](size_t b) { return std::max<size_t>(b, 16); };
-    return round16(v * vbytes_) + ring_slots(v) * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((v + 31) / 32 * 4) + 2 * at_least(v * 4) +
+    return round16(v * vbytes_) + ring_slots(v) * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((2 * v + 31) / 32 * 4) + 2 * at_least(v * 4) +
            at_least((i * cells_ + 31) / 32 * 4) + host_bytes(v, i);
   };
   while (budget > 0 && sv > ntrees && exact(sv, si) > budget) {
@@ -160,7 +160,7 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   // between slots in words, so they start cleared.
   for (size_t at = 0; at < entries; at += child_seg_entries)
     children_.push_back(make_buffer(ctx, round16(std::min(child_seg_entries, entries - at) * 8), -1, Buffer::Usage::Texel));
-  cull_ = make_buffer(ctx, (sv + 31) / 32 * 4, 0);
+  cull_ = make_buffer(ctx, (2 * sv + 31) / 32 * 4, 0);  // two bits a slot (set_cull_bit)
   mip_bound_ = make_buffer(ctx, sv * 4, -1, Buffer::Usage::Texel);
   used_ = make_buffer(ctx, sv * 4, -1);
   requests_ = make_buffer(ctx, (si * cells_ + 31) / 32 * 4, 0);
@@ -277,12 +277,38 @@ int32_t BrickPool::child_id(int32_t index_slot, int cell) const {
   return e[0] == kChildMissing ? e[1] : -1;
 }
 
+// Two bits a slot, (slot & 15) * 2 in word slot >> 4: skippable (DVR: transparent; isosurface:
+// on one side), and "sealed": neither the brick nor any resident brick below it is skippable, so
+// a skip walk that reaches it cannot skip there or below (bricktree.comp skip_box). A sealed bit
+// may be 0 where it could be 1 (the walk then only goes on as it did without it), never the
+// reverse: a commit seals a brick without resident children that is not skippable and unseals
+// its ancestors if it is not sealed; an eviction leaves them (what stays below is still sealed);
+// update_culling recomputes all. Not for MIP, whose test depends on the ray.
 void BrickPool::set_cull_bit(int32_t slot, const float range[2]) {
   uint32_t* bits = static_cast<uint32_t*>(cull_.data());
-  const uint32_t bit = 1u << (uint32_t(slot) & 31);
-  if (cull_set_ && cull_test_.mode != RenderMode::Mip && cull_test_.skip(range[0], range[1])) bits[slot >> 5] |= bit;
-  else bits[slot >> 5] &= ~bit;
+  const uint32_t skip = 1u << (2 * (uint32_t(slot) & 15)), sealed = skip << 1;
+  uint32_t& w = bits[slot >> 4];
+  w &= ~(skip | sealed);
+  if (cull_set_ && cull_test_.mode != RenderMode::Mip) w |= cull_test_.skip(range[0], range[1]) ? skip : sealed;
   static_cast<float*>(mip_bound_.data())[slot] = range[1] + SkipTest::widen(range[0], range[1]);
+}
+
+bool BrickPool::sealed(int32_t slot) const {
+  return (static_cast<const uint32_t*>(cull_.data())[slot >> 4] >> (2 * (uint32_t(slot) & 15) + 1) & 1u) != 0;
+}
+
+bool BrickPool::skippable(int32_t slot) const {
+  return (static_cast<const uint32_t*>(cull_.data())[slot >> 4] >> (2 * (uint32_t(slot) & 15)) & 1u) != 0;
+}
+
+// After a commit: a brick with resident children (linked at its commit: tests) is left
+// unsealed, and an unsealed brick unseals its ancestors.
+void BrickPool::seal_after_commit(int32_t slot) {
+  uint32_t* bits = static_cast<uint32_t*>(cull_.data());
+  const auto unseal = [&](int32_t s) { bits[s >> 4] &= ~(2u << (2 * (uint32_t(s) & 15))); };
+  if (slots_[size_t(slot)].resident_children > 0) unseal(slot);
+  if (sealed(slot)) return;
+  for (int32_t p = slots_[size_t(slot)].parent; p >= 0 && sealed(p); p = slots_[size_t(p)].parent) unseal(p);
 }
 
 void BrickPool::set_child_org(Slot& child, const Slot& parent, int cell) const {
@@ -354,6 +380,7 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, con
     e[1] = is;
     ++p.resident_children;
   }
+  seal_after_commit(vs);
 }
 
 // A missing child's entry keeps its id in the second word, which the shader reads only for a
@@ -454,6 +481,7 @@ void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std:
   set_cull_bit(vs, d.range);
   static_cast<uint32_t*>(used_.data())[vs] = frame_;
   if (inner) link_children(k, vs, d.children);
+  seal_after_commit(vs);
   static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(node.index_slot), owned_[size_t(k.tree)], 0);
   trees_info_.at(size_t(k.tree)) = info;
 }
@@ -584,8 +612,25 @@ void BrickPool::update_culling(const TransferFunction& tf, RenderMode mode, floa
   cull_set_ = true;
   uint32_t* bits = static_cast<uint32_t*>(cull_.data());
   std::memset(bits, 0, cull_.size());
+  // Deepest level first, so that a brick is sealed once all its resident children are.
+  std::vector<std::vector<int32_t>> by_level(format::kMaxDepth + 1);
   for (size_t v = 0; v < slots_.size(); ++v)
-    if (slots_[v].key != kNoKey && cull_test_.skip(slots_[v].range[0], slots_[v].range[1])) bits[v >> 5] |= 1u << (uint32_t(v) & 31);
+    if (slots_[v].key != kNoKey) by_level[slots_[v].level].push_back(int32_t(v));
+  for (size_t l = by_level.size(); l-- > 0;)
+    for (const int32_t v : by_level[l]) {
+      const Slot& s = slots_[size_t(v)];
+      const uint32_t skip = 1u << (2 * (uint32_t(v) & 15));
+      if (cull_test_.skip(s.range[0], s.range[1])) {
+        bits[v >> 4] |= skip;
+        continue;
+      }
+      bool all = true;
+      if (s.index_slot >= 0 && s.resident_children > 0) {
+        const int32_t* e = child_entries(s.index_slot);
+        for (uint32_t c = 0; c < cells_ && all; ++c) all = e[2 * c] < 0 || sealed(e[2 * c]);
+      }
+      if (all) bits[v >> 4] |= skip << 1;
+    }
 }
 
 void BrickPool::set_owned(const std::vector<bool>& owned) {

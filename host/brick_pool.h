@@ -130,6 +130,9 @@ class BrickPool {
   // The skip table for this scene's mode: bits (DVR: transparent under the TF; isosurface: on
   // one side of the iso-value), or for MIP each slot's bound (SkipTest::skip's hi + widen).
   void update_culling(const TransferFunction& tf, RenderMode mode = RenderMode::Dvr, float iso = 0);
+  // The skip table's two bits of a value slot (DVR and isosurface; brick_pool.cpp set_cull_bit).
+  bool skippable(int32_t slot) const;
+  bool sealed(int32_t slot) const;
   // Frames are numbered from 1; the shader stamps every brick a walk enters with the number of
   // the frame, and a commit stamps the new brick with the current one.
   uint32_t frame() const { return frame_; }
@@ -172,6 +175,7 @@ class BrickPool {
   void set_child_org(Slot& child, const Slot& parent, int cell) const;
   void link_children(NodeKey k, int32_t value_slot, const std::vector<int32_t>& children);
   void set_cull_bit(int32_t slot, const float range[2]);
+  void seal_after_commit(int32_t slot);
   int32_t* child_entries(int32_t index_slot);
   const int32_t* child_entries(int32_t index_slot) const;
   int32_t child_id(int32_t index_slot, int cell) const;  // -1: collapsed

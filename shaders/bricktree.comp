@@ -84,11 +84,14 @@ layout(constant_id = BT_SPEC_MARK_USED) const bool kMarkUsed = false;
 layout(constant_id = BT_SPEC_REQUESTS) const bool kRequests = true;
 // Which bricks a ray may skip: the host evaluates the reference's own test (core/tf_culling.h,
 // SkipTest) per brick, so both renderers skip the same bricks, at one load here: a bit per
-// slot, or for MIP the bound per slot that the ray's maximum must reach.
+// slot, or for MIP the bound per slot that the ray's maximum must reach. DVR and isosurfaces
+// also have a second bit per slot, "sealed": no brick at or below it can be skipped
+// (BrickPool::set_cull_bit), so a skip walk stops there.
 layout(binding = BT_BINDING_CULL) uniform usamplerBuffer skip_table;
-bool transparent(int brick) {
-  if (kMode == BT_MODE_MIP) return uintBitsToFloat(texelFetch(skip_table, brick).x) <= g_ray_max;
-  return (texelFetch(skip_table, brick >> 5).x & (1u << (brick & 31))) != 0u;
+// Bit 0: skip the brick; bit 1: sealed (never for MIP).
+uint skip_bits(int brick) {
+  if (kMode == BT_MODE_MIP) return uintBitsToFloat(texelFetch(skip_table, brick).x) <= g_ray_max ? 1u : 0u;
+  return (texelFetch(skip_table, brick >> 4).x >> (2 * (brick & 15))) & 3u;
 }
 
 // A position in a tree: id = (tree or -1, the brick's value slot, log2 of the cell size, unused),
@@ -483,9 +486,10 @@ bool sample_cell(out ivec3 lo, out ivec3 hi) {
   return kRuns && g_cell_log > 0;
 }
 
-// A leaf brick (no index brick) that held both corners of the last sample that could not be
-// skipped: every brick on the path to it was opaque, and there is nothing below it, so any
-// sample whose corners it holds cannot be skipped either, and needs no walk to find that out.
+// A leaf brick (no index brick) or a sealed one that held both corners of the last sample that
+// could not be skipped: every brick on the path to it was opaque, and nothing at or below it can
+// be skipped, so any sample whose corners it holds cannot be skipped either, and needs no walk to
+// find that out.
 ivec3 g_opaque_lo = ivec3(0), g_opaque_hi = ivec3(0);
 
 // The coarsest brick on floor(p)'s path that is transparent and holds all corners of p. Its
@@ -502,12 +506,15 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   root_cursor(i0, id, org);
   for (int l = 0; l < P.forest.z; ++l) {  // counted, as in fetch()
     if (!contains(id, org, i1)) return false;  // bricks below miss that corner too
-    if (transparent(id.y)) {
+    uint bits = skip_bits(id.y);
+    if ((bits & 1u) != 0u) {
       lo = org.xyz;
       hi = min(org.xyz + (1 << id.z) * P.forest.x, P.dims.xyz);
       return true;
     }
-    if (org.w < 0) {
+    // A leaf, or sealed: nothing at or below it can be skipped, for this sample nor for any
+    // whose corners it holds.
+    if (org.w < 0 || (bits & 2u) != 0u) {
       g_opaque_lo = org.xyz;
       g_opaque_hi = org.xyz + (1 << id.z) * P.forest.x;
       return false;

@@ -634,6 +634,68 @@ TEST(VulkanExactness, PoolsWithoutVoxelCellsChangeNothing) {
   EXPECT_EQ(off.context().validation_messages(), 0);
 }
 
+// The skip table's "sealed" bit (BrickPool::set_cull_bit), which ends a skip walk: a sealed
+// brick has no skippable brick at or below it among the resident ones, through commits, random
+// evictions and returns, and transfer-function changes (which recompute every bit); and some
+// bricks are sealed, so that the walk's early end is exercised (the requests it must not change
+// are checked against the reference by Streaming.LoadsExactlyTheBricksTheRaysReach and
+// VulkanResidency.PartialPoolMatchesTheReferenceAndRequestsTheSameBricks).
+TEST(VulkanPool, SealedBricksHaveNothingSkippableBelow) {
+  test::TempDir dir;
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 3, test::quiet_options(4, 3));
+  const ref::ForestData fd = ref::ForestData::load(f);
+  vk::VulkanRenderer r(test_options());
+  r.open_forest(f, 0);
+  Scene s = scene_for(f.meta(), 8, 8);
+  const auto check = [&](const std::string& what) {
+    vk::BrickPool& pool = r.pool();
+    int sealed = 0;
+    for (int t = 0; t < f.num_trees(); ++t) {
+      // Per brick of the tree: is it or a resident brick below it (through resident parents) skippable?
+      std::function<bool(uint32_t, bool)> visit = [&](uint32_t b, bool reached) -> bool {
+        const vk::NodeKey k{t, b};
+        const bool res = reached && pool.resident(k);
+        bool below = false;
+        const TreeData& td = fd.trees[size_t(t)];
+        if (const int32_t ib = td.index_brick_of[b]; ib >= 0)
+          for (uint32_t c = 0; c < td.n * td.n * td.n; ++c)
+            if (const int32_t ch = td.index_bricks[size_t(ib) * td.n * td.n * td.n + c]; ch >= 0) below = visit(uint32_t(ch), res) || below;
+        if (!res) return false;
+        const int32_t slot = pool.value_slot(k);
+        const bool any = pool.skippable(slot) || below;
+        if (pool.sealed(slot)) {
+          ++sealed;
+          EXPECT_FALSE(any) << what << ": tree " << t << " brick " << b << " is sealed";
+        }
+        return any;
+      };
+      visit(0, true);
+    }
+    return sealed;
+  };
+  r.render(s);  // the first frame sets the table up for its TF
+  EXPECT_GT(check("roots"), 0);
+  std::mt19937 rng(29);
+  for (int step = 0; step < 80; ++step) {
+    const int t = int(rng() % uint32_t(f.num_trees()));
+    const uint32_t b = 1 + rng() % uint32_t(f.tree(t).num_value_bricks - 1);
+    r.set_resident(t, b, rng() % 3 != 0);
+    if (step % 20 == 19) {
+      // Another TF: a window over the upper part of the range, the rest transparent.
+      const float lo = float(f.meta().value_min + (f.meta().value_max - f.meta().value_min) * (0.3 + 0.1 * (step / 20)));
+      s.tf.table = {{0, 0, 0, 0}, {0, 0, 0, 0}, {1, 1, 1, 0.5f}};
+      s.tf.lo = lo;
+      s.tf.hi = float(f.meta().value_max);
+      r.render(s);
+    }
+    check("step " + std::to_string(step));
+  }
+  r.load_forest(f);
+  r.render(s);
+  EXPECT_GT(check("all resident"), 0);
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
 // A cancel flag ends a multi-pass frame between passes, and the renderer stays usable: the
 // next frame equals one from a fresh renderer.
 TEST(VulkanRenderer, CancelledFrameLeavesTheRendererUsable) {
