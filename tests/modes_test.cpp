@@ -68,6 +68,25 @@ Camera ortho_camera(glm::vec3 c, int a, float height, int px, glm::vec3 up) {
   return cam;
 }
 
+// A turbulence forest (N 4, lossless), its reference data and residency, and r opened on it,
+// both with the roots only.
+BuildOptions forced(uint32_t depth) {
+  auto o = test::quiet_options(4, depth);
+  o.force = true;
+  return o;
+}
+struct RootsOnly {
+  Forest forest;
+  ref::ForestData data;
+  ref::Residency res;
+  RootsOnly(test::TempDir& dir, vk::VulkanRenderer& r, Dims dims, uint32_t depth, uint64_t seed)
+      : forest(test::synth_forest(dir, SynthKind::Turbulence, dims, DType::Float32, seed, forced(depth))),
+        data(ref::ForestData::load(forest)),
+        res(data, false) {
+    r.open_forest(forest, 0);
+  }
+};
+
 void expect_close(const Image& gpu, const Image& ref, const std::string& what) {
   const ImageDiff d = compare_images(gpu, ref, test::kShaderTolerance);
   EXPECT_EQ(d.over_tolerance, 0u) << what << ": max abs " << d.max_abs[0] << " " << d.max_abs[1] << " " << d.max_abs[2]
@@ -268,12 +287,10 @@ TEST(RenderModes, SkippingRunsAndDenseChangeNothing) {
 TEST(Cropping, ShaderMatchesReferenceEveryPixel) {
   test::TempDir dir;
   vk::VulkanRenderer r(test::vulkan_options());
-  auto o = test::quiet_options(4, 2);
-  o.force = true;
-  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {37, 29, 23}, DType::Float32, 11, o);
-  const ref::ForestData fd = ref::ForestData::load(f);
-  r.open_forest(f, 0);
-  ref::Residency res(fd, false);
+  RootsOnly c(dir, r, {37, 29, 23}, 2, 11);
+  const Forest& f = c.forest;
+  const ref::ForestData& fd = c.data;
+  ref::Residency& res = c.res;
   std::mt19937 rng(3);
   for (int t = 0; t < f.num_trees(); ++t)
     for (uint32_t br = 1; br < f.tree(t).num_value_bricks; ++br) {
@@ -299,16 +316,13 @@ TEST(Cropping, ShaderMatchesReferenceEveryPixel) {
 // left out must not count. Roots only, so that every cell is 16 voxels wide and runs are long;
 // slabs thinner than a step, inverted or not, at and away from cell faces, seen from two sides.
 // A run that went on through a left-out sample (MIP), or a search that jumped over a thin left-out
-// slab (the doubling in last_kept: isosurfaces, DVR), shows as pixels off the reference.
+// slab (the doubling of the search for the last kept sample, last_in_box: isosurfaces, DVR),
+// shows as pixels off the reference.
 TEST(Cropping, RunsStopAtThinBoxes) {
   test::TempDir dir;
   vk::VulkanRenderer r(test::vulkan_options());
-  auto o = test::quiet_options(4, 3);
-  o.force = true;
-  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {64, 64, 64}, DType::Float32, 21, o);
-  const ref::ForestData fd = ref::ForestData::load(f);
-  r.open_forest(f, 0);
-  ref::Residency res(fd, false);
+  RootsOnly c(dir, r, {64, 64, 64}, 3, 21);
+  const Forest& f = c.forest;
   const float iso = float(0.5 * (f.meta().value_min + f.meta().value_max));
   for (glm::vec3 eye : {glm::vec3(-70.0f, 20.0f, 25.0f), glm::vec3(110.0f, 90.0f, -40.0f)})
     for (float x0 : {15.8f, 23.3f, 40.1f})
@@ -323,7 +337,7 @@ TEST(Cropping, RunsStopAtThinBoxes) {
           s.params.crop.invert = invert;
           s.params.crop.lo = {x0, -1.0f, -1.0f};
           s.params.crop.hi = {x0 + 0.3f, 64.0f, 64.0f};
-          expect_close(r.render(s), ref::render_forest(fd, s, &res),
+          expect_close(r.render(s), ref::render_forest(c.data, s, &c.res),
                        std::string(mode_name(mode)) + (invert ? " inverted" : "") + " slab at x " + std::to_string(x0) + " eye x " +
                            std::to_string(eye.x));
         }
