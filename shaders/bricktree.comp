@@ -321,19 +321,20 @@ void block_record(int b, ivec3 r) {
   } else {
     request_entry(g_missing);
   }
-  int nlog = P.forest.y;
+  int nlog = P.forest.y, base;
   if (g_org.w < 0 && g_id.z == 0) {
-    set_base(b, (g_id.y << (3 * nlog)) - (g_org.x + (g_org.y << nlog) + (g_org.z << (2 * nlog))));
+    base = (g_id.y << (3 * nlog)) - (g_org.x + (g_org.y << nlog) + (g_org.z << (2 * nlog)));
     g_blk_lin |= 1 << b;
     set_cell(b, ivec4(r, 0));
   } else {
     ivec3 cc = (r - g_org.xyz) >> g_id.z;
-    set_base(b, (g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x);
+    base = (g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x;
     g_blk_lin &= ~(1 << b);
     set_cell(b, ivec4(g_org.xyz + (cc << g_id.z), g_id.z));
   }
+  set_base(b, base);
 #if BT_VARIANT_BLOCKS == 2
-  set_value(b, pool_value(block_base(b)));
+  set_value(b, pool_value(base));  // one cell: the block's value
 #endif
 }
 
@@ -424,9 +425,10 @@ float block_voxel(ivec3 v) {
   int b = (v.x >= g_split.x ? 1 : 0) | (v.y >= g_split.y ? 2 : 0) | (v.z >= g_split.z ? 4 : 0);
 #if BT_VARIANT_BLOCKS == 2
   return block_value(b);
-#endif
+#else
   int nlog = P.forest.y;
   return pool_value(block_base(b) + ((g_blk_lin >> b) & 1) * (v.x + (v.y << nlog) + (v.z << (2 * nlog))));
+#endif
 }
 
 // Before gradient_at(p)'s taps (march.glsl): their blocks, after sample_at(p) set up the corners'
