@@ -20,24 +20,34 @@ foreach(shader bricktree dense)
     if(shader STREQUAL "bricktree" AND mode EQUAL 0)
       set(probe_values 0 1)
     endif()
+    # The dense baseline reads floats, or integer voxels packed as stored (BT_VARIANT_PACKED).
+    set(packed_values 0)
+    if(shader STREQUAL "dense")
+      set(packed_values 0 1)
+    endif()
     foreach(blocks ${block_values})
       foreach(probe ${probe_values})
-        set(name bt_spv_${shader}_m${mode}_b${blocks})
-        if(probe)
-          string(APPEND name _probe)
-        endif()
-        set(out ${BT_SPV_DIR}/${name}.spv.h)
-        add_custom_command(
-          OUTPUT ${out}
-          COMMAND ${GLSLANG} -V --target-env vulkan1.1 -I${PROJECT_SOURCE_DIR}/core -I${BT_SHADER_DIR}
-                  -DBT_VARIANT_MODE=${mode} -DBT_VARIANT_BLOCKS=${blocks} -DBT_VARIANT_PROBE=${probe}
-                  --vn ${name} --depfile ${out}.d -o ${out} ${BT_SHADER_DIR}/${shader}.comp
-          DEPENDS ${BT_SHADER_DIR}/${shader}.comp
-          DEPFILE ${out}.d
-          COMMENT "glslang ${shader}.comp (mode ${mode}, block records variant ${blocks}, probe ${probe})"
-          VERBATIM)
-        list(APPEND BT_SPV_HEADERS ${out})
-        string(APPEND BT_SPV_VARIANTS "#include \"${name}.spv.h\"\n")
+        foreach(packed ${packed_values})
+          set(name bt_spv_${shader}_m${mode}_b${blocks})
+          if(probe)
+            string(APPEND name _probe)
+          endif()
+          if(packed)
+            string(APPEND name _packed)
+          endif()
+          set(out ${BT_SPV_DIR}/${name}.spv.h)
+          add_custom_command(
+            OUTPUT ${out}
+            COMMAND ${GLSLANG} -V --target-env vulkan1.1 -I${PROJECT_SOURCE_DIR}/core -I${BT_SHADER_DIR}
+                    -DBT_VARIANT_MODE=${mode} -DBT_VARIANT_BLOCKS=${blocks} -DBT_VARIANT_PROBE=${probe} -DBT_VARIANT_PACKED=${packed}
+                    --vn ${name} --depfile ${out}.d -o ${out} ${BT_SHADER_DIR}/${shader}.comp
+            DEPENDS ${BT_SHADER_DIR}/${shader}.comp
+            DEPFILE ${out}.d
+            COMMENT "glslang ${shader}.comp (mode ${mode}, block records variant ${blocks}, probe ${probe}, packed ${packed})"
+            VERBATIM)
+          list(APPEND BT_SPV_HEADERS ${out})
+          string(APPEND BT_SPV_VARIANTS "#include \"${name}.spv.h\"\n")
+        endforeach()
       endforeach()
     endforeach()
   endforeach()

@@ -19,6 +19,7 @@
 #include "shaders/variants.h"
 #include "brick_pool.h"
 #include "tf_culling.h"
+#include "interrupt.h"
 #include "trace.h"
 #include "vk_buffer.h"
 
@@ -37,7 +38,7 @@ struct Spirv {
 };
 
 // The module built for a shader, render mode and fetch path (host/CMakeLists.txt).
-Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool probe) {
+Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool probe, bool packed) {
 #define BT_SPV(name) Spirv{name, sizeof(name)}
   static const Spirv bricktree[3][3] = {
       {BT_SPV(bt_spv_bricktree_m0_b0), BT_SPV(bt_spv_bricktree_m0_b1), BT_SPV(bt_spv_bricktree_m0_b2)},
@@ -45,13 +46,15 @@ Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool pr
       {BT_SPV(bt_spv_bricktree_m2_b0), BT_SPV(bt_spv_bricktree_m2_b1), BT_SPV(bt_spv_bricktree_m2_b2)}};
   static const Spirv probes[3] = {BT_SPV(bt_spv_bricktree_m0_b0_probe), BT_SPV(bt_spv_bricktree_m0_b1_probe),
                                   BT_SPV(bt_spv_bricktree_m0_b2_probe)};
-  static const Spirv dense[3] = {BT_SPV(bt_spv_dense_m0_b0), BT_SPV(bt_spv_dense_m1_b0), BT_SPV(bt_spv_dense_m2_b0)};
+  static const Spirv dense[2][3] = {{BT_SPV(bt_spv_dense_m0_b0), BT_SPV(bt_spv_dense_m1_b0), BT_SPV(bt_spv_dense_m2_b0)},
+                                    {BT_SPV(bt_spv_dense_m0_b0_packed), BT_SPV(bt_spv_dense_m1_b0_packed),
+                                     BT_SPV(bt_spv_dense_m2_b0_packed)}};
 #undef BT_SPV
   static_assert(int(RenderMode::Dvr) == BT_MODE_DVR && int(RenderMode::Mip) == BT_MODE_MIP && int(RenderMode::Iso) == BT_MODE_ISO);
   const int m = int(mode);
   if (m < 0 || m > 2) throw Error("Vulkan renderer: no shader for render mode " + std::to_string(m));
   const int b = blocks ? (voxel_cells ? 1 : 2) : 0;
-  return forest ? (probe ? probes[b] : bricktree[m][b]) : dense[m];
+  return forest ? (probe ? probes[b] : bricktree[m][b]) : dense[packed ? 1 : 0][m];
 }
 
 std::string cache_dir(const std::string& opt) {
@@ -74,7 +77,9 @@ struct VulkanRenderer::Impl {
   // Dense macrocells: per macrocell the min and max of its 9^3 voxels, and the grid's size.
   std::vector<float> macro_range;
   Dims macro_grid{0, 0, 0};
-  int dense_shift = 0;          // log2 of floats per dense segment
+  int dense_shift = 0;          // log2 of floats, or of z-slices when packed, per dense segment
+  bool dense_packed = false;    // integer voxels as stored (dense.comp BT_VARIANT_PACKED)
+  DType dense_type = DType::Float32;
   std::optional<Forest> forest;
   std::unique_ptr<BrickReader> reader;
   std::unique_ptr<BrickPool> pool;
@@ -110,13 +115,13 @@ struct VulkanRenderer::Impl {
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
                           (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : 0u) |
-                          (voxel_cells ? 0u : 1u << 21);
+                          (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
                                            runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words};
-      const Spirv code = spirv(forest, mode, block_records, voxel_cells, probe);
+      const Spirv code = spirv(forest, mode, block_records, voxel_cells, probe, !forest && dense_packed);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
       if (forest) {
@@ -131,7 +136,7 @@ struct VulkanRenderer::Impl {
       } else {
         std::vector<VkFormat> texel(BT_DENSE_BINDING_COUNT, none);
         texel[BT_BINDING_TF] = rgba_f;
-        texel[BT_BINDING_DENSE] = VK_FORMAT_R32_SFLOAT;
+        texel[BT_BINDING_DENSE] = dense_packed ? VK_FORMAT_R32G32B32A32_UINT : VK_FORMAT_R32_SFLOAT;
         texel[BT_BINDING_MACROCELLS] = u32;
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_DENSE_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS, 1}, texel);
@@ -206,8 +211,36 @@ void VulkanRenderer::load_forest(const Forest& f) {
   }
 }
 
+namespace {
+// Per macrocell of 8^3 cells the min and max of its 9^3 voxels (the apron included); row(z, y)
+// points at row y of slice z, of voxels of type T.
+template <class T, class Row>
+void macrocell_ranges(const Dims& dims, const Dims& grid, std::vector<float>& out, Row row) {
+  const int64_t mc = int64_t(1) << BT_MACROCELL_LOG;
+  out.assign(size_t(grid[0] * grid[1] * grid[2]) * 2, 0.0f);
+  tbb::parallel_for(int64_t(0), grid[2], [&](int64_t kz) {
+    for (int64_t ky = 0; ky < grid[1]; ++ky)
+      for (int64_t kx = 0; kx < grid[0]; ++kx) {
+        float lo = FLT_MAX, hi = -FLT_MAX;
+        for (int64_t z = kz * mc; z <= std::min(kz * mc + mc, dims[2] - 1); ++z)
+          for (int64_t y = ky * mc; y <= std::min(ky * mc + mc, dims[1] - 1); ++y) {
+            const T* r = row(z, y);
+            for (int64_t x = kx * mc; x <= std::min(kx * mc + mc, dims[0] - 1); ++x) {
+              lo = std::min(lo, float(r[x]));
+              hi = std::max(hi, float(r[x]));
+            }
+          }
+        const size_t id = size_t((kz * grid[1] + ky) * grid[0] + kx);
+        out[2 * id] = lo;
+        out[2 * id + 1] = hi;
+      }
+  });
+}
+}  // namespace
+
 void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxels, const VolumeFrame& frame) {
   Impl& m = *impl_;
+  m.loaded = false;
   m.meta = ForestMeta{};
   m.meta.dims = dims;
   m.frame = frame;
@@ -233,26 +266,75 @@ void VulkanRenderer::load_dense(const Dims& dims, const std::vector<float>& voxe
   // The macrocell ranges, computed once; which of them the TF makes transparent, per frame.
   const int64_t mc = int64_t(1) << BT_MACROCELL_LOG;
   for (int a = 0; a < 3; ++a) m.macro_grid[a] = (dims[a] + mc - 1) / mc;
-  m.macro_range.assign(size_t(m.macro_grid[0] * m.macro_grid[1] * m.macro_grid[2]) * 2, 0.0f);
-  tbb::parallel_for(int64_t(0), m.macro_grid[2], [&](int64_t kz) {
-    for (int64_t ky = 0; ky < m.macro_grid[1]; ++ky)
-      for (int64_t kx = 0; kx < m.macro_grid[0]; ++kx) {
-        float lo = FLT_MAX, hi = -FLT_MAX;
-        for (int64_t z = kz * mc; z <= std::min(kz * mc + mc, dims[2] - 1); ++z)
-          for (int64_t y = ky * mc; y <= std::min(ky * mc + mc, dims[1] - 1); ++y) {
-            const float* row = voxels.data() + size_t((z * dims[1] + y) * dims[0]);
-            for (int64_t x = kx * mc; x <= std::min(kx * mc + mc, dims[0] - 1); ++x) {
-              lo = std::min(lo, row[x]);
-              hi = std::max(hi, row[x]);
-            }
-          }
-        const size_t id = size_t((kz * m.macro_grid[1] + ky) * m.macro_grid[0] + kx);
-        m.macro_range[2 * id] = lo;
-        m.macro_range[2 * id + 1] = hi;
-      }
-  });
+  macrocell_ranges<float>(dims, m.macro_grid, m.macro_range,
+                          [&](int64_t z, int64_t y) { return voxels.data() + size_t((z * dims[1] + y) * dims[0]); });
+  m.dense_packed = false;
+  m.dense_type = DType::Float32;
   m.is_forest = false;
   m.loaded = true;
+}
+
+void VulkanRenderer::load_dense(const VolumeReader& raw, const VolumeFrame& frame) {
+  Impl& m = *impl_;
+  const RawDesc& d = raw.desc();
+  if (d.dtype != DType::UInt8 && d.dtype != DType::UInt16 && d.dtype != DType::Int16)
+    throw Error(d.path + ": the dense renderer reads uint8, uint16 or int16 voxels as stored; " + std::string(dtype_name(d.dtype)) +
+                " is converted to float first");
+  m.loaded = false;
+  m.meta = ForestMeta{};
+  m.meta.dims = d.dims;
+  m.frame = frame;
+  m.frame.dims = d.dims;
+  // Segments of 2^k whole z-slices, each one view of 16-byte texels (2 GiB on lavapipe).
+  const size_t es = dtype_size(d.dtype);
+  const size_t slice = size_t(d.dims[0] * d.dims[1]) * es;
+  const size_t limit = m.segment_bytes_opt ? m.segment_bytes_opt : m.ctx.max_texel_view_bytes(16);
+  if (slice > limit || slice / es > (size_t(1) << 31))
+    throw Error(d.path + ": one z-slice of " + std::to_string(slice >> 20) + " MiB exceeds a dense segment of " +
+                std::to_string(limit >> 20) + " MiB (use a forest)");
+  m.dense_shift = 0;
+  while ((slice << (m.dense_shift + 1)) <= limit && (int64_t(1) << m.dense_shift) < d.dims[2] &&
+         (slice / es << (m.dense_shift + 1)) <= (size_t(1) << 31))
+    ++m.dense_shift;
+  const int64_t per = int64_t(1) << m.dense_shift;
+  const size_t nseg = size_t((d.dims[2] + per - 1) / per);
+  if (nseg > BT_POOL_SEGMENTS)
+    throw Error(d.path + ": a dense volume of " + std::to_string((slice * size_t(d.dims[2])) >> 20) + " MiB needs " +
+                std::to_string(nseg) + " segments of " + std::to_string((slice << m.dense_shift) >> 20) + " MiB; at most " +
+                std::to_string(BT_POOL_SEGMENTS) + " (use a forest)");
+  m.voxels.clear();
+  for (size_t i = 0; i < nseg; ++i) {
+    const size_t slices = size_t(std::min<int64_t>(per, d.dims[2] - int64_t(i) * per));
+    m.voxels.emplace_back(m.ctx, (slices * slice + 15) / 16 * 16, Buffer::Memory::Mapped, Buffer::Usage::Texel);
+  }
+  // Read straight into the mapped segments: the volume is held once, as stored.
+  auto at = [&](int64_t z) { return static_cast<std::byte*>(m.voxels[size_t(z >> m.dense_shift)].data()) + size_t(z & (per - 1)) * slice; };
+  tbb::parallel_for(int64_t(0), d.dims[2], [&](int64_t z) {
+    throw_if_interrupted();
+    raw.read_rows(z, 0, d.dims[1], at(z));
+  });
+  const int64_t mc = int64_t(1) << BT_MACROCELL_LOG;
+  for (int a = 0; a < 3; ++a) m.macro_grid[a] = (d.dims[a] + mc - 1) / mc;
+  auto ranges = [&](auto zero) {
+    using T = decltype(zero);
+    macrocell_ranges<T>(d.dims, m.macro_grid, m.macro_range,
+                        [&](int64_t z, int64_t y) { return reinterpret_cast<const T*>(at(z) + size_t(y * d.dims[0]) * es); });
+  };
+  if (d.dtype == DType::UInt8) ranges(uint8_t(0));
+  else if (d.dtype == DType::UInt16) ranges(uint16_t(0));
+  else ranges(int16_t(0));
+  m.dense_packed = true;
+  m.dense_type = d.dtype;
+  m.is_forest = false;
+  m.loaded = true;
+}
+
+std::array<float, 2> VulkanRenderer::dense_range() const {
+  const Impl& m = *impl_;
+  if (!m.loaded || m.is_forest) throw Error("Vulkan renderer: no dense volume loaded");
+  std::array<float, 2> r{FLT_MAX, -FLT_MAX};
+  for (size_t i = 0; i < m.macro_range.size(); i += 2) r = {std::min(r[0], m.macro_range[i]), std::max(r[1], m.macro_range[i + 1])};
+  return r;
 }
 
 static_assert(rm::kIsoBisections == BT_ISO_BISECTIONS);
@@ -293,7 +375,7 @@ Image VulkanRenderer::render(const Scene& s) {
     fp.tree_grid = glm::ivec4(int(m.meta.tree_grid[0]), int(m.meta.tree_grid[1]), int(m.meta.tree_grid[2]),
                               (int(m.meta.depth) - 1) * nlog);
   } else {
-    fp.forest.w = m.dense_shift;  // floats per dense segment, log2
+    fp.forest.w = m.dense_shift;  // floats (or z-slices, packed) per dense segment, log2
     fp.tree_grid = glm::ivec4(int(m.macro_grid[0]), int(m.macro_grid[1]), int(m.macro_grid[2]), BT_MACROCELL_LOG);
   }
 
@@ -334,7 +416,7 @@ Image VulkanRenderer::render(const Scene& s) {
   // (BT_VARIANT_BLOCKS 2): as a specialisation constant its dead code cost every other frame's
   // pipeline 25-30 ms more to create.
   const bool voxel_cells = !m.is_forest || !block_records || !m.specialise || m.pool->has_voxel_cells();
-  ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : DType::Float32,
+  ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
                                    m.is_forest ? m.pool->texel_words() : 4u, voxel_cells);

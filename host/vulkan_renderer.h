@@ -3,6 +3,7 @@
 // host/streamer.h, or preloaded) or a dense volume in storage buffers, and the GLSL ray marcher
 // of shaders/. On lavapipe here, on a GPU unchanged. Implements SEMANTICS.md as the CPU
 // reference does.
+#include <array>
 #include <atomic>
 #include <exception>
 #include <memory>
@@ -12,6 +13,7 @@
 #include "image.h"
 #include "scene.h"
 #include "vk_context.h"
+#include "volume_reader.h"
 
 namespace bt {
 class BrickReader;
@@ -63,7 +65,12 @@ class VulkanRenderer {
   size_t default_budget(const Forest& f) const;  // BrickPool::default_budget on this device
   // Opens a forest with every brick resident.
   void load_forest(const Forest& f);
+  // The dense baseline: a volume as float (any type, converted by the caller), or an integer
+  // volume (uint8, uint16, int16) read from its file as stored, 1-2 bytes a voxel, in segments
+  // of whole z-slices: what a structured-volume renderer holds (an 8 GiB uint8 volume fits).
   void load_dense(const Dims& dims, const std::vector<float>& voxels, const VolumeFrame& frame);
+  void load_dense(const VolumeReader& raw, const VolumeFrame& frame);
+  std::array<float, 2> dense_range() const;  // the loaded dense volume's min and max
   Image render(const Scene& scene);
   // A flag that, once set, ends a frame at its next pass boundary with FrameCancelled (frames
   // march in passes on CPU devices; a one-pass frame runs to its end). nullptr: none.

@@ -7,8 +7,36 @@
 #include "common.glsl"
 
 // Uniform texel buffers, as the bricktree shader's pool (host/compute_pipeline.h).
-layout(binding = BT_BINDING_DENSE) uniform samplerBuffer voxels[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
+#if BT_VARIANT_PACKED
+// Integer voxels as stored (bt::DType 0 uint8, 1 uint16, 2 int16), packed into 16-byte texels,
+// in segments of 2^P.forest.w whole z-slices (VulkanRenderer::load_dense_raw): a structured
+// volume renderer keeps the input's type, and an 8 GiB uint8 volume would be 32 GiB as float.
+// Slices per segment rather than voxels, so that no index exceeds 32 bits.
+layout(binding = BT_BINDING_DENSE) uniform usamplerBuffer voxels[BT_POOL_SEGMENTS];
+layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 0;
+
+float voxel(int x, int y, int z) {
+  int seg = z >> P.forest.w;
+  uint i = (uint((z & ((1 << P.forest.w) - 1)) * P.dims.y + y)) * uint(P.dims.x) + uint(x);
+  uint w = kDtype == 0 ? i >> 2 : i >> 1;  // the 32-bit word
+  int at = int(w >> 2);
+  uvec4 t = texelFetch(voxels[0], at);
+  if (kSegments > 1 && seg == 1) t = texelFetch(voxels[1], at);
+  if (kSegments > 2 && seg == 2) t = texelFetch(voxels[2], at);
+  if (kSegments > 3 && seg == 3) t = texelFetch(voxels[3], at);
+  if (kSegments > 4 && seg == 4) t = texelFetch(voxels[4], at);
+  if (kSegments > 5 && seg == 5) t = texelFetch(voxels[5], at);
+  if (kSegments > 6 && seg == 6) t = texelFetch(voxels[6], at);
+  if (kSegments > 7 && seg == 7) t = texelFetch(voxels[7], at);
+  uint c = w & 3u;
+  uint word = c == 0u ? t.x : c == 1u ? t.y : c == 2u ? t.z : t.w;
+  if (kDtype == 0) return float((word >> (8u * (i & 3u))) & 0xffu);
+  if (kDtype == 1) return float((word >> (16u * (i & 1u))) & 0xffffu);
+  return float(bitfieldExtract(int(word), int(16u * (i & 1u)), 16));
+}
+#else
+layout(binding = BT_BINDING_DENSE) uniform samplerBuffer voxels[BT_POOL_SEGMENTS];
 
 // One float to a texel (four to a texel made the baseline slower: 353 -> 695 ms at 1024x768 on
 // the sample), a fetch per segment in use (see pool_word() in bricktree.comp).
@@ -27,6 +55,7 @@ float voxel(int x, int y, int z) {
   if (kSegments > 7 && seg == 7) v = texelFetch(voxels[7], at).x;
   return v;
 }
+#endif
 
 float voxel_at(ivec3 v) { return voxel(v.x, v.y, v.z); }
 void gradient_taps(vec3 p) {}

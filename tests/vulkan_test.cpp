@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <random>
 
 #include "brick_pool.h"
@@ -19,6 +20,7 @@
 #include "reference_renderer.h"
 #include "test_util.h"
 #include "tolerance.h"
+#include "volume_reader.h"
 #include "vulkan_renderer.h"
 
 using namespace bt;
@@ -88,6 +90,12 @@ TEST(VulkanExactness, CullingReuseAndDenseEqualBitForBit) {
       const ref::DenseVolume dense = ref::load_dense(v.desc);
       vk::VulkanRenderer d(test_options());
       d.load_dense(dense.dims, dense.v, frame_of(f.meta()));
+      // The dense baseline as it holds integer volumes: packed as stored, read from the file.
+      std::optional<vk::VulkanRenderer> packed;
+      if (type != DType::Float32) {
+        packed.emplace(test_options());
+        packed->load_dense(*open_raw(v.desc), frame_of(f.meta()));
+      }
       for (bool shading : {true, false}) {
         Scene s = scene_for(f.meta(), 40, 36);
         s.params.shading.enabled = shading;
@@ -102,11 +110,17 @@ TEST(VulkanExactness, CullingReuseAndDenseEqualBitForBit) {
         s.params.culling = false;
         EXPECT_TRUE(test::identical(r.render(s), plain)) << "reuse, N " << n;
         EXPECT_TRUE(test::identical(d.render(s), plain)) << "dense shader vs bricktree shader, N " << n;
+        if (packed) {
+          EXPECT_TRUE(test::identical(packed->render(s), plain)) << "packed dense shader vs bricktree shader, N " << n;
+        }
         // The pool keeps the forest's type; the shader widens to float exactly as the reference.
         expect_close(both, ref::render_forest(ref::ForestData::load(f), s),
                      std::string("vs reference, ") + std::string(dtype_name(type)));
       }
       EXPECT_EQ(d.context().validation_messages(), 0);
+      if (packed) {
+        EXPECT_EQ(packed->context().validation_messages(), 0);
+      }
     }
   EXPECT_EQ(r.context().validation_messages(), 0);
 }
@@ -738,6 +752,69 @@ TEST(VulkanPool, SegmentedChildTableRendersTheSameImage) {
   ASSERT_LE(r.pool().children().size(), size_t(BT_CHILD_SEGMENTS));
   EXPECT_TRUE(test::identical(r.render(s), whole));
   EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+// The dense baseline holding integer voxels as stored (packed into 16-byte texels, segments of
+// whole z-slices) renders what it renders from floats, bit for bit, in every mode and however it
+// is segmented; a segment smaller than a slice, too many segments, or a float input are clear
+// errors.
+TEST(VulkanPool, PackedDenseVolumeEqualsTheFloatOneInEveryModeAndSegmenting) {
+  test::TempDir dir;
+  for (DType type : {DType::UInt8, DType::UInt16, DType::Int16}) {
+    auto v = test::synth_volume(dir, SynthKind::Turbulence, {30, 26, 22}, type, 4);
+    const std::unique_ptr<VolumeReader> reader = open_raw(v.desc);
+    const ref::DenseVolume dv = ref::load_dense(*reader);
+    ForestMeta meta;
+    meta.dims = v.desc.dims;
+    meta.value_min = *std::min_element(dv.v.begin(), dv.v.end());
+    meta.value_max = *std::max_element(dv.v.begin(), dv.v.end());
+    VolumeFrame fr;
+    fr.dims = v.desc.dims;
+    vk::VulkanRenderer floats(test_options());
+    floats.load_dense(dv.dims, dv.v, fr);
+    vk::RendererOptions o = test_options();
+    o.pool_segment_bytes = 4096;  // 4 slices of 30x26 bytes a segment: 6 segments
+    if (type != DType::UInt8) o.pool_segment_bytes = 8192;  // as many of 2-byte voxels
+    vk::VulkanRenderer one(test_options()), seg(o);
+    one.load_dense(*reader, fr);
+    seg.load_dense(*reader, fr);
+    const std::array<float, 2> range = one.dense_range();
+    EXPECT_EQ(range[0], meta.value_min);
+    EXPECT_EQ(range[1], meta.value_max);
+    for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip, RenderMode::Iso}) {
+      Scene s = scene_for(meta, 40, 36);
+      s.params.mode = mode;
+      s.params.iso_value = 0.5f * (meta.value_min + meta.value_max);
+      const Image want = floats.render(s);
+      const std::string what = std::string(dtype_name(type)) + " mode " + std::to_string(int(mode));
+      EXPECT_TRUE(test::identical(one.render(s), want)) << what;
+      EXPECT_TRUE(test::identical(seg.render(s), want)) << what << ", segmented";
+    }
+    EXPECT_EQ(one.context().validation_messages(), 0);
+    EXPECT_EQ(seg.context().validation_messages(), 0);
+    const auto error_of = [&](size_t segment_bytes) {
+      vk::RendererOptions so = test_options();
+      so.pool_segment_bytes = segment_bytes;
+      vk::VulkanRenderer r(so);
+      try {
+        r.load_dense(*reader, fr);
+      } catch (const Error& e) {
+        return std::string(e.what());
+      }
+      return std::string("no error");
+    };
+    const size_t slice = size_t(30 * 26) * dtype_size(type);
+    EXPECT_NE(error_of(slice - 1).find("z-slice"), std::string::npos) << error_of(slice - 1);
+    EXPECT_NE(error_of(slice * 2).find("segments"), std::string::npos) << error_of(slice * 2);  // 11 of 2 slices
+  }
+  auto f = test::synth_volume(dir, SynthKind::Turbulence, {8, 8, 8}, DType::Float32, 4);
+  vk::VulkanRenderer r(test_options());
+  try {
+    r.load_dense(*open_raw(f.desc), VolumeFrame{});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("float32"), std::string::npos) << e.what();
+  }
 }
 
 // The dense baseline in several segments (forced small): the same image, bit for bit; too many

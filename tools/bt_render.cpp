@@ -126,7 +126,20 @@ int main(int argc, char** argv) {
     std::optional<bt::Forest> forest;  // opened once: metadata only until a renderer loads it
     bt::ref::ForestData fd;
     bt::ref::DenseVolume dense;
+    bool dense_packed = false;
     float vmin = 0, vmax = 1;
+    // The Vulkan side lives across the views of a turntable: the pool keeps what earlier views
+    // loaded, and each view streams only what it adds.
+    std::optional<bt::vk::VulkanRenderer> vr;
+    const auto make_vulkan = [&] {
+      if (vr) return;
+      bt::vk::RendererOptions ro;
+      ro.context.device = device;
+      ro.context.validation = validation;
+      ro.staging = staging;
+      vr.emplace(ro);
+      bt::trace("vulkan context");
+    };
     if (is_forest) {
       forest = bt::Forest::open(input);
       frame = bt::frame_of(forest->meta());
@@ -136,12 +149,22 @@ int main(int argc, char** argv) {
     } else {
       const auto reader = bt::open_volume(input);
       const bt::RawDesc& d = reader->desc();
-      dense = bt::ref::load_dense(*reader);
       frame.dims = d.dims;
       frame.spacing = {float(d.spacing[0]), float(d.spacing[1]), float(d.spacing[2])};
       frame.origin = {float(d.origin[0]), float(d.origin[1]), float(d.origin[2])};
-      vmin = *std::min_element(dense.v.begin(), dense.v.end());
-      vmax = *std::max_element(dense.v.begin(), dense.v.end());
+      // The Vulkan dense baseline holds integer voxels as stored, read straight into its
+      // buffers; floats (and the CPU reference) as float.
+      dense_packed = !cpu && !gold && (d.dtype == bt::DType::UInt8 || d.dtype == bt::DType::UInt16 || d.dtype == bt::DType::Int16);
+      if (dense_packed) {
+        make_vulkan();
+        vr->load_dense(*reader, frame);
+        const std::array<float, 2> r = vr->dense_range();
+        vmin = r[0], vmax = r[1];
+      } else {
+        dense = bt::ref::load_dense(*reader);
+        vmin = *std::min_element(dense.v.begin(), dense.v.end());
+        vmax = *std::max_element(dense.v.begin(), dense.v.end());
+      }
     }
     const auto t_load = clock::now();
     bt::trace("input opened");
@@ -240,17 +263,9 @@ int main(int argc, char** argv) {
     double first_frame_ms = 0;
     bool converged = false, limited = false;
     std::string backend = (cpu || gold) ? "cpu reference" : "";
-    // The Vulkan side lives across the views of a turntable: the pool keeps what earlier views
-    // loaded, and each view streams only what it adds.
-    std::optional<bt::vk::VulkanRenderer> vr;
     std::unique_ptr<bt::vk::Streamer> streamer;
     if (!cpu && !gold) {
-      bt::vk::RendererOptions ro;
-      ro.context.device = device;
-      ro.context.validation = validation;
-      ro.staging = staging;
-      vr.emplace(ro);
-      bt::trace("vulkan context");
+      make_vulkan();
       backend = "vulkan: " + vr->context().device_name();
       if (is_forest && preload) {
         vr->load_forest(*forest);
@@ -265,7 +280,7 @@ int main(int argc, char** argv) {
         so.accumulate = accumulate > 0;
         streamer = std::make_unique<bt::vk::Streamer>(*vr, so);
       } else {
-        vr->load_dense(dense.dims, dense.v, frame);
+        if (!dense_packed) vr->load_dense(dense.dims, dense.v, frame);
       }
     }
     if (!stats_csv.empty() && !streamer)
