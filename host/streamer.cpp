@@ -197,8 +197,12 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
         if (!pending_.count(q.key.packed()) && !failed_.count(q.key.packed())) want.push_back(q);
   } else if (o_.strategy == Strategy::Level) {
     // Coarse to fine across all trees; within a level, nearest the screen centre first, then
-    // nearest the eye.
+    // nearest the eye - judged by the region of 64 voxels or more a brick lies in (its
+    // ancestor's), so that siblings and cousins, which lie together in the file, go out
+    // together: when the requests exceed max_loads_per_frame, picking brick by brick scattered a
+    // frame's loads over the file in short runs (512^3 N 4: 0.28 s of loads against 0.17 s).
     const VolumeFrame vf = frame_of(pool_.meta());
+    const int64_t n = int64_t(pool_.meta().brick_size);
     const glm::vec3 eye = s.camera.eye, fwd = glm::normalize(s.camera.center - s.camera.eye);
     struct Key {
       int level;
@@ -209,6 +213,8 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
       Dims org{};
       int64_t span = 1;
       pool_.region(q, org, span);
+      while (span < 64 && span < int64_t(pool_.meta().tree_size)) span *= n;
+      for (int a = 0; a < 3; ++a) org[a] -= org[a] % span;
       const glm::vec3 c = vf.to_world(glm::vec3(float(org[0]), float(org[1]), float(org[2])) + 0.5f * float(span));
       const glm::vec3 d = c - eye;
       const float len = std::sqrt(glm::dot(d, d));

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 #include <set>
 
 #include "accumulator.h"
@@ -129,6 +130,72 @@ TEST(Streaming, LoadsExactlyTheBricksTheRaysReach) {
     EXPECT_EQ(got, want) << vk::strategy_name(strategy);
     EXPECT_LT(got.size() * 2, all) << "a corner view must need well under half the bricks";
   }
+}
+
+// By level, with fewer loads allowed per frame than a level asks for, the first loads go to the
+// bricks nearest the screen centre: judged, as the streamer does, by the region of at least 64
+// voxels (or the tree) each lies in, so that bricks that lie together in the file load together.
+TEST(Streaming, LevelOrderLoadsTheRegionsNearestTheScreenCentreFirst) {
+  test::TempDir dir;
+  // Trees of 256 voxels (N 4, depth 4): the finest bricks' regions are 4 voxels, grouped by 64.
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {140, 70, 70}, DType::Float32, 5, test::quiet_options(4, 4));
+  Scene s = test::test_scene(f.meta(), 48, 48);
+  vk::VulkanRenderer r(options());
+  r.open_forest(f, 0);
+  vk::StreamOptions so;
+  so.strategy = vk::Strategy::Level;
+  so.count_loads = true;
+  so.max_loads_per_frame = 40;
+  vk::Streamer st(r, so);
+  const glm::vec3 fwd = glm::normalize(s.camera.center - s.camera.eye);
+  const VolumeFrame vf = frame_of(f.meta());
+  const auto off_axis = [&](const vk::BrickPool::Request& q) {
+    Dims org{};
+    int64_t span = 1;
+    EXPECT_TRUE(r.pool().region(q, org, span));
+    while (span < 64 && span < f.meta().tree_size) span *= 4;
+    for (int a = 0; a < 3; ++a) org[a] -= org[a] % span;
+    const glm::vec3 d = vf.to_world(glm::vec3(float(org[0]), float(org[1]), float(org[2])) + 0.5f * float(span)) - s.camera.eye;
+    return 1.0f - glm::dot(d, fwd) / std::sqrt(glm::dot(d, d));
+  };
+  // Frame k commits what frame k - 1 scheduled and schedules from its own requests: its loads
+  // are what the commits of frame k + 1 add.
+  std::vector<std::vector<vk::BrickPool::Request>> asked;
+  std::vector<std::map<uint64_t, int>> counts;
+  for (int frame = 0; frame < 12; ++frame) {
+    st.frame(s);
+    counts.push_back(st.load_counts());
+    asked.push_back(r.pool().requests());
+    st.wait_for_loads();
+  }
+  int checked = 0;
+  for (size_t k = 0; k + 1 < asked.size(); ++k) {
+    const auto loaded_now = [&](const vk::BrickPool::Request& q) {
+      return counts[k + 1].count(q.key.packed()) && !counts[k].count(q.key.packed());
+    };
+    int level = -1;  // the level loaded from: the coarsest asked for
+    for (const auto& q : asked[k])
+      if (loaded_now(q)) level = level < 0 ? r.pool().level(q) : std::min(level, r.pool().level(q));
+    if (level < 0) continue;
+    float worst_loaded = -1, best_left = 2;
+    size_t loaded = 0, left = 0;
+    for (const auto& q : asked[k]) {
+      if (r.pool().level(q) != level) continue;
+      if (loaded_now(q)) {
+        worst_loaded = std::max(worst_loaded, off_axis(q));
+        ++loaded;
+      } else {
+        best_left = std::min(best_left, off_axis(q));
+        ++left;
+      }
+    }
+    if (left == 0) continue;
+    ++checked;
+    EXPECT_LE(loaded, so.max_loads_per_frame);
+    EXPECT_LE(worst_loaded, best_left + 1e-6f) << "frame " << k << ", level " << level << ": " << loaded << " loaded, " << left << " left";
+  }
+  EXPECT_GE(checked, 2) << "the view must ask for more than a frame may load, more than once";
+  EXPECT_TRUE(st.errors().empty());
 }
 
 TEST(Streaming, TooSmallABudgetSettlesWithoutCyclingOrOverspending) {

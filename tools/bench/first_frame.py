@@ -2,11 +2,16 @@
 """Time to first frame: process start to first image written, bt-render streaming a forest from
 its roots (--frames 1) against the dense baseline, which must read the whole volume first.
 Runs are alternated within one run (BENCH.md), after one untimed run of each that puts the pipelines
-into the cache; --cold drops the page cache before every timed run.
+into the cache; --cold drops the page cache before every timed run. Warm, every timed run follows
+an untimed run of the same command: on this 24 GiB machine the 8 GiB volume's other runs (its
+raw file, the dense baseline's 8 GiB of buffers) push the files of the one before out of the page
+cache, so that alternating alone left no run warm.
 
-The dense baseline is the Vulkan dense shader where the volume fits its 8 storage buffers, and the
-CPU reference's dense renderer where it fits in memory as float; beyond that only its floor is
-measured: the time to read the raw file once (no renderer can show the volume sooner)."""
+The dense baseline is the Vulkan dense shader where the volume fits its 8 texel-buffer segments
+(integer volumes as stored, 2 GiB a segment on lavapipe; float32 as float, 512 MiB a segment), and
+the CPU reference's dense renderer where it fits in memory as float; beyond that only its floor is
+measured: the time to read the raw file once (no renderer can show the volume sooner). The floor
+is reported beside the baseline in every row."""
 import argparse
 import csv
 import os
@@ -74,8 +79,11 @@ def main():
         raw_bytes = n ** 3 * TYPE_BYTES[dtype]
         common = ["-o", img, "--size", str(a.size)]
         configs = {"bricktree, first frame": [f"{a.bin}/bt-render", forest, "--frames", "1"] + common}
-        # Eight texel-buffer segments of 512 MiB of floats on lavapipe; the volume as float twice (host, device).
-        if n ** 3 * 4 <= 8 * (512 << 20) and 2 * n ** 3 * 4 <= mem // 2:
+        # Eight texel-buffer segments on lavapipe: of 512 MiB of floats (the volume held twice as
+        # float, host and device), or of 2 GiB of integer voxels as stored (held once).
+        if dtype != "float32" and n ** 3 * TYPE_BYTES[dtype] <= min(8 * (2 << 30), mem // 2):
+            configs["dense baseline (vulkan)"] = [f"{a.bin}/bt-render", raw] + common
+        elif n ** 3 * 4 <= 8 * (512 << 20) and 2 * n ** 3 * 4 <= mem // 2:
             configs["dense baseline (vulkan)"] = [f"{a.bin}/bt-render", raw] + common
         elif n ** 3 * 4 <= mem // 3:
             configs["dense baseline (cpu reference)"] = [f"{a.bin}/bt-render", raw, "--cpu"] + common
@@ -83,13 +91,17 @@ def main():
         # LLVM's compile, a user's every later start does not (tools/bench/pipeline_cache.py
         # measures that difference). The dense baseline on the CPU has no pipeline.
         for k, cmd in configs.items():
-            if "cpu reference" not in k:
+            if a.cold and "cpu reference" not in k:  # warm, every timed run has its own untimed one
                 subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         times = {k: [] for k in configs}
         times["dense floor: read the raw file"] = []
         for r in range(a.reps):
             for k, cmd in configs.items():
+                if not a.cold:
+                    run(cmd, False)
                 times[k].append(run(cmd, a.cold))
+            if not a.cold:
+                read_floor(raw, False)
             times["dense floor: read the raw file"].append(read_floor(raw, a.cold))
             for k in times:
                 rows.append({"git_rev": rev, "machine": machine, "volume": name, "raw_bytes": raw_bytes, "cold": int(a.cold),
