@@ -1,6 +1,9 @@
 #include "brick_reader.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 
 #include "errors.h"
@@ -33,6 +36,21 @@ NodeData BrickReader::read(int tree, uint32_t brick, std::byte* values) const {
   return std::move(read_run(tree, brick, 1, &values).front());
 }
 
+namespace {
+// Fresh pool memory is faulted in a page at a time by the read that first writes it; asked for
+// in one call the kernel fills the pages without a fault each. A hint: errors are ignored.
+void populate(std::byte* p, size_t bytes) {
+#ifdef MADV_POPULATE_WRITE
+  constexpr uintptr_t kPage = 4096;
+  const uintptr_t lo = reinterpret_cast<uintptr_t>(p) & ~(kPage - 1);
+  const uintptr_t hi = (reinterpret_cast<uintptr_t>(p) + bytes + kPage - 1) & ~(kPage - 1);
+  (void)::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_POPULATE_WRITE);
+#else
+  (void)p, (void)bytes;
+#endif
+}
+}  // namespace
+
 // The values of a run go straight to their slots where those follow one another (a fresh pool
 // hands out consecutive slots), the rest through a buffer each thread keeps: a fresh buffer per
 // run and a second copy cost loaders as much as the read itself (STREAMING.md "Reads").
@@ -46,6 +64,19 @@ void BrickReader::read_values(const File& fh, uint64_t at, uint32_t count, std::
   constexpr size_t kDirect = 4096, kChunk = size_t(4) << 20;
   const uint32_t per = uint32_t(std::max<size_t>(1, kChunk / vb));
   thread_local std::vector<std::byte> buf;
+  {
+    // The slots of a job ascend (Streamer::schedule), consecutive in a fresh pool: their span
+    // is populated at once where it is not much larger than what is written.
+    std::byte *lo = nullptr, *hi = nullptr;
+    size_t n = 0;
+    for (uint32_t q = 0; q < count; ++q)
+      if (values[q]) {
+        lo = lo ? std::min(lo, values[q]) : values[q];
+        hi = std::max(hi, values[q] + vb);
+        ++n;
+      }
+    if (lo && size_t(hi - lo) <= 2 * n * vb) populate(lo, size_t(hi - lo));
+  }
   uint32_t k = 0;
   while (k < count) {
     if (!values[k]) {  // a brick in a gap: not read
