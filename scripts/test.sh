@@ -20,8 +20,12 @@ for flavour in release asan; do
     # failed tests run once more, and they must pass; any other failure stands.
     if grep -q "Tracer caught signal 11" "$log" && grep -q "LeakSanitizer has encountered a fatal error" "$log" &&
        ! grep -q -E "ERROR: (Address|Leak|UndefinedBehavior)Sanitizer|runtime error:|\[  FAILED  \]" "$log"; then
+      # The tracer dies on a corrupt dynamic-TLS entry ("DTLS ... at 0x3067-..." with
+      # LSAN_OPTIONS=log_threads=1; the EXR test does it every time on this machine's glibc), so
+      # the rerun scans no TLS, with third-party TLS-held memory suppressed (tests/lsan_no_tls.supp).
       echo "test.sh: LeakSanitizer's tracer crashed (not a test failure); running the failed tests once more"
-      ctest --test-dir "$dir" --rerun-failed --output-on-failure --timeout 600
+      LSAN_OPTIONS="use_tls=0:suppressions=$PWD/tests/lsan_no_tls.supp" \
+        ctest --test-dir "$dir" --rerun-failed --output-on-failure --timeout 600
     else
       exit 1
     fi
