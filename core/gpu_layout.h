@@ -81,9 +81,11 @@ struct FrameParams {       // size 288
   ivec4 forest;            // (192) N, log2 N, depth, log2 of the 32-bit words per pool (or dense) segment
   ivec4 tree_grid;         // (208) xyz trees; w = log2 of the root cell size
   ivec4 stream;            // (224) x = frame number (stamped into BT_BINDING_USED), y = jitter frame,
-                           //       z = log2 of the entries per child-table segment
+                           //       z = log2 of the entries per child-table segment, w = log2 of the
+                           //       width of a block record (N, or wider without voxel cells)
   ivec4 passes;            // (240) x = 1 on a frame's first pass; y = march iterations per pass (0: no
-                           //       limit); z = steps of a DVR run per iteration while y > 0
+                           //       limit); z = steps of a DVR run per iteration while y > 0;
+                           //       w = added to last_in_box's guess (tests only, else 0)
   vec4 crop_lo;            // (256) xyz voxel-space corner of the crop box; w = 1 when cropping
   vec4 crop_hi;            // (272) xyz the other corner (inclusive); w = 1 to keep the outside instead
 };

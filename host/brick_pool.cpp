@@ -67,8 +67,14 @@ size_t BrickPool::default_budget(const Context& ctx, const Forest& f) {
   return size_t(budget);
 }
 
+int BrickPool::finest_level() const {
+  for (size_t l = level_bricks_.size(); l-- > 1;)
+    if (level_bricks_[l] > 0) return int(l);
+  return 0;
+}
+
 BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segment_bytes, bool staging, size_t child_segment_bytes)
-    : ctx_(ctx), meta_(f.meta()), staging_(staging) {
+    : ctx_(ctx), meta_(f.meta()), staging_(staging), level_bricks_(std::max<size_t>(meta_.depth, 1), 0) {
   for (int t = 0; t < f.num_trees(); ++t) {
     trees_info_.push_back(f.tree(t));
     coarse_trees_ += every_cell_refined(trees_info_.back(), meta_) ? 0 : 1;
@@ -356,7 +362,7 @@ void BrickPool::commit(NodeKey k, const NodeData& d, int32_t vs, int32_t is, con
   node.key = k.packed();
   node.index_slot = is;
   node.level = uint32_t(d.level);
-  voxel_bricks_ += voxel_level(node.level) ? 1 : 0;
+  ++level_bricks_[node.level];
   node.range[0] = d.range[0];
   node.range[1] = d.range[1];
   slot_of_.emplace(k.packed(), vs);
@@ -473,9 +479,9 @@ void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std:
     node.index_slot = -1;
   }
   write_values(vs, values);
-  voxel_bricks_ -= voxel_level(node.level) ? 1 : 0;
+  --level_bricks_[node.level];
   node.level = uint32_t(d.level);
-  voxel_bricks_ += voxel_level(node.level) ? 1 : 0;
+  ++level_bricks_[node.level];
   node.range[0] = d.range[0];
   node.range[1] = d.range[1];
   set_cull_bit(vs, d.range);
@@ -510,7 +516,7 @@ void BrickPool::evict(NodeKey k) {
       if (e[2 * c] >= 0) slots_[size_t(e[2 * c])].parent = -1;
   }
   const int32_t is = n.index_slot;
-  voxel_bricks_ -= voxel_level(n.level) ? 1 : 0;
+  --level_bricks_[n.level];
   n = Slot{};
   slot_of_.erase(it);
   release(vs, is);

@@ -69,7 +69,10 @@ class BrickPool {
   bool has_coarse_cells() const { return missing_ > 0 || coarse_trees_ > 0; }
   // Whether a resident brick has voxel-sized cells (one of the finest level): if none does, a
   // walk ends in a cell larger than a voxel wherever it ends.
-  bool has_voxel_cells() const { return voxel_bricks_ > 0; }
+  bool has_voxel_cells() const { return level_bricks_.back() > 0; }
+  // The finest level with a resident brick: no walk ends in a cell narrower than that level's
+  // (tree_size / N^(level + 1) voxels), so blocks of that width each lie in one final cell.
+  int finest_level() const;
   bool voxel_level(uint32_t level) const { return level + 1 == meta_.depth; }
   // A tree whose every cell inside the volume, at every level above the voxels, has a child
   // brick: its levels' brick counts are the counts of those cells.
@@ -196,7 +199,7 @@ class BrickPool {
   void uncount_missing(int32_t index_slot);
   uint64_t generation_ = 0;
   size_t coarse_trees_ = 0;  // trees not every_cell_refined
-  size_t voxel_bricks_ = 0;  // resident bricks of the finest level (voxel-sized cells)
+  std::vector<size_t> level_bricks_;  // resident bricks per level (the last: voxel-sized cells)
   std::vector<Buffer> segments_;
   Buffer trees_, cull_, mip_bound_, used_, requests_;
   std::vector<uint32_t> owned_;  // per tree, 1: its samples are this process's (set_owned)

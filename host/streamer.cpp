@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "errors.h"
+#include "trace.h"
 
 namespace bt::vk {
 
@@ -137,7 +138,7 @@ void Streamer::commit_finished(FrameStats& st) {
   }
 }
 
-Image Streamer::frame(const Scene& s, FrameStats* out) {
+Image Streamer::frame(const Scene& s, FrameStats* out, bool load) {
   using clock = std::chrono::steady_clock;
   FrameStats st;
   const uint64_t bytes_before = bytes_loaded_;
@@ -163,7 +164,9 @@ Image Streamer::frame(const Scene& s, FrameStats* out) {
     st.accumulated = acc_.count();
   }
   st.frame = pool_.frame();
-  schedule(fs, st);
+  bt::trace("frame: rendered");
+  schedule(fs, st, load);
+  bt::trace("frame: scheduled");
   const double dt = std::chrono::duration<double>(clock::now() - last_frame_).count();
   last_frame_ = clock::now();
   st.load_mb_s = dt > 0 ? double(bytes_loaded_ - bytes_before) / dt / 1e6 : 0;
@@ -181,7 +184,7 @@ Image Streamer::frame(const Scene& s, FrameStats* out) {
   return img;
 }
 
-void Streamer::schedule(const Scene& s, FrameStats& st) {
+void Streamer::schedule(const Scene& s, FrameStats& st, bool load) {
   std::vector<BrickPool::Request> want;
   const int last_level = int(pool_.meta().depth) - 1;
   for (const auto& q : pool_.requests())
@@ -195,7 +198,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
     for (int t : trees)
       for (const auto& q : pool_.missing_children(t))
         if (!pending_.count(q.key.packed()) && !failed_.count(q.key.packed())) want.push_back(q);
-  } else if (o_.strategy == Strategy::Level) {
+  } else if (o_.strategy == Strategy::Level && load) {
     // Coarse to fine across all trees; within a level, nearest the screen centre first, then
     // nearest the eye - judged by the region of 64 voxels or more a brick lies in (its
     // ancestor's), so that siblings and cousins, which lie together in the file, go out
@@ -230,6 +233,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st) {
   }
   // Strategy::Brick keeps the order the requests were read in.
   st.requested = want.size();
+  if (!load) return;
   if (o_.max_loads_per_frame) {
     size_t in_flight;
     {

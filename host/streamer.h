@@ -65,8 +65,9 @@ class Streamer {
   Streamer(const Streamer&) = delete;
   Streamer& operator=(const Streamer&) = delete;
 
-  // Commits the loads that have finished, renders, and schedules loads for what it asked for.
-  Image frame(const Scene& s, FrameStats* stats = nullptr);
+  // Commits the loads that have finished, renders, and schedules loads for what it asked for;
+  // with `load` false (no frame follows: the last of a render), only counts the requests.
+  Image frame(const Scene& s, FrameStats* stats = nullptr, bool load = true);
   void wait_for_loads();  // blocks until every scheduled load has finished (not committed)
   // A live forest's build (VulkanRenderer::replace_tree, adopt_forest), between frames; the
   // accumulation restarts.
@@ -98,7 +99,7 @@ class Streamer {
     std::string error;
   };
   void commit_finished(FrameStats& st);
-  void schedule(const Scene& s, FrameStats& st);
+  void schedule(const Scene& s, FrameStats& st, bool load);
   void worker();
 
   VulkanRenderer& r_;

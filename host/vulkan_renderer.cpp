@@ -90,7 +90,7 @@ struct VulkanRenderer::Impl {
   bool runs_pay = true;
   bool blocks = true;
   bool cull_everything = false;
-  int pass_iterations = 0, run_steps = 0;  // RendererOptions::debug_*
+  int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
   const std::atomic<bool>* cancel = nullptr;
   bool probe = false;  // the next render() is a probe()
   // The render target, kept while frames keep their size: a new image per frame cost an
@@ -100,7 +100,7 @@ struct VulkanRenderer::Impl {
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
         child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), cull_everything(o.debug_cull_everything),
-        pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps) {
+        pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps), search_guess(o.debug_search_guess) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
     bool shared = false;
@@ -421,6 +421,13 @@ Image VulkanRenderer::render(const Scene& s) {
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
                                    m.is_forest ? m.pool->texel_words() : 4u, voxel_cells);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
+  // Block records N voxels wide, or without voxel cells as wide as the finest resident level's
+  // cells: a roots-only frame's taps then change blocks once per root cell, not every N voxels
+  // (each change a walk per block).
+  if (m.is_forest) {
+    const int nlog = log2i(m.meta.brick_size);
+    fp.stream.w = voxel_cells ? nlog : log2i(m.meta.tree_size) - nlog * (m.pool->finest_level() + 1);
+  }
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);
   pl.bind_image(BT_BINDING_IMAGE, target.view());
@@ -501,7 +508,7 @@ Image VulkanRenderer::render(const Scene& s) {
     bt::trace("frame: bound");
     for (int i = 0; i < passes; ++i) {
       if (i > 0 && m.cancel && m.cancel->load()) throw FrameCancelled();
-      fp.passes = glm::ivec4(i == 0 ? 1 : 0, passes > 1 ? iterations : 0, run_steps, 0);
+      fp.passes = glm::ivec4(i == 0 ? 1 : 0, passes > 1 ? iterations : 0, run_steps, m.search_guess);
       frame.upload(&fp, sizeof fp);
       pl.dispatch(gx, gy);
       bt::trace("frame: pass");

@@ -48,6 +48,9 @@ struct RendererOptions {
   // steps (0: what keeps lavapipe under its loop limit), on any device: the same image.
   int debug_pass_iterations = 0;
   int debug_run_steps = 0;
+  // Tests only: added to the guess where a skip or a run ends (march.glsl, last_in_box), to show
+  // that a wrong guess changes nothing; -2^20 turns the guess off.
+  int debug_search_guess = 0;
 };
 
 // Thrown by render() when its cancel flag is set between two passes of a frame.

@@ -352,7 +352,7 @@ ivec3 block_bits(ivec3 s) {
 // Only blocks that hold a tap are walked, and the gradient's only when the gradient is taken: a
 // walk asks for what it finds missing, and must not ask for what the taps' own walks would not.
 void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
-  int nlog = P.forest.y;
+  int nlog = P.stream.w;  // the block width, log2: N's, or the finest resident cells' (variant 2)
   ivec3 blo = lo >> nlog, bhi = hi >> nlog;
   if ((P.image.w & BT_FLAG_REUSE) == 0 || blo != g_key_lo || bhi != g_key_hi) {
     // A record holds its block's walk whatever the key: a block both keys hold keeps it (a step

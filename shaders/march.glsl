@@ -54,6 +54,14 @@ bool keeps(vec3 p) {
   return inside != (P.crop_hi.w != 0.0);
 }
 
+// Whether sample m lies in the search of last_in_box: before tlim, corners in [lo, hi), and
+// with `crop` kept by the crop box.
+bool in_search(vec3 o, vec3 d, float t0, float tlim, float j, float h, int m, ivec3 lo, ivec3 hi, bool crop) {
+  float tm = t0 + (float(m) + j) * h;
+  vec3 pm = point_at(o, d, tm);
+  return tm <= tlim && in_box(pm, lo, hi) && (!crop || keeps(pm));
+}
+
 // The last sample k' >= k such that samples k+1 ... k' have their corners in [lo, hi) and, with
 // `kept`, are kept by the crop (k when sample k+1 is not): positions along a ray are monotone, so
 // the samples in a box form one interval, and so do the kept ones - inside a crop box, or outside
@@ -62,6 +70,11 @@ bool keeps(vec3 p) {
 // nothing when k lies within a voxel of it: short is exact (the next sample takes the full path),
 // but the doubling could jump over a box thinner than its step. One search site per march
 // iteration, for skips and runs alike: lavapipe runs every loop for every lane, at least once.
+// Without a crop the search starts from where the ray leaves the box by the slab test: when
+// samples k+1 and that one both lie in it, so does every sample between (one interval), and the
+// doubling goes on from there; a guess that is off only costs the doubling and bisection of
+// before. The result is the same sample either way (the climb through runs a hundred samples long
+// cost the 2048^3 roots-only first frame 6%).
 int last_in_box(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, ivec3 lo, ivec3 hi, bool kept) {
   float tlim = t1;
   bool crop = kept && P.crop_lo.w != 0.0;
@@ -71,18 +84,26 @@ int last_in_box(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, ive
     if (clip_box(o, d, P.crop_lo.xyz, P.crop_hi.xyz, c0, c1)) tlim = tk < c0 - 1.0 ? min(t1, c0 - 1.0) : tk > c1 + 1.0 ? t1 : tk;
   }
   int a = k, b = k + 1;
+  if (!crop) {
+    // Corners in [lo, hi) on an axis: lo <= p < hi - 1 there, away from the volume's faces.
+    float c0, c1;
+    clip_box(o, d, vec3(lo), vec3(hi - 1), c0, c1);
+    float ke = floor((min(c1, tlim) - t0) / h - j) + float(P.passes.w);
+    int e = ke > float(k + 1) ? int(min(ke, float(k + (1 << 24)))) : k;
+    if (e > k + 1 && in_search(o, d, t0, tlim, j, h, e, lo, hi, false) && in_search(o, d, t0, tlim, j, h, k + 1, lo, hi, false)) {
+      a = e;
+      b = e + 1;
+    }
+  }
   for (;;) {
-    float tb = t0 + (float(b) + j) * h;
-    vec3 pb = point_at(o, d, tb);
-    if (!(tb <= tlim && in_box(pb, lo, hi) && (!crop || keeps(pb)))) break;
+    if (!in_search(o, d, t0, tlim, j, h, b, lo, hi, crop)) break;
+    int step = b - a;
     a = b;
-    b = k + 2 * (b - k);
+    b = a + 2 * step;
   }
   while (b - a > 1) {
     int mid = a + (b - a) / 2;
-    float tm = t0 + (float(mid) + j) * h;
-    vec3 pm = point_at(o, d, tm);
-    if (tm <= tlim && in_box(pm, lo, hi) && (!crop || keeps(pm))) a = mid;
+    if (in_search(o, d, t0, tlim, j, h, mid, lo, hi, crop)) a = mid;
     else b = mid;
   }
   return a;

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <random>
 
@@ -530,6 +531,18 @@ TEST(VulkanExactness, PassesChangeNothing) {
   expect_unchanged_by(small, {{{60, 52, 47}, 4, 0, 0.15, 28}, {{61, 45, 38}, 4, 2, 0.0, 24}, {{34, 30, 27}, 2, 0, 0.0, 24}}, 7, 13, true);
 }
 
+// Where a skip or a run ends is searched from a guess (march.glsl, last_in_box): a guess too far,
+// too short or none at all must change nothing, bit for bit, requests included: roots only, half
+// resident and full pools, lossy, shaded and not, LOD, isosurfaces.
+TEST(VulkanExactness, SearchGuessChangesNothing) {
+  for (int guess : {1, -2, -(1 << 20)}) {
+    SCOPED_TRACE("guess offset " + std::to_string(guess));
+    vk::RendererOptions off = test_options();
+    off.debug_search_guess = guess;
+    expect_unchanged_by(off, {{{60, 52, 47}, 4, 0, 0.15, 24}}, 7, 13, true);
+  }
+}
+
 // The pool's counts of what a walk can meet (BrickPool::can_miss, has_coarse_cells), which decide
 // whether a frame is rendered without its request and run code, against a scan of the pool:
 // roots only, full, and through a random sequence of evictions and returns.
@@ -582,44 +595,68 @@ TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothing) {
 }
 
 // Pools with no brick of voxel-sized cells (roots only, or coarse levels only: the first frames
-// of a stream) are rendered with each block's value read once by its walk (BT_SPEC_VOXEL_CELLS
-// off): the same images and requests as the general code, bit for bit, in every mode, shaded or
-// not, LOD on and off, lossless and lossy; the pool's count of such bricks follows commits and
-// evictions; and one brick of the finest level turns the general code back on (were it left
-// off, that brick's voxels would read as one value, which the last comparison catches).
+// of a stream) are rendered with each block's value read once by its walk (BT_VARIANT_BLOCKS 2),
+// in blocks as wide as the finest resident level's cells (roots only at depth 4: 64 voxels,
+// where N is 4): the same images and requests as the general code, bit for bit, in every mode,
+// shaded or not, LOD on and off, lossless and lossy; the pool's count of bricks per level
+// follows commits and evictions; and one brick of the finest level turns the general code back
+// on (were it left off, that brick's voxels would read as one value, which the last comparison
+// catches). Blocks wider than the finest cells would straddle two cells' values: caught by the
+// roots-only and coarse-level patterns.
 TEST(VulkanExactness, PoolsWithoutVoxelCellsChangeNothing) {
   test::TempDir dir;
   vk::RendererOptions general = test_options();
   general.specialise = false;
   vk::VulkanRenderer on(test_options()), off(general);
-  for (double threshold : {0.0, 0.15}) {
-    auto o = test::quiet_options(4, 3);
-    o.threshold = threshold;
+  struct Case {
+    uint32_t depth;
+    double threshold;
+    Dims dims;
+  };
+  for (const Case& c : {Case{3, 0.0, {70, 60, 50}}, Case{3, 0.15, {70, 60, 50}}, Case{4, 0.0, {90, 72, 66}}}) {
+    auto o = test::quiet_options(4, c.depth);
+    o.threshold = c.threshold;
     o.force = true;
-    const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {70, 60, 50}, DType::Float32, 23, o);
+    const Forest f = test::synth_forest(dir, SynthKind::Turbulence, c.dims, DType::Float32, 23, o);
     const ref::ForestData fd = ref::ForestData::load(f);
-    std::vector<std::pair<int, uint32_t>> coarse, finest;
+    std::vector<std::pair<int, uint32_t>> coarse, wide, finest;  // wide: cells wider than N
+    std::map<std::pair<int, uint32_t>, int> level_of;
     for (int t = 0; t < f.num_trees(); ++t)
       test::walk_bricks(fd.trees[size_t(t)], [&](const test::BrickVisit& v) {
-        if (v.brick != 0) (v.cell_size == 1 ? finest : coarse).emplace_back(t, v.brick);
+        level_of[{t, v.brick}] = int(v.level);
+        if (v.brick == 0) return;
+        (v.cell_size == 1 ? finest : coarse).emplace_back(t, v.brick);
+        if (v.cell_size > 4) wide.emplace_back(t, v.brick);
       });
     ASSERT_FALSE(coarse.empty());
     ASSERT_FALSE(finest.empty());
+    ASSERT_EQ(wide.empty(), c.depth == 3);
     for (vk::VulkanRenderer* r : {&on, &off}) r->open_forest(f, 0);
     EXPECT_FALSE(on.pool().has_voxel_cells());
+    EXPECT_EQ(on.pool().finest_level(), 0);
     std::mt19937 rng(5);
-    for (int pattern = 0; pattern < 3; ++pattern) {
-      if (pattern == 1)
+    for (int pattern = 0; pattern < 4; ++pattern) {
+      if (pattern == 1) {  // the levels whose cells are wider than N only (depth 4)
+        if (wide.empty()) continue;
+        for (const auto& [t, b] : wide)
+          if (rng() % 2)
+            for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(t, b, true);
+        ASSERT_EQ(on.pool().finest_level(), 1);
+      }
+      if (pattern == 2) {
         for (const auto& [t, b] : coarse)
           if (rng() % 2)
             for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(t, b, true);
-      if (pattern == 2) {
+        ASSERT_EQ(on.pool().finest_level(), int(c.depth) - 2);
+      }
+      if (pattern == 3) {
         for (const auto& [t, b] : coarse)
           for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(t, b, true);
         ASSERT_FALSE(on.pool().has_voxel_cells());
         const auto [t, b] = finest[finest.size() / 2];
         for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(t, b, true);
         ASSERT_TRUE(on.pool().has_voxel_cells());
+        ASSERT_EQ(on.pool().finest_level(), int(c.depth) - 1);
       }
       for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip, RenderMode::Iso})
         for (bool shading : {true, false})
@@ -629,19 +666,26 @@ TEST(VulkanExactness, PoolsWithoutVoxelCellsChangeNothing) {
             s.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
             s.params.shading.enabled = shading;
             s.params.lod_pixels = lod ? 2.0f : 0.0f;
-            const std::string what = "threshold " + std::to_string(threshold) + " pattern " + std::to_string(pattern) + " " +
-                                     mode_name(mode) + (shading ? " shaded" : "") + (lod ? " lod" : "");
+            const std::string what = "depth " + std::to_string(c.depth) + " threshold " + std::to_string(c.threshold) + " pattern " +
+                                     std::to_string(pattern) + " " + mode_name(mode) + (shading ? " shaded" : "") + (lod ? " lod" : "");
             EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
             EXPECT_EQ(on.requested(), off.requested()) << what;
           }
     }
-    // The count against the pool's contents through random evictions and returns.
-    for (int step = 0; step < 40; ++step) {
-      const auto& [t, b] = finest[rng() % finest.size()];
+    // The counts against the pool's contents through random evictions and returns, of bricks of
+    // every level.
+    for (int step = 0; step < 60; ++step) {
+      const auto& [t, b] = step % 2 ? finest[rng() % finest.size()] : coarse[rng() % coarse.size()];
       on.set_resident(t, b, rng() % 2 == 0);
       bool any = false;
-      for (const auto& [ft, fb] : finest) any = any || on.pool().resident(vk::NodeKey{ft, fb});
+      int finest_resident = 0;
+      for (const auto& [key, level] : level_of)
+        if (on.pool().resident(vk::NodeKey{key.first, key.second})) {
+          finest_resident = std::max(finest_resident, level);
+          any = any || level == int(c.depth) - 1;
+        }
       ASSERT_EQ(on.pool().has_voxel_cells(), any) << "step " << step;
+      ASSERT_EQ(on.pool().finest_level(), finest_resident) << "step " << step;
     }
   }
   EXPECT_EQ(on.context().validation_messages(), 0);

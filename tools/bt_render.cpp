@@ -299,7 +299,9 @@ int main(int argc, char** argv) {
       const auto t_view = view_no == 0 ? t_load : clock::now();  // the first view counts from opening
       for (int f = 0; f < max_frames; ++f) {
         bt::throw_if_interrupted();
-        img = streamer->frame(view, &fs);
+        // No loads after the last frame allowed: nothing would show them (a one-frame render
+        // would read level 1 of every tree, 15 ms at 8 GiB, and wait for it before writing).
+        img = streamer->frame(view, &fs, f + 1 < max_frames);
         bt::trace("frame");
         const double secs = std::chrono::duration<double>(clock::now() - t_load).count();
         if (frames_done == 0) first_frame_ms = secs * 1e3;
@@ -331,7 +333,7 @@ int main(int argc, char** argv) {
         if (done || (time_budget > 0 && view_secs >= time_budget)) break;
         // The next frame should see what this one asked for: a converging render (not an
         // interactive one) waits for the loads.
-        streamer->wait_for_loads();
+        if (f + 1 < max_frames) streamer->wait_for_loads();
       }
       converged = fs.converged;
       limited = limited || fs.budget_limited;

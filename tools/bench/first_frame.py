@@ -57,6 +57,7 @@ def main():
     ap.add_argument("--cold", action="store_true", help="drop the page cache before every run (needs root)")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--size", type=int, default=256, help="image width and height")
+    ap.add_argument("--only", nargs="+", metavar="VOLUME", help="only these volumes (e.g. 2048c_uint8)")
     ap.add_argument("--csv", default="out/bench/first_frame.csv")
     a = ap.parse_args()
     os.makedirs(a.data, exist_ok=True)
@@ -64,7 +65,12 @@ def main():
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() or "unknown"
     machine = f"{os.uname().nodename} {os.cpu_count()} cores"
     mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    sizes = SIZES["quick"] + (SIZES["big"] if a.big else [])
+    sizes = SIZES["quick"] + (SIZES["big"] if a.big or a.only else [])
+    if a.only:
+        unknown = set(a.only) - {name for name, _, _ in sizes}
+        if unknown:
+            sys.exit(f"first_frame.py: --only: no volume {', '.join(sorted(unknown))} (choose from {', '.join(n for n, _, _ in sizes)})")
+        sizes = [s for s in sizes if s[0] in a.only]
     rows, table = [], []
     img = os.path.join(os.path.dirname(a.csv), "first_frame.png")
     for name, n, dtype in sizes:
