@@ -44,6 +44,7 @@ void populate(std::byte* p, size_t bytes) {
   constexpr uintptr_t kPage = 4096;
   const uintptr_t lo = reinterpret_cast<uintptr_t>(p) & ~(kPage - 1);
   const uintptr_t hi = (reinterpret_cast<uintptr_t>(p) + bytes + kPage - 1) & ~(kPage - 1);
+  if (hi - lo <= kPage) return;  // one fault at most either way (a root, a single brick)
   (void)::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_POPULATE_WRITE);
 #else
   (void)p, (void)bytes;

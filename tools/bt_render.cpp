@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <future>
 #include <memory>
 #include <optional>
 
@@ -140,6 +141,9 @@ int main(int argc, char** argv) {
       vr.emplace(ro);
       bt::trace("vulkan context");
     };
+    // The Vulkan context (35 ms on lavapipe) is made while the forest's metadata is read.
+    std::future<void> vulkan_made;
+    if (is_forest && !cpu && !gold) vulkan_made = std::async(std::launch::async, make_vulkan);
     if (is_forest) {
       forest = bt::Forest::open(input);
       frame = bt::frame_of(forest->meta());
@@ -166,8 +170,9 @@ int main(int argc, char** argv) {
         vmax = *std::max_element(dense.v.begin(), dense.v.end());
       }
     }
-    const auto t_load = clock::now();
     bt::trace("input opened");
+    if (vulkan_made.valid()) vulkan_made.get();
+    const auto t_load = clock::now();
     bt::Scene scene;
     if (!scene_path.empty()) {
       scene = bt::load_scene(scene_path);
