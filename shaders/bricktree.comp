@@ -422,10 +422,16 @@ void sample_done(bool gradient) {
 }
 
 float block_voxel(ivec3 v) {
-  int b = (v.x >= g_split.x ? 1 : 0) | (v.y >= g_split.y ? 2 : 0) | (v.z >= g_split.z ? 4 : 0);
 #if BT_VARIANT_BLOCKS == 2
-  return block_value(b);
+  // The select tree on the sides themselves, not on a block number built from them and taken
+  // apart again: taps that share a side on an axis then share its selects (32 taps a shaded
+  // sample, four coordinates per axis).
+  bool x = v.x >= g_split.x, y = v.y >= g_split.y;
+  float lo = y ? (x ? g_value3 : g_value2) : (x ? g_value1 : g_value0);
+  float hi = y ? (x ? g_value7 : g_value6) : (x ? g_value5 : g_value4);
+  return v.z >= g_split.z ? hi : lo;
 #else
+  int b = (v.x >= g_split.x ? 1 : 0) | (v.y >= g_split.y ? 2 : 0) | (v.z >= g_split.z ? 4 : 0);
   int nlog = P.forest.y;
   return pool_value(block_base(b) + ((g_blk_lin >> b) & 1) * (v.x + (v.y << nlog) + (v.z << (2 * nlog))));
 #endif
