@@ -170,9 +170,9 @@ int main(int argc, char** argv) {
         vmax = *std::max_element(dense.v.begin(), dense.v.end());
       }
     }
+    const auto t_load = clock::now();
     bt::trace("input opened");
     if (vulkan_made.valid()) vulkan_made.get();
-    const auto t_load = clock::now();
     bt::Scene scene;
     if (!scene_path.empty()) {
       scene = bt::load_scene(scene_path);
