@@ -73,7 +73,6 @@ class BrickPool {
   // The finest level with a resident brick: no walk ends in a cell narrower than that level's
   // (tree_size / N^(level + 1) voxels), so blocks of that width each lie in one final cell.
   int finest_level() const;
-  bool voxel_level(uint32_t level) const { return level + 1 == meta_.depth; }
   // A tree whose every cell inside the volume, at every level above the voxels, has a child
   // brick: its levels' brick counts are the counts of those cells.
   static bool every_cell_refined(const TreeInfo& t, const ForestMeta& m);

@@ -14,10 +14,9 @@ for flavour in release asan; do
   log=$dir/ctest-output.log
   export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
   if ! ctest --test-dir "$dir" -j "$(nproc)" --output-on-failure --timeout 600 2>&1 | tee "$log"; then
-    # LeakSanitizer's stop-the-world tracer sometimes segfaults as a process exits, after its
-    # test passed and before any leak report (google/sanitizers#1353: about one exit in a few
-    # hundred, so a suite of 150 leak-checked tests trips it now and then). Only then are the
-    # failed tests run once more, and they must pass; any other failure stands.
+    # LeakSanitizer's stop-the-world tracer can segfault as a process exits, after its test
+    # passed and before any leak report (google/sanitizers#1353). Only then are the failed
+    # tests run once more, and they must pass; any other failure stands.
     if grep -q "Tracer caught signal 11" "$log" && grep -q "LeakSanitizer has encountered a fatal error" "$log" &&
        ! grep -q -E "ERROR: (Address|Leak|UndefinedBehavior)Sanitizer|runtime error:|\[  FAILED  \]" "$log"; then
       # The tracer dies on a corrupt dynamic-TLS entry ("DTLS ... at 0x3067-..." with
