@@ -112,13 +112,22 @@ void BrickReader::read_values(const File& fh, uint64_t at, uint32_t count, std::
 }
 
 std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* const* values) const {
+  std::vector<NodeData> out(count);
+  std::vector<NodeData*> to(count);
+  for (uint32_t k = 0; k < count; ++k) to[k] = &out[k];
+  read_run(tree, first, count, values, to.data());
+  return out;
+}
+
+void BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* const* values, NodeData* const* out) const {
   const TreeInfo& t = f_.tree(tree);
   if (t.standin) {
     if (first != 0 || count != 1) throw Error(f_.dir() + ": tree " + std::to_string(tree) + " is not built yet");
     // An inner root whose cells are all final (collapsed), when the forest is deeper than one
     // level: its index slot is then held for the built root, which will need one.
     const StandIn& st = *t.standin;
-    NodeData d;
+    NodeData& d = *out[0];
+    d = NodeData{};
     d.range[0] = st.range[0];
     d.range[1] = st.range[1];
     if (f_.meta().depth > 1) {
@@ -126,7 +135,7 @@ std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t c
       d.children.assign(size_t(f_.meta().brick_size) * f_.meta().brick_size * f_.meta().brick_size, format::kNoBrick);
     }
     std::memcpy(values[0], st.values.data(), value_bytes_);
-    return {std::move(d)};
+    return;
   }
   const int level = level_of(tree, first);
   const auto& e = t.levels[size_t(level)];
@@ -136,12 +145,14 @@ std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t c
   const auto lay = format::level_layout(e.num_value_bricks, e.num_index_bricks, m.brick_size, dtype_size(m.dtype));
   const uint64_t i = first - e.first_value_brick;
   const File& fh = file(tree);
-  std::vector<NodeData> out(count);
   read_values(fh, e.offset + lay.values + i * lay.value_brick_bytes, count, values);
-  std::vector<int32_t> ids(count);
-  std::vector<float> ranges(size_t(count) * 2);
-  fh.pread_exact(ids.data(), ids.size() * sizeof(int32_t), e.offset + lay.index_ids + i * sizeof(int32_t));
-  fh.pread_exact(ranges.data(), ranges.size() * sizeof(float), e.offset + lay.ranges + i * 2 * sizeof(float));
+  // Scratch kept per thread and never cleared: every element used is read first.
+  thread_local std::vector<int32_t> ids, index;
+  thread_local std::vector<float> ranges;
+  if (ids.size() < count) ids.resize(count);
+  if (ranges.size() < size_t(count) * 2) ranges.resize(size_t(count) * 2);
+  fh.pread_exact(ids.data(), size_t(count) * sizeof(int32_t), e.offset + lay.index_ids + i * sizeof(int32_t));
+  fh.pread_exact(ranges.data(), size_t(count) * 2 * sizeof(float), e.offset + lay.ranges + i * 2 * sizeof(float));
   // The Indexbricks of a level's nodes are that level's, in the same order: one read from the
   // first to the last one the run needs.
   int32_t lo = -1, hi = -1;
@@ -154,27 +165,28 @@ std::vector<NodeData> BrickReader::read_run(int tree, uint32_t first, uint32_t c
       hi = std::max(hi, ib);
     }
   const size_t cells = size_t(m.brick_size) * m.brick_size * m.brick_size;
-  std::vector<int32_t> index;
   if (lo >= 0) {
-    index.resize(size_t(hi - lo + 1) * cells);
-    fh.pread_exact(index.data(), index.size() * sizeof(int32_t),
-                   e.offset + lay.index + uint64_t(uint32_t(lo) - e.first_index_brick) * lay.index_brick_bytes);
+    const size_t n = size_t(hi - lo + 1) * cells;
+    if (index.size() < n) index.resize(n);
+    fh.pread_exact(index.data(), n * sizeof(int32_t), e.offset + lay.index + uint64_t(uint32_t(lo) - e.first_index_brick) * lay.index_brick_bytes);
   }
   for (uint32_t k = 0; k < count; ++k) {
     if (!values[k]) continue;  // a brick the caller reads past
-    NodeData& d = out[k];
+    NodeData& d = *out[k];
     d.level = level;
     d.index_brick = ids[k];
     d.range[0] = ranges[2 * k];
     d.range[1] = ranges[2 * k + 1];
-    if (d.index_brick < 0) continue;
+    if (d.index_brick < 0) {
+      d.children.clear();
+      continue;
+    }
     const int32_t* src = index.data() + size_t(d.index_brick - lo) * cells;
+    for (size_t c = 0; c < cells; ++c)
+      if (src[c] < -1 || (src[c] >= 0 && uint64_t(src[c]) >= t.num_value_bricks))
+        throw Error(t.bin_path + ": brick " + std::to_string(first + k) + " has child id " + std::to_string(src[c]) + " out of range");
     d.children.assign(src, src + cells);
-    for (int32_t c : d.children)
-      if (c < -1 || (c >= 0 && uint64_t(c) >= t.num_value_bricks))
-        throw Error(t.bin_path + ": brick " + std::to_string(first + k) + " has child id " + std::to_string(c) + " out of range");
   }
-  return out;
 }
 
 }  // namespace bt

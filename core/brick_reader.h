@@ -30,6 +30,9 @@ class BrickReader {
   // go to values[i]. The breadth-first order makes a level's requested bricks mostly runs; a null
   // values[i] is a brick in a gap between them, read past (its NodeData left empty).
   std::vector<NodeData> read_run(int tree, uint32_t first, uint32_t count, std::byte* const* values) const;
+  // The same, with node i's data written to *out[i] where values[i] is not null: loaders fill
+  // their own records, without a vector of the whole span made and moved per run.
+  void read_run(int tree, uint32_t first, uint32_t count, std::byte* const* values, NodeData* const* out) const;
   int level_of(int tree, uint32_t brick) const;
   size_t value_brick_bytes() const { return value_bytes_; }
 

@@ -31,6 +31,10 @@ Buffer make_buffer(const Context& ctx, size_t bytes, int fill, Buffer::Usage usa
 constexpr double kHostBytesPerValueSlot = 40.0 + 48.0;
 constexpr double kHostBytesPerIndexSlot = 4.0;  // its owner
 
+// Value memory faulted in beyond the slots handed out (PoolPrefault): more than a frame's loads
+// at N = 4 (65536 bricks of at most 256 bytes), and only a small part of a large pool.
+constexpr size_t kPrefaultAhead = size_t(64) << 20;
+
 // Bytes per value slot and per index slot across all the pool's tables and the host's records,
 // and the index slots a value slot gets: inner nodes are a small share of a forest but a large
 // one of a coarse, partly loaded view, so four times the forest's own share, at most one per
@@ -153,6 +157,12 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
     if (staging) segments_.emplace_back(ctx, bytes, Buffer::Memory::DeviceLocal, Buffer::Usage::Texel);
     else segments_.push_back(make_buffer(ctx, bytes, -1, Buffer::Usage::Texel));
   }
+  if (!staging) {
+    std::vector<std::pair<std::byte*, size_t>> regions;
+    for (Buffer& b : segments_) regions.emplace_back(static_cast<std::byte*>(b.data()), b.size());
+    prefault_ = std::make_unique<PoolPrefault>(std::move(regions), kPrefaultAhead);
+    prefault_->advance(0);
+  }
   if (staging) {
     const size_t r = ring_slots(sv);
     ring_ = make_buffer(ctx, r * vbytes_, -1);
@@ -189,7 +199,10 @@ bool BrickPool::reserve(bool inner, int32_t& value_slot, int32_t& index_slot) {
   value_slot = index_slot = -1;
   if (free_values_.empty() || (inner && free_index_.empty()) || !can_stage()) return false;
   value_slot = free_values_.take();
-  if (size_t(value_slot) >= slots_.size()) slots_.resize(free_values_.next);  // grows with the high-water mark
+  if (size_t(value_slot) >= slots_.size()) {
+    slots_.resize(free_values_.next);  // grows with the high-water mark
+    if (prefault_) prefault_->advance(free_values_.next * vbytes_);
+  }
   if (staging_) {
     ring_of_[value_slot] = free_ring_.back();
     free_ring_.pop_back();

@@ -15,6 +15,7 @@
 #include "brick_reader.h"
 #include "forest.h"
 #include "gpu_layout.h"
+#include "pool_prefault.h"
 #include "scene.h"
 #include "tf_culling.h"
 #include "vk_buffer.h"
@@ -200,6 +201,7 @@ class BrickPool {
   size_t coarse_trees_ = 0;  // trees not every_cell_refined
   std::vector<size_t> level_bricks_;  // resident bricks per level (the last: voxel-sized cells)
   std::vector<Buffer> segments_;
+  std::unique_ptr<PoolPrefault> prefault_;  // on segments_: declared after them, stopped first
   Buffer trees_, cull_, mip_bound_, used_, requests_;
   std::vector<uint32_t> owned_;  // per tree, 1: its samples are this process's (set_owned)
   std::vector<Buffer> children_;  // the child table in segments of 2^child_shift_ entries

@@ -52,11 +52,17 @@ void Streamer::worker() {
     try {
       // The slots are reserved and unlinked: no frame reads them until the commit. Bricks in
       // the gaps between the job's items are read past.
+      // Each item's record is filled in place, not made in a vector of the span and moved.
       const uint32_t first = j.items.front().key.brick, span = j.items.back().key.brick - first + 1;
-      std::vector<std::byte*> dst(span, nullptr);
-      for (const Item& it : j.items) dst[it.key.brick - first] = it.dst;
-      auto data = r_.reader().read_run(j.items[0].key.tree, first, span, dst.data());
-      for (Item& it : j.items) it.data = std::move(data[it.key.brick - first]);
+      thread_local std::vector<std::byte*> dst;
+      thread_local std::vector<NodeData*> out;
+      dst.assign(span, nullptr);
+      out.resize(span);
+      for (Item& it : j.items) {
+        dst[it.key.brick - first] = it.dst;
+        out[it.key.brick - first] = &it.data;
+      }
+      r_.reader().read_run(j.items[0].key.tree, first, span, dst.data(), out.data());
     } catch (const std::exception& e) {
       j.error = e.what();
     }
@@ -234,13 +240,19 @@ void Streamer::schedule(const Scene& s, FrameStats& st, bool load) {
   // Strategy::Brick keeps the order the requests were read in.
   st.requested = want.size();
   if (!load) return;
-  if (o_.max_loads_per_frame) {
+  // By default about 64 MiB of values, 65536 to 262144 bricks: at N = 4 a cap of 65536 split a
+  // level's loads over four times as many frames, each selection sparser in the files and so
+  // read through more gaps (512^3 float32, level order: 0.134 -> 0.118 s of loads, alternated).
+  const size_t cap = o_.max_loads_per_frame != StreamOptions::kAutoLoads
+                         ? o_.max_loads_per_frame
+                         : std::clamp<size_t>((size_t(64) << 20) / pool_.value_brick_bytes(), 65536, 262144);
+  if (cap) {
     size_t in_flight;
     {
       std::lock_guard<std::mutex> lock(mu_);
       in_flight = in_flight_;
     }
-    const size_t room = o_.max_loads_per_frame > in_flight ? o_.max_loads_per_frame - in_flight : 0;
+    const size_t room = cap > in_flight ? cap - in_flight : 0;
     want.resize(std::min(want.size(), room));
   }
   std::vector<NodeKey> victims;

@@ -27,9 +27,11 @@ const char* strategy_name(Strategy s);
 struct StreamOptions {
   Strategy strategy = Strategy::Level;
   int loader_threads = 4;          // reads are I/O bound: more threads than cores is fine
-  // Loads in flight at most (0: no limit): bounds the memory of pending loads, which a view of a
-  // huge volume can ask for by the million in one frame.
-  size_t max_loads_per_frame = 65536;
+  // Loads in flight at most (0: no limit; kAutoLoads: about 64 MiB of values, Streamer::schedule):
+  // bounds the memory of pending loads, which a view of a huge volume can ask for by the million
+  // in one frame, and how long a new view's requests wait behind an old one's.
+  static constexpr size_t kAutoLoads = ~size_t(0);
+  size_t max_loads_per_frame = kAutoLoads;
   // Progressive accumulation, a switch apart from streaming: while the view stays the same and
   // no brick arrives, frames are jittered (rm::jitter) and averaged; anything else restarts it.
   bool accumulate = false;
