@@ -31,8 +31,9 @@ Buffer make_buffer(const Context& ctx, size_t bytes, int fill, Buffer::Usage usa
 constexpr double kHostBytesPerValueSlot = 40.0 + 48.0;
 constexpr double kHostBytesPerIndexSlot = 4.0;  // its owner
 
-// Value memory faulted in beyond the slots handed out (PoolPrefault): more than a frame's loads
-// at N = 4 (65536 bricks of at most 256 bytes), and only a small part of a large pool.
+// Value memory faulted in beyond the slots handed out (PoolPrefault): as much as one frame may
+// schedule by default at N = 4 (262144 bricks of at most 256 bytes, Streamer::schedule), and only
+// a small part of a large pool.
 constexpr size_t kPrefaultAhead = size_t(64) << 20;
 
 // Bytes per value slot and per index slot across all the pool's tables and the host's records,

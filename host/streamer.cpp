@@ -57,7 +57,7 @@ void Streamer::worker() {
       thread_local std::vector<std::byte*> dst;
       thread_local std::vector<NodeData*> out;
       dst.assign(span, nullptr);
-      out.resize(span);
+      out.assign(span, nullptr);
       for (Item& it : j.items) {
         dst[it.key.brick - first] = it.dst;
         out[it.key.brick - first] = &it.data;
