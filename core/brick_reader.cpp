@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "errors.h"
+#include "page_populate.h"
 
 namespace bt {
 
@@ -36,22 +37,6 @@ NodeData BrickReader::read(int tree, uint32_t brick, std::byte* values) const {
   return std::move(read_run(tree, brick, 1, &values).front());
 }
 
-namespace {
-// Fresh pool memory is faulted in a page at a time by the read that first writes it; asked for
-// in one call the kernel fills the pages without a fault each. A hint: errors are ignored.
-void populate(std::byte* p, size_t bytes) {
-#ifdef MADV_POPULATE_WRITE
-  constexpr uintptr_t kPage = 4096;
-  const uintptr_t lo = reinterpret_cast<uintptr_t>(p) & ~(kPage - 1);
-  const uintptr_t hi = (reinterpret_cast<uintptr_t>(p) + bytes + kPage - 1) & ~(kPage - 1);
-  if (hi - lo <= kPage) return;  // one fault at most either way (a root, a single brick)
-  (void)::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_POPULATE_WRITE);
-#else
-  (void)p, (void)bytes;
-#endif
-}
-}  // namespace
-
 // The values of a run go straight to their slots where those follow one another (a fresh pool
 // hands out consecutive slots), the rest through a buffer each thread keeps: a fresh buffer per
 // run and a second copy cost loaders as much as the read itself (STREAMING.md "Reads").
@@ -76,7 +61,9 @@ void BrickReader::read_values(const File& fh, uint64_t at, uint32_t count, std::
         hi = std::max(hi, values[q] + vb);
         ++n;
       }
-    if (lo && size_t(hi - lo) <= 2 * n * vb) populate(lo, size_t(hi - lo));
+    // Beyond one page (a root, a single brick: one fault at most either way), asked for in one
+    // call the kernel fills the pages without a fault each. A hint: failures are ignored.
+    if (lo && size_t(hi - lo) <= 2 * n * vb && size_t(hi - lo) > 4096) (void)populate_pages(lo, size_t(hi - lo));
   }
   uint32_t k = 0;
   while (k < count) {

@@ -8,21 +8,12 @@
 #include <cerrno>
 #include <cstdint>
 
+#include "page_populate.h"
+
 namespace bt::vk {
 
 namespace {
 constexpr size_t kPage = 4096, kChunk = size_t(2) << 20;  // a chunk: short enough to stop quickly
-
-bool populate_write(std::byte* p, size_t bytes) {
-#ifdef MADV_POPULATE_WRITE
-  const uintptr_t lo = reinterpret_cast<uintptr_t>(p) & ~uintptr_t(kPage - 1);
-  const uintptr_t hi = (reinterpret_cast<uintptr_t>(p) + bytes + kPage - 1) & ~uintptr_t(kPage - 1);
-  return ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_POPULATE_WRITE) == 0;
-#else
-  (void)p, (void)bytes;
-  return false;
-#endif
-}
 }  // namespace
 
 bool PoolPrefault::supported() {
@@ -30,7 +21,7 @@ bool PoolPrefault::supported() {
     // A probe on a page of our own: kernels before 5.14 answer EINVAL.
     void* m = ::mmap(nullptr, kPage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
     if (m == MAP_FAILED) return false;
-    const bool r = populate_write(static_cast<std::byte*>(m), kPage);
+    const bool r = populate_pages(static_cast<std::byte*>(m), kPage);
     ::munmap(m, kPage);
     return r;
   }();
@@ -53,17 +44,16 @@ PoolPrefault::~PoolPrefault() {
 }
 
 void PoolPrefault::advance(size_t used_bytes) {
+  // Runs for every slot reserved: the thread is told a chunk at a time, and nothing is locked
+  // in between.
   const size_t want = std::min(total_, used_bytes + lookahead_);
-  bool wake = false;
+  if (want < asked_ + kChunk && !(want == total_ && want > asked_)) return;
+  asked_ = want;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    // Woken a chunk at a time, not per slot: advance runs for every slot reserved.
-    if (want >= target_ + kChunk || (want == total_ && want > target_)) {
-      target_ = want;
-      wake = true;
-    }
+    target_ = want;
   }
-  if (wake) cv_.notify_one();
+  cv_.notify_one();
 }
 
 size_t PoolPrefault::populated() const {
@@ -89,7 +79,7 @@ void PoolPrefault::run() {
       const auto& [p, bytes] = regions_[region];
       const size_t n = std::min(left, bytes - in_region);
       // A hint: a failure (no memory just now) leaves the pages to the loaders' own faults.
-      (void)populate_write(p + in_region, n);
+      (void)populate_pages(p + in_region, n);
       in_region += n;
       left -= n;
       if (in_region == bytes) ++region, in_region = 0;

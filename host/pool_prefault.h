@@ -22,7 +22,7 @@ class PoolPrefault {
   ~PoolPrefault();
   PoolPrefault(const PoolPrefault&) = delete;
   PoolPrefault& operator=(const PoolPrefault&) = delete;
-  // The slots below `used_bytes` (in slot order) are handed out.
+  // The slots below `used_bytes` (in slot order) are handed out. From one thread only.
   void advance(size_t used_bytes);
   // Bytes populated so far (tests, statistics).
   size_t populated() const;
@@ -33,6 +33,7 @@ class PoolPrefault {
   void run();
   std::vector<std::pair<std::byte*, size_t>> regions_;
   size_t total_ = 0, lookahead_ = 0;
+  size_t asked_ = 0;  // the last target given, known to advance's thread alone
   mutable std::mutex mu_;
   std::condition_variable cv_;
   size_t target_ = 0, done_ = 0;

@@ -1,0 +1,12 @@
+#pragma once
+// Faulting memory in before it is written: fresh pages are otherwise faulted (and zeroed) one at
+// a time by the first write. MADV_POPULATE_WRITE (Linux 5.14) maps them writable without
+// changing their contents, so it may run beside threads writing the same memory.
+#include <cstddef>
+
+namespace bt {
+
+// The pages spanning [p, p + bytes). False where the kernel cannot (then nothing is done).
+bool populate_pages(void* p, size_t bytes);
+
+}  // namespace bt
