@@ -3,23 +3,76 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdint>
 #include <cstring>
 
 #include "errors.h"
+#include "mapped_copy.h"
 #include "page_populate.h"
 
 namespace bt {
 
-BrickReader::BrickReader(const Forest& f)
+BrickReader::BrickReader(const Forest& f, const Options& o)
     : f_(f),
+      o_(o),
       value_bytes_(size_t(f.meta().brick_size) * f.meta().brick_size * f.meta().brick_size * dtype_size(f.meta().dtype)),
       files_(size_t(f.num_trees())) {}
 
-const File& BrickReader::file(int tree) const {
+BrickReader::TreeFile::TreeFile(File f, bool mapped) : fh(std::move(f)) {
+  const uint64_t n = fh.size();
+  if (!mapped || n == 0 || n > uint64_t(SIZE_MAX)) return;
+  void* p = ::mmap(nullptr, size_t(n), PROT_READ, MAP_SHARED, fh.fd(), 0);
+  if (p == MAP_FAILED) return;  // out of address space or map count: preads instead
+  map = static_cast<const std::byte*>(p);
+  map_bytes = size_t(n);
+}
+
+BrickReader::TreeFile::~TreeFile() {
+  if (map) ::munmap(const_cast<std::byte*>(map), map_bytes);
+}
+
+void BrickReader::read(const TreeFile& tf, void* dst, size_t n, uint64_t offset) const {
+  if (tf.map && offset <= tf.map_bytes && n <= tf.map_bytes - offset) {
+    const std::byte* src = tf.map + offset;
+    if (copy_guarded(src, src + n, [&] { std::memcpy(dst, src, n); })) {
+      copied(tf, offset, offset + n);
+      return;
+    }
+  }
+  tf.fh.pread_exact(dst, n, offset);  // reports a file that is now shorter than that
+}
+
+void BrickReader::copied(const TreeFile& tf, uint64_t lo, uint64_t hi) const {
+  uint64_t v = tf.touched_lo.load(std::memory_order_relaxed);
+  while (lo < v && !tf.touched_lo.compare_exchange_weak(v, lo, std::memory_order_relaxed)) {
+  }
+  v = tf.touched_hi.load(std::memory_order_relaxed);
+  while (hi > v && !tf.touched_hi.compare_exchange_weak(v, hi, std::memory_order_relaxed)) {
+  }
+  const uint64_t before = unreleased_.fetch_add(hi - lo, std::memory_order_relaxed);
+  if (before / o_.release_every == (before + hi - lo) / o_.release_every) return;
+  // This thread crossed the mark: it releases for all. A loader still copying from a range
+  // dropped here only faults its pages in again from the cache (a read-only shared mapping
+  // loses nothing), and a range noted meanwhile waits for the next release.
+  std::vector<const TreeFile*> open;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (const auto& p : files_)
+      if (p && p->map) open.push_back(p.get());
+  }
+  constexpr uint64_t kPage = 4096;
+  for (const TreeFile* t : open) {
+    const uint64_t a = t->touched_lo.exchange(UINT64_MAX, std::memory_order_relaxed) & ~(kPage - 1);
+    const uint64_t b = std::min<uint64_t>((t->touched_hi.exchange(0, std::memory_order_relaxed) + kPage - 1) & ~(kPage - 1), t->map_bytes);
+    if (a < b) (void)::madvise(const_cast<std::byte*>(t->map) + a, size_t(b - a), MADV_DONTNEED);
+  }
+}
+
+const BrickReader::TreeFile& BrickReader::file(int tree) const {
   std::lock_guard<std::mutex> lock(mu_);
   auto& p = files_.at(size_t(tree));
-  if (!p) p = std::make_unique<File>(File::open_read(f_.tree(tree).bin_path));
+  if (!p) p = std::make_unique<TreeFile>(File::open_read(f_.tree(tree).bin_path), o_.mapped);
   return *p;
 }
 
@@ -37,10 +90,49 @@ NodeData BrickReader::read(int tree, uint32_t brick, std::byte* values) const {
   return std::move(read_run(tree, brick, 1, &values).front());
 }
 
-// The values of a run go straight to their slots where those follow one another (a fresh pool
-// hands out consecutive slots), the rest through a buffer each thread keeps: a fresh buffer per
-// run and a second copy cost loaders as much as the read itself (STREAMING.md "Reads").
-void BrickReader::read_values(const File& fh, uint64_t at, uint32_t count, std::byte* const* values) const {
+void BrickReader::read_values(const TreeFile& tf, uint64_t at, uint32_t count, std::byte* const* values) const {
+  const size_t vb = value_bytes_;
+  uint32_t a = 0, b = count;
+  while (a < b && !values[a]) ++a;
+  while (b > a && !values[b - 1]) --b;
+  if (a == b) return;
+  const uint64_t lo = at + uint64_t(a) * vb, hi = at + uint64_t(b) * vb;
+  if (tf.map && hi <= tf.map_bytes) {
+    {
+      std::byte *dlo = nullptr, *dhi = nullptr;
+      size_t n = 0;
+      for (uint32_t q = a; q < b; ++q)
+        if (values[q]) {
+          dlo = dlo ? std::min(dlo, values[q]) : values[q];
+          dhi = std::max(dhi, values[q] + vb);
+          ++n;
+        }
+      // The slots of a job ascend (Streamer::schedule), consecutive in a fresh pool: their span
+      // is populated at once where it is not much larger than what is written; beyond one page,
+      // asked for in one call the kernel fills the pages without a fault each. A hint.
+      if (size_t(dhi - dlo) <= 2 * n * vb && size_t(dhi - dlo) > 4096) (void)populate_pages(dlo, size_t(dhi - dlo));
+    }
+    // The source pages too, in one call; EFAULT: the file is shorter now than when it was
+    // mapped, and the pread below says so.
+    const std::byte* src = tf.map + at;
+    if (populate_for_reading(tf.map + lo, size_t(hi - lo)) != EFAULT &&
+        copy_guarded(tf.map + lo, tf.map + hi, [&] {
+          for (uint32_t q = a; q < b; ++q)
+            if (values[q]) copy_streamed(values[q], src + uint64_t(q) * vb, vb);
+          end_streamed_copies();
+        })) {
+      copied(tf, lo, hi);
+      return;
+    }
+  }
+  read_values_by_pread(tf.fh, at, count, values);
+}
+
+// Without a mapping the values of a run go straight to their slots where those follow one
+// another (a fresh pool hands out consecutive slots), the rest through a buffer each thread
+// keeps: a fresh buffer per run and a second copy cost loaders as much as the read itself
+// (STREAMING.md "Reads").
+void BrickReader::read_values_by_pread(const File& fh, uint64_t at, uint32_t count, std::byte* const* values) const {
   const size_t vb = value_bytes_;
   const auto run_at = [&](uint32_t k) {
     uint32_t n = 1;
@@ -131,15 +223,15 @@ void BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* 
   const ForestMeta& m = f_.meta();
   const auto lay = format::level_layout(e.num_value_bricks, e.num_index_bricks, m.brick_size, dtype_size(m.dtype));
   const uint64_t i = first - e.first_value_brick;
-  const File& fh = file(tree);
+  const TreeFile& fh = file(tree);
   read_values(fh, e.offset + lay.values + i * lay.value_brick_bytes, count, values);
   // Scratch kept per thread and never cleared: every element used is read first.
   thread_local std::vector<int32_t> ids, index;
   thread_local std::vector<float> ranges;
   if (ids.size() < count) ids.resize(count);
   if (ranges.size() < size_t(count) * 2) ranges.resize(size_t(count) * 2);
-  fh.pread_exact(ids.data(), size_t(count) * sizeof(int32_t), e.offset + lay.index_ids + i * sizeof(int32_t));
-  fh.pread_exact(ranges.data(), size_t(count) * 2 * sizeof(float), e.offset + lay.ranges + i * 2 * sizeof(float));
+  read(fh, ids.data(), size_t(count) * sizeof(int32_t), e.offset + lay.index_ids + i * sizeof(int32_t));
+  read(fh, ranges.data(), size_t(count) * 2 * sizeof(float), e.offset + lay.ranges + i * 2 * sizeof(float));
   // The Indexbricks of a level's nodes are that level's, in the same order: one read from the
   // first to the last one the run needs.
   int32_t lo = -1, hi = -1;
@@ -155,7 +247,7 @@ void BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* 
   if (lo >= 0) {
     const size_t n = size_t(hi - lo + 1) * cells;
     if (index.size() < n) index.resize(n);
-    fh.pread_exact(index.data(), n * sizeof(int32_t), e.offset + lay.index + uint64_t(uint32_t(lo) - e.first_index_brick) * lay.index_brick_bytes);
+    read(fh, index.data(), n * sizeof(int32_t), e.offset + lay.index + uint64_t(uint32_t(lo) - e.first_index_brick) * lay.index_brick_bytes);
   }
   for (uint32_t k = 0; k < count; ++k) {
     if (!values[k]) continue;  // a brick the caller reads past

@@ -1,7 +1,9 @@
 #pragma once
 // One node of a tree, read on its own for streaming: its Valuebrick, its indexBrickID, its apron
-// range and, for inner nodes, the child ids of its Indexbrick. A handful of preads at computed
-// offsets through file handles kept open; safe to call from several threads at once.
+// range and, for inner nodes, the child ids of its Indexbrick. Copies at computed offsets out of
+// each tree file mapped read-only (preads where it cannot be mapped), through files kept open;
+// safe to call from several threads at once.
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -22,7 +24,16 @@ struct NodeData {
 
 class BrickReader {
  public:
-  explicit BrickReader(const Forest& f);
+  struct Options {
+    bool mapped = true;  // false: preads only
+    // Every page copied from stays mapped, and so in the process's RSS, until released: after
+    // each release_every bytes copied the kernel is let drop the page-table entries of the
+    // ranges copied from (the file's pages stay cached). Releasing after each job instead cost
+    // level order five times its load time in page-table work (STREAMING.md).
+    uint64_t release_every = uint64_t(64) << 20;
+  };
+  explicit BrickReader(const Forest& f) : BrickReader(f, Options{}) {}
+  BrickReader(const Forest& f, const Options& o);
   // Reads the node's values (N^3 cells in the stored type) into `values` and returns the rest.
   // Throws bt::Error naming the file on a short read.
   NodeData read(int tree, uint32_t brick, std::byte* values) const;
@@ -37,12 +48,31 @@ class BrickReader {
   size_t value_brick_bytes() const { return value_bytes_; }
 
  private:
-  const File& file(int tree) const;
-  void read_values(const File& fh, uint64_t at, uint32_t count, std::byte* const* values) const;
+  // A tree file, open and (where mmap allows) mapped whole as it was when opened.
+  struct TreeFile {
+    File fh;
+    const std::byte* map = nullptr;
+    size_t map_bytes = 0;
+    // The byte range copied from since the last release (lo > hi: none).
+    mutable std::atomic<uint64_t> touched_lo{UINT64_MAX}, touched_hi{0};
+    TreeFile(File f, bool mapped);
+    ~TreeFile();
+    TreeFile(const TreeFile&) = delete;
+    TreeFile& operator=(const TreeFile&) = delete;
+  };
+  // n bytes at offset: from the mapping, or a pread where it has none or the file shrank.
+  void read(const TreeFile& tf, void* dst, size_t n, uint64_t offset) const;
+  // Notes a range copied from the mapping; releases them all each o_.release_every bytes.
+  void copied(const TreeFile& tf, uint64_t lo, uint64_t hi) const;
+  const TreeFile& file(int tree) const;
+  void read_values(const TreeFile& tf, uint64_t at, uint32_t count, std::byte* const* values) const;
+  void read_values_by_pread(const File& fh, uint64_t at, uint32_t count, std::byte* const* values) const;
   const Forest& f_;
+  Options o_;
   size_t value_bytes_;
   mutable std::mutex mu_;
-  mutable std::vector<std::unique_ptr<File>> files_;
+  mutable std::vector<std::unique_ptr<TreeFile>> files_;
+  mutable std::atomic<uint64_t> unreleased_{0};
 };
 
 }  // namespace bt

@@ -30,6 +30,7 @@ class File {
   void start_writeback();  // asks the kernel to begin writing dirty pages back, without waiting
   void close();  // checked close; the destructor closes silently
   const std::string& path() const { return path_; }
+  int fd() const { return fd_; }
 
  private:
   int fd_ = -1;

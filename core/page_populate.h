@@ -9,4 +9,10 @@ namespace bt {
 // The pages spanning [p, p + bytes). False where the kernel cannot (then nothing is done).
 bool populate_pages(void* p, size_t bytes);
 
+// Maps the pages of a file mapping spanning [p, p + bytes) readable (MADV_POPULATE_READ), reading
+// them in where they are not cached, without a fault each. 0, or the errno: EFAULT where part of
+// the range lies beyond the end of the file (an access there would raise SIGBUS), EINVAL where
+// the kernel has no such call.
+int populate_for_reading(const void* p, size_t bytes);
+
 }  // namespace bt

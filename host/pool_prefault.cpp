@@ -65,6 +65,7 @@ void PoolPrefault::run() {
   // Idle priority: it must never take a core from rendering or loading, only fill gaps.
   sched_param sp{};
   (void)pthread_setschedparam(pthread_self(), SCHED_IDLE, &sp);
+  (void)pthread_setname_np(pthread_self(), "bt-prefault");
   size_t region = 0, in_region = 0;
   for (;;) {
     size_t from, to;

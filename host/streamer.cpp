@@ -1,5 +1,7 @@
 #include "streamer.h"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -40,6 +42,7 @@ Streamer::~Streamer() {
 }
 
 void Streamer::worker() {
+  (void)pthread_setname_np(pthread_self(), "bt-loader");  // for top -H and perf
   for (;;) {
     Job j;
     {

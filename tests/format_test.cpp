@@ -86,9 +86,14 @@ TEST(RawName, DimsAndTypeFromTheScivisNamingConvention) {
   EXPECT_EQ(none.dims, (Dims{0, 0, 0}));
 }
 
-// Streaming reads a level's bricks in runs into pool slots: straight into slots that follow one
-// another, through a buffer into scattered ones, skipping gaps. Every slot must get its brick.
-TEST(Format, RunReadsPutEachBrickInItsOwnSlot) {
+// Streaming reads a level's bricks in runs into pool slots, from the mapped file or (without a
+// mapping) by preads, straight into slots that follow one another, through a buffer into
+// scattered ones, skipping gaps. Every slot must get its brick, either way.
+class RunReads : public ::testing::TestWithParam<bool> {};
+INSTANTIATE_TEST_SUITE_P(Format, RunReads, ::testing::Values(true, false),
+                         [](const auto& i) { return i.param ? "Mapped" : "Preads"; });
+
+TEST_P(RunReads, PutEachBrickInItsOwnSlot) {
   test::TempDir dir;
   auto v = test::synth_volume(dir, SynthKind::Turbulence, {64, 64, 64}, DType::Float32);
   build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
@@ -96,7 +101,7 @@ TEST(Format, RunReadsPutEachBrickInItsOwnSlot) {
   const TreeData t = f.load_tree(0);
   const auto& e = f.tree(0).levels.back();
   ASSERT_GE(e.num_value_bricks, 200u);
-  BrickReader r(f);
+  BrickReader r(f, BrickReader::Options{GetParam()});
   const size_t bb = r.value_brick_bytes();
   ASSERT_EQ(bb, 64 * sizeof(float));
   const uint32_t count = 150, first = e.first_value_brick + 7;
@@ -117,6 +122,7 @@ TEST(Format, RunReadsPutEachBrickInItsOwnSlot) {
     EXPECT_EQ(std::memcmp(dst[k], t.values.data() + size_t(first + k) * bb, bb), 0) << "brick " << first + k;
     EXPECT_EQ(nodes[k].range[0], t.ranges[2 * (first + k)]);
     EXPECT_EQ(nodes[k].index_brick, t.index_brick_of[first + k]);
+    EXPECT_EQ(nodes[k].range[1], t.ranges[2 * (first + k) + 1]);
   }
   // Nothing outside the slots was written.
   for (size_t b = next; b < size_t(count) + 100 - 54; ++b)

@@ -1,0 +1,101 @@
+#include "mapped_copy.h"
+
+#include <csetjmp>
+#include <csignal>
+#include <cstdint>
+#include <cstring>
+#include <mutex>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+namespace bt {
+namespace {
+
+struct Guard {
+  sigjmp_buf jump;
+  const char* lo;
+  const char* hi;
+};
+
+thread_local Guard* t_guard = nullptr;
+struct sigaction g_previous;
+
+void on_sigbus(int sig, siginfo_t* si, void* uc) {
+  Guard* const g = t_guard;
+  const char* at = static_cast<const char*>(si->si_addr);
+  // si_code > 0: raised by an access, not sent by kill(); only those are ours.
+  if (g && si->si_code > 0 && at >= g->lo && at < g->hi) siglongjmp(g->jump, 1);
+  if (g_previous.sa_flags & SA_SIGINFO) {
+    if (g_previous.sa_sigaction) return g_previous.sa_sigaction(sig, si, uc);
+  } else if (g_previous.sa_handler != SIG_DFL && g_previous.sa_handler != SIG_IGN) {
+    return g_previous.sa_handler(sig);
+  }
+  // The default action: with the previous disposition back, a faulting access faults again on
+  // return and a signal that was sent is sent once more.
+  sigaction(SIGBUS, &g_previous, nullptr);
+  if (si->si_code <= 0) raise(SIGBUS);
+}
+
+void install_once() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    struct sigaction sa{};
+    sa.sa_sigaction = on_sigbus;
+    sa.sa_flags = SA_SIGINFO;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGBUS, &sa, &g_previous);
+  });
+}
+
+}  // namespace
+
+bool copy_guarded(const void* lo, const void* hi, void (*fn)(void*), void* ctx) {
+  install_once();
+  Guard g;
+  g.lo = static_cast<const char*>(lo);
+  g.hi = static_cast<const char*>(hi);
+  Guard* const outer = t_guard;
+  // The mask is saved (1): the handler runs with SIGBUS blocked, and the jump must unblock it.
+  if (sigsetjmp(g.jump, 1)) {
+    t_guard = outer;
+    return false;
+  }
+  t_guard = &g;
+  try {
+    fn(ctx);
+  } catch (...) {
+    t_guard = outer;
+    throw;
+  }
+  t_guard = outer;
+  return true;
+}
+
+void copy_streamed(void* dst, const void* src, size_t n) {
+#if defined(__SSE2__)
+  if ((reinterpret_cast<uintptr_t>(dst) & 15) == 0 && n % 64 == 0) {
+    auto* d = static_cast<__m128i*>(dst);
+    const auto* s = static_cast<const __m128i*>(src);
+    for (size_t i = 0; i < n / 16; i += 4) {
+      const __m128i a = _mm_loadu_si128(s + i), b = _mm_loadu_si128(s + i + 1), c = _mm_loadu_si128(s + i + 2),
+                    e = _mm_loadu_si128(s + i + 3);
+      _mm_stream_si128(d + i, a);
+      _mm_stream_si128(d + i + 1, b);
+      _mm_stream_si128(d + i + 2, c);
+      _mm_stream_si128(d + i + 3, e);
+    }
+    return;
+  }
+#endif
+  std::memcpy(dst, src, n);
+}
+
+void end_streamed_copies() {
+#if defined(__SSE2__)
+  _mm_sfence();  // non-temporal stores are not ordered by the lock that hands the job over
+#endif
+}
+
+}  // namespace bt

@@ -1,0 +1,30 @@
+#pragma once
+// Copying out of a read-only file mapping. Streaming copies bricks straight from the page cache
+// this way, one copy instead of pread's copy into a buffer and a second into the pool slot
+// (STREAMING.md "Reads from a mapping"). A mapped file that shrinks under the copy would raise
+// SIGBUS; inside `copy_guarded` that becomes a false return, so the caller can report the file
+// as truncated instead of the process dying.
+#include <cstddef>
+#include <type_traits>
+
+namespace bt {
+
+// Runs fn(ctx); a SIGBUS for an address in [lo, hi) raised meanwhile on this thread abandons fn
+// and returns false. fn must own nothing that needs destroying (it is left by a long jump), and
+// an exception from it passes through. SIGBUS anywhere else goes to the handler that was there
+// before (by default: the process dies, as without this).
+bool copy_guarded(const void* lo, const void* hi, void (*fn)(void*), void* ctx);
+
+template <class F>
+bool copy_guarded(const void* lo, const void* hi, F&& f) {
+  using Fn = std::remove_reference_t<F>;
+  return copy_guarded(lo, hi, [](void* c) { (*static_cast<Fn*>(c))(); }, &f);
+}
+
+// memcpy for data that will not be read again soon by this core: where the CPU has them,
+// non-temporal stores that skip the read of each destination line (a fresh pool slot) and leave
+// the cache to others. Call `end_streamed_copies` before another thread may read what was copied.
+void copy_streamed(void* dst, const void* src, size_t n);
+void end_streamed_copies();
+
+}  // namespace bt
