@@ -224,7 +224,8 @@ void BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* 
   const auto lay = format::level_layout(e.num_value_bricks, e.num_index_bricks, m.brick_size, dtype_size(m.dtype));
   const uint64_t i = first - e.first_value_brick;
   const TreeFile& fh = file(tree);
-  read_values(fh, e.offset + lay.values + i * lay.value_brick_bytes, count, values);
+  // The records first, the values last: a loader has just read the caller's records (Streamer::
+  // worker), and a megabyte of values copied in between would push them out of the cache.
   // Scratch kept per thread and never cleared: every element used is read first.
   thread_local std::vector<int32_t> ids, index;
   thread_local std::vector<float> ranges;
@@ -266,6 +267,7 @@ void BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* 
         throw Error(t.bin_path + ": brick " + std::to_string(first + k) + " has child id " + std::to_string(src[c]) + " out of range");
     d.children.assign(src, src + cells);
   }
+  read_values(fh, e.offset + lay.values + i * lay.value_brick_bytes, count, values);
 }
 
 }  // namespace bt

@@ -61,7 +61,16 @@ void Streamer::worker() {
       thread_local std::vector<NodeData*> out;
       dst.assign(span, nullptr);
       out.assign(span, nullptr);
-      for (Item& it : j.items) {
+      // The records were made on the render thread megabytes ago: fetched ahead, so that the
+      // misses overlap (this loop and read_run's were a quarter of the loaders' samples).
+      const size_t n = j.items.size();
+      for (size_t q = 0; q < n; ++q) {
+        if (q + 8 < n) {
+          const char* ahead = reinterpret_cast<const char*>(&j.items[q + 8]);
+          __builtin_prefetch(ahead, 1);
+          __builtin_prefetch(ahead + sizeof(Item) - 1, 1);
+        }
+        Item& it = j.items[q];
         dst[it.key.brick - first] = it.dst;
         out[it.key.brick - first] = &it.data;
       }
