@@ -97,21 +97,22 @@ void BrickReader::read_values(const TreeFile& tf, uint64_t at, uint32_t count, s
   while (b > a && !values[b - 1]) --b;
   if (a == b) return;
   const uint64_t lo = at + uint64_t(a) * vb, hi = at + uint64_t(b) * vb;
+  {
+    std::byte *dlo = nullptr, *dhi = nullptr;
+    size_t n = 0;
+    for (uint32_t q = a; q < b; ++q)
+      if (values[q]) {
+        dlo = dlo ? std::min(dlo, values[q]) : values[q];
+        dhi = std::max(dhi, values[q] + vb);
+        ++n;
+      }
+    // The slots of a job ascend (Streamer::schedule), consecutive in a fresh pool: their span
+    // is populated at once where it is not much larger than what is written. Beyond one page
+    // (a root, a single brick: one fault at most either way), asked for in one call the kernel
+    // fills the pages without a fault each. A hint: failures are ignored.
+    if (size_t(dhi - dlo) <= 2 * n * vb && size_t(dhi - dlo) > 4096) (void)populate_pages(dlo, size_t(dhi - dlo));
+  }
   if (tf.map && hi <= tf.map_bytes) {
-    {
-      std::byte *dlo = nullptr, *dhi = nullptr;
-      size_t n = 0;
-      for (uint32_t q = a; q < b; ++q)
-        if (values[q]) {
-          dlo = dlo ? std::min(dlo, values[q]) : values[q];
-          dhi = std::max(dhi, values[q] + vb);
-          ++n;
-        }
-      // The slots of a job ascend (Streamer::schedule), consecutive in a fresh pool: their span
-      // is populated at once where it is not much larger than what is written; beyond one page,
-      // asked for in one call the kernel fills the pages without a fault each. A hint.
-      if (size_t(dhi - dlo) <= 2 * n * vb && size_t(dhi - dlo) > 4096) (void)populate_pages(dlo, size_t(dhi - dlo));
-    }
     // The source pages too, in one call; EFAULT: the file is shorter now than when it was
     // mapped, and the pread below says so.
     const std::byte* src = tf.map + at;
@@ -141,22 +142,7 @@ void BrickReader::read_values_by_pread(const File& fh, uint64_t at, uint32_t cou
   };
   constexpr size_t kDirect = 4096, kChunk = size_t(4) << 20;
   const uint32_t per = uint32_t(std::max<size_t>(1, kChunk / vb));
-  thread_local std::vector<std::byte> buf;
-  {
-    // The slots of a job ascend (Streamer::schedule), consecutive in a fresh pool: their span
-    // is populated at once where it is not much larger than what is written.
-    std::byte *lo = nullptr, *hi = nullptr;
-    size_t n = 0;
-    for (uint32_t q = 0; q < count; ++q)
-      if (values[q]) {
-        lo = lo ? std::min(lo, values[q]) : values[q];
-        hi = std::max(hi, values[q] + vb);
-        ++n;
-      }
-    // Beyond one page (a root, a single brick: one fault at most either way), asked for in one
-    // call the kernel fills the pages without a fault each. A hint: failures are ignored.
-    if (lo && size_t(hi - lo) <= 2 * n * vb && size_t(hi - lo) > 4096) (void)populate_pages(lo, size_t(hi - lo));
-  }
+  thread_local std::vector<std::byte> buf;  // the slots were populated by read_values
   uint32_t k = 0;
   while (k < count) {
     if (!values[k]) {  // a brick in a gap: not read
