@@ -22,10 +22,27 @@ BrickReader::BrickReader(const Forest& f, const Options& o)
 BrickReader::TreeFile::TreeFile(File f, bool mapped) : fh(std::move(f)) {
   const uint64_t n = fh.size();
   if (!mapped || n == 0 || n > uint64_t(SIZE_MAX)) return;
-  void* p = ::mmap(nullptr, size_t(n), PROT_READ, MAP_SHARED, fh.fd(), 0);
-  if (p == MAP_FAILED) return;  // out of address space or map count: preads instead
+  // At a 2 MiB boundary: where the page cache holds the file in 2 MiB folios (as a build's large
+  // writes leave it) the kernel maps each with one page-middle entry instead of 512 page-table
+  // entries, so populating, releasing and the TLB cost a 512th (STREAMING.md "Aligned mapping").
+  constexpr size_t kHuge = kRegion, kPage = 4096;
+  const size_t len = (size_t(n) + kPage - 1) & ~(kPage - 1);
+  void* room = ::mmap(nullptr, len + kHuge, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+  if (room == MAP_FAILED) return;  // out of address space or map count: preads instead
+  auto* const base = static_cast<std::byte*>(room);
+  auto* const at = reinterpret_cast<std::byte*>((reinterpret_cast<uintptr_t>(base) + kHuge - 1) & ~uintptr_t(kHuge - 1));
+  void* p = ::mmap(at, size_t(n), PROT_READ, MAP_SHARED | MAP_FIXED, fh.fd(), 0);
+  if (p == MAP_FAILED) {
+    ::munmap(room, len + kHuge);
+    return;
+  }
+  if (at > base) ::munmap(base, size_t(at - base));
+  if (base + len + kHuge > at + len) ::munmap(at + len, size_t(base + len + kHuge - (at + len)));
   map = static_cast<const std::byte*>(p);
   map_bytes = size_t(n);
+  region_words = (map_bytes + kRegion * 64 - 1) / (kRegion * 64);
+  regions = std::make_unique<std::atomic<uint64_t>[]>(region_words);
+  for (size_t w = 0; w < region_words; ++w) regions[w].store(0, std::memory_order_relaxed);
 }
 
 BrickReader::TreeFile::~TreeFile() {
@@ -44,29 +61,41 @@ void BrickReader::read(const TreeFile& tf, void* dst, size_t n, uint64_t offset)
 }
 
 void BrickReader::copied(const TreeFile& tf, uint64_t lo, uint64_t hi) const {
-  uint64_t v = tf.touched_lo.load(std::memory_order_relaxed);
-  while (lo < v && !tf.touched_lo.compare_exchange_weak(v, lo, std::memory_order_relaxed)) {
+  // Counted by the regions a copy may have mapped, each once until released: a 2 MiB folio is
+  // mapped whole by one access, so copied bytes alone would not bound the RSS.
+  if (hi <= lo) return;
+  uint64_t mapped = 0;
+  for (uint64_t r = lo / kRegion; r <= (hi - 1) / kRegion; ++r) {
+    const uint64_t bit = uint64_t(1) << (r % 64);
+    if (!(tf.regions[r / 64].fetch_or(bit, std::memory_order_relaxed) & bit)) mapped += kRegion;
   }
-  v = tf.touched_hi.load(std::memory_order_relaxed);
-  while (hi > v && !tf.touched_hi.compare_exchange_weak(v, hi, std::memory_order_relaxed)) {
-  }
-  const uint64_t before = unreleased_.fetch_add(hi - lo, std::memory_order_relaxed);
-  if (before / o_.release_every == (before + hi - lo) / o_.release_every) return;
-  // This thread crossed the mark: it releases for all. A loader still copying from a range
+  if (mapped == 0) return;
+  const uint64_t before = unreleased_.fetch_add(mapped, std::memory_order_relaxed);
+  if (before / o_.release_every == (before + mapped) / o_.release_every) return;
+  // This thread crossed the mark: it releases for all. A loader still copying from a region
   // dropped here only faults its pages in again from the cache (a read-only shared mapping
-  // loses nothing), and a range noted meanwhile waits for the next release.
+  // loses nothing), and a region noted meanwhile waits for the next release.
   std::vector<const TreeFile*> open;
   {
     std::lock_guard<std::mutex> lock(mu_);
     for (const auto& p : files_)
       if (p && p->map) open.push_back(p.get());
   }
-  constexpr uint64_t kPage = 4096;
-  for (const TreeFile* t : open) {
-    const uint64_t a = t->touched_lo.exchange(UINT64_MAX, std::memory_order_relaxed) & ~(kPage - 1);
-    const uint64_t b = std::min<uint64_t>((t->touched_hi.exchange(0, std::memory_order_relaxed) + kPage - 1) & ~(kPage - 1), t->map_bytes);
-    if (a < b) (void)::madvise(const_cast<std::byte*>(t->map) + a, size_t(b - a), MADV_DONTNEED);
-  }
+  for (const TreeFile* t : open)
+    for (size_t w = 0; w < t->region_words; ++w) {
+      const uint64_t bits = t->regions[w].exchange(0, std::memory_order_relaxed);
+      for (int i = 0, j = 0; i < 64; i = j) {  // one call per stretch of consecutive regions
+        if (!((bits >> i) & 1)) {
+          j = i + 1;
+          continue;
+        }
+        for (j = i; j < 64 && ((bits >> j) & 1); ++j) {
+        }
+        const uint64_t a = (uint64_t(w) * 64 + uint64_t(i)) * kRegion;
+        const uint64_t b = std::min<uint64_t>(a + uint64_t(j - i) * kRegion, (t->map_bytes + 4095) & ~uint64_t(4095));
+        if (a < b) (void)::madvise(const_cast<std::byte*>(t->map) + a, size_t(b - a), MADV_DONTNEED);
+      }
+    }
 }
 
 const BrickReader::TreeFile& BrickReader::file(int tree) const {
@@ -110,7 +139,7 @@ void BrickReader::read_values(const TreeFile& tf, uint64_t at, uint32_t count, s
     // is populated at once where it is not much larger than what is written. Beyond one page
     // (a root, a single brick: one fault at most either way), asked for in one call the kernel
     // fills the pages without a fault each. A hint: failures are ignored.
-    if (size_t(dhi - dlo) <= 2 * n * vb && size_t(dhi - dlo) > 4096) (void)populate_pages(dlo, size_t(dhi - dlo));
+    if (size_t(dhi - dlo) <= 2 * n * vb && size_t(dhi - dlo) > 4096) populate_missing_pages(dlo, size_t(dhi - dlo));
   }
   if (tf.map && hi <= tf.map_bytes) {
     // The source pages too, in one call; EFAULT: the file is shorter now than when it was

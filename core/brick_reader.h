@@ -26,9 +26,9 @@ class BrickReader {
  public:
   struct Options {
     bool mapped = true;  // false: preads only
-    // Every page copied from stays mapped, and so in the process's RSS, until released: after
-    // each release_every bytes copied the kernel is let drop the page-table entries of the
-    // ranges copied from (the file's pages stay cached). Releasing after each job instead cost
+    // Every page copied from stays mapped, and so in the process's RSS, until released: once
+    // the 2 MiB regions copied from add up to release_every the kernel is let drop their
+    // page-table entries (the file's pages stay cached). Releasing after each job instead cost
     // level order five times its load time in page-table work (STREAMING.md).
     uint64_t release_every = uint64_t(64) << 20;
   };
@@ -53,13 +53,16 @@ class BrickReader {
     File fh;
     const std::byte* map = nullptr;
     size_t map_bytes = 0;
-    // The byte range copied from since the last release (lo > hi: none).
-    mutable std::atomic<uint64_t> touched_lo{UINT64_MAX}, touched_hi{0};
+    // A bit per 2 MiB region of the mapping copied from since the last release.
+    std::unique_ptr<std::atomic<uint64_t>[]> regions;
+    size_t region_words = 0;
     TreeFile(File f, bool mapped);
     ~TreeFile();
     TreeFile(const TreeFile&) = delete;
     TreeFile& operator=(const TreeFile&) = delete;
   };
+  // The mapping's unit of alignment and of release: a PMD-mapped folio's size on x86-64.
+  static constexpr uint64_t kRegion = uint64_t(2) << 20;
   // n bytes at offset: from the mapping, or a pread where it has none or the file shrank.
   void read(const TreeFile& tf, void* dst, size_t n, uint64_t offset) const;
   // Notes a range copied from the mapping; releases them all each o_.release_every bytes.

@@ -156,15 +156,17 @@ TEST(MappedRead, AFileTruncatedAfterMappingIsAnErrorNamingIt) {
   }
 }
 
-// Pages copied from are let go every release_every bytes: RssFile grows by about that much at
-// most, not by the file. With releases put off, the same reads keep the file in the RSS (so the
-// measure sees the mapping).
+// The 2 MiB regions copied from are let go once they add up to release_every: RssFile grows by
+// about that much at most, not by the file, also where the kernel maps a 2 MiB folio whole on
+// one access (the mapping is aligned for that, and one tree's file holds several such regions).
+// With releases put off, the same reads keep the file in the RSS (so the measure sees the mapping).
 TEST(MappedRead, PagesCopiedFromLeaveTheRssEveryReleaseEveryBytes) {
   test::TempDir dir;
-  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {128, 128, 128}, DType::Float32, 3, test::quiet_options(4));
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {160, 160, 160}, DType::Float32, 3, test::quiet_options(4, 4));
+  ASSERT_EQ(f.num_trees(), 1);
   uint64_t file_bytes = 0;
   for (int t = 0; t < f.num_trees(); ++t) file_bytes += std::filesystem::file_size(f.tree(t).bin_path);
-  ASSERT_GE(file_bytes, uint64_t(8) << 20);
+  ASSERT_GE(file_bytes, uint64_t(16) << 20);
   const auto grown = [&](uint64_t release_every) {
     BrickReader r(f, BrickReader::Options{true, release_every});
     const size_t bb = r.value_brick_bytes();
@@ -179,10 +181,15 @@ TEST(MappedRead, PagesCopiedFromLeaveTheRssEveryReleaseEveryBytes) {
         for (uint32_t k = 0; k < n; ++k) dst[k] = slots.data() + size_t(k) * bb;
         (void)r.read_run(t, first, n, dst.data());
       }
+    // Then single bricks far apart: little copied, every region touched (where the kernel maps
+    // a folio whole, all of the file mapped again by a few kilobytes copied).
+    for (int t = 0; t < f.num_trees(); ++t)
+      for (const auto& e : f.tree(t).levels)
+        for (uint32_t b = e.first_value_brick; b < e.first_value_brick + e.num_value_bricks; b += 2048) (void)r.read(t, b, slots.data());
     const size_t after = rss_file_bytes();
     return after > before ? after - before : 0;
   };
-  const uint64_t every = 512 << 10;
+  const uint64_t every = uint64_t(4) << 20;
   EXPECT_LT(grown(every), every + (uint64_t(1) << 20)) << "file " << file_bytes << " bytes";
   EXPECT_GT(grown(~uint64_t(0)), file_bytes / 2) << "without releases the pages stay mapped";
 }
