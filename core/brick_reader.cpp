@@ -81,21 +81,21 @@ void BrickReader::copied(const TreeFile& tf, uint64_t lo, uint64_t hi) const {
     for (const auto& p : files_)
       if (p && p->map) open.push_back(p.get());
   }
-  for (const TreeFile* t : open)
-    for (size_t w = 0; w < t->region_words; ++w) {
-      const uint64_t bits = t->regions[w].exchange(0, std::memory_order_relaxed);
-      for (int i = 0, j = 0; i < 64; i = j) {  // one call per stretch of consecutive regions
-        if (!((bits >> i) & 1)) {
-          j = i + 1;
-          continue;
-        }
-        for (j = i; j < 64 && ((bits >> j) & 1); ++j) {
-        }
-        const uint64_t a = (uint64_t(w) * 64 + uint64_t(i)) * kRegion;
-        const uint64_t b = std::min<uint64_t>(a + uint64_t(j - i) * kRegion, (t->map_bytes + 4095) & ~uint64_t(4095));
-        if (a < b) (void)::madvise(const_cast<std::byte*>(t->map) + a, size_t(b - a), MADV_DONTNEED);
+  // One call per file, from its first region noted to its last: each call ends in a TLB
+  // shootdown on every core the loaders run on, and regions between that are not mapped cost
+  // the kernel next to nothing.
+  for (const TreeFile* t : open) {
+    uint64_t first = UINT64_MAX, last = 0;
+    for (size_t w = 0; w < t->region_words; ++w)
+      if (const uint64_t bits = t->regions[w].exchange(0, std::memory_order_relaxed)) {
+        first = std::min<uint64_t>(first, uint64_t(w) * 64 + uint64_t(__builtin_ctzll(bits)));
+        last = uint64_t(w) * 64 + uint64_t(63 - __builtin_clzll(bits));
       }
-    }
+    if (first > last) continue;
+    const uint64_t a = first * kRegion;
+    const uint64_t b = std::min<uint64_t>((last + 1) * kRegion, (t->map_bytes + 4095) & ~uint64_t(4095));
+    if (a < b) (void)::madvise(const_cast<std::byte*>(t->map) + a, size_t(b - a), MADV_DONTNEED);
+  }
 }
 
 const BrickReader::TreeFile& BrickReader::file(int tree) const {
