@@ -310,7 +310,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st, bool load) {
   // Ids are breadth first, so the bricks a frame asks for of one level of one tree lie close
   // together in its file: one job reads a whole stretch of them (four preads), gaps of up to
   // kGapBytes of values included, rather than a job per run of siblings. Jobs go out in the
-  // strategy's order of their most urgent brick.
+  // strategy's order of their most urgent brick, by chunks (below).
   constexpr size_t kGapBytes = 8192, kMaxSpan = 4096;
   const uint32_t gap = uint32_t(kGapBytes / pool_.value_brick_bytes());
   std::vector<size_t> by_id(items.size());
@@ -351,12 +351,27 @@ void Streamer::schedule(const Scene& s, FrameStats& st, bool load) {
     ranked.back().first = std::min(ranked.back().first, i);
     ranked.back().second.items.push_back(std::move(it));
   }
-  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  // In the strategy's order a chunk of about 32 MiB of values at a time (half the default cap),
+  // and in file order within a chunk: loaders hopping between the far ends of the files in level
+  // order's centre-first order took 12% longer than the same jobs in file order (512^3 float32
+  // N 4, alternated; chunks of 8 and 16 MiB kept a half and a third of that). A frame's loads
+  // are mostly seen by the next frame together; the chunks keep the order where loads take
+  // longer than a frame.
+  std::vector<size_t> at_file(ranked.size());  // ranked is in file order here
+  for (size_t k = 0; k < ranked.size(); ++k) at_file[k] = k;
+  std::stable_sort(at_file.begin(), at_file.end(), [&](size_t a, size_t b) { return ranked[a].first < ranked[b].first; });
+  const size_t chunk = std::max<size_t>(1, (size_t(32) << 20) / pool_.value_brick_bytes());
+  for (size_t k = 0; k < at_file.size();) {
+    size_t end = k, bricks = 0;
+    while (end < at_file.size() && bricks < chunk) bricks += ranked[at_file[end++]].second.items.size();
+    std::sort(at_file.begin() + ptrdiff_t(k), at_file.begin() + ptrdiff_t(end));
+    k = end;
+  }
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (in_flight_ == 0) busy_since_ = std::chrono::steady_clock::now();
     in_flight_ += st.scheduled;
-    for (auto& [rank, j] : ranked) queue_.push_back(std::move(j));
+    for (size_t k : at_file) queue_.push_back(std::move(ranked[k].second));
   }
   work_cv_.notify_all();
 }
