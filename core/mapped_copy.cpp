@@ -6,9 +6,6 @@
 #include <cstring>
 #include <mutex>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 namespace bt {
 namespace {
@@ -71,31 +68,6 @@ bool copy_guarded(const void* lo, const void* hi, void (*fn)(void*), void* ctx) 
   }
   t_guard = outer;
   return true;
-}
-
-void copy_streamed(void* dst, const void* src, size_t n) {
-#if defined(__SSE2__)
-  if ((reinterpret_cast<uintptr_t>(dst) & 15) == 0 && n % 64 == 0) {
-    auto* d = static_cast<__m128i*>(dst);
-    const auto* s = static_cast<const __m128i*>(src);
-    for (size_t i = 0; i < n / 16; i += 4) {
-      const __m128i a = _mm_loadu_si128(s + i), b = _mm_loadu_si128(s + i + 1), c = _mm_loadu_si128(s + i + 2),
-                    e = _mm_loadu_si128(s + i + 3);
-      _mm_stream_si128(d + i, a);
-      _mm_stream_si128(d + i + 1, b);
-      _mm_stream_si128(d + i + 2, c);
-      _mm_stream_si128(d + i + 3, e);
-    }
-    return;
-  }
-#endif
-  std::memcpy(dst, src, n);
-}
-
-void end_streamed_copies() {
-#if defined(__SSE2__)
-  _mm_sfence();  // non-temporal stores are not ordered by the lock that hands the job over
-#endif
 }
 
 }  // namespace bt
