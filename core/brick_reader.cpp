@@ -24,7 +24,7 @@ BrickReader::TreeFile::TreeFile(File f, bool mapped) : fh(std::move(f)) {
   if (!mapped || n == 0 || n > uint64_t(SIZE_MAX)) return;
   // At a 2 MiB boundary: where the page cache holds the file in 2 MiB folios (as a build's large
   // writes leave it) the kernel maps each with one page-middle entry instead of 512 page-table
-  // entries, so populating, releasing and the TLB cost a 512th (STREAMING.md "Aligned mapping").
+  // entries, so populating, releasing and the TLB cost a 512th (STREAMING.md "Folios, slot pages and job order").
   constexpr size_t kHuge = kRegion, kPage = 4096;
   const size_t len = (size_t(n) + kPage - 1) & ~(kPage - 1);
   void* room = ::mmap(nullptr, len + kHuge, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);

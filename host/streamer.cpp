@@ -354,7 +354,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st, bool load) {
   // In the strategy's order a chunk of about 32 MiB of values at a time (half the default cap),
   // and in file order within a chunk: loaders hopping between the far ends of the files in level
   // order's centre-first order took 12% longer than the same jobs in file order (512^3 float32
-  // N 4, alternated; chunks of 8 and 16 MiB kept a half and a third of that). A frame's loads
+  // N 4, alternated; chunks of 8 and 16 MiB won back less of it). A frame's loads
   // are mostly seen by the next frame together; the chunks keep the order where loads take
   // longer than a frame.
   std::vector<size_t> at_file(ranked.size());  // ranked is in file order here
