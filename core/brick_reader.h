@@ -37,7 +37,7 @@ class BrickReader {
   // Reads the node's values (N^3 cells in the stored type) into `values` and returns the rest.
   // Throws bt::Error naming the file on a short read.
   NodeData read(int tree, uint32_t brick, std::byte* values) const;
-  // Nodes first .. first + count - 1 of one level, with one pread per array: the values of node i
+  // Nodes first .. first + count - 1 of one level, one copy (or pread) per array: the values of node i
   // go to values[i]. The breadth-first order makes a level's requested bricks mostly runs; a null
   // values[i] is a brick in a gap between them, read past (its NodeData left empty).
   std::vector<NodeData> read_run(int tree, uint32_t first, uint32_t count, std::byte* const* values) const;
@@ -65,7 +65,8 @@ class BrickReader {
   static constexpr uint64_t kRegion = uint64_t(2) << 20;
   // n bytes at offset: from the mapping, or a pread where it has none or the file shrank.
   void read(const TreeFile& tf, void* dst, size_t n, uint64_t offset) const;
-  // Notes a range copied from the mapping; releases them all each o_.release_every bytes.
+  // Notes the 2 MiB regions a copy from the mapping touched; releases all noted regions each
+  // o_.release_every bytes of them.
   void copied(const TreeFile& tf, uint64_t lo, uint64_t hi) const;
   const TreeFile& file(int tree) const;
   void read_values(const TreeFile& tf, uint64_t at, uint32_t count, std::byte* const* values) const;

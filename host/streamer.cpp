@@ -308,7 +308,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st, bool load) {
   st.scheduled = items.size();
   if (items.empty()) return;
   // Ids are breadth first, so the bricks a frame asks for of one level of one tree lie close
-  // together in its file: one job reads a whole stretch of them (four preads), gaps of up to
+  // together in its file: one job reads a whole stretch of them (four arrays), gaps of up to
   // kGapBytes of values included, rather than a job per run of siblings. Jobs go out in the
   // strategy's order of their most urgent brick, by chunks (below).
   constexpr size_t kGapBytes = 8192, kMaxSpan = 4096;
