@@ -34,7 +34,9 @@ using uvec4 = glm::uvec4;
 #define BT_CHILD_COLLAPSED -1
 #define BT_CHILD_MISSING -2
 #define BT_BINDING_RAYS 9        // per pixel: the next step of a ray marched in passes, -1 when finished
-#define BT_BINDING_COUNT 10      // bindings of the bricktree shader
+#define BT_BINDING_BLOCKS 10     // per N-aligned block of the volume, where every walk into it ends (BrickPool::update_block_table):
+                                 // >= 0 the value slot of a brick of voxel cells, else -1 - the value index of one cell
+#define BT_BINDING_COUNT 11      // bindings of the bricktree shader
 #define BT_BINDING_DENSE 3       // dense shader: an array of BT_POOL_SEGMENTS buffers of float
 #define BT_BINDING_MACROCELLS 4  // dense shader: one bit per macrocell, its voxels are transparent under the TF
 #define BT_DENSE_BINDING_COUNT 5
@@ -56,7 +58,9 @@ using uvec4 = glm::uvec4;
 // Not specialisation constants but separate SPIR-V modules, built per value (host/CMakeLists.txt):
 // BT_VARIANT_MODE, bt::RenderMode (BT_MODE_DVR, BT_MODE_MIP, BT_MODE_ISO); and for the bricktree
 // shader BT_VARIANT_BLOCKS, one walk per N-aligned block of a sample's taps (N >= 4 or unshaded):
-// 0 none, 1 block records, 2 block records for a pool without voxel cells (each block one value).
+// 0 none, 1 block records, 2 block records for a pool without voxel cells (each block one value),
+// 3 block records read from the block table (BT_BINDING_BLOCKS) instead of walked: a complete
+// pool without LOD, where every walk's end is known before the frame.
 // Lavapipe (Mesa 22.3) inlines every call before it removes the branches a constant rules out:
 // one module with every mode and both fetch paths cost 450-650 ms of pipeline creation at each
 // start, pipeline cache or not; one module per variant 110-140 ms.

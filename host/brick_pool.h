@@ -85,6 +85,16 @@ class BrickPool {
   double run_fraction() const;
   // Changes with every commit, eviction and replaced root.
   uint64_t generation() const { return generation_; }
+  // The block table (host/block_table.cpp, RENDERING.md "Block table"): per N-aligned block of
+  // the volume, where every walk into it ends without LOD, so that the shader reads that instead
+  // of walking. Only for a pool where no walk can miss (no requests to make); allowed an eighth
+  // of the budget on top of it (a 64th of float32 values at N 4; at least 1 MiB) and one texel view.
+  size_t block_table_entries() const;
+  bool block_table_fits() const;
+  // Rewrites the table if the pool changed since (between frames); throws where !fits or can_miss.
+  void update_block_table();
+  // The table, or 16 bytes before the first update (every pipeline binds it).
+  const Buffer& block_table() const { return block_table_; }
   // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
   // none is free; evict first. The slot is not visible to the shader until commit().
   bool reserve(bool inner, int32_t& value_slot, int32_t& index_slot);
@@ -203,6 +213,8 @@ class BrickPool {
   std::vector<Buffer> segments_;
   std::unique_ptr<PoolPrefault> prefault_;  // on segments_: declared after them, stopped first
   Buffer trees_, cull_, mip_bound_, used_, requests_;
+  Buffer block_table_;
+  uint64_t block_table_generation_ = ~uint64_t(0);
   std::vector<uint32_t> owned_;  // per tree, 1: its samples are this process's (set_owned)
   std::vector<Buffer> children_;  // the child table in segments of 2^child_shift_ entries
   int child_shift_ = 0;

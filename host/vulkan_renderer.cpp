@@ -38,12 +38,12 @@ struct Spirv {
 };
 
 // The module built for a shader, render mode and fetch path (host/CMakeLists.txt).
-Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool probe, bool packed) {
+Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool table, bool probe, bool packed) {
 #define BT_SPV(name) Spirv{name, sizeof(name)}
-  static const Spirv bricktree[3][3] = {
-      {BT_SPV(bt_spv_bricktree_m0_b0), BT_SPV(bt_spv_bricktree_m0_b1), BT_SPV(bt_spv_bricktree_m0_b2)},
-      {BT_SPV(bt_spv_bricktree_m1_b0), BT_SPV(bt_spv_bricktree_m1_b1), BT_SPV(bt_spv_bricktree_m1_b2)},
-      {BT_SPV(bt_spv_bricktree_m2_b0), BT_SPV(bt_spv_bricktree_m2_b1), BT_SPV(bt_spv_bricktree_m2_b2)}};
+  static const Spirv bricktree[3][4] = {
+      {BT_SPV(bt_spv_bricktree_m0_b0), BT_SPV(bt_spv_bricktree_m0_b1), BT_SPV(bt_spv_bricktree_m0_b2), BT_SPV(bt_spv_bricktree_m0_b3)},
+      {BT_SPV(bt_spv_bricktree_m1_b0), BT_SPV(bt_spv_bricktree_m1_b1), BT_SPV(bt_spv_bricktree_m1_b2), BT_SPV(bt_spv_bricktree_m1_b3)},
+      {BT_SPV(bt_spv_bricktree_m2_b0), BT_SPV(bt_spv_bricktree_m2_b1), BT_SPV(bt_spv_bricktree_m2_b2), BT_SPV(bt_spv_bricktree_m2_b3)}};
   static const Spirv probes[3] = {BT_SPV(bt_spv_bricktree_m0_b0_probe), BT_SPV(bt_spv_bricktree_m0_b1_probe),
                                   BT_SPV(bt_spv_bricktree_m0_b2_probe)};
   static const Spirv dense[2][3] = {{BT_SPV(bt_spv_dense_m0_b0), BT_SPV(bt_spv_dense_m1_b0), BT_SPV(bt_spv_dense_m2_b0)},
@@ -53,7 +53,8 @@ Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool pr
   static_assert(int(RenderMode::Dvr) == BT_MODE_DVR && int(RenderMode::Mip) == BT_MODE_MIP && int(RenderMode::Iso) == BT_MODE_ISO);
   const int m = int(mode);
   if (m < 0 || m > 2) throw Error("Vulkan renderer: no shader for render mode " + std::to_string(m));
-  const int b = blocks ? (voxel_cells ? 1 : 2) : 0;
+  const int b = blocks ? (!voxel_cells ? 2 : table ? 3 : 1) : 0;
+  if (probe && b == 3) throw Error("Vulkan renderer: the probe has no block-table module");
   return forest ? (probe ? probes[b] : bricktree[m][b]) : dense[packed ? 1 : 0][m];
 }
 
@@ -88,7 +89,8 @@ struct VulkanRenderer::Impl {
   bool runs = true, specialise = true;
   uint64_t runs_generation = ~uint64_t(0);  // the pool generation runs_pay was found for
   bool runs_pay = true;
-  bool blocks = true;
+  bool blocks = true, block_table = true;
+  bool read_table = false;  // the last frame's blocks came from the block table
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
   const std::atomic<bool>* cancel = nullptr;
@@ -99,7 +101,7 @@ struct VulkanRenderer::Impl {
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), cull_everything(o.debug_cull_everything),
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), cull_everything(o.debug_cull_everything),
         pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps), search_guess(o.debug_search_guess) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
@@ -109,19 +111,21 @@ struct VulkanRenderer::Impl {
     staging = staging || !shared;
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
-                            RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words, bool voxel_cells) {
+                            RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words, bool voxel_cells,
+                            bool table) {
     block_records = block_records && forest;
+    table = table && block_records;
     const bool owned = forest && pool && !pool->owns_all();
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
                           (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : 0u) |
-                          (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u);
+                          (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
                                            runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words};
-      const Spirv code = spirv(forest, mode, block_records, voxel_cells, probe, !forest && dense_packed);
+      const Spirv code = spirv(forest, mode, block_records, voxel_cells, table, probe, !forest && dense_packed);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
       if (forest) {
@@ -131,6 +135,7 @@ struct VulkanRenderer::Impl {
         texel[BT_BINDING_VALUES] = texel_words == 2 ? VK_FORMAT_R32G32_UINT : VK_FORMAT_R32G32B32A32_UINT;
         texel[BT_BINDING_CHILDREN] = VK_FORMAT_R32G32B32A32_SINT;
         texel[BT_BINDING_CULL] = u32;
+        texel[BT_BINDING_BLOCKS] = VK_FORMAT_R32_SINT;
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS}, texel);
       } else {
@@ -416,10 +421,17 @@ Image VulkanRenderer::render(const Scene& s) {
   // (BT_VARIANT_BLOCKS 2): as a specialisation constant its dead code cost every other frame's
   // pipeline 25-30 ms more to create.
   const bool voxel_cells = !m.is_forest || !block_records || !m.specialise || m.pool->has_voxel_cells();
+  // Where every walk's end is known before the frame (nothing missing, so nothing to ask for; no
+  // LOD, which decides per sample; no runs, which need a cell's box), the blocks' records come
+  // from the block table: no walks in the march loop. The shader's result is the same.
+  const bool table = m.is_forest && m.block_table && block_records && voxel_cells && !lod && !runs && !requests && !probe &&
+                     m.pool->block_table_fits();
+  if (table) m.pool->update_block_table();
+  m.read_table = table;
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
-                                   m.is_forest ? m.pool->texel_words() : 4u, voxel_cells);
+                                   m.is_forest ? m.pool->texel_words() : 4u, voxel_cells, table);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   // Block records N voxels wide, or without voxel cells as wide as the finest resident level's
   // cells: a roots-only frame's taps then change blocks once per root cell, not every N voxels
@@ -444,6 +456,7 @@ Image VulkanRenderer::render(const Scene& s) {
     pl.bind(BT_BINDING_USED, pool.used());
     pool.clear_requests();
     pl.bind(BT_BINDING_REQUESTS, pool.requests_buffer());
+    pl.bind(BT_BINDING_BLOCKS, pool.block_table());
   }
   std::optional<Buffer> macro_bits;
   if (!m.is_forest) {
@@ -477,7 +490,9 @@ Image VulkanRenderer::render(const Scene& s) {
   }
   const uint32_t gx = uint32_t((out_w + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE), gy = uint32_t((out_h + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE);
   if (!m.is_forest) {
+    bt::trace("frame: bound");
     pl.dispatch(gx, gy);
+    bt::trace("frame: passes done");
   } else {
     // Passes that keep each SIMD group under lavapipe's 65535 loop iterations (march.glsl). A
     // group runs each loop as long as its longest lane, and every loop at least once. One
@@ -582,6 +597,8 @@ void VulkanRenderer::write_brick(int tree, uint32_t brick, const std::byte* valu
     throw Error("Vulkan renderer: brick " + std::to_string(brick) + " has no pool slot");
   m.pool->write_values(m.pool->value_slot(NodeKey{tree, brick}), values);
 }
+
+bool VulkanRenderer::read_block_table() const { return impl_->read_table; }
 
 std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {
   const Impl& m = *impl_;

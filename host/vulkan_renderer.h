@@ -37,6 +37,10 @@ struct RendererOptions {
   // One walk per N-aligned block of a sample's taps (bricktree.comp "Block records"), where it
   // applies (N >= 4, or unshaded); off: a walk per tap. The same image either way (tests).
   bool blocks = true;
+  // Block records read from the block table (BrickPool::update_block_table) instead of walked,
+  // where the pool is complete, LOD is off and the table fits; off only to test that this
+  // changes nothing.
+  bool block_table = true;
   // A pool where no walk can meet a missing brick renders without the request code, and one
   // where every walk also ends in a voxel without the run code (specialisation constants); off
   // only to test that this changes nothing.
@@ -108,6 +112,8 @@ class VulkanRenderer {
   // it is; no rays.
   std::vector<glm::vec3> probe(const Scene& s);
   BrickPool& pool();
+  // Whether the last frame read its blocks' records from the block table (RendererOptions::block_table).
+  bool read_block_table() const;
   const BrickReader& reader() const;
 
  private:

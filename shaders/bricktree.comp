@@ -421,6 +421,35 @@ void sample_done(bool gradient) {
   }
 }
 
+#if BT_VARIANT_BLOCKS == 3
+// The block table (RENDERING.md "Block table"): in a complete pool without LOD every walk's end
+// is known before the frame, so the host writes, per N-aligned block of the volume, what
+// block_record() would find there, and a sample reads its eight blocks' records instead of
+// walking: straight-line code, which lavapipe runs once per SIMD group, where the walks were
+// loops and their bookkeeping ran for every lane whether taken or not.
+layout(binding = BT_BINDING_BLOCKS) uniform isamplerBuffer block_table;
+
+// The records of the blocks of the taps from voxel lo on (four voxels per axis at most, two
+// blocks of N >= 4; or of two voxels, N 2 unshaded): the block of lo and the next one per axis.
+void table_blocks(ivec3 lo) {
+  int nlog = P.forest.y;
+  ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
+  ivec3 b0 = lo >> nlog;
+  ivec3 b1 = min(b0 + 1, grid - 1);  // beyond the volume: no tap reads it
+  g_split = (b0 + 1) << nlog;
+  g_blk_lin = 0;
+  for (int b = 0; b < 8; ++b) {  // constant bound: unrolled
+    ivec3 bc = ivec3((b & 1) != 0 ? b1.x : b0.x, (b & 2) != 0 ? b1.y : b0.y, (b & 4) != 0 ? b1.z : b0.z);
+    int e = texelFetch(block_table, bc.x + grid.x * (bc.y + grid.y * bc.z)).x;
+    // A brick of voxel cells: the slot's first value, less the block origin's linear offset
+    // (as block_record); a coarser cell: its value.
+    int lin_org = (bc.x << nlog) + (bc.y << (2 * nlog)) + (bc.z << (3 * nlog));
+    set_base(b, e >= 0 ? (e << (3 * nlog)) - lin_org : -1 - e);
+    g_blk_lin |= e >= 0 ? 1 << b : 0;
+  }
+}
+#endif
+
 float block_voxel(ivec3 v) {
 #if BT_VARIANT_BLOCKS == 2
   // The select tree on the sides themselves, not on a block number built from them and taken
@@ -440,6 +469,11 @@ float block_voxel(ivec3 v) {
 // Before gradient_at(p)'s taps (march.glsl): their blocks, after sample_at(p) set up the corners'
 // (DVR: sample_at walked them already).
 void gradient_taps(vec3 p) {
+#if BT_VARIANT_BLOCKS == 3
+  // An isosurface's gradient with shading off: sample_at() read the corners' blocks only.
+  if (!kShading) table_blocks(clamp(ivec3(floor(p)) - 1, ivec3(0), P.dims.xyz - 1));
+  return;
+#endif
   if (!kBlocks || (kDefer && kShading)) return;
   ivec3 i0, i1;
   corners(p, i0, i1);
@@ -465,7 +499,13 @@ int g_cell_log = 0;
 float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
   corners(p, i0, i1);
-#if BT_VARIANT_BLOCKS
+#if BT_VARIANT_BLOCKS == 3
+  table_blocks(kShading ? clamp(ivec3(floor(p)) - 1, ivec3(0), P.dims.xyz - 1) : i0);
+  g_cell_log = 0;  // no runs (the host leaves them out)
+  for (int i = 0; i < 8; ++i)  // constant bound: unrolled
+    v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
+  return trilinear(v, p - floor(p));
+#elif BT_VARIANT_BLOCKS
   ivec3 fl = ivec3(floor(p));
   if (kShading) blocks_for(i0, i1, clamp(fl - 1, ivec3(0), P.dims.xyz - 1), clamp(fl + 2, ivec3(0), P.dims.xyz - 1), kDefer);
   else blocks_for(i0, i1, i0, i1, false);
@@ -491,7 +531,7 @@ float sample_at(vec3 p, out float v[8]) {
 bool sample_cell(out ivec3 lo, out ivec3 hi) {
   lo = g_cell_lo;
   hi = g_cell_lo + (1 << g_cell_log);
-  return kRuns && g_cell_log > 0;
+  return kRuns && BT_VARIANT_BLOCKS != 3 && g_cell_log > 0;
 }
 
 // A leaf brick (no index brick) or a sealed one that held both corners of the last sample that

@@ -4,8 +4,11 @@
 // was fetched from; and gradient_taps(p), called before gradient_at(p) fetches its taps.
 
 // As rm::gradient (core/render_math.h): s(p +- e_a) from p's corners c and four more voxels
-// each, with p's fraction. Constant loop bounds: unrolled, nothing added to lavapipe's
-// loop-iteration budget.
+// each, with p's fraction. Written out axis by axis, every index a constant: as a loop over the
+// axes, NIR left the bricktree shader's copy rolled (its fetches are larger than the dense
+// shader's), and the arrays indexed by the axis went to per-lane loads from memory.
+float gradient_diff(float plus[8], float minus[8], vec3 f) { return 0.5 * (trilinear(plus, f) - trilinear(minus, f)); }
+
 vec3 gradient_at(vec3 p, float c[8]) {
   gradient_taps(p);
   ivec3 i0, i1;
@@ -14,29 +17,21 @@ vec3 gradient_at(vec3 p, float c[8]) {
   vec3 f = p - floor(p);
   ivec3 lo = clamp(fl - 1, ivec3(0), P.dims.xyz - 1);
   ivec3 hi = clamp(fl + 2, ivec3(0), P.dims.xyz - 1);
-  vec3 g;
-  for (int a = 0; a < 3; ++a) {
-    int b = 1 << a;
-    float plus[8], minus[8];
-    for (int i = 0; i < 8; ++i) {
-      ivec3 v = ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z);
-      if ((i & b) != 0) {
-        v[a] = hi[a];
-        plus[i] = voxel_at(v);
-        minus[i] = c[i & ~b];
-      } else {
-        plus[i] = c[i | b];
-      }
-    }
-    for (int i = 0; i < 8; ++i) {
-      if ((i & b) != 0) continue;
-      ivec3 v = ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z);
-      v[a] = lo[a];
-      minus[i] = voxel_at(v);
-    }
-    g[a] = 0.5 * (trilinear(plus, f) - trilinear(minus, f));
-  }
-  return g;
+  // Corner i = x + 2y + 4z is floor(p) + (x, y, z); along axis a its neighbour beyond is the
+  // voxel at hi[a], the one before at lo[a].
+  float xp[8] = float[8](c[1], voxel_at(ivec3(hi.x, i0.y, i0.z)), c[3], voxel_at(ivec3(hi.x, i1.y, i0.z)),
+                         c[5], voxel_at(ivec3(hi.x, i0.y, i1.z)), c[7], voxel_at(ivec3(hi.x, i1.y, i1.z)));
+  float xm[8] = float[8](voxel_at(ivec3(lo.x, i0.y, i0.z)), c[0], voxel_at(ivec3(lo.x, i1.y, i0.z)), c[2],
+                         voxel_at(ivec3(lo.x, i0.y, i1.z)), c[4], voxel_at(ivec3(lo.x, i1.y, i1.z)), c[6]);
+  float yp[8] = float[8](c[2], c[3], voxel_at(ivec3(i0.x, hi.y, i0.z)), voxel_at(ivec3(i1.x, hi.y, i0.z)),
+                         c[6], c[7], voxel_at(ivec3(i0.x, hi.y, i1.z)), voxel_at(ivec3(i1.x, hi.y, i1.z)));
+  float ym[8] = float[8](voxel_at(ivec3(i0.x, lo.y, i0.z)), voxel_at(ivec3(i1.x, lo.y, i0.z)), c[0], c[1],
+                         voxel_at(ivec3(i0.x, lo.y, i1.z)), voxel_at(ivec3(i1.x, lo.y, i1.z)), c[4], c[5]);
+  float zp[8] = float[8](c[4], c[5], c[6], c[7], voxel_at(ivec3(i0.x, i0.y, hi.z)), voxel_at(ivec3(i1.x, i0.y, hi.z)),
+                         voxel_at(ivec3(i0.x, i1.y, hi.z)), voxel_at(ivec3(i1.x, i1.y, hi.z)));
+  float zm[8] = float[8](voxel_at(ivec3(i0.x, i0.y, lo.z)), voxel_at(ivec3(i1.x, i0.y, lo.z)), voxel_at(ivec3(i0.x, i1.y, lo.z)),
+                         voxel_at(ivec3(i1.x, i1.y, lo.z)), c[0], c[1], c[2], c[3]);
+  return vec3(gradient_diff(xp, xm, f), gradient_diff(yp, ym, f), gradient_diff(zp, zm, f));
 }
 
 bool in_box(vec3 p, ivec3 lo, ivec3 hi) {

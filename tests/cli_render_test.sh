@@ -55,6 +55,9 @@ check "unknown option" 'one_line_error 2 "not expected" "$bin/bt-render" "$tmp/f
 echo '{"camera": {"fov_y": 500}}' > "$tmp/bad.json"
 check "bad scene" 'one_line_error 1 "fov_y" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --scene "$tmp/bad.json"'
 check "bad image type" 'one_line_error 1 "unknown image type" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.tga" --size 8'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/rep.exr" --scene "$tmp/s.json" --preload --repeat 2 >"$tmp/rep.log"
+check "--repeat times the frame again, same image" 'grep -q "repeated 2 frames: median [0-9.]* ms" "$tmp/rep.log" && "$bin/bt-compare" "$tmp/pre.exr" "$tmp/rep.exr" -t 0 >/dev/null'
+check "--repeat needs a finished frame" 'one_line_error 1 "use --preload" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --scene "$tmp/s.json" --repeat 2'
 check "no partial image left" '! ls "$tmp" | grep -q "x\."'
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/small.png" --size 8 >/dev/null
 check "compare size mismatch" 'one_line_error 1 "differ in size" "$bin/bt-compare" "$tmp/a.exr" "$tmp/small.png"'

@@ -521,6 +521,74 @@ TEST(VulkanExactness, BlockRecordsChangeNothing) {
                       5, 11, true);
 }
 
+// The block table (BrickPool::update_block_table, BT_VARIANT_BLOCKS 3): a complete pool's
+// records read from the table must give the walked records' images bit for bit - every mode,
+// shaded and not, culling on and off; brick sizes 2 (unshaded only) to 16, several trees, uint8,
+// lossy and sparse forests (collapsed cells: the table's cell entries; runs off in both so that
+// the table applies). A pool with a brick evicted walks again (it must ask for the brick), and
+// the brick's return rewrites the table. LOD always walks.
+TEST(VulkanExactness, BlockTableChangesNothing) {
+  test::TempDir dir;
+  vk::RendererOptions table = test_options(), walked = test_options();
+  table.runs = walked.runs = false;
+  walked.block_table = false;
+  vk::VulkanRenderer on(table), off(walked);
+  struct Case {
+    SynthKind kind;
+    Dims dims;
+    uint32_t n, depth;
+    double threshold;
+    DType type;
+  };
+  const Case cases[] = {{SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.0, DType::Float32},
+                        {SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.15, DType::Float32},
+                        {SynthKind::Turbulence, {61, 45, 38}, 4, 2, 0.0, DType::UInt8},
+                        {SynthKind::Sparse, {50, 44, 40}, 4, 0, 0.0, DType::Float32},
+                        {SynthKind::Turbulence, {34, 30, 27}, 2, 0, 0.0, DType::Float32},
+                        {SynthKind::Turbulence, {70, 66, 50}, 8, 0, 0.0, DType::Float32},
+                        {SynthKind::Turbulence, {90, 70, 65}, 16, 0, 0.0, DType::Float32}};
+  for (const Case& c : cases) {
+    auto o = test::quiet_options(c.n, c.depth);
+    o.threshold = c.threshold;
+    o.force = true;
+    const Forest f = test::synth_forest(dir, c.kind, c.dims, c.type, 31, o);
+    for (vk::VulkanRenderer* r : {&on, &off}) r->load_forest(f);
+    const std::string name = "N " + std::to_string(c.n) + " trees " + std::to_string(f.num_trees()) + " threshold " +
+                             std::to_string(c.threshold) + (c.kind == SynthKind::Sparse ? " sparse" : "") + (c.type == DType::UInt8 ? " uint8" : "");
+    auto compare = [&](const std::string& state, bool expect_table) {
+      for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip, RenderMode::Iso})
+        for (bool shading : {true, false})
+          for (bool culling : {true, false}) {
+            Scene s = scene_for(f.meta(), 28, 24);
+            s.params.mode = mode;
+            s.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
+            s.params.shading.enabled = shading;
+            s.params.culling = culling;
+            const std::string what = name + " " + state + " " + mode_name(mode) + (shading ? " shaded" : "") + (culling ? " culling" : "");
+            EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
+            // Block records (and so the table) need two blocks per axis to hold a gradient's taps.
+            const bool records = c.n >= 4 || (!shading && mode != RenderMode::Iso);
+            EXPECT_EQ(on.read_block_table(), expect_table && records) << what;
+            EXPECT_FALSE(off.read_block_table()) << what;
+            EXPECT_EQ(on.requested(), off.requested()) << what;
+          }
+    };
+    compare("complete", true);
+    Scene lod = scene_for(f.meta(), 28, 24);
+    lod.params.lod_pixels = 2.0f;
+    EXPECT_TRUE(test::identical(on.render(lod), off.render(lod))) << name << " lod";
+    EXPECT_FALSE(on.read_block_table()) << name << " lod";
+    const int tree = f.num_trees() / 2;
+    const uint32_t brick = f.tree(tree).num_value_bricks - 1;
+    for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, false);
+    compare("one brick evicted", false);
+    for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, true);
+    compare("the brick back", true);
+  }
+  EXPECT_EQ(on.context().validation_messages(), 0);
+  EXPECT_EQ(off.context().validation_messages(), 0);
+}
+
 // Passes (march.glsl): a frame marched in passes of a few iterations, with DVR runs cut after a
 // few steps, must give the one-pass image bit for bit and ask for the same bricks - coarse cells
 // (roots only, half resident, lossy) are where runs are long, shaded and not, isosurfaces too.

@@ -4,6 +4,7 @@
 // (or --frames / --time-budget say stop); the last frame is written.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -107,6 +108,11 @@ int main(int argc, char** argv) {
   app.add_option("--save-frames", save_frames, "also write every streamed frame to this folder, with frames.csv (frame, seconds)");
   int accumulate = 0;
   int orbit = 0;
+  int repeat = 0;
+  app.add_option("--repeat", repeat,
+                 "benchmarks: render the finished frame this many times more (not streamed: --preload, a raw input or --cpu) and "
+                 "print their frame times, which leave out what only the first frame pays (shader compilation)")
+      ->check(CLI::Range(1, 100000));
   app.add_option("--orbit", orbit, "turntable: K views in equal steps around the volume, written as OUTPUT_0001.png ... (streaming carries on between views)")
       ->check(CLI::Range(1, 100000));
   app.add_option("--accumulate", accumulate, "average this many jittered frames once streaming has settled")
@@ -352,12 +358,21 @@ int main(int argc, char** argv) {
       std::snprintf(num, sizeof num, "_%04d", v + 1);
       return (p.parent_path() / (p.stem().string() + num + p.extension().string())).string();
     };
+    if (repeat > 0 && streamer) throw bt::Error("--repeat renders a finished frame again: use --preload (or a raw input)");
+    if (repeat > 0 && orbit > 0) throw bt::Error("--repeat and --orbit: one view at a time");
+    std::vector<double> repeat_ms;
     double write_ms = 0;
     bt::Image img;
     for (int v = 0; v < std::max(orbit, 1); ++v) {
       bt::Scene view = scene;
       if (orbit > 0) bt::view::orbit(view.camera, 360.0f * float(v) / float(orbit), 0.0f);
       img = render_view(view, v);
+      for (int r = 0; r < repeat; ++r) {
+        bt::throw_if_interrupted();
+        const auto t_r = clock::now();
+        render_view(view, v);
+        repeat_ms.push_back(std::chrono::duration<double, std::milli>(clock::now() - t_r).count());
+      }
       if (split) {
         const size_t n = img.rgba.size();
         std::vector<float> all(speaks ? n * size_t(world->size()) : 0);
@@ -389,6 +404,14 @@ int main(int argc, char** argv) {
     if (cpu || gold)
       std::printf("; %llu samples, %llu skipped by culling", (unsigned long long)st.samples, (unsigned long long)st.skipped);
     std::printf("\n");
+    if (!repeat_ms.empty()) {
+      std::vector<double> sorted = repeat_ms;
+      std::sort(sorted.begin(), sorted.end());
+      double sum = 0;
+      for (double x : sorted) sum += x;
+      std::printf("  repeated %zu frames: median %.1f ms, mean %.1f ms, min %.1f ms\n", sorted.size(), sorted[sorted.size() / 2],
+                  sum / double(sorted.size()), sorted.front());
+    }
     if (frames_done > 0)
       std::printf("  streamed %d frames (%s), first frame %.1f ms after opening; %s%s%s\n", frames_done, strategy_s.c_str(),
                   first_frame_ms, converged ? "converged" : "not converged", limited ? ", quality limited by the pool budget" : "",

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Frame time of the bricktree shader (every brick preloaded), the dense shader and the CPU reference on one scene,
-alternated within one run (BENCH.md). Times are bt-render's own 'render' figure (upload and
-dispatch, or the reference's loop), median of --reps. Writes CSV and prints the ratios."""
+alternated within one run (BENCH.md). A shader's frame time is the median of the frames bt-render
+renders again after its first (--repeat: the first pays for compiling the shader on lavapipe); the
+CPU reference's is bt-render's 'render' figure. Median of --reps runs. Writes CSV and prints the
+ratios."""
 import argparse
 import csv
 import os
@@ -13,7 +15,8 @@ import sys
 
 def render_ms(cmd):
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-    return float(re.search(r"render ([0-9.]+) ms", out).group(1))
+    rep = re.search(r"repeated [0-9]+ frames: median ([0-9.]+) ms", out)
+    return float(rep.group(1)) if rep else float(re.search(r"render ([0-9.]+) ms", out).group(1))
 
 
 def main():
@@ -25,6 +28,7 @@ def main():
     ap.add_argument("--csv", default="out/bench/render.csv")
     ap.add_argument("--out", default="out/bench")
     ap.add_argument("--sizes", default="512x512,1024x768", help="image sizes, WxH comma-separated")
+    ap.add_argument("--repeat", type=int, default=5, help="frames rendered again after the first per shader run (their median counts)")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     stem = os.path.splitext(os.path.basename(a.raw))[0]
@@ -39,8 +43,9 @@ def main():
         subprocess.run([f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--size", str(w),
                         "--height", str(h), "--save-scene", scene, "--cpu"] + tf, check=True, capture_output=True)
         configs = {
-            "bricktree shader": [f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--preload"],
-            "dense shader": [f"{a.bin}/bt-render", a.raw, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene],
+            "bricktree shader": [f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--preload",
+                                 "--repeat", str(a.repeat)],
+            "dense shader": [f"{a.bin}/bt-render", a.raw, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--repeat", str(a.repeat)],
             "cpu reference (bricktree)": [f"{a.bin}/bt-render", forest, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--cpu"],
             "cpu reference (dense)": [f"{a.bin}/bt-render", a.raw, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--cpu"],
         }
@@ -50,14 +55,14 @@ def main():
                 ms = render_ms(cmd)
                 times[name].append(ms)
                 rows.append({"git_rev": rev, "machine": machine, "volume": a.raw, "tf": a.tf or "default", "size": f"{w}x{h}",
-                             "renderer": name, "rep": r, "render_ms": ms})
+                             "renderer": name, "rep": r, "repeat": a.repeat if "shader" in name else 0, "render_ms": ms})
         med = {k: statistics.median(v) for k, v in times.items()}
         for k, v in med.items():
             print(f"{w}x{h}  {k:28s} {v:9.1f} ms")
         print(f"{w}x{h}  bricktree shader / dense shader frame time: {med['bricktree shader'] / med['dense shader']:.2f}x; "
               f"bricktree shader / cpu reference: {med['bricktree shader'] / med['cpu reference (bricktree)']:.2f}x")
     with open(a.csv, "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=["git_rev", "machine", "volume", "tf", "size", "renderer", "rep", "render_ms"])
+        wr = csv.DictWriter(f, fieldnames=["git_rev", "machine", "volume", "tf", "size", "renderer", "rep", "repeat", "render_ms"])
         wr.writeheader()
         wr.writerows(rows)
     print(f"CSV: {a.csv}")
