@@ -36,7 +36,9 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_RAYS 9        // per pixel: the next step of a ray marched in passes, -1 when finished
 #define BT_BINDING_BLOCKS 10     // per N-aligned block of the volume, where every walk into it ends (BrickPool::update_block_table):
                                  // >= 0 the value slot of a brick of voxel cells, else -1 - the value index of one cell
-#define BT_BINDING_COUNT 11      // bindings of the bricktree shader
+#define BT_BINDING_SKIP_BLOCKS 11  // per block, a byte (four to a word): 1 + the level of the coarsest brick on the block's
+                                   // path that DVR or an isosurface may skip, 0 none (BrickPool::update_skip_blocks)
+#define BT_BINDING_COUNT 12      // bindings of the bricktree shader
 #define BT_BINDING_DENSE 3       // dense shader: an array of BT_POOL_SEGMENTS buffers of float
 #define BT_BINDING_MACROCELLS 4  // dense shader: one bit per macrocell, its voxels are transparent under the TF
 #define BT_DENSE_BINDING_COUNT 5
@@ -54,7 +56,7 @@ using uvec4 = glm::uvec4;
 #define BT_SPEC_RUNS 7      // composite runs of samples inside one final cell without fetching (exact)
 #define BT_SPEC_OWNED 8     // sort-last (mpirun bt-render): march only samples in trees whose record has z = 1
 #define BT_SPEC_REQUESTS 9  // walks can meet a missing brick: set its request bit (off when none can)
-#define BT_SPEC_TEXEL_WORDS 10  // words of values per texel of the pool's views: 2 or 4 (BrickPool::texel_words)
+#define BT_SPEC_TEXEL_WORDS 10  // words of values per texel of the pool's views: 1, 2 or 4 (BrickPool::texel_words)
 // Not specialisation constants but separate SPIR-V modules, built per value (host/CMakeLists.txt):
 // BT_VARIANT_MODE, bt::RenderMode (BT_MODE_DVR, BT_MODE_MIP, BT_MODE_ISO); and for the bricktree
 // shader BT_VARIANT_BLOCKS, one walk per N-aligned block of a sample's taps (N >= 4 or unshaded):

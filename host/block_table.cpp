@@ -1,8 +1,8 @@
-// The block table (RENDERING.md "Block table"): BrickPool's per-block record of where the walks
-// end, for the shader's BT_VARIANT_BLOCKS 3. Written by walking the resident tree from each
-// root, as the shader's walk_to() would without LOD: a brick without an Indexbrick ends every
-// walk into it (its cells are voxels at the finest level, one cell each otherwise), a cell with a
-// collapsed or missing child ends the walks into that cell.
+// The block table and its skip companion (RENDERING.md "Block table"): BrickPool's per-block
+// records of where the walks end, for the shader's BT_VARIANT_BLOCKS 3. Written by walking the
+// resident tree from each root, as the shader's walk_to() would without LOD: a brick without an
+// Indexbrick ends every walk into it (its cells are voxels at the finest level, one cell each
+// otherwise), a cell with a collapsed or missing child ends the walks into that cell.
 #include <algorithm>
 #include <bit>
 
@@ -14,51 +14,43 @@ namespace bt::vk {
 namespace {
 // At most this share of the pool's budget, on top of it (or 1 MiB, for small pools of
 // heavily collapsed forests): at N 4 a block is 64 voxels, so the table is a 64th of float32
-// values and a 16th of uint8 ones.
+// values and a 16th of uint8 ones (and its skip companion a byte per block).
 constexpr size_t kBlockTableShare = 8;
 constexpr size_t kBlockTableFloor = size_t(1) << 20;
 
-size_t blocks_per_axis(uint64_t voxels, uint32_t n) { return size_t((voxels + n - 1) / n); }
+int64_t blocks_per_axis(uint64_t voxels, uint32_t n) { return int64_t((voxels + n - 1) / n); }
+
+// The blocks of the box [org, org + span) inside the volume's block grid g get value e.
+template <class T> void fill_box(T* table, const int64_t g[3], uint32_t nlog, const int64_t org[3], int64_t span, T e) {
+  int64_t lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = org[a] >> nlog;
+    hi[a] = std::min(g[a], (org[a] + span) >> nlog);
+    if (lo[a] >= hi[a]) return;
+  }
+  for (int64_t z = lo[2]; z < hi[2]; ++z)
+    for (int64_t y = lo[1]; y < hi[1]; ++y) std::fill(table + (z * g[1] + y) * g[0] + lo[0], table + (z * g[1] + y) * g[0] + hi[0], e);
+}
 }  // namespace
 
 size_t BrickPool::block_table_entries() const {
   const uint32_t n = meta_.brick_size;
-  return blocks_per_axis(meta_.dims[0], n) * blocks_per_axis(meta_.dims[1], n) * blocks_per_axis(meta_.dims[2], n);
+  return size_t(blocks_per_axis(meta_.dims[0], n) * blocks_per_axis(meta_.dims[1], n) * blocks_per_axis(meta_.dims[2], n));
 }
 
 bool BrickPool::block_table_fits() const {
-  const size_t bytes = block_table_entries() * sizeof(int32_t);
-  return bytes <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) && bytes <= ctx_.max_texel_view_bytes(sizeof(int32_t)) &&
+  const size_t bytes = block_table_entries() * (sizeof(int32_t) + 1);
+  return bytes <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) && block_table_entries() * sizeof(int32_t) <= ctx_.max_texel_view_bytes(sizeof(int32_t)) &&
          block_table_entries() < (size_t(1) << 31);
 }
 
-void BrickPool::update_block_table() {
-  if (block_table_generation_ == generation_) return;
-  if (can_miss()) throw Error("brick pool: a block table needs a pool where no walk can meet a missing brick");
-  if (!block_table_fits()) throw Error("brick pool: the block table does not fit its share of the budget");
-  const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
-  const int64_t g[3] = {int64_t(blocks_per_axis(meta_.dims[0], n)), int64_t(blocks_per_axis(meta_.dims[1], n)),
-                        int64_t(blocks_per_axis(meta_.dims[2], n))};
-  const size_t entries = block_table_entries();
-  if (block_table_.size() < entries * sizeof(int32_t))
-    block_table_ = Buffer(ctx_, std::max<size_t>(entries * sizeof(int32_t), 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
-  int32_t* table = static_cast<int32_t*>(block_table_.data());
-  // The blocks of the box [org, org + span) inside the volume get entry e.
-  auto fill = [&](const int64_t org[3], int64_t span, int32_t e) {
-    int64_t lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = org[a] >> nlog;
-      hi[a] = std::min(g[a], (org[a] + span) >> nlog);
-      if (lo[a] >= hi[a]) return;
-    }
-    for (int64_t z = lo[2]; z < hi[2]; ++z)
-      for (int64_t y = lo[1]; y < hi[1]; ++y) std::fill(table + (z * g[1] + y) * g[0] + lo[0], table + (z * g[1] + y) * g[0] + hi[0], e);
-  };
+template <class F> void BrickPool::walk_resident(F&& f) const {
   struct Node {
     int32_t value_slot, index_slot;
     int64_t org[3];
     uint32_t level;
   };
+  const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
   std::vector<Node> stack;
   const Dims& tg = meta_.tree_grid;
   for (int t = 0; t < meta_.num_trees(); ++t) {
@@ -70,24 +62,63 @@ void BrickPool::update_block_table() {
   while (!stack.empty()) {
     const Node node = stack.back();
     stack.pop_back();
+    if (!f(node.value_slot, node.index_slot, node.org, node.level) || node.index_slot < 0) continue;
     const int64_t cs = meta_.tree_size >> (nlog * (node.level + 1));  // a cell's voxels per axis
-    const int32_t first = node.value_slot << (3 * nlog);             // the slot's first value
-    if (node.index_slot < 0 && cs == 1) {  // voxel cells: the brick is one block
-      fill(node.org, n, node.value_slot);
-      continue;
-    }
-    const int32_t* e = node.index_slot >= 0 ? child_entries(node.index_slot) : nullptr;
-    for (uint32_t c = 0; c < cells_; ++c) {
-      const int64_t org[3] = {node.org[0] + int64_t(c & (n - 1)) * cs, node.org[1] + int64_t((c >> nlog) & (n - 1)) * cs,
-                              node.org[2] + int64_t(c >> (2 * nlog)) * cs};
-      if (e && e[2 * c] >= 0) {
-        stack.push_back({e[2 * c], e[2 * c + 1], {org[0], org[1], org[2]}, node.level + 1});
-      } else {
-        fill(org, cs, -1 - (first + int32_t(c)));
-      }
-    }
+    const int32_t* e = child_entries(node.index_slot);
+    for (uint32_t c = 0; c < cells_; ++c)
+      if (e[2 * c] >= 0)
+        stack.push_back({e[2 * c], e[2 * c + 1],
+                         {node.org[0] + int64_t(c & (n - 1)) * cs, node.org[1] + int64_t((c >> nlog) & (n - 1)) * cs, node.org[2] + int64_t(c >> (2 * nlog)) * cs},
+                         node.level + 1});
   }
+}
+
+void BrickPool::update_block_table() {
+  if (block_table_generation_ == generation_) return;
+  if (can_miss()) throw Error("brick pool: a block table needs a pool where no walk can meet a missing brick");
+  if (!block_table_fits()) throw Error("brick pool: the block table does not fit its share of the budget");
+  const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
+  const int64_t g[3] = {blocks_per_axis(meta_.dims[0], n), blocks_per_axis(meta_.dims[1], n), blocks_per_axis(meta_.dims[2], n)};
+  const size_t entries = block_table_entries();
+  if (block_table_.size() < entries * sizeof(int32_t))
+    block_table_ = Buffer(ctx_, std::max<size_t>(entries * sizeof(int32_t), 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
+  int32_t* table = static_cast<int32_t*>(block_table_.data());
+  walk_resident([&](int32_t value_slot, int32_t index_slot, const int64_t org[3], uint32_t level) {
+    const int64_t cs = meta_.tree_size >> (nlog * (level + 1));
+    if (index_slot < 0 && cs == 1) {  // voxel cells: the brick is one block
+      fill_box(table, g, nlog, org, n, value_slot);
+      return false;
+    }
+    // Cells that end the walks: all of a coarse leaf's, an inner brick's without a resident child.
+    const int32_t first = value_slot << (3 * nlog);  // the slot's first value
+    const int32_t* e = index_slot >= 0 ? child_entries(index_slot) : nullptr;
+    for (uint32_t c = 0; c < cells_; ++c) {
+      if (e && e[2 * c] >= 0) continue;
+      const int64_t at[3] = {org[0] + int64_t(c & (n - 1)) * cs, org[1] + int64_t((c >> nlog) & (n - 1)) * cs, org[2] + int64_t(c >> (2 * nlog)) * cs};
+      fill_box(table, g, nlog, at, cs, -1 - (first + int32_t(c)));
+    }
+    return true;
+  });
   block_table_generation_ = generation_;
+}
+
+void BrickPool::update_skip_blocks() {
+  if (skip_blocks_generation_ == generation_ && skip_blocks_cull_version_ == cull_version_) return;
+  if (can_miss()) throw Error("brick pool: a skip table needs a pool where no walk can meet a missing brick");
+  if (!cull_set_ || cull_mode_ == RenderMode::Mip) throw Error("brick pool: skip blocks need DVR or isosurface culling bits");
+  const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
+  const int64_t g[3] = {blocks_per_axis(meta_.dims[0], n), blocks_per_axis(meta_.dims[1], n), blocks_per_axis(meta_.dims[2], n)};
+  const size_t bytes = (block_table_entries() + 15) / 16 * 16;
+  if (skip_blocks_.size() < bytes) skip_blocks_ = Buffer(ctx_, bytes, Buffer::Memory::Mapped, Buffer::Usage::Texel);
+  uint8_t* table = static_cast<uint8_t*>(skip_blocks_.data());
+  std::fill(table, table + bytes, uint8_t(0));
+  walk_resident([&](int32_t value_slot, int32_t, const int64_t org[3], uint32_t level) {
+    if (!skippable(value_slot)) return !sealed(value_slot);  // sealed: nothing skippable below
+    fill_box(table, g, nlog, org, meta_.tree_size >> (nlog * level), uint8_t(level + 1));
+    return false;  // the coarsest skippable brick is the skip box
+  });
+  skip_blocks_generation_ = generation_;
+  skip_blocks_cull_version_ = cull_version_;
 }
 
 }  // namespace bt::vk

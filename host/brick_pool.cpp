@@ -78,7 +78,8 @@ int BrickPool::finest_level() const {
   return 0;
 }
 
-BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segment_bytes, bool staging, size_t child_segment_bytes)
+BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segment_bytes, bool staging, size_t child_segment_bytes,
+                     uint32_t texel_words)
     : ctx_(ctx), meta_(f.meta()), staging_(staging), level_bricks_(std::max<size_t>(meta_.depth, 1), 0) {
   for (int t = 0; t < f.num_trees(); ++t) {
     trees_info_.push_back(f.tree(t));
@@ -149,10 +150,13 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   }
   if (sv < ntrees) throw Error("brick pool: the device cannot hold the " + std::to_string(ntrees) + " root bricks of " + f.dir());
   const size_t vals = sv * vbytes_;
-  // Values that fit one view of 8-byte texels are read as such: the shader fetches two words
-  // instead of four (3-8% faster frames on lavapipe, RENDERING.md). Forced segment sizes (tests)
-  // keep 16-byte texels, so that both are tested.
-  texel_words_ = !segment_bytes && vals <= ctx.max_texel_view_bytes(8) ? 2 : 4;
+  // Values that fit one view of 4-byte texels are read as such, one word per fetch (12% faster
+  // frames than 8-byte texels once the bricktree shader stopped walking complete pools, session
+  // 17); those that fit one view of 8-byte texels two words per fetch instead of four (3-8%
+  // faster, RENDERING.md). Forced segment sizes keep 16-byte texels; tests force each width.
+  texel_words_ = texel_words ? texel_words : segment_bytes ? 4 : vals <= ctx.max_texel_view_bytes(4) ? 1 : vals <= ctx.max_texel_view_bytes(8) ? 2 : 4;
+  if (texel_words_ != 4 && (segment_bytes || vals > ctx.max_texel_view_bytes(4 * texel_words_)))
+    throw Error("brick pool: values of " + std::to_string(vals) + " bytes do not fit one view of " + std::to_string(4 * texel_words_) + "-byte texels");
   for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) {
     const size_t bytes = round16(std::min(seg, vals - at));  // whole texels
     if (staging) segments_.emplace_back(ctx, bytes, Buffer::Memory::DeviceLocal, Buffer::Usage::Texel);
@@ -182,6 +186,7 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   used_ = make_buffer(ctx, sv * 4, -1);
   requests_ = make_buffer(ctx, (si * cells_ + 31) / 32 * 4, 0);
   block_table_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
+  skip_blocks_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
   bytes_ = round16(vals) + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + used_.size() + requests_.size() +
            host_bytes(sv, si);
   for (const Buffer& b : children_) bytes_ += b.size();
@@ -631,6 +636,7 @@ void BrickPool::update_culling(const TransferFunction& tf, RenderMode mode, floa
   cull_test_.iso = iso;
   cull_iso_ = iso;
   cull_set_ = true;
+  ++cull_version_;
   uint32_t* bits = static_cast<uint32_t*>(cull_.data());
   std::memset(bits, 0, cull_.size());
   // Deepest level first, so that a brick is sealed once all its resident children are.

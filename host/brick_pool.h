@@ -39,8 +39,10 @@ class BrickPool {
   // the device's maxStorageBufferRange. Throws bt::Error when the budget cannot hold the roots.
   // staging: value segments in device-local memory the host never maps, filled by copies from a
   // mapped ring (for devices whose device-local memory is not host-visible; forced in tests).
+  // texel_words: words of values per texel of the segments' views (1, 2 or 4; 0: the fewest the
+  // values allow, BrickPool::texel_words); forced in tests.
   BrickPool(Context& ctx, const Forest& f, size_t budget_bytes, size_t segment_bytes, bool staging = false,
-            size_t child_segment_bytes = 0);
+            size_t child_segment_bytes = 0, uint32_t texel_words = 0);
   // The budget when the user names none: a quarter of RAM, at most what the values that fit one
   // view of 8-byte texels (1 GiB on lavapipe) need with their share of the other tables: each
   // segment in use costs the shader one fetch more per value it reads on lavapipe, and 16-byte
@@ -54,7 +56,7 @@ class BrickPool {
   size_t value_brick_bytes() const { return vbytes_; }
   uint32_t cells() const { return cells_; }
   int segment_shift() const { return segment_shift_; }
-  // Words of values per texel of the segments' views: 2 (one segment) or 4.
+  // Words of values per texel of the segments' views: 1 or 2 (one segment), or 4.
   uint32_t texel_words() const { return texel_words_; }
   const ForestMeta& meta() const { return meta_; }
 
@@ -95,6 +97,11 @@ class BrickPool {
   void update_block_table();
   // The table, or 16 bytes before the first update (every pipeline binds it).
   const Buffer& block_table() const { return block_table_; }
+  // Its companion for skipping in DVR and isosurfaces, after update_culling(): per block, 1 +
+  // the level of the coarsest skippable brick on the path of the walks into it, or 0 (what
+  // skip_box's walk finds: a skip box is that brick's box). Same conditions as the block table.
+  void update_skip_blocks();
+  const Buffer& skip_blocks() const { return skip_blocks_; }
   // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
   // none is free; evict first. The slot is not visible to the shader until commit().
   bool reserve(bool inner, int32_t& value_slot, int32_t& index_slot);
@@ -213,8 +220,12 @@ class BrickPool {
   std::vector<Buffer> segments_;
   std::unique_ptr<PoolPrefault> prefault_;  // on segments_: declared after them, stopped first
   Buffer trees_, cull_, mip_bound_, used_, requests_;
-  Buffer block_table_;
-  uint64_t block_table_generation_ = ~uint64_t(0);
+  Buffer block_table_, skip_blocks_;
+  uint64_t block_table_generation_ = ~uint64_t(0), skip_blocks_generation_ = ~uint64_t(0);
+  uint64_t cull_version_ = 0, skip_blocks_cull_version_ = ~uint64_t(0);  // update_culling's recomputations
+  // Calls f(node's value slot, index slot, voxel origin, level) for every resident node reachable
+  // from the roots, parents first; f returns whether to go on below the node.
+  template <class F> void walk_resident(F&& f) const;
   std::vector<uint32_t> owned_;  // per tree, 1: its samples are this process's (set_owned)
   std::vector<Buffer> children_;  // the child table in segments of 2^child_shift_ entries
   int child_shift_ = 0;

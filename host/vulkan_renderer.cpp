@@ -93,6 +93,7 @@ struct VulkanRenderer::Impl {
   bool read_table = false;  // the last frame's blocks came from the block table
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
+  uint32_t texel_words = 0;
   const std::atomic<bool>* cancel = nullptr;
   bool probe = false;  // the next render() is a probe()
   // The render target, kept while frames keep their size: a new image per frame cost an
@@ -102,7 +103,7 @@ struct VulkanRenderer::Impl {
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
         child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), cull_everything(o.debug_cull_everything),
-        pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps), search_guess(o.debug_search_guess) {
+        pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps), search_guess(o.debug_search_guess), texel_words(o.debug_texel_words) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
     bool shared = false;
@@ -118,7 +119,7 @@ struct VulkanRenderer::Impl {
     const bool owned = forest && pool && !pool->owns_all();
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
-                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : 0u) |
+                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : texel_words == 1 ? 1u << 24 : 0u) |
                           (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
@@ -132,10 +133,11 @@ struct VulkanRenderer::Impl {
         std::vector<VkFormat> texel(BT_BINDING_COUNT, none);
         texel[BT_BINDING_TF] = rgba_f;
         texel[BT_BINDING_TREES] = VK_FORMAT_R32G32B32A32_UINT;
-        texel[BT_BINDING_VALUES] = texel_words == 2 ? VK_FORMAT_R32G32_UINT : VK_FORMAT_R32G32B32A32_UINT;
+        texel[BT_BINDING_VALUES] = texel_words == 1 ? VK_FORMAT_R32_UINT : texel_words == 2 ? VK_FORMAT_R32G32_UINT : VK_FORMAT_R32G32B32A32_UINT;
         texel[BT_BINDING_CHILDREN] = VK_FORMAT_R32G32B32A32_SINT;
         texel[BT_BINDING_CULL] = u32;
         texel[BT_BINDING_BLOCKS] = VK_FORMAT_R32_SINT;
+        texel[BT_BINDING_SKIP_BLOCKS] = u32;
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS}, texel);
       } else {
@@ -170,7 +172,7 @@ void VulkanRenderer::open_forest(const Forest& f, size_t budget_bytes) {
   m.meta = f.meta();
   m.frame = frame_of(m.meta);
   m.reader = std::make_unique<BrickReader>(*m.forest);
-  m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt, m.staging, m.child_segment_bytes_opt);
+  m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt, m.staging, m.child_segment_bytes_opt, m.texel_words);
   m.runs_generation = ~uint64_t(0);  // a new pool counts its generations from 0 again
   bt::trace("pool allocated");
   m.is_forest = true;
@@ -452,6 +454,8 @@ Image VulkanRenderer::render(const Scene& s) {
     for (uint32_t i = 0; i < BT_CHILD_SEGMENTS; ++i)  // as the value segments
       pl.bind(BT_BINDING_CHILDREN, pool.children()[i < pool.children().size() ? i : 0], i);
     if (p.culling) pool.update_culling(s.tf, p.mode, p.iso_value);
+    if (table && p.culling && p.mode != RenderMode::Mip) pool.update_skip_blocks();
+    pl.bind(BT_BINDING_SKIP_BLOCKS, pool.skip_blocks());
     pl.bind(BT_BINDING_CULL, pool.cull());
     pl.bind(BT_BINDING_USED, pool.used());
     pool.clear_requests();
@@ -511,6 +515,11 @@ Image VulkanRenderer::render(const Scene& s) {
     const int walks = block_records ? 9 : 33;
     int per_iteration = 4 + 8 * (log2i(max_steps) + 1) + walks * (int(m.meta.depth) + 1) + (block_records ? 18 : 0) +
                         (p.mode == RenderMode::Dvr && runs ? run_steps + 1 : 0);
+    // Reading the block table, an iteration has no walks but MIP's skip walk, no runs and no
+    // requests: the march loop, one skip's search (two loops) and under sort-last the search to
+    // a tree's end (two more), each loop counted with a step of margin.
+    if (table)
+      per_iteration = 4 + (m.pool->owns_all() ? 2 : 4) * (log2i(max_steps) + 2) + (p.mode == RenderMode::Mip ? int(m.meta.depth) + 1 : 0);
     if (probe) per_iteration = 0;
     // An isosurface hit costs, once per ray, its bisections' samples and a gradient.
     const int reserve = p.mode == RenderMode::Iso ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) + 8 * (BT_ISO_BISECTIONS + 2) : 0;

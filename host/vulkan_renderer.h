@@ -55,6 +55,8 @@ struct RendererOptions {
   // Tests only: added to the guess where a skip or a run ends (march.glsl, last_in_box), to show
   // that a wrong guess changes nothing; -2^20 turns the guess off.
   int debug_search_guess = 0;
+  // Tests only: words of values per texel of the pool's views (1, 2 or 4; 0: by the pool's size).
+  uint32_t debug_texel_words = 0;
 };
 
 // Thrown by render() when its cancel flag is set between two passes of a frame.

@@ -10,17 +10,18 @@
 layout(binding = BT_BINDING_TREES) uniform usamplerBuffer trees;
 // The pool holds values in the forest's own type, packed into 32-bit words, four to a texel, in
 // segments no larger than one texel-buffer view may be (2 GiB on lavapipe); or, where it fits
-// one view of 8-byte texels (1 GiB), two to a texel in one segment. A lane's segment
+// one view of 8-byte texels (1 GiB), two to a texel in one segment, or of 4-byte ones (512 MiB), one. A lane's segment
 // index is not dynamically uniform and this lavapipe has no descriptor indexing: each segment is
 // read through its own constant index, and on lavapipe every such read runs for every lane, so
 // the pick costs a fetch per segment in use - the constant bound leaves only those.
 layout(binding = BT_BINDING_VALUES) uniform usamplerBuffer pool[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 3;
 layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
-// A pool that fits one view of 8-byte texels is read two words to a texel (host/brick_pool.h).
+// A pool that fits one view of 4-byte (8-byte) texels is read one (two) words to a texel (host/brick_pool.h).
 layout(constant_id = BT_SPEC_TEXEL_WORDS) const int kTexelWords = 4;
 
 uint pool_word(int i) {
+  if (kTexelWords == 1) return texelFetch(pool[0], i).x;  // one segment
   if (kTexelWords == 2) {  // one segment
     uvec2 t2 = texelFetch(pool[0], i >> 1).xy;
     return (i & 1) == 0 ? t2.x : t2.y;
@@ -543,11 +544,32 @@ ivec3 g_opaque_lo = ivec3(0), g_opaque_hi = ivec3(0);
 // The coarsest brick on floor(p)'s path that is transparent and holds all corners of p. Its
 // walk asks for nothing: where it meets a missing brick it cannot skip, and the sample's own
 // walk then asks for the same brick.
+#if BT_VARIANT_BLOCKS == 3
+// The block table's skip companion (BrickPool::update_skip_blocks): per block, four to a word,
+// 1 + the level of the coarsest skippable brick on its walks' path, or 0. The walk below finds
+// that brick for floor(p)'s block and skips its box if the box holds every corner of p; here
+// one fetch does (lavapipe runs the walk's loop, and its body, for every lane at least once).
+layout(binding = BT_BINDING_SKIP_BLOCKS) uniform usamplerBuffer skip_blocks;
+#endif
+
 bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   ivec3 i0, i1;
   corners(p, i0, i1);
   lo = ivec3(0);
   hi = ivec3(0);
+#if BT_VARIANT_BLOCKS == 3
+  if (kMode != BT_MODE_MIP) {
+    int nlog = P.forest.y;
+    ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
+    ivec3 bc = i0 >> nlog;
+    int at = bc.x + grid.x * (bc.y + grid.y * bc.z);
+    int level = int((texelFetch(skip_blocks, at >> 2).x >> (8 * (at & 3))) & 0xffu) - 1;
+    int span_log = P.tree_grid.w + nlog - nlog * max(level, 0);  // the brick's voxels per axis, log2
+    lo = (i0 >> span_log) << span_log;
+    hi = min(lo + (1 << span_log), P.dims.xyz);
+    return level >= 0 && all(lessThan(i1, lo + (1 << span_log)));
+  }
+#endif
   // (MIP's test changes as the ray's maximum grows: there the cache only skips less, which is exact.)
   if (all(greaterThanEqual(i0, g_opaque_lo)) && all(lessThan(i1, g_opaque_hi))) return false;
   ivec4 id, org, cid, corg;

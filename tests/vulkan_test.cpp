@@ -291,10 +291,26 @@ TEST(VulkanPool, SegmentedPoolRendersTheSameImage) {
   ASSERT_LE(value_bytes, 8u * o.pool_segment_bytes);
   vk::VulkanRenderer seg(o);
   seg.load_forest(f);
-  // The whole pool is read two words to a texel, the segmented one four (BrickPool::texel_words).
-  EXPECT_EQ(one.pool().texel_words(), 2u);
+  // The whole pool is read one word to a texel, the segmented one four (BrickPool::texel_words);
+  // forced, one segment two or four: the same image, from the block table and walked (LOD).
+  EXPECT_EQ(one.pool().texel_words(), 1u);
   EXPECT_EQ(seg.pool().texel_words(), 4u);
   EXPECT_TRUE(test::identical(seg.render(s), whole));
+  Scene lod = s;
+  lod.params.lod_pixels = 2.0f;
+  const Image whole_lod = one.render(lod);
+  for (uint32_t words : {2u, 4u}) {
+    vk::RendererOptions w = test_options();
+    w.debug_texel_words = words;
+    vk::VulkanRenderer forced(w);
+    forced.load_forest(f);
+    EXPECT_EQ(forced.pool().texel_words(), words);
+    EXPECT_EQ(forced.pool().segments().size(), 1u);
+    EXPECT_TRUE(test::identical(forced.render(s), whole)) << words << " words a texel";
+    EXPECT_TRUE(forced.read_block_table());
+    EXPECT_TRUE(test::identical(forced.render(lod), whole_lod)) << words << " words a texel, LOD";
+    EXPECT_EQ(forced.context().validation_messages(), 0);
+  }
   expect_close(seg.render(s), ref::render_forest(ref::ForestData::load(f), s), "segmented pool");
   o.pool_segment_bytes = 4 << 10;  // would need more than 8 segments
   vk::VulkanRenderer too_small(o);
@@ -573,6 +589,17 @@ TEST(VulkanExactness, BlockTableChangesNothing) {
             EXPECT_EQ(on.requested(), off.requested()) << what;
           }
     };
+    // Another transfer function (iso-value), then a wider one: the skip blocks follow the
+    // culling bits (left as they were, the narrower one's would skip what the first shows).
+    for (RenderMode mode : {RenderMode::Dvr, RenderMode::Iso}) {
+      Scene narrow = scene_for(f.meta(), 28, 24), wide = narrow;
+      narrow.params.mode = wide.params.mode = mode;
+      narrow.tf.lo = float(f.meta().value_min + 0.55 * (f.meta().value_max - f.meta().value_min));
+      narrow.params.iso_value = float(0.8 * f.meta().value_max + 0.2 * f.meta().value_min);
+      wide.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
+      for (const Scene* sc : {&narrow, &wide})
+        EXPECT_TRUE(test::identical(on.render(*sc), off.render(*sc))) << name << (sc == &narrow ? " narrower" : " wider") << " TF " << mode_name(mode);
+    }
     compare("complete", true);
     Scene lod = scene_for(f.meta(), 28, 24);
     lod.params.lod_pixels = 2.0f;
