@@ -430,6 +430,9 @@ Image VulkanRenderer::render(const Scene& s) {
                      m.pool->block_table_fits();
   if (table) m.pool->update_block_table();
   m.read_table = table;
+  // Lossless, complete and built (no stand-ins): every value a walk fetches is the voxel's own,
+  // so a brick's apron range bounds the corners on its far faces too (skip_box).
+  if (table && m.meta.threshold == 0 && m.forest->stand_ins() == 0) fp.image.w |= BT_FLAG_APRON_SKIP;
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,

@@ -565,9 +565,13 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
     int at = bc.x + grid.x * (bc.y + grid.y * bc.z);
     int level = int((texelFetch(skip_blocks, at >> 2).x >> (8 * (at & 3))) & 0xffu) - 1;
     int span_log = P.tree_grid.w + nlog - nlog * max(level, 0);  // the brick's voxels per axis, log2
+    // A brick's range covers its apron, the voxels one beyond each face (SEMANTICS.md). Where
+    // every fetched value is the voxel's own (BT_FLAG_APRON_SKIP: lossless, complete), so do the
+    // corners on its far faces, as in the dense shader's macrocells.
+    int ext = (P.image.w & BT_FLAG_APRON_SKIP) != 0 ? 1 : 0;
     lo = (i0 >> span_log) << span_log;
-    hi = min(lo + (1 << span_log), P.dims.xyz);
-    return level >= 0 && all(lessThan(i1, lo + (1 << span_log)));
+    hi = min(lo + (1 << span_log) + ext, P.dims.xyz);
+    return level >= 0 && all(lessThan(i1, lo + (1 << span_log) + ext));
   }
 #endif
   // (MIP's test changes as the ray's maximum grows: there the cache only skips less, which is exact.)

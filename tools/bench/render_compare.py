@@ -14,9 +14,12 @@ import sys
 
 
 def render_ms(cmd):
+    """The frame time, and the reference's count of samples taken (None for the shaders)."""
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     rep = re.search(r"repeated [0-9]+ frames: median ([0-9.]+) ms", out)
-    return float(rep.group(1)) if rep else float(re.search(r"render ([0-9.]+) ms", out).group(1))
+    ms = float(rep.group(1)) if rep else float(re.search(r"render ([0-9.]+) ms", out).group(1))
+    samples = re.search(r"; ([0-9]+) samples", out)
+    return ms, int(samples.group(1)) if samples else None
 
 
 def main():
@@ -50,17 +53,24 @@ def main():
             "cpu reference (dense)": [f"{a.bin}/bt-render", a.raw, "-o", os.path.join(a.out, "rb.exr"), "--scene", scene, "--cpu"],
         }
         times = {k: [] for k in configs}
+        samples = {}
         for r in range(a.reps):
             for name, cmd in configs.items():
-                ms = render_ms(cmd)
+                ms, n = render_ms(cmd)
+                if n is not None:
+                    samples[name] = n
                 times[name].append(ms)
                 rows.append({"git_rev": rev, "machine": machine, "volume": a.raw, "tf": a.tf or "default", "size": f"{w}x{h}",
                              "renderer": name, "rep": r, "repeat": a.repeat if "shader" in name else 0, "render_ms": ms})
         med = {k: statistics.median(v) for k, v in times.items()}
+        # Every renderer takes the same samples (SEMANTICS.md): the reference counts them.
+        n = samples.get("cpu reference (bricktree)")
         for k, v in med.items():
-            print(f"{w}x{h}  {k:28s} {v:9.1f} ms")
-        print(f"{w}x{h}  bricktree shader / dense shader frame time: {med['bricktree shader'] / med['dense shader']:.2f}x; "
-              f"bricktree shader / cpu reference: {med['bricktree shader'] / med['cpu reference (bricktree)']:.2f}x")
+            rate = f"  {n / (v / 1000) / 1e6:7.1f} M samples/s" if n else ""
+            print(f"{w}x{h}  {k:28s} {v:9.1f} ms{rate}")
+        print(f"{w}x{h}  bricktree shader fps / dense shader fps: {med['dense shader'] / med['bricktree shader']:.2f} (target >= 0.8); "
+              f"bricktree shader fps / cpu reference fps: {med['cpu reference (bricktree)'] / med['bricktree shader']:.2f}"
+              + (f"; {n} samples taken (cpu reference)" if n else ""))
     with open(a.csv, "w", newline="") as f:
         wr = csv.DictWriter(f, fieldnames=["git_rev", "machine", "volume", "tf", "size", "renderer", "rep", "repeat", "render_ms"])
         wr.writeheader()
