@@ -104,7 +104,6 @@ void BrickPool::update_block_table() {
 
 void BrickPool::update_skip_blocks() {
   if (skip_blocks_generation_ == generation_ && skip_blocks_cull_version_ == cull_version_) return;
-  if (can_miss()) throw Error("brick pool: a skip table needs a pool where no walk can meet a missing brick");
   if (!cull_set_ || cull_mode_ == RenderMode::Mip) throw Error("brick pool: skip blocks need DVR or isosurface culling bits");
   const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
   const int64_t g[3] = {blocks_per_axis(meta_.dims[0], n), blocks_per_axis(meta_.dims[1], n), blocks_per_axis(meta_.dims[2], n)};

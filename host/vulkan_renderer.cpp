@@ -89,7 +89,7 @@ struct VulkanRenderer::Impl {
   bool runs = true, specialise = true;
   uint64_t runs_generation = ~uint64_t(0);  // the pool generation runs_pay was found for
   bool runs_pay = true;
-  bool blocks = true, block_table = true;
+  bool blocks = true, block_table = true, skip_table = true;
   bool read_table = false;  // the last frame's blocks came from the block table
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
@@ -102,7 +102,7 @@ struct VulkanRenderer::Impl {
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), cull_everything(o.debug_cull_everything),
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), skip_table(o.skip_table), cull_everything(o.debug_cull_everything),
         pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps), search_guess(o.debug_search_guess), texel_words(o.debug_texel_words) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
@@ -113,19 +113,19 @@ struct VulkanRenderer::Impl {
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
                             RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words, bool voxel_cells,
-                            bool table) {
+                            bool table, bool skip_table) {
     block_records = block_records && forest;
     table = table && block_records;
     const bool owned = forest && pool && !pool->owns_all();
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
                           (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : texel_words == 1 ? 1u << 24 : 0u) |
-                          (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u);
+                          (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u) | (skip_table ? 1u << 25 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
-                                           runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words};
+                                           runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words, skip_table ? 1u : 0u};
       const Spirv code = spirv(forest, mode, block_records, voxel_cells, table, probe, !forest && dense_packed);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
@@ -430,13 +430,18 @@ Image VulkanRenderer::render(const Scene& s) {
                      m.pool->block_table_fits();
   if (table) m.pool->update_block_table();
   m.read_table = table;
+  // Skips from the skip blocks wherever no LOD decides the walks (any pool state): a frame that
+  // reads the block table always has them in its module, culling or not (masked, they cost a
+  // fetch where the walk cost its loop).
+  const bool skip_walkless = m.is_forest && p.mode != RenderMode::Mip && !lod && !probe && m.skip_table && m.pool->block_table_fits();
+  const bool skip_table = skip_walkless && (table || p.culling);
   // Lossless, complete and built (no stand-ins): every value a walk fetches is the voxel's own,
   // so a brick's apron range bounds the corners on its far faces too (skip_box).
   if (table && m.meta.threshold == 0 && m.forest->stand_ins() == 0) fp.image.w |= BT_FLAG_APRON_SKIP;
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
-                                   m.is_forest ? m.pool->texel_words() : 4u, voxel_cells, table);
+                                   m.is_forest ? m.pool->texel_words() : 4u, voxel_cells, table, skip_table);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   // Block records N voxels wide, or without voxel cells as wide as the finest resident level's
   // cells: a roots-only frame's taps then change blocks once per root cell, not every N voxels
@@ -457,7 +462,7 @@ Image VulkanRenderer::render(const Scene& s) {
     for (uint32_t i = 0; i < BT_CHILD_SEGMENTS; ++i)  // as the value segments
       pl.bind(BT_BINDING_CHILDREN, pool.children()[i < pool.children().size() ? i : 0], i);
     if (p.culling) pool.update_culling(s.tf, p.mode, p.iso_value);
-    if (table && p.culling && p.mode != RenderMode::Mip) pool.update_skip_blocks();
+    if (skip_table && p.culling) pool.update_skip_blocks();
     pl.bind(BT_BINDING_SKIP_BLOCKS, pool.skip_blocks());
     pl.bind(BT_BINDING_CULL, pool.cull());
     pl.bind(BT_BINDING_USED, pool.used());

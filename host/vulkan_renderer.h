@@ -41,6 +41,9 @@ struct RendererOptions {
   // where the pool is complete, LOD is off and the table fits; off only to test that this
   // changes nothing.
   bool block_table = true;
+  // Skips read from the skip blocks (BrickPool::update_skip_blocks) instead of walked, in DVR
+  // and isosurfaces without LOD, where the table fits; off only to test that this changes nothing.
+  bool skip_table = true;
   // A pool where no walk can meet a missing brick renders without the request code, and one
   // where every walk also ends in a voxel without the run code (specialisation constants); off
   // only to test that this changes nothing.

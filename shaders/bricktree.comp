@@ -544,21 +544,21 @@ ivec3 g_opaque_lo = ivec3(0), g_opaque_hi = ivec3(0);
 // The coarsest brick on floor(p)'s path that is transparent and holds all corners of p. Its
 // walk asks for nothing: where it meets a missing brick it cannot skip, and the sample's own
 // walk then asks for the same brick.
-#if BT_VARIANT_BLOCKS == 3
-// The block table's skip companion (BrickPool::update_skip_blocks): per block, four to a word,
-// 1 + the level of the coarsest skippable brick on its walks' path, or 0. The walk below finds
-// that brick for floor(p)'s block and skips its box if the box holds every corner of p; here
-// one fetch does (lavapipe runs the walk's loop, and its body, for every lane at least once).
+// The skip blocks (BrickPool::update_skip_blocks): per block, four to a word, 1 + the level of
+// the coarsest skippable brick on its walks' path, or 0. The walk below finds that brick for
+// floor(p)'s block and skips its box if the box holds every corner of p; with kSkipTable one
+// fetch does (lavapipe runs the walk's loop, and its body, for every lane at least once). Valid
+// for any pool without LOD (a skip walk asks for nothing and stops where a child is missing, as
+// the table's does); not for MIP, whose test changes with the ray's maximum.
 layout(binding = BT_BINDING_SKIP_BLOCKS) uniform usamplerBuffer skip_blocks;
-#endif
+layout(constant_id = BT_SPEC_SKIP_TABLE) const bool kSkipTable = false;
 
 bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   ivec3 i0, i1;
   corners(p, i0, i1);
   lo = ivec3(0);
   hi = ivec3(0);
-#if BT_VARIANT_BLOCKS == 3
-  if (kMode != BT_MODE_MIP) {
+  if (kSkipTable && kMode != BT_MODE_MIP) {
     int nlog = P.forest.y;
     ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
     ivec3 bc = i0 >> nlog;
@@ -573,7 +573,6 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
     hi = min(lo + (1 << span_log) + ext, P.dims.xyz);
     return level >= 0 && all(lessThan(i1, lo + (1 << span_log) + ext));
   }
-#endif
   // (MIP's test changes as the ray's maximum grows: there the cache only skips less, which is exact.)
   if (all(greaterThanEqual(i0, g_opaque_lo)) && all(lessThan(i1, g_opaque_hi))) return false;
   ivec4 id, org, cid, corg;

@@ -616,6 +616,58 @@ TEST(VulkanExactness, BlockTableChangesNothing) {
   EXPECT_EQ(off.context().validation_messages(), 0);
 }
 
+// Skips read from the skip blocks (BrickPool::update_skip_blocks) in any pool state without LOD:
+// the walked skips' images and requests bit for bit, in roots-only, half-resident and complete
+// pools (walks and block table), DVR and isosurfaces, shaded and not, a sparse and a lossy
+// forest, with a window that makes much of the volume skippable. (LOD walks its skips.)
+TEST(VulkanExactness, SkipTableChangesNothing) {
+  test::TempDir dir;
+  vk::RendererOptions walked = test_options();
+  walked.skip_table = false;
+  vk::VulkanRenderer on(test_options()), off(walked);
+  struct Case {
+    SynthKind kind;
+    Dims dims;
+    uint32_t n;
+    double threshold;
+  };
+  for (const Case& c : {Case{SynthKind::Sparse, {50, 44, 40}, 4, 0.0}, Case{SynthKind::Turbulence, {70, 66, 50}, 8, 0.1}}) {
+    auto o = test::quiet_options(c.n, 0);
+    o.threshold = c.threshold;
+    o.force = true;
+    const Forest f = test::synth_forest(dir, c.kind, c.dims, DType::Float32, 41, o);
+    for (int pattern = 0; pattern < 3; ++pattern) {
+      for (vk::VulkanRenderer* r : {&on, &off}) {
+        if (pattern == 2) {
+          r->load_forest(f);
+          continue;
+        }
+        r->open_forest(f, 0);
+        std::mt19937 rng(3);
+        if (pattern == 1)
+          for (int t = 0; t < f.num_trees(); ++t)
+            for (uint32_t b = 1; b < f.tree(t).num_value_bricks; ++b)
+              if (rng() % 2) r->set_resident(t, b, true);
+      }
+      for (RenderMode mode : {RenderMode::Dvr, RenderMode::Iso})
+        for (bool shading : {true, false}) {
+            Scene s = scene_for(f.meta(), 28, 24);
+            s.tf.lo = float(f.meta().value_min + 0.4 * (f.meta().value_max - f.meta().value_min));
+            s.params.mode = mode;
+            s.params.iso_value = float(0.7 * f.meta().value_max + 0.3 * f.meta().value_min);
+            s.params.shading.enabled = shading;
+            const std::string what = "N " + std::to_string(c.n) + (c.kind == SynthKind::Sparse ? " sparse" : "") + " threshold " +
+                                     std::to_string(c.threshold) + " pattern " + std::to_string(pattern) + " " + mode_name(mode) +
+                                     (shading ? " shaded" : "");
+            EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
+            EXPECT_EQ(on.requested(), off.requested()) << what;
+          }
+    }
+  }
+  EXPECT_EQ(on.context().validation_messages(), 0);
+  EXPECT_EQ(off.context().validation_messages(), 0);
+}
+
 // Passes (march.glsl): a frame marched in passes of a few iterations, with DVR runs cut after a
 // few steps, must give the one-pass image bit for bit and ask for the same bricks - coarse cells
 // (roots only, half resident, lossy) are where runs are long, shaded and not, isosurfaces too.
