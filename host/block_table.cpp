@@ -8,6 +8,7 @@
 
 #include "brick_pool.h"
 #include "errors.h"
+#include "trace.h"
 
 namespace bt::vk {
 
@@ -100,6 +101,7 @@ void BrickPool::update_block_table() {
     return true;
   });
   block_table_generation_ = generation_;
+  bt::trace("block table written");
 }
 
 void BrickPool::update_skip_blocks() {
@@ -118,6 +120,7 @@ void BrickPool::update_skip_blocks() {
   });
   skip_blocks_generation_ = generation_;
   skip_blocks_cull_version_ = cull_version_;
+  bt::trace("skip blocks written");
 }
 
 }  // namespace bt::vk
