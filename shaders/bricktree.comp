@@ -439,12 +439,19 @@ void table_blocks(ivec3 lo) {
   ivec3 b1 = min(b0 + 1, grid - 1);  // beyond the volume: no tap reads it
   g_split = (b0 + 1) << nlog;
   g_blk_lin = 0;
+  // The upper blocks' table indices and origins as steps from the lower one's (no multiplies
+  // per block: an integer multiply is two micro-ops and ten cycles on x86).
+  ivec3 d = b1 - b0;
+  int at0 = b0.x + grid.x * (b0.y + grid.y * b0.z);
+  ivec3 at_step = ivec3(d.x, d.y * grid.x, d.z * grid.x * grid.y);
+  int org0 = (b0.x << nlog) + (b0.y << (2 * nlog)) + (b0.z << (3 * nlog));
+  ivec3 org_step = ivec3(d.x << nlog, d.y << (2 * nlog), d.z << (3 * nlog));
   for (int b = 0; b < 8; ++b) {  // constant bound: unrolled
-    ivec3 bc = ivec3((b & 1) != 0 ? b1.x : b0.x, (b & 2) != 0 ? b1.y : b0.y, (b & 4) != 0 ? b1.z : b0.z);
-    int e = texelFetch(block_table, bc.x + grid.x * (bc.y + grid.y * bc.z)).x;
+    int at = at0 + ((b & 1) != 0 ? at_step.x : 0) + ((b & 2) != 0 ? at_step.y : 0) + ((b & 4) != 0 ? at_step.z : 0);
+    int e = texelFetch(block_table, at).x;
     // A brick of voxel cells: the slot's first value, less the block origin's linear offset
     // (as block_record); a coarser cell: its value.
-    int lin_org = (bc.x << nlog) + (bc.y << (2 * nlog)) + (bc.z << (3 * nlog));
+    int lin_org = org0 + ((b & 1) != 0 ? org_step.x : 0) + ((b & 2) != 0 ? org_step.y : 0) + ((b & 4) != 0 ? org_step.z : 0);
     set_base(b, e >= 0 ? (e << (3 * nlog)) - lin_org : -1 - e);
     g_blk_lin |= e >= 0 ? 1 << b : 0;
   }
@@ -463,7 +470,8 @@ float block_voxel(ivec3 v) {
 #else
   int b = (v.x >= g_split.x ? 1 : 0) | (v.y >= g_split.y ? 2 : 0) | (v.z >= g_split.z ? 4 : 0);
   int nlog = P.forest.y;
-  return pool_value(block_base(b) + ((g_blk_lin >> b) & 1) * (v.x + (v.y << nlog) + (v.z << (2 * nlog))));
+  // lin as a mask, not a factor: an integer multiply per tap is two micro-ops and ten cycles on x86.
+  return pool_value(block_base(b) + ((v.x + (v.y << nlog) + (v.z << (2 * nlog))) & -((g_blk_lin >> b) & 1)));
 #endif
 }
 
