@@ -94,8 +94,9 @@ def section_render(bench, targets):
         targets.append((f"bricktree shader >= 0.8x the dense shader's frame rate, fully resident, {s}", f"{dense / bt:.3f}x",
                         dense / bt >= 0.8))
     vol = os.path.basename(rs[0]["volume"])
-    out = (f"Every brick loaded, {vol}, TF {os.path.basename(rs[0]['tf'])}; bt-render's own render time, median of the "
-           f"repetitions, the configurations alternated in one run (rev {revs(rs)}).\n\n" +
+    out = (f"Every brick loaded, {vol}, TF {os.path.basename(rs[0]['tf'])}; shaders: the median of the frames rendered again "
+           f"after the first (bt-render --repeat), the reference: its render time; median of the repetitions, the configurations "
+           f"alternated in one run (rev {revs(rs)}).\n\n" +
            table(["image", "bricktree shader ms", "dense shader ms", "CPU reference (bricktree) ms", "bricktree fps / dense fps",
                   "shader fps / reference fps"], body))
     # The absolute target: 256^3 float32 at 1024x768, semi-transparent TF, in <= 0.3 s
