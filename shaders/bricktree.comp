@@ -10,14 +10,16 @@
 layout(binding = BT_BINDING_TREES) uniform usamplerBuffer trees;
 // The pool holds values in the forest's own type, packed into 32-bit words, four to a texel, in
 // segments no larger than one texel-buffer view may be (2 GiB on lavapipe); or, where it fits
-// one view of 8-byte texels (1 GiB), two to a texel in one segment, or of 4-byte ones (512 MiB), one. A lane's segment
+// one view of 8-byte texels (1 GiB), two to a texel in one segment, or of 4-byte texels (512
+// MiB), one. A lane's segment
 // index is not dynamically uniform and this lavapipe has no descriptor indexing: each segment is
 // read through its own constant index, and on lavapipe every such read runs for every lane, so
 // the pick costs a fetch per segment in use - the constant bound leaves only those.
 layout(binding = BT_BINDING_VALUES) uniform usamplerBuffer pool[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 3;
 layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
-// A pool that fits one view of 4-byte (8-byte) texels is read one (two) words to a texel (host/brick_pool.h).
+// A pool that fits one view of 4-byte (8-byte) texels is read one (two) words to a texel
+// (host/brick_pool.h).
 layout(constant_id = BT_SPEC_TEXEL_WORDS) const int kTexelWords = 4;
 
 uint pool_word(int i) {
@@ -549,9 +551,6 @@ bool sample_cell(out ivec3 lo, out ivec3 hi) {
 // find that out.
 ivec3 g_opaque_lo = ivec3(0), g_opaque_hi = ivec3(0);
 
-// The coarsest brick on floor(p)'s path that is transparent and holds all corners of p. Its
-// walk asks for nothing: where it meets a missing brick it cannot skip, and the sample's own
-// walk then asks for the same brick.
 // The skip blocks (BrickPool::update_skip_blocks): per block, four to a word, 1 + the level of
 // the coarsest skippable brick on its walks' path, or 0. The walk below finds that brick for
 // floor(p)'s block and skips its box if the box holds every corner of p; with kSkipTable one
@@ -561,6 +560,9 @@ ivec3 g_opaque_lo = ivec3(0), g_opaque_hi = ivec3(0);
 layout(binding = BT_BINDING_SKIP_BLOCKS) uniform usamplerBuffer skip_blocks;
 layout(constant_id = BT_SPEC_SKIP_TABLE) const bool kSkipTable = false;
 
+// The coarsest brick on floor(p)'s path that is transparent and holds all corners of p. Its
+// walk asks for nothing: where it meets a missing brick it cannot skip, and the sample's own
+// walk then asks for the same brick.
 bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   ivec3 i0, i1;
   corners(p, i0, i1);
