@@ -5,6 +5,8 @@
 // otherwise), a cell with a collapsed or missing child ends the walks into that cell.
 #include <algorithm>
 #include <bit>
+#include <cstring>
+#include <limits>
 
 #include "brick_pool.h"
 #include "errors.h"
@@ -118,9 +120,54 @@ void BrickPool::update_skip_blocks() {
     fill_box(table, g, nlog, org, meta_.tree_size >> (nlog * level), uint8_t(level + 1));
     return false;  // the coarsest skippable brick is the skip box
   });
+  if (block_table_generation_ == generation_ && !staging_) skip_constant_blocks(table, g);
   skip_blocks_generation_ = generation_;
   skip_blocks_cull_version_ = cull_version_;
   bt::trace("skip blocks written");
+}
+
+// A block whose walks end in one cell (collapsed, or of a coarse leaf) holds one value, but its
+// brick's range covers the whole brick: in the water scene 24% of the cells are such blocks and
+// their bricks rarely pass the TF test, so the bricktree skipped 19% of the cells where the dense
+// shader's 8^3 macrocells skip 29%. A skip box one block wide holds corners up to one voxel past
+// its far faces (skip_box, BT_FLAG_APRON_SKIP), so its range is the cell's value together with
+// the values of the blocks beyond its far faces, edges and corner (a voxel brick's stored range,
+// or a cell's value). Read from the block table, so only where it is current (no walk misses: no
+// request is lost) and from host-visible values (not staging).
+void BrickPool::skip_constant_blocks(uint8_t* skip, const int64_t g[3]) const {
+  const int32_t* table = static_cast<const int32_t*>(block_table_.data());
+  const uint8_t one_block = uint8_t(meta_.depth);  // 1 + the finest level, whose bricks are one block
+  const size_t dsize = dtype_size(meta_.dtype), seg = size_t(4) << segment_shift_;
+  auto widen_by = [&](int64_t b, float& lo, float& hi) {
+    const int32_t e = table[b];
+    float a, z;
+    if (e >= 0) {
+      a = slots_[size_t(e)].range[0];
+      z = slots_[size_t(e)].range[1];
+    } else {
+      const size_t at = size_t(-1 - int64_t(e)) * dsize;  // value index -1 - e (update_block_table)
+      const std::byte* p = static_cast<const std::byte*>(segments_.at(at / seg).data()) + at % seg;
+      a = z = dispatch_storable(meta_.dtype, [&](auto t) {
+        decltype(t) v;
+        std::memcpy(&v, p, sizeof v);
+        return float(v);
+      });
+    }
+    lo = std::min(lo, a);
+    hi = std::max(hi, z);
+  };
+  for (int64_t z = 0; z < g[2]; ++z)
+    for (int64_t y = 0; y < g[1]; ++y)
+      for (int64_t x = 0; x < g[0]; ++x) {
+        const int64_t b = (z * g[1] + y) * g[0] + x;
+        if (skip[b] != 0 || table[b] >= 0) continue;
+        float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+        for (int i = 0; i < 8; ++i) {
+          const int64_t nx = x + (i & 1), ny = y + ((i >> 1) & 1), nz = z + (i >> 2);
+          if (nx < g[0] && ny < g[1] && nz < g[2]) widen_by((nz * g[1] + ny) * g[0] + nx, lo, hi);
+        }
+        if (cull_test_.skip(lo, hi)) skip[b] = one_block;
+      }
 }
 
 }  // namespace bt::vk

@@ -196,6 +196,7 @@ class BrickPool {
   void set_child_org(Slot& child, const Slot& parent, int cell) const;
   void link_children(NodeKey k, int32_t value_slot, const std::vector<int32_t>& children);
   void set_cull_bit(int32_t slot, const float range[2]);
+  void skip_constant_blocks(uint8_t* skip, const int64_t g[3]) const;  // block_table.cpp
   void seal_after_commit(int32_t slot);
   int32_t* child_entries(int32_t index_slot);
   const int32_t* child_entries(int32_t index_slot) const;
