@@ -19,6 +19,9 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import benchlib  # noqa: E402
+
 
 def vtk_frames(raw, meta, scene, repeat, png=None):
     import vtk  # python3-vtk9
@@ -151,7 +154,7 @@ def main():
     rows = []
     for k, v in med.items():
         print(f"{a.size}  {k:28s} {v:8.1f} ms   vtk / this: {vtk_ms / v:5.2f}")
-        rows.append({"volume": a.raw, "size": a.size, "renderer": k, "ms": round(v, 1), "vtk_over_this": round(vtk_ms / v, 3),
+        rows.append({"git_rev": benchlib.git_rev(), "volume": a.raw, "size": a.size, "renderer": k, "ms": round(v, 1), "vtk_over_this": round(vtk_ms / v, 3),
                      "runs_ms": " ".join(f"{x:.1f}" for x in runs[k]), "vtk_threads": threads})
     print(f"target: a frame <= 0.3 s and 3x faster than VTK's CPU ray caster; bricktree {med['bricktree shader'] / 1000:.3f} s, "
           f"{vtk_ms / med['bricktree shader']:.2f}x VTK ({threads} VTK threads)")
