@@ -114,6 +114,18 @@ def section_render(bench, targets):
                                 f"{med(v) / 1000:.2f} s", med(v) <= 300))
         out += (f"\n{os.path.basename(r2[0]['volume'])}, bt-render's default camera and TF (semi-transparent), shaded, "
                 f"step 0.5, every brick loaded (rev {revs(r2)}):\n\n" + table(["image", "renderer", "ms (median)", "reps"], body2))
+    # The same target's yardstick on this machine: tools/bench/vtk_compare.py (VTK's CPU ray caster).
+    rv = rows(bench, "vtk_compare.csv")
+    if rv:
+        body3 = [[r["size"], r["renderer"], r["ms"], r["vtk_over_this"]] for r in rv]
+        for r in rv:
+            if r["renderer"] == "bricktree shader":
+                targets.append((f"bricktree shader frame <= 0.3 s and 3x VTK's CPU ray caster, {os.path.basename(r['volume'])}, {r['size']}",
+                                f"{float(r['ms']) / 1000:.2f} s, {float(r['vtk_over_this']):.2f}x VTK",
+                                float(r["ms"]) <= 300 and float(r["vtk_over_this"]) >= 3))
+        out += (f"\nVTK's vtkFixedPointVolumeRayCastMapper on bt-render's scene ({rv[0]['vtk_threads']} threads), against both "
+                f"shaders, alternated; medians of frames after the first (tools/bench/vtk_compare.py, rev {revs(rv)}):\n\n" +
+                table(["image", "renderer", "ms (median)", "VTK ms / this ms"], body3))
     return out
 
 
