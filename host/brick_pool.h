@@ -100,7 +100,8 @@ class BrickPool {
   // Its companion for skipping in DVR and isosurfaces, after update_culling(): per block, 1 +
   // the level of the coarsest skippable brick on the path of the walks into it, or 0 (what
   // skip_box's walk finds without LOD: a skip box is that brick's box). Any pool state; within
-  // block_table_fits().
+  // block_table_fits(). Where the block table is current, also one-block boxes over constant
+  // cells whose value and far neighbours pass the test (skip_constant_blocks).
   void update_skip_blocks();
   const Buffer& skip_blocks() const { return skip_blocks_; }
   // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
