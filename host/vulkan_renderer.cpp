@@ -80,6 +80,7 @@ struct VulkanRenderer::Impl {
   Dims macro_grid{0, 0, 0};
   int dense_shift = 0;          // log2 of floats, or of z-slices when packed, per dense segment
   bool dense_packed = false;    // integer voxels as stored (dense.comp BT_VARIANT_PACKED)
+  uint32_t dense_texel_words = 4;  // packed: words per texel of its views (1 where it fits one view of 4-byte texels)
   DType dense_type = DType::Float32;
   std::optional<Forest> forest;
   std::unique_ptr<BrickReader> reader;
@@ -143,7 +144,7 @@ struct VulkanRenderer::Impl {
       } else {
         std::vector<VkFormat> texel(BT_DENSE_BINDING_COUNT, none);
         texel[BT_BINDING_TF] = rgba_f;
-        texel[BT_BINDING_DENSE] = dense_packed ? VK_FORMAT_R32G32B32A32_UINT : VK_FORMAT_R32_SFLOAT;
+        texel[BT_BINDING_DENSE] = !dense_packed ? VK_FORMAT_R32_SFLOAT : texel_words == 1 ? VK_FORMAT_R32_UINT : VK_FORMAT_R32G32B32A32_UINT;
         texel[BT_BINDING_MACROCELLS] = u32;
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_DENSE_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS, 1}, texel);
@@ -331,6 +332,9 @@ void VulkanRenderer::load_dense(const VolumeReader& raw, const VolumeFrame& fram
   else if (d.dtype == DType::UInt16) ranges(uint16_t(0));
   else ranges(int16_t(0));
   m.dense_packed = true;
+  // One word to a texel where the volume fits one view of them, as the brick pool's values
+  // (BrickPool::texel_words): a fetch and no pick of the word out of four.
+  m.dense_texel_words = nseg == 1 && !m.segment_bytes_opt && slice * size_t(d.dims[2]) <= m.ctx.max_texel_view_bytes(4) ? 1u : 4u;
   m.dense_type = d.dtype;
   m.is_forest = false;
   m.loaded = true;
@@ -441,7 +445,7 @@ Image VulkanRenderer::render(const Scene& s) {
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
-                                   m.is_forest ? m.pool->texel_words() : 4u, voxel_cells, table, skip_table);
+                                   m.is_forest ? m.pool->texel_words() : m.dense_packed ? m.dense_texel_words : 4u, voxel_cells, table, skip_table);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   // Block records N voxels wide, or without voxel cells as wide as the finest resident level's
   // cells: a roots-only frame's taps then change blocks once per root cell, not every N voxels

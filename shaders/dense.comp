@@ -15,11 +15,20 @@ layout(constant_id = BT_SPEC_SEGMENTS) const int kSegments = 1;
 // Slices per segment rather than voxels, so that no index exceeds 32 bits.
 layout(binding = BT_BINDING_DENSE) uniform usamplerBuffer voxels[BT_POOL_SEGMENTS];
 layout(constant_id = BT_SPEC_DTYPE) const int kDtype = 0;
+// 1: the volume fits one view of 4-byte texels (one segment, VulkanRenderer::load_dense), a
+// word to a texel, as the brick pool's values; else four.
+layout(constant_id = BT_SPEC_TEXEL_WORDS) const int kTexelWords = 4;
 
 float voxel(int x, int y, int z) {
   int seg = z >> P.forest.w;
   uint i = (uint((z & ((1 << P.forest.w) - 1)) * P.dims.y + y)) * uint(P.dims.x) + uint(x);
   uint w = kDtype == 0 ? i >> 2 : i >> 1;  // the 32-bit word
+  if (kTexelWords == 1) {
+    uint one = texelFetch(voxels[0], int(w)).x;
+    if (kDtype == 0) return float((one >> (8u * (i & 3u))) & 0xffu);
+    if (kDtype == 1) return float((one >> (16u * (i & 1u))) & 0xffffu);
+    return float(bitfieldExtract(int(one), int(16u * (i & 1u)), 16));
+  }
   int at = int(w >> 2);
   uvec4 t = texelFetch(voxels[0], at);
   if (kSegments > 1 && seg == 1) t = texelFetch(voxels[1], at);

@@ -966,8 +966,13 @@ TEST(VulkanPool, PackedDenseVolumeEqualsTheFloatOneInEveryModeAndSegmenting) {
     vk::RendererOptions o = test_options();
     o.pool_segment_bytes = 4096;  // 4 slices of 30x26 bytes a segment: 6 segments
     if (type != DType::UInt8) o.pool_segment_bytes = 8192;  // as many of 2-byte voxels
-    vk::VulkanRenderer one(test_options()), seg(o);
+    // One segment of one-word texels (the default here), one of four-word texels (a segment
+    // size given: VulkanRenderer::load_dense), and six segments.
+    vk::RendererOptions o4 = test_options();
+    o4.pool_segment_bytes = size_t(1) << 20;
+    vk::VulkanRenderer one(test_options()), four(o4), seg(o);
     one.load_dense(*reader, fr);
+    four.load_dense(*reader, fr);
     seg.load_dense(*reader, fr);
     const std::array<float, 2> range = one.dense_range();
     EXPECT_EQ(range[0], meta.value_min);
@@ -979,9 +984,11 @@ TEST(VulkanPool, PackedDenseVolumeEqualsTheFloatOneInEveryModeAndSegmenting) {
       const Image want = floats.render(s);
       const std::string what = std::string(dtype_name(type)) + " mode " + std::to_string(int(mode));
       EXPECT_TRUE(test::identical(one.render(s), want)) << what;
+      EXPECT_TRUE(test::identical(four.render(s), want)) << what << ", four words a texel";
       EXPECT_TRUE(test::identical(seg.render(s), want)) << what << ", segmented";
     }
     EXPECT_EQ(one.context().validation_messages(), 0);
+    EXPECT_EQ(four.context().validation_messages(), 0);
     EXPECT_EQ(seg.context().validation_messages(), 0);
     const auto error_of = [&](size_t segment_bytes) {
       vk::RendererOptions so = test_options();
