@@ -4,11 +4,12 @@
 # The readers' test writes its inputs with independent libraries: nibabel, h5py, tifffile from
 # Debian; pynrrd and SimpleITK (MetaImage) from PyPI, which Debian 12 does not package. VTK
 # (python3-vtk9) and Xvfb for tools/bench/vtk_compare.py, issue 9's yardstick: VTK's CPU ray caster.
+# vulkan-tools: vulkaninfo, which names the Vulkan device in docs/RESULTS.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
 missing=()
-for p in python3-venv python3-matplotlib python3-numpy python3-nibabel python3-h5py python3-tifffile python3-vtk9 xvfb xauth; do
+for p in python3-venv python3-matplotlib python3-numpy python3-nibabel python3-h5py python3-tifffile python3-vtk9 xvfb xauth vulkan-tools; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -gt 0 ]; then
