@@ -126,45 +126,72 @@ void BrickPool::update_skip_blocks() {
   bt::trace("skip blocks written");
 }
 
-// A block whose walks end in one cell (collapsed, or of a coarse leaf) holds one value, but its
-// brick's range covers the whole brick: in the water scene 24% of the cells are such blocks and
-// their bricks rarely pass the TF test, so the bricktree skipped 19% of the cells where the dense
-// shader's 8^3 macrocells skip 29%. A skip box one block wide holds corners up to one voxel past
-// its far faces (skip_box, BT_FLAG_APRON_SKIP), so its range is the cell's value together with
-// the values of the blocks beyond its far faces, edges and corner (a voxel brick's stored range,
-// or a cell's value). Read from the block table, so only where it is current (no walk misses: no
+// Skip boxes one block wide, for blocks that no brick's box skips: a box takes the corners up to
+// one voxel past its far faces (skip_box, BT_FLAG_APRON_SKIP), so its values are those of the
+// block and of the first layers of the seven blocks beyond its far faces, edges and corner.
+// Bounded by the blocks' own values: a cell's value where the walks end in one (collapsed, or of
+// a coarse leaf), a voxel brick's own range (its N^3 values, no apron), which for the block
+// itself may be narrowed by its stored range (apron both sides). In the water scene a quarter of
+// the cells lie in blocks of one cell, whose bricks' ranges span much more and rarely pass: the
+// bricktree skipped 19% of the cells where the dense shader's 8^3 macrocells skip 29%; with these
+// boxes about 35%. Read from the block table, so only where it is current (no walk misses: no
 // request is lost) and from host-visible values (not staging).
-void BrickPool::skip_constant_blocks(uint8_t* skip, const int64_t g[3]) const {
+void BrickPool::skip_constant_blocks(uint8_t* skip, const int64_t g[3]) {
   const int32_t* table = static_cast<const int32_t*>(block_table_.data());
   const uint8_t one_block = uint8_t(meta_.depth);  // 1 + the finest level, whose bricks are one block
-  const size_t dsize = dtype_size(meta_.dtype), seg = size_t(4) << segment_shift_;
+  const size_t dsize = dtype_size(meta_.dtype), seg = size_t(4) << segment_shift_, blocks = block_table_entries();
+  auto value_at = [&](size_t index) {
+    const size_t at = index * dsize;
+    const std::byte* p = static_cast<const std::byte*>(segments_.at(at / seg).data()) + at % seg;
+    return dispatch_storable(meta_.dtype, [&](auto t) {
+      decltype(t) v;
+      std::memcpy(&v, p, sizeof v);
+      return float(v);
+    });
+  };
+  // The voxel bricks' own ranges, per value slot, once per pool generation (a new TF only
+  // retests them): a scan of their values.
+  if (own_range_generation_ != generation_) {
+    own_range_.resize(2 * slots_.size());
+    const size_t cells = cells_;
+    for (size_t b = 0; b < blocks; ++b) {
+      if (table[b] < 0) continue;
+      const size_t slot = size_t(table[b]);
+      float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+      for (size_t i = 0; i < cells; ++i) {
+        const float v = value_at(slot * cells + i);
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+      own_range_[2 * slot] = lo;
+      own_range_[2 * slot + 1] = hi;
+    }
+    own_range_generation_ = generation_;
+  }
   auto widen_by = [&](int64_t b, float& lo, float& hi) {
     const int32_t e = table[b];
-    float a, z;
     if (e >= 0) {
-      a = slots_[size_t(e)].range[0];
-      z = slots_[size_t(e)].range[1];
+      lo = std::min(lo, own_range_[2 * size_t(e)]);
+      hi = std::max(hi, own_range_[2 * size_t(e) + 1]);
     } else {
-      const size_t at = size_t(-1 - int64_t(e)) * dsize;  // value index -1 - e (update_block_table)
-      const std::byte* p = static_cast<const std::byte*>(segments_.at(at / seg).data()) + at % seg;
-      a = z = dispatch_storable(meta_.dtype, [&](auto t) {
-        decltype(t) v;
-        std::memcpy(&v, p, sizeof v);
-        return float(v);
-      });
+      const float v = value_at(size_t(-1 - int64_t(e)));  // value index -1 - e (update_block_table)
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
     }
-    lo = std::min(lo, a);
-    hi = std::max(hi, z);
   };
   for (int64_t z = 0; z < g[2]; ++z)
     for (int64_t y = 0; y < g[1]; ++y)
       for (int64_t x = 0; x < g[0]; ++x) {
         const int64_t b = (z * g[1] + y) * g[0] + x;
-        if (skip[b] != 0 || table[b] >= 0) continue;
+        if (skip[b] != 0) continue;
         float lo = std::numeric_limits<float>::infinity(), hi = -lo;
         for (int i = 0; i < 8; ++i) {
           const int64_t nx = x + (i & 1), ny = y + ((i >> 1) & 1), nz = z + (i >> 2);
           if (nx < g[0] && ny < g[1] && nz < g[2]) widen_by((nz * g[1] + ny) * g[0] + nx, lo, hi);
+        }
+        if (table[b] >= 0) {  // both bounds hold: the narrower of each side
+          lo = std::max(lo, slots_[size_t(table[b])].range[0]);
+          hi = std::min(hi, slots_[size_t(table[b])].range[1]);
         }
         if (cull_test_.skip(lo, hi)) skip[b] = one_block;
       }

@@ -25,10 +25,11 @@ Buffer make_buffer(const Context& ctx, size_t bytes, int fill, Buffer::Usage usa
   return b;
 }
 
-// What the host keeps per value slot in use: its Slot record and its entry in the key -> slot
-// map (a libstdc++ node of 32 bytes and about a bucket pointer). Counted in the budget, so that a
-// full pool stays within it: at N = 4 and uint8 the bookkeeping is larger than the values.
-constexpr double kHostBytesPerValueSlot = 40.0 + 48.0;
+// What the host keeps per value slot in use: its Slot record, its entry in the key -> slot map
+// (a libstdc++ node of 32 bytes and about a bucket pointer) and, with a block table, its own
+// range (two floats). Counted in the budget, so that a full pool stays within it: at N = 4 and
+// uint8 the bookkeeping is larger than the values.
+constexpr double kHostBytesPerValueSlot = 40.0 + 48.0 + 8.0;
 constexpr double kHostBytesPerIndexSlot = 4.0;  // its owner
 
 // Value memory faulted in beyond the slots handed out (PoolPrefault): as much as one frame may
