@@ -153,19 +153,23 @@ void BrickPool::skip_constant_blocks(uint8_t* skip, const int64_t g[3]) {
   // retests them): a scan of their values.
   if (own_range_generation_ != generation_) {
     own_range_.resize(2 * slots_.size());
-    const size_t cells = cells_;
-    for (size_t b = 0; b < blocks; ++b) {
-      if (table[b] < 0) continue;
-      const size_t slot = size_t(table[b]);
-      float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-      for (size_t i = 0; i < cells; ++i) {
-        const float v = value_at(slot * cells + i);
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
+    dispatch_storable(meta_.dtype, [&](auto zero) {
+      using T = decltype(zero);
+      for (size_t b = 0; b < blocks; ++b) {
+        if (table[b] < 0) continue;
+        const size_t slot = size_t(table[b]), at = slot * vbytes_;  // a brick never straddles segments
+        const std::byte* p = static_cast<const std::byte*>(segments_.at(at / seg).data()) + at % seg;
+        T lo = std::numeric_limits<T>::max(), hi = std::numeric_limits<T>::lowest();
+        for (uint32_t i = 0; i < cells_; ++i) {
+          T v;
+          std::memcpy(&v, p + size_t(i) * sizeof(T), sizeof v);
+          lo = std::min(lo, v);
+          hi = std::max(hi, v);
+        }
+        own_range_[2 * slot] = float(lo);
+        own_range_[2 * slot + 1] = float(hi);
       }
-      own_range_[2 * slot] = lo;
-      own_range_[2 * slot + 1] = hi;
-    }
+    });
     own_range_generation_ = generation_;
   }
   auto widen_by = [&](int64_t b, float& lo, float& hi) {
