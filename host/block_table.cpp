@@ -120,7 +120,7 @@ void BrickPool::update_skip_blocks() {
     fill_box(table, g, nlog, org, meta_.tree_size >> (nlog * level), uint8_t(level + 1));
     return false;  // the coarsest skippable brick is the skip box
   });
-  if (block_table_generation_ == generation_ && !staging_) skip_constant_blocks(table, g);
+  if (block_table_generation_ == generation_ && !staging_) skip_block_boxes(table, g);
   skip_blocks_generation_ = generation_;
   skip_blocks_cull_version_ = cull_version_;
   bt::trace("skip blocks written");
@@ -136,7 +136,7 @@ void BrickPool::update_skip_blocks() {
 // bricktree skipped 19% of the cells where the dense shader's 8^3 macrocells skip 29%; with these
 // boxes about 35%. Read from the block table, so only where it is current (no walk misses: no
 // request is lost) and from host-visible values (not staging).
-void BrickPool::skip_constant_blocks(uint8_t* skip, const int64_t g[3]) {
+void BrickPool::skip_block_boxes(uint8_t* skip, const int64_t g[3]) {
   const int32_t* table = static_cast<const int32_t*>(block_table_.data());
   const uint8_t one_block = uint8_t(meta_.depth);  // 1 + the finest level, whose bricks are one block
   const size_t dsize = dtype_size(meta_.dtype), seg = size_t(4) << segment_shift_, blocks = block_table_entries();

@@ -101,7 +101,7 @@ class BrickPool {
   // the level of the coarsest skippable brick on the path of the walks into it, or 0 (what
   // skip_box's walk finds without LOD: a skip box is that brick's box). Any pool state; within
   // block_table_fits(). Where the block table is current, also one-block boxes for the other
-  // blocks whose own values and far neighbours' pass the test (skip_constant_blocks).
+  // blocks whose own values and far neighbours' pass the test (skip_block_boxes).
   void update_skip_blocks();
   const Buffer& skip_blocks() const { return skip_blocks_; }
   // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
@@ -197,7 +197,7 @@ class BrickPool {
   void set_child_org(Slot& child, const Slot& parent, int cell) const;
   void link_children(NodeKey k, int32_t value_slot, const std::vector<int32_t>& children);
   void set_cull_bit(int32_t slot, const float range[2]);
-  void skip_constant_blocks(uint8_t* skip, const int64_t g[3]);  // block_table.cpp
+  void skip_block_boxes(uint8_t* skip, const int64_t g[3]);  // block_table.cpp
   void seal_after_commit(int32_t slot);
   int32_t* child_entries(int32_t index_slot);
   const int32_t* child_entries(int32_t index_slot) const;
@@ -226,7 +226,7 @@ class BrickPool {
   Buffer block_table_, skip_blocks_;
   uint64_t block_table_generation_ = ~uint64_t(0), skip_blocks_generation_ = ~uint64_t(0);
   uint64_t cull_version_ = 0, skip_blocks_cull_version_ = ~uint64_t(0);  // update_culling's recomputations
-  std::vector<float> own_range_;  // per value slot: a voxel brick's own min, max (skip_constant_blocks)
+  std::vector<float> own_range_;  // per value slot: a voxel brick's own min, max (skip_block_boxes)
   uint64_t own_range_generation_ = ~uint64_t(0);
   // Calls f(node's value slot, index slot, voxel origin, level) for every resident node reachable
   // from the roots, parents first; f returns whether to go on below the node.
