@@ -4,7 +4,8 @@ scene bt-render renders, and bt-render's dense and bricktree shaders on it, alte
 (BENCH.md). The scene (camera, transfer function, step, shading) is bt-render's, saved with
 --save-scene; VTK gets the same camera, the TF's control points as its colour and opacity functions
 (opacity per voxel of distance, as SEMANTICS.md's correction), the same sample distance and Phong
-terms, and its default threads. A frame is the median of --repeat renders after the first (VTK's
+terms, and its default threads (--threads K: K VTK threads and LP_NUM_THREADS=K for lavapipe, to
+see how each scales with cores). A frame is the median of --repeat renders after the first (VTK's
 first pays for its setup, the shaders' for their compile). Prints ratios and writes CSV.
 
 Needs the Debian packages python3-vtk9 and xvfb (benchmark only: nothing in the render path uses
@@ -23,7 +24,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import benchlib  # noqa: E402
 
 
-def vtk_frames(raw, meta, scene, repeat, png=None):
+def vtk_frames(raw, meta, scene, repeat, png=None, threads=0):
     import vtk  # python3-vtk9
 
     dims = meta["dims"]
@@ -63,6 +64,8 @@ def vtk_frames(raw, meta, scene, repeat, png=None):
         prop.SetSpecularPower(sh["shininess"])
 
     mapper = vtk.vtkFixedPointVolumeRayCastMapper()
+    if threads:
+        mapper.SetNumberOfThreads(threads)
     mapper.SetInputConnection(reader.GetOutputPort())
     mapper.SetAutoAdjustSampleDistances(0)
     mapper.SetLockSampleDistanceToInputSpacing(0)
@@ -104,8 +107,8 @@ def vtk_frames(raw, meta, scene, repeat, png=None):
     return 1000 * statistics.median(times), mapper.GetNumberOfThreads()
 
 
-def bt_frame(cmd):
-    p = subprocess.run(cmd, check=True, capture_output=True, text=True)
+def bt_frame(cmd, env=None):
+    p = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env)
     m = re.search(r"repeated \d+ frames: median ([0-9.]+) ms", p.stdout + p.stderr)
     if not m:
         sys.exit("vtk_compare: no frame time in the output of " + " ".join(cmd))
@@ -123,7 +126,11 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", default="out/bench")
     ap.add_argument("--csv", default="out/bench/vtk_compare.csv")
+    ap.add_argument("--threads", type=int, default=0, help="threads for VTK and for lavapipe (LP_NUM_THREADS); 0: their defaults")
     a = ap.parse_args()
+    if a.threads < 0:
+        sys.exit(f"vtk_compare: --threads {a.threads}: must be 0 (defaults) or more")
+    env = dict(os.environ, LP_NUM_THREADS=str(a.threads)) if a.threads else None
     os.makedirs(a.out, exist_ok=True)
     meta = json.load(open(os.path.splitext(a.raw)[0] + ".json"))
     # The forest beside the raw volume where there is one (out/bench-data), else built into --out.
@@ -145,17 +152,18 @@ def main():
     runs = {k: [] for k in ["vtk fixed-point ray cast"] + list(configs)}
     threads = 0
     for _ in range(a.reps):
-        ms, threads = vtk_frames(a.raw, meta, scene, a.repeat, os.path.join(a.out, "vtk-compare-vtk.png"))
+        ms, threads = vtk_frames(a.raw, meta, scene, a.repeat, os.path.join(a.out, "vtk-compare-vtk.png"), a.threads)
         runs["vtk fixed-point ray cast"].append(ms)
         for k, cmd in configs.items():
-            runs[k].append(bt_frame(cmd))
+            runs[k].append(bt_frame(cmd, env))
     med = {k: statistics.median(v) for k, v in runs.items()}
     vtk_ms = med["vtk fixed-point ray cast"]
     rows = []
     for k, v in med.items():
         print(f"{a.size}  {k:28s} {v:8.1f} ms   vtk / this: {vtk_ms / v:5.2f}")
         rows.append({"git_rev": benchlib.git_rev(), "volume": a.raw, "size": a.size, "renderer": k, "ms": round(v, 1), "vtk_over_this": round(vtk_ms / v, 3),
-                     "runs_ms": " ".join(f"{x:.1f}" for x in runs[k]), "vtk_threads": threads})
+                     "runs_ms": " ".join(f"{x:.1f}" for x in runs[k]), "vtk_threads": threads,
+                     "lavapipe_threads": a.threads or os.environ.get("LP_NUM_THREADS", "default")})
     print(f"target: a frame <= 0.3 s and 3x faster than VTK's CPU ray caster; bricktree {med['bricktree shader'] / 1000:.3f} s, "
           f"{vtk_ms / med['bricktree shader']:.2f}x VTK ({threads} VTK threads)")
     with open(a.csv, "w", newline="") as f:
