@@ -150,10 +150,16 @@ Context::Context(const ContextOptions& o) {
     physical_ = devs[size_t(pick)];
     vkGetPhysicalDeviceProperties(physical_, &props_);
     VkPhysicalDeviceMaintenance3Properties m3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+    VkPhysicalDeviceSubgroupProperties sg{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+    m3.pNext = &sg;
     VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
     p2.pNext = &m3;
     vkGetPhysicalDeviceProperties2(physical_, &p2);
     max_allocation_ = size_t(m3.maxMemoryAllocationSize);
+    // The DVR march leaves its sample loop when any lane of the subgroup meets a skip or a run
+    // (subgroupAny, march.glsl); Vulkan 1.1 makes only the basic subgroup operations mandatory.
+    if (!(sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) || !(sg.supportedOperations & VK_SUBGROUP_FEATURE_VOTE_BIT))
+      throw Error(std::string("Vulkan: ") + props_.deviceName + " has no subgroup vote operations in compute shaders (the ray march needs them); devices: " + describe(devs));
     vkGetPhysicalDeviceMemoryProperties(physical_, &mem_);
     uint32_t nq = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, nullptr);

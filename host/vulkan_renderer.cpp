@@ -512,7 +512,9 @@ Image VulkanRenderer::render(const Scene& s) {
   } else {
     // Passes that keep each SIMD group under lavapipe's 65535 loop iterations (march.glsl). A
     // group runs each loop as long as its longest lane, and every loop at least once. One
-    // iteration of the march loop costs at most: itself, skip_box's walk, a skip's two searches
+    // iteration of the march loop costs at most: itself and, for DVR, one of the loop around it
+    // (entered again after each skip or run; the lanes of a group leave the sample loop together,
+    // so they count its iterations alike), skip_box's walk, a skip's two searches
     // (or a transparent cell's, or an isosurface's cropped pair: three searches of two loops each; and under sort-last the
     // search to the end of another process's tree), the sample's walks - one per block the taps touch (8 at most,
     // for the corners and the gradient together, in two loops; in DVR one loop of walks and one
@@ -525,13 +527,13 @@ Image VulkanRenderer::render(const Scene& s) {
     const int max_steps = int(std::ceil(diag / double(p.step))) + 2;
     const int run_steps = m.run_steps > 0 ? m.run_steps : 64;
     const int walks = block_records ? 9 : 33;
-    int per_iteration = 4 + 8 * (log2i(max_steps) + 1) + walks * (int(m.meta.depth) + 1) + (block_records ? 18 : 0) +
+    int per_iteration = 5 + 8 * (log2i(max_steps) + 1) + walks * (int(m.meta.depth) + 1) + (block_records ? 18 : 0) +
                         (p.mode == RenderMode::Dvr && runs ? run_steps + 1 : 0);
     // Reading the block table, an iteration has no walks but MIP's skip walk, no runs and no
-    // requests: the march loop, one skip's search (two loops) and under sort-last the search to
-    // a tree's end (two more), each loop counted with a step of margin.
+    // requests: the march loop and the one around it, one skip's search (two loops) and under
+    // sort-last the search to a tree's end (two more), each loop counted with a step of margin.
     if (table)
-      per_iteration = 4 + (m.pool->owns_all() ? 2 : 4) * (log2i(max_steps) + 2) + (p.mode == RenderMode::Mip ? int(m.meta.depth) + 1 : 0);
+      per_iteration = 5 + (m.pool->owns_all() ? 2 : 4) * (log2i(max_steps) + 2) + (p.mode == RenderMode::Mip ? int(m.meta.depth) + 1 : 0);
     if (probe) per_iteration = 0;
     // An isosurface hit costs, once per ray, its bisections' samples and a gradient.
     const int reserve = p.mode == RenderMode::Iso ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) + 8 * (BT_ISO_BISECTIONS + 2) : 0;

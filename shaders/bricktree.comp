@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_KHR_shader_subgroup_vote : require
 // Bricktree renderer: per-corner traversal of the tree (paper, Algorithms 2 and 4) with
 // neighbour reuse, level of detail by projected brick size, and transfer-function culling.
 // Bricks not in the pool are replaced by their parent's cell and requested (host/brick_pool.h).

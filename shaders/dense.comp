@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_KHR_shader_subgroup_vote : require
 // Dense baseline: the whole volume in texel buffers (segments of at most one view each, as the
 // brick pool), plain trilinear sampling, and a macrocell grid for empty-space skipping
 // (the host marks the macrocells whose voxel range the TF maps to zero opacity), as OSPRay's

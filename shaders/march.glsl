@@ -209,67 +209,99 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
     acc = s.a;
   }
 #endif
-  int it = 0;  // iterations of this loop in this pass
-  for (int k = k_first;; ++k) {
-    float t = t0 + (float(k) + j) * h;
-    if (t > t1) break;
-#ifdef BT_PASSES
-    if (it++ >= it_end) {
-      rays[idx] = k;
-      return vec4(c, acc);
-    }
-#endif
-    vec3 p = point_at(o, d, t);
-    if (!keeps(p)) {
-      k = max(k, k_resume);
-      continue;
-    }
+  int it = 0;  // iterations of the sample loop in this pass
+  int k = k_first;
+  bool paused = false;  // this pass's iterations spent: the next pass goes on from k
+  // Two loops: the inner one takes the samples one by one; a skip or a run (a final cell's
+  // samples) leaves it, for the outer one's search of how far it goes and the run's compositing.
+  // Lavapipe runs all code of a loop body every iteration, taken by a lane or not, so in one loop
+  // the search cost every sample its price (a third of a dense turbulence frame without culling).
+  // The lanes of a subgroup leave the inner loop together (subgroupAny), so that none waits in
+  // the outer loop while the others march on: a lane without a skip or run of its own goes on
+  // with its next sample after the outer loop's turn, and the lanes count iterations alike
+  // (the host's passes). The samples taken, and their order, are those of the reference.
+  for (;;) {
     ivec3 blo, bhi;
-#ifdef BT_OWNED
-    if (kOwned && !owned_at(p, blo, bhi)) {  // another process's samples: on to the tree's end
-      k = last_in_tree(o, d, t0, t1, j, h, k, blo, bhi);
-      continue;
-    }
-#endif
-    // Where the samples after this one are jumped over or run through, one search finds how far
-    // (last_in_box): a skip's box, or a run's.
-    bool jump = cull && skip_box(p, blo, bhi), run = false;
+    bool jump = false, run = false, done = false, cell = false;
+    float cell_v = 0.0;
     vec3 run_rgb = vec3(0.0);
     float run_a = 0.0;
-    if (!jump) {
-      float cv[8];
-      float v = sample_at(p, cv);
-      vec4 tf = tf_lookup(v);
-      if (tf.a > 0.0) {
-        float a = correct_opacity(tf.a, h);
-        vec3 rgb = tf.rgb;
-        if (kShading) rgb = shade(rgb, gradient_at(p, cv), eye);
-        float w = (1.0 - acc) * a;
-        c += w * rgb;
-        acc += w;
+    for (;; ++k) {
+      float t = t0 + (float(k) + j) * h;
+      if (t > t1) {
+        done = true;
+        break;
       }
-      sample_done(kShading && tf.a > 0.0);
-      if (acc >= P.march.y) break;
-#ifdef BT_RUNS
-      // A run: the next samples whose corners all lie in the final cell that this sample's first
-      // corner came from have that cell's value (cv[0]); shaded, with their taps one voxel
-      // further in the cell too, zero gradient. Transparent, they are jumped over; otherwise
-      // composited one step at a time as the full path would (bit for bit), up to the last
-      // kept sample. Where the run ends is searched before its loop, so that the loop only
-      // composites: lavapipe runs all code of a loop body for every lane, masked or not, and a
-      // coarse frame spends most of its steps in runs.
-      ivec3 clo, chi;
-      if (sample_cell(clo, chi)) {
-        vec4 tc = tf_lookup(cv[0]);
-        run = tc.a > 0.0;
-        jump = !run;
-        blo = run && kShading ? clo + 1 : clo;
-        bhi = run && kShading ? chi - 1 : chi;
-        run_rgb = tc.rgb;
-        run_a = correct_opacity(tc.a, h);
+#ifdef BT_PASSES
+      if (it++ >= it_end) {
+        paused = true;
+        break;
       }
 #endif
+      vec3 p = point_at(o, d, t);
+      bool take = keeps(p);
+      if (!take) k = max(k, k_resume);
+#ifdef BT_OWNED
+      if (take && kOwned && !owned_at(p, blo, bhi)) {  // another process's samples: on to the tree's end
+        k = last_in_tree(o, d, t0, t1, j, h, k, blo, bhi);
+        take = false;
+      }
+#endif
+      if (take) {
+        jump = cull && skip_box(p, blo, bhi);
+        if (!jump) {
+          float cv[8];
+          float v = sample_at(p, cv);
+          vec4 tf = tf_lookup(v);
+          if (tf.a > 0.0) {
+            float a = correct_opacity(tf.a, h);
+            vec3 rgb = tf.rgb;
+            if (kShading) rgb = shade(rgb, gradient_at(p, cv), eye);
+            float w = (1.0 - acc) * a;
+            c += w * rgb;
+            acc += w;
+          }
+          sample_done(kShading && tf.a > 0.0);
+          if (acc >= P.march.y) {
+            done = true;
+            break;
+          }
+#ifdef BT_RUNS
+          ivec3 clo, chi;
+          if (sample_cell(clo, chi)) {
+            cell = true;
+            cell_v = cv[0];
+            blo = clo;
+            bhi = chi;
+          }
+#endif
+        }
+      }
+      bool ev = jump || cell;
+      if (subgroupAny(ev)) {
+        if (!ev) ++k;  // sample k is done
+        break;
+      }
     }
+    if (done || paused) break;
+#ifdef BT_RUNS
+    // A run: the next samples whose corners all lie in the final cell that this sample's first
+    // corner came from have that cell's value (cv[0]); shaded, with their taps one voxel
+    // further in the cell too, zero gradient. Transparent, they are jumped over; otherwise
+    // composited one step at a time as the full path would (bit for bit), up to the last kept
+    // sample. Where the run ends is searched before its loop, so that the loop only composites.
+    if (cell) {
+      vec4 tc = tf_lookup(cell_v);
+      run = tc.a > 0.0;
+      jump = !run;
+      if (run && kShading) {
+        blo += 1;
+        bhi -= 1;
+      }
+      run_rgb = tc.rgb;
+      run_a = correct_opacity(tc.a, h);
+    }
+#endif
     if (jump || run) {
       int k_end = last_in_box(o, d, t0, t1, j, h, k, blo, bhi, run);
       if (jump) {
@@ -285,10 +317,12 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
         }
         if (acc >= P.march.y) break;
       }
+      ++k;
     }
   }
 #ifdef BT_PASSES
-  rays[idx] = -1;
+  rays[idx] = paused ? k : -1;
+  if (paused) return vec4(c, acc);
 #endif
   float rest = 1.0 - acc;
   return vec4(c.r + rest * bg.r, c.g + rest * bg.g, c.b + rest * bg.b, acc);
@@ -308,47 +342,64 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
 #ifdef BT_PASSES
   if (P.passes.x == 0) mx = imageLoad(target, pixel()).x;
 #endif
-  int it = 0;  // iterations of this loop in this pass
-  for (int k = k_first;; ++k) {
-    float t = t0 + (float(k) + j) * h;
-    if (t > t1) break;
-#ifdef BT_PASSES
-    if (it++ >= it_end) {
-      rays[idx] = k;
-      return vec4(mx, 0.0, 0.0, 0.0);
-    }
-#endif
-    vec3 p = point_at(o, d, t);
-    if (!keeps(p)) {
-      k = max(k, k_resume);
-      continue;
-    }
-    g_ray_max = mx;
+  int it = 0;  // iterations of the sample loop in this pass
+  int k = k_first;
+  bool paused = false;
+  for (;;) {  // the two loops of march_dvr, for the same reason
     ivec3 blo, bhi;
-    bool jump = cull && skip_box(p, blo, bhi), run = false;
-    float cv[8];
-    if (!jump) {
-      float v = sample_at(p, cv);
-      if (v > mx) mx = v;
-#ifdef BT_RUNS
-      // The samples whose corners all lie in corner 0's final cell have its value (as in DVR):
-      // up to the last kept one, which must not count.
-      ivec3 clo, chi;
-      if (sample_cell(clo, chi)) {
-        run = true;
-        blo = clo;
-        bhi = chi;
+    bool jump = false, run = false, done = false;
+    float cv0 = 0.0;
+    for (;; ++k) {
+      float t = t0 + (float(k) + j) * h;
+      if (t > t1) {
+        done = true;
+        break;
+      }
+#ifdef BT_PASSES
+      if (it++ >= it_end) {
+        paused = true;
+        break;
       }
 #endif
+      vec3 p = point_at(o, d, t);
+      if (!keeps(p)) {
+        k = max(k, k_resume);
+      } else {
+        g_ray_max = mx;
+        jump = cull && skip_box(p, blo, bhi);
+        if (!jump) {
+          float cv[8];
+          float v = sample_at(p, cv);
+          if (v > mx) mx = v;
+#ifdef BT_RUNS
+          // The samples whose corners all lie in corner 0's final cell have its value (as in
+          // DVR): up to the last kept one, which must not count.
+          ivec3 clo, chi;
+          if (sample_cell(clo, chi)) {
+            run = true;
+            cv0 = cv[0];
+            blo = clo;
+            bhi = chi;
+          }
+#endif
+        }
+      }
+      bool ev = jump || run;
+      if (subgroupAny(ev)) {
+        if (!ev) ++k;  // sample k is done
+        break;
+      }
     }
+    if (done || paused) break;
     if (jump || run) {  // one search site for both (as in DVR)
       int kl = last_in_box(o, d, t0, t1, j, h, k, blo, bhi, run);
-      if (run && kl > k && cv[0] > mx) mx = cv[0];
-      k = kl;
+      if (run && kl > k && cv0 > mx) mx = cv0;
+      k = kl + 1;
     }
   }
 #ifdef BT_PASSES
-  rays[idx] = -1;
+  rays[idx] = paused ? k : -1;
+  if (paused) return vec4(mx, 0.0, 0.0, 0.0);
 #endif
   if (!(mx > -BT_INF)) return vec4(bg, 0.0);
   vec4 tf = tf_lookup(mx);
@@ -391,56 +442,81 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
   }
 #endif
   bool crop = P.crop_lo.w != 0.0;
-  int it = 0;  // iterations of this loop in this pass
-  for (int k = k_first;; ++k) {
-    float t = t0 + (float(k) + j) * h;
-    if (t > t1) break;
-#ifdef BT_PASSES
-    if (it++ >= it_end) {
-      rays[idx] = k;
-      return vec4(t_prev, below_prev ? 1.0 : 0.0, have ? 1.0 : 0.0, 0.0);
-    }
-#endif
-    vec3 p = point_at(o, d, t);
-    if (!keeps(p)) {  // pairs are of consecutive kept samples only
-      have = false;
-      k = max(k, k_resume);
-      continue;
-    }
+  int it = 0;  // iterations of the sample loop in this pass
+  int k = k_first;
+  bool paused = false, hit = false;
+  float t_hit = 0.0;  // the sample after the crossing (t_prev: the one before)
+  // The two loops of march_dvr, for the same reason; the hit's bisection and shading after both,
+  // once per ray, rather than in the loop's body, where every sample paid for them.
+  for (;;) {
     ivec3 blo, bhi;
-    bool skip = cull && skip_box(p, blo, bhi);
-    float cv[8];
-    bool below = sample_at(p, cv) < iso;
-    if (have && below != below_prev) {
-#ifdef BT_PASSES
-      rays[idx] = -1;
-#endif
-      return iso_hit(o, d, t_prev, t, below_prev, iso);
-    }
-    // One search site (as in DVR): a skip's box or corner 0's final cell on this sample's side
-    // hold no crossing; not past a cropped-away sample, which must end the pair.
-    int kj = k;
-    bool run = false;
-#ifdef BT_RUNS
-    ivec3 clo, chi;
-    if (!skip && sample_cell(clo, chi) && ((cv[0] < iso) == below)) {
-      run = true;
-      blo = clo;
-      bhi = chi;
-    }
-#endif
-    if (skip || run) kj = last_in_box(o, d, t0, t1, j, h, k, blo, bhi, crop);
-    if (kj > k) {
-      k = kj;
+    bool skip = false, run = false, done = false, below = false;
+    float t = 0.0;
+    for (;; ++k) {
       t = t0 + (float(k) + j) * h;
+      if (t > t1) {
+        done = true;
+        break;
+      }
+#ifdef BT_PASSES
+      if (it++ >= it_end) {
+        paused = true;
+        break;
+      }
+#endif
+      vec3 p = point_at(o, d, t);
+      if (!keeps(p)) {  // pairs are of consecutive kept samples only
+        have = false;
+        k = max(k, k_resume);
+      } else {
+        skip = cull && skip_box(p, blo, bhi);
+        float cv[8];
+        below = sample_at(p, cv) < iso;
+        if (have && below != below_prev) {
+          hit = true;
+          t_hit = t;
+          break;
+        }
+        // One search site (as in DVR): a skip's box or corner 0's final cell on this sample's
+        // side hold no crossing; not past a cropped-away sample, which must end the pair.
+#ifdef BT_RUNS
+        ivec3 clo, chi;
+        if (!skip && sample_cell(clo, chi) && ((cv[0] < iso) == below)) {
+          run = true;
+          blo = clo;
+          bhi = chi;
+        }
+#endif
+        if (!skip && !run) {
+          have = true;
+          below_prev = below;
+          t_prev = t;
+        }
+      }
+      bool ev = skip || run;
+      if (subgroupAny(ev)) {
+        if (!ev) ++k;  // sample k is done
+        break;
+      }
     }
-    have = true;
-    below_prev = below;
-    t_prev = t;
+    if (done || paused || hit) break;
+    if (skip || run) {
+      int kj = last_in_box(o, d, t0, t1, j, h, k, blo, bhi, crop);
+      if (kj > k) {
+        k = kj;
+        t = t0 + (float(k) + j) * h;
+      }
+      have = true;
+      below_prev = below;
+      t_prev = t;
+      ++k;
+    }
   }
 #ifdef BT_PASSES
-  rays[idx] = -1;
+  rays[idx] = paused ? k : -1;
+  if (paused) return vec4(t_prev, below_prev ? 1.0 : 0.0, have ? 1.0 : 0.0, 0.0);
 #endif
+  if (hit) return iso_hit(o, d, t_prev, t_hit, below_prev, iso);
   return vec4(bg, 0.0);
 }
 
