@@ -47,6 +47,12 @@ bool BrickPool::block_table_fits() const {
          block_table_entries() < (size_t(1) << 31);
 }
 
+bool BrickPool::block_quads_fit() const {
+  const size_t entries = block_table_entries();
+  return block_table_fits() && entries * (sizeof(int32_t) + 4 * sizeof(int32_t) + 1) <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) &&
+         entries * 4 * sizeof(int32_t) <= ctx_.max_texel_view_bytes(4 * sizeof(int32_t));
+}
+
 template <class F> void BrickPool::walk_resident(F&& f) const {
   struct Node {
     int32_t value_slot, index_slot;
@@ -102,6 +108,24 @@ void BrickPool::update_block_table() {
     }
     return true;
   });
+  if (block_quads_fit()) {
+    if (block_quads_.size() < entries * 4 * sizeof(int32_t))
+      block_quads_ = Buffer(ctx_, std::max<size_t>(entries * 4 * sizeof(int32_t), 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
+    int32_t* quads = static_cast<int32_t*>(block_quads_.data());
+    for (int64_t z = 0; z < g[2]; ++z)
+      for (int64_t y = 0; y < g[1]; ++y) {
+        const int32_t* row = table + (z * g[1] + y) * g[0];
+        const int32_t* up = table + (z * g[1] + std::min(y + 1, g[1] - 1)) * g[0];  // +y, clamped as the shader's b1
+        int32_t* q = quads + 4 * (z * g[1] + y) * g[0];
+        for (int64_t x = 0; x < g[0]; ++x) {
+          const int64_t x1 = std::min(x + 1, g[0] - 1);
+          q[4 * x] = row[x];
+          q[4 * x + 1] = row[x1];
+          q[4 * x + 2] = up[x];
+          q[4 * x + 3] = up[x1];
+        }
+      }
+  }
   block_table_generation_ = generation_;
   bt::trace("block table written");
 }

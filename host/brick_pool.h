@@ -97,6 +97,13 @@ class BrickPool {
   void update_block_table();
   // The table, or 16 bytes before the first update (every pipeline binds it).
   const Buffer& block_table() const { return block_table_; }
+  // The same records four to a 16-byte texel: per block its own and those of the next blocks
+  // on +x, +y and +x+y (the block itself beyond the grid's last), so that a sample's eight
+  // records are two fetches, not eight (bricktree.comp table_blocks). Written with the table
+  // where the four times larger copy fits the table's share as well (20 bytes a block, and the
+  // skip byte); else the shader reads the table.
+  bool block_quads_fit() const;
+  const Buffer& block_quads() const { return block_quads_; }
   // Its companion for skipping in DVR and isosurfaces, after update_culling(): per block, 1 +
   // the level of the coarsest skippable brick on the path of the walks into it, or 0 (what
   // skip_box's walk finds without LOD: a skip box is that brick's box). Any pool state; within
@@ -223,7 +230,7 @@ class BrickPool {
   std::vector<Buffer> segments_;
   std::unique_ptr<PoolPrefault> prefault_;  // on segments_: declared after them, stopped first
   Buffer trees_, cull_, mip_bound_, used_, requests_;
-  Buffer block_table_, skip_blocks_;
+  Buffer block_table_, block_quads_, skip_blocks_;
   uint64_t block_table_generation_ = ~uint64_t(0), skip_blocks_generation_ = ~uint64_t(0);
   uint64_t cull_version_ = 0, skip_blocks_cull_version_ = ~uint64_t(0);  // update_culling's recomputations
   std::vector<float> own_range_;  // per value slot: a voxel brick's own min, max (skip_block_boxes)

@@ -90,8 +90,9 @@ struct VulkanRenderer::Impl {
   bool runs = true, specialise = true;
   uint64_t runs_generation = ~uint64_t(0);  // the pool generation runs_pay was found for
   bool runs_pay = true;
-  bool blocks = true, block_table = true, skip_table = true;
+  bool blocks = true, block_table = true, block_quads = true, skip_table = true;
   bool read_table = false;  // the last frame's blocks came from the block table
+  bool read_quads = false;  // ... four records to a texel
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
   uint32_t texel_words = 0;
@@ -103,7 +104,7 @@ struct VulkanRenderer::Impl {
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), skip_table(o.skip_table), cull_everything(o.debug_cull_everything),
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), block_quads(o.block_quads), skip_table(o.skip_table), cull_everything(o.debug_cull_everything),
         pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps), search_guess(o.debug_search_guess), texel_words(o.debug_texel_words) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
@@ -114,19 +115,21 @@ struct VulkanRenderer::Impl {
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
                             RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words, bool voxel_cells,
-                            bool table, bool skip_table) {
+                            bool table, bool quads, bool skip_table) {
     block_records = block_records && forest;
     table = table && block_records;
+    quads = quads && table;
     const bool owned = forest && pool && !pool->owns_all();
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
                           (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : texel_words == 1 ? 1u << 24 : 0u) |
-                          (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u) | (skip_table ? 1u << 25 : 0u);
+                          (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u) | (skip_table ? 1u << 25 : 0u) |
+                          (quads ? 1u << 26 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
-                                           runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words, skip_table ? 1u : 0u};
+                                           runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words, skip_table ? 1u : 0u, quads ? 1u : 0u};
       const Spirv code = spirv(forest, mode, block_records, voxel_cells, table, probe, !forest && dense_packed);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
@@ -137,7 +140,7 @@ struct VulkanRenderer::Impl {
         texel[BT_BINDING_VALUES] = texel_words == 1 ? VK_FORMAT_R32_UINT : texel_words == 2 ? VK_FORMAT_R32G32_UINT : VK_FORMAT_R32G32B32A32_UINT;
         texel[BT_BINDING_CHILDREN] = VK_FORMAT_R32G32B32A32_SINT;
         texel[BT_BINDING_CULL] = u32;
-        texel[BT_BINDING_BLOCKS] = VK_FORMAT_R32_SINT;
+        texel[BT_BINDING_BLOCKS] = quads ? VK_FORMAT_R32G32B32A32_SINT : VK_FORMAT_R32_SINT;
         texel[BT_BINDING_SKIP_BLOCKS] = u32;
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS}, texel);
@@ -434,6 +437,8 @@ Image VulkanRenderer::render(const Scene& s) {
                      m.pool->block_table_fits();
   if (table) m.pool->update_block_table();
   m.read_table = table;
+  const bool quads = table && m.block_quads && m.pool->block_quads_fit();
+  m.read_quads = quads;
   // Skips from the skip blocks wherever no LOD decides the walks (any pool state): a frame that
   // reads the block table always has them in its module, culling or not (masked, they cost a
   // fetch where the walk cost its loop).
@@ -445,7 +450,7 @@ Image VulkanRenderer::render(const Scene& s) {
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
-                                   m.is_forest ? m.pool->texel_words() : m.dense_packed ? m.dense_texel_words : 4u, voxel_cells, table, skip_table);
+                                   m.is_forest ? m.pool->texel_words() : m.dense_packed ? m.dense_texel_words : 4u, voxel_cells, table, quads, skip_table);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   // Block records N voxels wide, or without voxel cells as wide as the finest resident level's
   // cells: a roots-only frame's taps then change blocks once per root cell, not every N voxels
@@ -472,7 +477,7 @@ Image VulkanRenderer::render(const Scene& s) {
     pl.bind(BT_BINDING_USED, pool.used());
     pool.clear_requests();
     pl.bind(BT_BINDING_REQUESTS, pool.requests_buffer());
-    pl.bind(BT_BINDING_BLOCKS, pool.block_table());
+    pl.bind(BT_BINDING_BLOCKS, quads ? pool.block_quads() : pool.block_table());
   }
   std::optional<Buffer> macro_bits;
   if (!m.is_forest) {
@@ -622,6 +627,7 @@ void VulkanRenderer::write_brick(int tree, uint32_t brick, const std::byte* valu
 }
 
 bool VulkanRenderer::read_block_table() const { return impl_->read_table; }
+bool VulkanRenderer::read_block_quads() const { return impl_->read_quads; }
 
 std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {
   const Impl& m = *impl_;

@@ -41,6 +41,9 @@ struct RendererOptions {
   // where the pool is complete, LOD is off and the table fits; off only to test that this
   // changes nothing.
   bool block_table = true;
+  // The block table read four records to a texel (BrickPool::block_quads) where they fit; off
+  // only to test that this changes nothing.
+  bool block_quads = true;
   // Skips read from the skip blocks (BrickPool::update_skip_blocks) instead of walked, in DVR
   // and isosurfaces without LOD, where the table fits; off only to test that this changes nothing.
   bool skip_table = true;
@@ -119,6 +122,8 @@ class VulkanRenderer {
   BrickPool& pool();
   // Whether the last frame read its blocks' records from the block table (RendererOptions::block_table).
   bool read_block_table() const;
+  // And whether four records to a texel (RendererOptions::block_quads).
+  bool read_block_quads() const;
   const BrickReader& reader() const;
 
  private:

@@ -432,6 +432,10 @@ void sample_done(bool gradient) {
 // walking: straight-line code, which lavapipe runs once per SIMD group, where the walks were
 // loops and their bookkeeping ran for every lane whether taken or not.
 layout(binding = BT_BINDING_BLOCKS) uniform isamplerBuffer block_table;
+// Four records to a texel (BrickPool::block_quads): the block's, +x's, +y's and +x+y's, so that
+// the eight are two fetches. Each fetch is a call into lavapipe's sampling code, around which
+// the march's live vectors are spilled and reloaded.
+layout(constant_id = BT_SPEC_TABLE_QUADS) const bool kTableQuads = false;
 
 // The records of the blocks of the taps from voxel lo on (four voxels per axis at most, two
 // blocks of N >= 4; or of two voxels, N 2 unshaded): the block of lo and the next one per axis.
@@ -449,9 +453,14 @@ void table_blocks(ivec3 lo) {
   ivec3 at_step = ivec3(d.x, d.y * grid.x, d.z * grid.x * grid.y);
   int org0 = (b0.x << nlog) + (b0.y << (2 * nlog)) + (b0.z << (3 * nlog));
   ivec3 org_step = ivec3(d.x << nlog, d.y << (2 * nlog), d.z << (3 * nlog));
+  ivec4 q0 = ivec4(0), q1 = ivec4(0);
+  if (kTableQuads) {
+    q0 = texelFetch(block_table, at0);
+    q1 = texelFetch(block_table, at0 + at_step.z);
+  }
   for (int b = 0; b < 8; ++b) {  // constant bound: unrolled
     int at = at0 + ((b & 1) != 0 ? at_step.x : 0) + ((b & 2) != 0 ? at_step.y : 0) + ((b & 4) != 0 ? at_step.z : 0);
-    int e = texelFetch(block_table, at).x;
+    int e = kTableQuads ? ((b & 4) != 0 ? q1 : q0)[b & 3] : texelFetch(block_table, at).x;
     // A brick of voxel cells: the slot's first value, less the block origin's linear offset
     // (as block_record); a coarser cell: its value.
     int lin_org = org0 + ((b & 1) != 0 ? org_step.x : 0) + ((b & 2) != 0 ? org_step.y : 0) + ((b & 4) != 0 ? org_step.z : 0);

@@ -616,6 +616,50 @@ TEST(VulkanExactness, BlockTableChangesNothing) {
   EXPECT_EQ(off.context().validation_messages(), 0);
 }
 
+// The block table four records to a texel (BrickPool::block_quads): the same images as the
+// table read a record at a time, every mode, shaded and not, at grids whose last blocks clamp
+// their +x/+y neighbours (dimensions not multiples of N); a sparse 160^3 uint8 forest (its empty
+// space collapsed: few value slots for its blocks), whose quads would not fit the table's share
+// where the table does, reads the table.
+TEST(VulkanExactness, BlockQuadsChangeNothing) {
+  test::TempDir dir;
+  vk::RendererOptions quads = test_options(), single = test_options();
+  quads.runs = single.runs = false;
+  single.block_quads = false;
+  vk::VulkanRenderer on(quads), off(single);
+  struct Case {
+    SynthKind kind;
+    Dims dims;
+    uint32_t n;
+    DType type;
+    bool fit;
+  };
+  const Case cases[] = {{SynthKind::Turbulence, {61, 53, 47}, 4, DType::Float32, true},
+                        {SynthKind::Sparse, {50, 44, 42}, 4, DType::Float32, true},
+                        {SynthKind::Turbulence, {90, 70, 65}, 16, DType::Float32, true},
+                        {SynthKind::Sparse, {160, 160, 160}, 4, DType::UInt8, false}};
+  for (const Case& c : cases) {
+    auto o = test::quiet_options(c.n, 0);
+    o.force = true;
+    const Forest f = test::synth_forest(dir, c.kind, c.dims, c.type, 37, o);
+    for (vk::VulkanRenderer* r : {&on, &off}) r->load_forest(f);
+    const std::string name = "N " + std::to_string(c.n) + " " + std::to_string(c.dims[0]) + "x" + std::to_string(c.dims[1]) + "x" + std::to_string(c.dims[2]);
+    for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip, RenderMode::Iso})
+      for (bool shading : {true, false}) {
+        Scene s = scene_for(f.meta(), 28, 24);
+        s.params.mode = mode;
+        s.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
+        s.params.shading.enabled = shading;
+        const std::string what = name + " " + mode_name(mode) + (shading ? " shaded" : "");
+        EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
+        EXPECT_TRUE(on.read_block_table() && off.read_block_table()) << what;
+        EXPECT_EQ(on.read_block_quads(), c.fit) << what;
+        EXPECT_FALSE(off.read_block_quads()) << what;
+      }
+  }
+  EXPECT_EQ(on.context().validation_messages(), 0);
+}
+
 // Skips read from the skip blocks (BrickPool::update_skip_blocks) in any pool state without LOD:
 // the walked skips' images and requests bit for bit, in roots-only, half-resident and complete
 // pools (walks and block table), DVR and isosurfaces, shaded and not, a sparse and a lossy
