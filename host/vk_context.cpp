@@ -156,7 +156,7 @@ Context::Context(const ContextOptions& o) {
     p2.pNext = &m3;
     vkGetPhysicalDeviceProperties2(physical_, &p2);
     max_allocation_ = size_t(m3.maxMemoryAllocationSize);
-    // The DVR march leaves its sample loop when any lane of the subgroup meets a skip or a run
+    // Every march leaves its sample loop when any lane of the subgroup meets a skip or a run
     // (subgroupAny, march.glsl); Vulkan 1.1 makes only the basic subgroup operations mandatory.
     if (!(sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) || !(sg.supportedOperations & VK_SUBGROUP_FEATURE_VOTE_BIT))
       throw Error(std::string("Vulkan: ") + props_.deviceName + " has no subgroup vote operations in compute shaders (the ray march needs them); devices: " + describe(devs));

@@ -192,6 +192,16 @@ bool ray_begin(vec3 o, vec3 d, float j, int idx, out float t0, out float t1, out
 }
 
 
+// The two loops' hand-over (march_dvr): true, and the sample loop left by the whole subgroup,
+// when any of its lanes has a skip or a run at sample k (`ev`); a lane without one has finished
+// sample k and takes k + 1 next.
+bool subgroup_leaves(bool ev, inout int k) {
+  bool leave = subgroupAny(ev);
+  if (leave && !ev) ++k;
+  return leave;
+}
+
+
 vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
   vec3 bg = P.background.rgb;
   float t0, t1;
@@ -267,6 +277,8 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
             break;
           }
 #ifdef BT_RUNS
+          // Written out (as in MIP): a helper taking the box inout cost the table's frames 5%,
+          // its unconditional copies keeping more values live (session 19).
           ivec3 clo, chi;
           if (sample_cell(clo, chi)) {
             cell = true;
@@ -277,11 +289,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
 #endif
         }
       }
-      bool ev = jump || cell;
-      if (subgroupAny(ev)) {
-        if (!ev) ++k;  // sample k is done
-        break;
-      }
+      if (subgroup_leaves(jump || cell, k)) break;
     }
     if (done || paused) break;
 #ifdef BT_RUNS
@@ -384,11 +392,7 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
 #endif
         }
       }
-      bool ev = jump || run;
-      if (subgroupAny(ev)) {
-        if (!ev) ++k;  // sample k is done
-        break;
-      }
+      if (subgroup_leaves(jump || run, k)) break;
     }
     if (done || paused) break;
     if (jump || run) {  // one search site for both (as in DVR)
@@ -493,11 +497,7 @@ vec4 march_iso(vec3 o, vec3 d, float j, int idx) {
           t_prev = t;
         }
       }
-      bool ev = skip || run;
-      if (subgroupAny(ev)) {
-        if (!ev) ++k;  // sample k is done
-        break;
-      }
+      if (subgroup_leaves(skip || run, k)) break;
     }
     if (done || paused || hit) break;
     if (skip || run) {
