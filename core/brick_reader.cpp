@@ -1,5 +1,7 @@
 #include "brick_reader.h"
 
+#include "checksum.h"
+
 #include <sys/mman.h>
 
 #include <algorithm>
@@ -19,7 +21,8 @@ BrickReader::BrickReader(const Forest& f, const Options& o)
       value_bytes_(size_t(f.meta().brick_size) * f.meta().brick_size * f.meta().brick_size * dtype_size(f.meta().dtype)),
       files_(size_t(f.num_trees())) {}
 
-BrickReader::TreeFile::TreeFile(File f, bool mapped) : fh(std::move(f)) {
+BrickReader::TreeFile::TreeFile(File f, bool mapped, size_t levels)
+    : fh(std::move(f)), level_state(new std::atomic<uint8_t>[levels]()) {
   const uint64_t n = fh.size();
   if (!mapped || n == 0 || n > uint64_t(SIZE_MAX)) return;
   // At a 2 MiB boundary: where the page cache holds the file in 2 MiB folios (as a build's large
@@ -101,8 +104,20 @@ void BrickReader::copied(const TreeFile& tf, uint64_t lo, uint64_t hi) const {
 const BrickReader::TreeFile& BrickReader::file(int tree) const {
   std::lock_guard<std::mutex> lock(mu_);
   auto& p = files_.at(size_t(tree));
-  if (!p) p = std::make_unique<TreeFile>(File::open_read(f_.tree(tree).bin_path), o_.mapped);
+  if (!p) p = std::make_unique<TreeFile>(File::open_read(f_.tree(tree).bin_path), o_.mapped, f_.tree(tree).levels.size());
   return *p;
+}
+
+void BrickReader::verify_level(const TreeFile& tf, const TreeInfo& t, int level) const {
+  std::atomic<uint8_t>& state = tf.level_state[size_t(level)];
+  uint8_t s = state.load(std::memory_order_acquire);
+  if (s == 0) {
+    // Two loaders may check one block at once: the same answer, and the cost of a block twice.
+    const auto& e = t.levels[size_t(level)];
+    s = checksum64_of(tf.fh, e.offset, e.bytes) == e.checksum ? 1 : 2;
+    state.store(s, std::memory_order_release);
+  }
+  if (s == 2) throw Error("corrupt forest: " + t.bin_path + ": level " + std::to_string(level) + " block: checksum mismatch");
 }
 
 int BrickReader::level_of(int tree, uint32_t brick) const {
@@ -239,6 +254,7 @@ void BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* 
   const auto lay = format::level_layout(e.num_value_bricks, e.num_index_bricks, m.brick_size, dtype_size(m.dtype));
   const uint64_t i = first - e.first_value_brick;
   const TreeFile& fh = file(tree);
+  verify_level(fh, t, level);
   // The records first, the values last: a loader has just read the caller's records (Streamer::
   // worker), and a megabyte of values copied in between would push them out of the cache.
   // Scratch kept per thread and never cleared: every element used is read first.

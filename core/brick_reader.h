@@ -56,7 +56,9 @@ class BrickReader {
     // A bit per 2 MiB region of the mapping copied from since the last release.
     std::unique_ptr<std::atomic<uint64_t>[]> regions;
     size_t region_words = 0;
-    TreeFile(File f, bool mapped);
+    // Per level: 0 not yet checked, 1 its block's checksum matched, 2 it did not.
+    std::unique_ptr<std::atomic<uint8_t>[]> level_state;
+    TreeFile(File f, bool mapped, size_t levels);
     ~TreeFile();
     TreeFile(const TreeFile&) = delete;
     TreeFile& operator=(const TreeFile&) = delete;
@@ -69,6 +71,9 @@ class BrickReader {
   // o_.release_every bytes of them.
   void copied(const TreeFile& tf, uint64_t lo, uint64_t hi) const;
   const TreeFile& file(int tree) const;
+  // The first read from a level checks the whole level block against its checksum (once per
+  // opened file); throws "corrupt forest: FILE: level L block: checksum mismatch".
+  void verify_level(const TreeFile& tf, const TreeInfo& t, int level) const;
   void read_values(const TreeFile& tf, uint64_t at, uint32_t count, std::byte* const* values) const;
   void read_values_by_pread(const File& fh, uint64_t at, uint32_t count, std::byte* const* values) const;
   const Forest& f_;

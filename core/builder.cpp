@@ -24,6 +24,7 @@
 #include "file_io.h"
 #include "interrupt.h"
 #include "metadata.h"
+#include "output_guard.h"
 #include "tree_builder.h"
 #include "value_keys.h"
 
@@ -77,9 +78,11 @@ void remove_stale_partials(const fs::path& out, const BuildOptions& o) {
     if (pid.size() > 9 || !std::all_of(pid.begin(), pid.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
     const long p = std::stol(pid);
     if (p <= 0 || !process_gone(p)) continue;
-    std::error_code rm;
-    fs::remove_all(it->path(), rm);
-    if (o.log && !rm) o.log("removed " + it->path().string() + ", left by a build that was killed (process " + pid + " is gone)");
+    // Only the forest's own files: anything else someone put there stays, and so does the folder.
+    const std::string kept = remove_forest_files(it->path().string(), "a build");
+    if (o.log)
+      o.log(kept.empty() ? "removed " + it->path().string() + ", left by a build that was killed (process " + pid + " is gone)"
+                         : kept);
   }
 }
 
@@ -138,10 +141,7 @@ struct TempDir {
   std::string path;
   bool keep = false;
   ~TempDir() {
-    if (!keep && !path.empty()) {
-      std::error_code ec;
-      fs::remove_all(path, ec);
-    }
+    if (!keep && !path.empty()) remove_forest_files(path, "a build");
   }
 };
 
@@ -198,10 +198,14 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   std::string setup_error;
   if (rank == 0) {
     try {
-      if (fs::exists(out, ec) && !o.force) fail(out.string(), "already exists (use --force to replace it)");
+      OutputPlan plan;
+      plan.read(in.path);
+      for (const std::string& p : o.inputs) plan.read(p);
+      plan.write(out.string(), {OutputKind::Forest, o.force, {}});
+      plan.check();
       remove_stale_partials(out, o);
       tmp.path = partial_prefix(out) + std::to_string(::getpid());
-      fs::remove_all(tmp.path, ec);
+      remove_forest_files(tmp.path, "a build");
       if (!fs::create_directory(tmp.path, ec)) fail(tmp.path, "cannot create output folder (" + ec.message() + ")");
     } catch (const Error& e) {
       if (!g) throw;
@@ -454,17 +458,10 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   if (o.before_publish) o.before_publish();
   write_text_file_atomic(tmp.path + "/" + kForestFile, forest_meta_to_json(m));
   if (o.fsync) fsync_dir(tmp.path);
-  if (fs::exists(out, ec)) {
-    const std::string old = out.string() + ".old-" + std::to_string(::getpid());
-    fs::rename(out, old, ec);
-    if (ec) fail(out.string(), "cannot move the old forest aside (" + ec.message() + ")");
-    fs::rename(tmp.path, out, ec);
-    if (ec) fail(out.string(), "cannot rename the new forest into place (" + ec.message() + ")");
-    fs::remove_all(old, ec);
-  } else {
-    fs::rename(tmp.path, out, ec);
-    if (ec) fail(out.string(), "cannot rename the new forest into place (" + ec.message() + ")");
-  }
+  // Checked again here, atomically: a forest published meanwhile by another build is not replaced
+  // without --force, and nothing but a forest or an empty folder ever is.
+  const std::string kept = publish_folder(tmp.path, out.string(), o.force);
+  if (!kept.empty() && o.log) o.log(kept);
   tmp.keep = true;
   if (o.fsync) fsync_dir(out.has_parent_path() ? out.parent_path().string() : ".");
 
@@ -497,11 +494,7 @@ BuildReport build_forest(const RawDesc& in, const std::string& out_dir, const Bu
 }
 
 ForestMeta build_layout(const RawDesc& in, const BuildOptions& o) {
-  for (int a = 0; a < 3; ++a) {
-    if (!(in.spacing[a] > 0) || !std::isfinite(in.spacing[a]))
-      fail(in.path, "spacing " + std::to_string(in.spacing[a]) + " must be a finite number > 0");
-    if (!std::isfinite(in.origin[a])) fail(in.path, "origin must be finite");
-  }
+  check_spacing_origin(in.spacing, in.origin, in.path);
   if (o.brick_size != 2 && o.brick_size != 4 && o.brick_size != 8 && o.brick_size != 16)
     fail("", "brick size " + std::to_string(o.brick_size) + " is not one of 2, 4, 8, 16");
   if (!(o.threshold >= 0) || !std::isfinite(o.threshold)) fail("", "threshold must be a finite number >= 0");

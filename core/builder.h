@@ -3,6 +3,7 @@
 // at a time (a slab of whole z-planes), builds the trees of the row concurrently with oneTBB,
 // and writes into a temporary folder that is renamed into place only when complete.
 #include <atomic>
+#include <vector>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -22,7 +23,8 @@ struct BuildOptions {
   int workers = 0;                   // 0: all cores
   uint64_t memory_limit = 0;         // 0: default_memory_limit()
   std::optional<double> nan_value;   // replace NaN/Inf by this; unset: reject them
-  bool force = false;                // replace an existing forest
+  bool force = false;                // replace an existing forest (or an empty folder), nothing else
+  std::vector<std::string> inputs;   // files read besides the volume (sidecar, header): never the output
   bool fsync = true;
   std::function<void(uint64_t done, uint64_t total)> progress;
   std::function<void(const std::string&)> log;

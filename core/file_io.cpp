@@ -18,11 +18,45 @@ namespace {
 std::string sys_error() { return std::strerror(errno); }
 }  // namespace
 
+const char* file_type_word(unsigned mode) {
+  if (S_ISDIR(mode)) return "a folder";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISCHR(mode) || S_ISBLK(mode)) return "a device";
+  if (S_ISSOCK(mode)) return "a socket";
+  if (S_ISLNK(mode)) return "a symbolic link";
+  return "a file";
+}
+
+int make_unique_temp(std::string& tmpl, int suffix_len) {
+  const int fd = ::mkostemps(tmpl.data(), suffix_len, O_CLOEXEC);
+  if (fd < 0) return -1;
+  // mkstemp's 0600 would make every output private; give it what a plain creat() gives.
+  static const mode_t mask = [] {
+    const mode_t m = ::umask(022);
+    ::umask(m);
+    return m;
+  }();
+  ::fchmod(fd, 0666 & ~mask);
+  return fd;
+}
+
+void require_regular_file(const std::string& path) {
+  struct stat st{};
+  if (::stat(path.c_str(), &st) != 0) fail(path, "cannot open (" + sys_error() + ")");
+  if (!S_ISREG(st.st_mode)) fail(path, std::string("is ") + file_type_word(st.st_mode) + ", not a regular file");
+}
+
 File File::open_read(const std::string& path) {
   File f;
   f.path_ = path;
-  f.fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // Non-blocking, so that a FIFO cannot hang the open; it and anything else that is not a
+  // regular file is refused before a byte is read.
+  f.fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (f.fd_ < 0) fail(path, "cannot open (" + sys_error() + ")");
+  struct stat st{};
+  if (::fstat(f.fd_, &st) != 0) fail(path, "cannot stat (" + sys_error() + ")");
+  if (!S_ISREG(st.st_mode)) fail(path, std::string("is ") + file_type_word(st.st_mode) + ", not a regular file");
+  ::fcntl(f.fd_, F_SETFL, ::fcntl(f.fd_, F_GETFL) & ~O_NONBLOCK);
   return f;
 }
 
@@ -131,14 +165,28 @@ std::string read_text_file(const std::string& path) {
 }
 
 void write_text_file_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
+  // A name of its own beside the target (never "path.tmp", which could be somebody's file).
+  const size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
+  const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+  std::string tmp = dir + "/." + name + ".tmp-XXXXXX";
+  const int fd = make_unique_temp(tmp, 0);
+  if (fd < 0) fail(path, "cannot create a temporary file beside it (" + sys_error() + ")");
+  ::close(fd);
+  try {
     File f = File::create(tmp);
     f.write_all(text.data(), text.size());
     f.sync();
     f.close();
+  } catch (...) {
+    ::unlink(tmp.c_str());
+    throw;
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) fail(path, "cannot rename into place (" + sys_error() + ")");
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = sys_error();
+    ::unlink(tmp.c_str());
+    fail(path, "cannot rename into place (" + why + ")");
+  }
 }
 
 void fsync_path(const std::string& path) {

@@ -37,6 +37,15 @@ class File {
   std::string path_;
 };
 
+// "a FIFO", "a folder", ... for messages about what stands at a path.
+const char* file_type_word(unsigned mode);
+// mkostemps with the permissions of an ordinary new file (0666 less the umask); -1 and errno on
+// failure. tmpl ends in XXXXXX followed by suffix_len more characters.
+int make_unique_temp(std::string& tmpl, int suffix_len);
+// For readers that open by name (zlib, libpng, HDF5, OpenImageIO): refuses a FIFO, device or
+// folder before they can block on it or misread it.
+void require_regular_file(const std::string& path);
+
 std::string read_text_file(const std::string& path);
 // Writes path.tmp, fsyncs, renames over path: readers never see a partial file.
 void write_text_file_atomic(const std::string& path, const std::string& text);

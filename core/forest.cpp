@@ -1,5 +1,8 @@
 #include "forest.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <cstring>
 #include <filesystem>
 
@@ -37,6 +40,8 @@ void check_tree(const ForestMeta& m, int id, TreeInfo& t) {
     if (t.extent[a] != ext) fail(mp, "extent does not match the forest dims");
   }
   if (t.levels.empty() || t.levels.size() > m.depth) fail(mp, "level count out of range");
+  if (!(std::isfinite(t.value_min) && std::isfinite(t.value_max) && t.value_min <= t.value_max))
+    fail(mp, "value_range must be two finite numbers, the first not above the second");
 
   File f = File::open_read(t.bin_path);
   const std::string& bp = t.bin_path;
@@ -78,6 +83,17 @@ void check_tree(const ForestMeta& m, int id, TreeInfo& t) {
 
 }  // namespace
 
+void check_spacing_origin(const std::array<double, 3>& spacing, const std::array<double, 3>& origin, const std::string& where) {
+  for (int a = 0; a < 3; ++a) {
+    const double v = spacing[size_t(a)];
+    if (!(std::isfinite(v) && v >= 1e-20 && v <= 1e20))
+      fail(where, "spacing " + std::to_string(v) + " must be a finite number in [1e-20, 1e20]");
+    if (!std::isfinite(origin[size_t(a)])) fail(where, "origin must be finite");
+  }
+  const double lo = std::min({spacing[0], spacing[1], spacing[2]}), hi = std::max({spacing[0], spacing[1], spacing[2]});
+  if (hi > 1e6 * lo) fail(where, "spacing: one axis is more than 10^6 times another");
+}
+
 bool is_forest_folder(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -106,6 +122,8 @@ Forest Forest::open(const std::string& dir) {
     if (t.bin_path.find('/') != std::string::npos) fail(mp, "data file must be a plain file name");
     t.bin_path = dir + "/" + t.bin_path;
     check_tree(f.meta_, id, t);
+    // Not in check_tree: a live build's trees arrive before the forest's range is known.
+    if (t.value_min < f.meta_.value_min || t.value_max > f.meta_.value_max) fail(mp, "value_range lies outside the forest's");
     vb += t.num_value_bricks;
     ib += t.num_index_bricks;
     bytes += t.file_bytes;
@@ -177,7 +195,7 @@ LevelBlock Forest::read_level(int tree_id, int level) const {
   b.bytes.resize(b.entry.bytes);
   File::open_read(t.bin_path).pread_exact(b.bytes.data(), b.bytes.size(), b.entry.offset);
   if (checksum64(b.bytes.data(), b.bytes.size()) != b.entry.checksum)
-    fail(t.bin_path, "level " + std::to_string(level) + " block checksum mismatch (corrupt file)");
+    throw Error("corrupt forest: " + t.bin_path + ": level " + std::to_string(level) + " block: checksum mismatch");
   return b;
 }
 

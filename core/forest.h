@@ -124,6 +124,10 @@ class Forest {
 };
 
 std::string tree_file_stem(int id);  // "tree_000042"
+// The builder's rule for a volume's frame, also the reader's: each spacing finite and in
+// [1e-20, 1e20], no axis more than 1e6 times another's (float32 world coordinates stay exact
+// enough to march), origin finite. Throws bt::Error naming `where`.
+void check_spacing_origin(const std::array<double, 3>& spacing, const std::array<double, 3>& origin, const std::string& where);
 
 // Where a forest's bytes go, against the raw volume in the stored type.
 struct ForestSizes {

@@ -4,6 +4,7 @@
 
 #include "errors.h"
 #include "image.h"
+#include "output_guard.h"
 #include "module.h"
 #include "module_api.h"
 #include "png_io.h"
@@ -28,7 +29,9 @@ void write_png8(const std::string& path, int width, int height, const std::vecto
   std::vector<unsigned char> c(size_t(width) * size_t(height) * 3);
   for (size_t i = 0; i < size_t(width) * size_t(height); ++i)
     for (size_t k = 0; k < 3; ++k) c[3 * i + k] = rgba[4 * i + k];
-  write_png_rgb8(path, width, height, c.data());
+  TempOutput t(path, {OutputKind::Image, false, {}});
+  write_png_rgb8(t.temp(), width, height, c.data());
+  t.publish();
 }
 
 void write_image(const std::string& path, const Image& img) {
@@ -38,7 +41,9 @@ void write_image(const std::string& path, const Image& img) {
     write_png8(path, img.width, img.height, to_srgb8(img));
     return;
   }
-  reinterpret_cast<bt_write_exr_fn*>(module_symbol("bt_write_exr", path))(path, img);
+  TempOutput t(path, {OutputKind::Image, false, {}});
+  reinterpret_cast<bt_write_exr_fn*>(module_symbol("bt_write_exr", path))(t.temp(), img);
+  t.publish();
 }
 
 Image read_image(const std::string& path) {

@@ -1,18 +1,36 @@
 #include "interrupt.h"
 
+#include <unistd.h>
+
 #include <atomic>
 #include <csignal>
 
 #include "errors.h"
+#include "output_guard.h"
 
 namespace bt {
 namespace {
 std::atomic<int> g_interrupts{0};
+volatile std::sig_atomic_t g_first_signal = 0;
+
+// Long work polls the flag, but a frame on the device, a blocked read or a library loop may not
+// reach a poll for many seconds: one second after the first signal the process ends anyway, as
+// that signal would have ended it, leaving no unpublished output behind.
+extern "C" void on_watchdog(int) {
+  remove_temp_outputs_now();
+  const int sig = g_first_signal ? int(g_first_signal) : SIGTERM;
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
 extern "C" void on_signal(int sig) {
-  if (g_interrupts.fetch_add(1) >= 1 && sig == SIGINT) {
-    std::signal(SIGINT, SIG_DFL);
-    std::raise(SIGINT);
+  if (g_interrupts.fetch_add(1) == 0) {
+    g_first_signal = sig;
+    std::signal(SIGALRM, on_watchdog);
+    ::alarm(1);
+    return;
   }
+  if (sig == SIGINT || sig == SIGTERM) on_watchdog(0);  // a second one: at once
 }
 }  // namespace
 

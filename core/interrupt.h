@@ -1,7 +1,9 @@
 #pragma once
 // Cooperative cancellation for long work: tools install the SIGINT handler, library loops poll.
 namespace bt {
-void install_interrupt_handler();  // SIGINT/SIGTERM set the flag; a second SIGINT kills at once
+// SIGINT/SIGTERM set the flag; the process ends a second later if it has not exited by then, and
+// at once on a second signal (both remove unpublished temporary outputs first).
+void install_interrupt_handler();
 bool interrupt_requested();
 void throw_if_interrupted();       // throws bt::Interrupted
 void request_interrupt();          // for tests

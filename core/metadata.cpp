@@ -1,4 +1,7 @@
 #include "metadata.h"
+#include "raw_volume.h"
+
+#include <cmath>
 
 #include <cinttypes>
 #include <cstdio>
@@ -109,16 +112,17 @@ ForestMeta forest_meta_from_json(const std::string& text, const std::string& pat
   m.num_value_bricks = get<uint64_t>(j, "num_value_bricks", path);
   m.num_index_bricks = get<uint64_t>(j, "num_index_bricks", path);
   m.tree_bytes = get<uint64_t>(j, "tree_bytes", path);
-  if (auto h = j.find("histogram"); h != j.end() && h->is_object()) {
-    auto r = get<std::array<double, 2>>(*h, "range", path);
-    m.histogram.lo = r[0];
-    m.histogram.hi = r[1];
-    m.histogram.counts = get<std::vector<uint64_t>>(*h, "counts", path);
-  }
+  const auto h = j.find("histogram");
+  if (h == j.end() || !h->is_object()) fail(path, "missing field 'histogram' (an object with range and counts)");
+  auto r = get<std::array<double, 2>>(*h, "range", path);
+  m.histogram.lo = r[0];
+  m.histogram.hi = r[1];
+  m.histogram.counts = get<std::vector<uint64_t>>(*h, "counts", path);
 
   // Structural checks: everything derived must agree with what it is derived from.
   for (int a = 0; a < 3; ++a)
     if (m.dims[a] < 1) fail(path, "dims must be positive");
+  checked_volume_bytes(m.dims, 8, path);  // any later product of dims and a type size fits
   if (!dtype_storable(m.dtype)) fail(path, "dtype float64 cannot be stored in a forest");
   if (m.brick_size != 2 && m.brick_size != 4 && m.brick_size != 8 && m.brick_size != 16)
     fail(path, "brick_size " + std::to_string(m.brick_size) + " is not one of 2, 4, 8, 16");
@@ -134,6 +138,19 @@ ForestMeta forest_meta_from_json(const std::string& text, const std::string& pat
       fail(path, "tree_grid does not match dims / tree_size");
   if (int64_t(m.tree_grid[0]) * m.tree_grid[1] * m.tree_grid[2] > (int64_t(1) << 30))
     fail(path, "too many trees");
+  if (get<int64_t>(j, "num_trees", path) != m.num_trees()) fail(path, "num_trees does not match tree_grid");
+  // The builder's other promises, checked here so that --validate and every reader agree.
+  check_spacing_origin(m.spacing, m.origin, path);
+  if (!(std::isfinite(m.value_min) && std::isfinite(m.value_max) && m.value_min <= m.value_max))
+    fail(path, "value_range must be two finite numbers, the first not above the second");
+  if (!(std::isfinite(m.threshold) && m.threshold >= 0)) fail(path, "threshold must be a finite number >= 0");
+  if (m.num_value_bricks < uint64_t(m.num_trees())) fail(path, "num_value_bricks is less than one per tree");
+  if (m.histogram.lo != m.value_min || m.histogram.hi != m.value_max) fail(path, "histogram range differs from value_range");
+  if (m.histogram.counts.size() != 256) fail(path, "histogram must have 256 counts");
+  unsigned __int128 sum = 0;
+  for (uint64_t c : m.histogram.counts) sum += c;
+  if (sum != (unsigned __int128)(uint64_t(m.dims[0]) * uint64_t(m.dims[1])) * uint64_t(m.dims[2]))
+    fail(path, "histogram counts do not add up to the volume's voxels");
   return m;
 }
 

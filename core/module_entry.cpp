@@ -27,17 +27,8 @@ __attribute__((visibility("default"))) void bt_write_exr(const std::string& path
   OIIO::ImageBuf out;
   out.copy(src);
   out.set_write_format(OIIO::TypeDesc::FLOAT);
-  const std::string tmp = path + ".partial" + bt::image_extension(path);
-  if (!out.write(tmp)) {
-    std::remove(tmp.c_str());
-    bt::fail(path, "cannot write image (" + out.geterror() + ")");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    bt::fail(path, "cannot rename image into place (" + ec.message() + ")");
-  }
+  // The caller hands a temporary path of its own (bt::TempOutput) and publishes it.
+  if (!out.write(path)) bt::fail(path, "cannot write image (" + out.geterror() + ")");
 }
 
 __attribute__((visibility("default"))) void bt_read_image(const std::string& path, bt::Image& img) {

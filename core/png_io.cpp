@@ -28,23 +28,16 @@ unsigned char srgb8(float linear) {
 }
 
 void write_png_rgb8(const std::string& path, int width, int height, const unsigned char* rgb) {
-  const std::string tmp = path + ".partial.png";
+  // The caller hands a temporary path of its own (bt::TempOutput) and publishes it.
   png_image img{};
   img.version = PNG_IMAGE_VERSION;
   img.width = png_uint_32(width);
   img.height = png_uint_32(height);
   img.format = PNG_FORMAT_RGB;
-  if (!png_image_write_to_file(&img, tmp.c_str(), 0, rgb, 0, nullptr)) {
+  if (!png_image_write_to_file(&img, path.c_str(), 0, rgb, 0, nullptr)) {
     const std::string why = img.message;
     png_image_free(&img);
-    std::remove(tmp.c_str());
     fail(path, "cannot write image (" + why + ")");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    fail(path, "cannot rename image into place (" + ec.message() + ")");
   }
 }
 

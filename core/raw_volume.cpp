@@ -3,9 +3,11 @@
 #include <regex>
 
 #include <algorithm>
+#include <climits>
 #include <nlohmann/json.hpp>
 
 #include "errors.h"
+#include "output_guard.h"
 
 namespace bt {
 
@@ -44,7 +46,20 @@ void read_sidecar(const std::string& path, RawDesc& d) {
   }
 }
 
-void write_sidecar(const std::string& path, const RawDesc& d) {
+uint64_t checked_volume_bytes(const Dims& dims, size_t elem, const std::string& where) {
+  unsigned __int128 n = elem;
+  for (int a = 0; a < 3; ++a) {
+    if (dims[a] < 1) fail(where, "dims " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " +
+                                     std::to_string(dims[2]) + " must all be at least 1");
+    n *= uint64_t(dims[a]);
+    if (n > uint64_t(INT64_MAX))
+      fail(where, "dims " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " + std::to_string(dims[2]) +
+                      " of " + std::to_string(elem) + "-byte values are more than 2^63 bytes");
+  }
+  return uint64_t(n);
+}
+
+void write_sidecar(const std::string& path, const RawDesc& d, bool force) {
   nlohmann::ordered_json j;
   j["dims"] = d.dims;
   j["dtype"] = dtype_name(d.dtype);
@@ -53,7 +68,7 @@ void write_sidecar(const std::string& path, const RawDesc& d) {
   j["byte_order"] = d.big_endian ? "big" : "little";
   j["layout"] = "x fastest, then y, then z, no header";
   j["bytes"] = d.bytes();
-  write_text_file_atomic(path, j.dump(1) + "\n");
+  write_text_output(path, j.dump(1) + "\n", {OutputKind::Sidecar, force, {}});
 }
 
 bool raw_desc_from_name(const std::string& raw_path, RawDesc& d) {

@@ -26,7 +26,11 @@ struct RawDesc {
 std::string sidecar_path_for(const std::string& raw_path);  // a.raw -> a.json
 // Fills dims/dtype/spacing/origin/byte order from a sidecar; raw path stays the caller's.
 void read_sidecar(const std::string& json_path, RawDesc& d);
-void write_sidecar(const std::string& json_path, const RawDesc& d);
+// Replaces only a sidecar (core/output_guard.h); force is the raw file's.
+void write_sidecar(const std::string& json_path, const RawDesc& d, bool force = false);
+// dims[0] * dims[1] * dims[2] * elem bytes, or bt::Error naming `where` if any dim is < 1 or the
+// product does not fit in 63 bits.
+uint64_t checked_volume_bytes(const Dims& dims, size_t elem, const std::string& where);
 // The naming convention of public scientific-visualization datasets, NAME_XxYxZ_TYPE.raw (e.g.
 // bonsai_256x256x256_uint8.raw): fills dims and dtype and returns true when the file name has it.
 bool raw_desc_from_name(const std::string& raw_path, RawDesc& d);

@@ -8,6 +8,7 @@
 
 #include "errors.h"
 #include "file_io.h"
+#include "output_guard.h"
 
 namespace bt {
 
@@ -51,7 +52,10 @@ TransferFunction tf_from_json(const json& j, const std::string& path) {
     tf.lo = w[0], tf.hi = w[1];
   }
   if (!(tf.hi > tf.lo) || !std::isfinite(tf.lo) || !std::isfinite(tf.hi)) fail(path, "transfer function window must have hi > lo");
-  if (j.contains("rgba")) {
+  // A transfer function is its table: an object without one (e.g. {}) is a mistake, not a default.
+  if (!j.contains("rgba")) fail(path, "transfer function needs 'rgba': 2 to 4096 [r, g, b, a] entries");
+  if (!j["rgba"].is_array()) fail(path, "'rgba' must be an array of [r, g, b, a] entries");
+  {
     tf.table.clear();
     for (const auto& e : j["rgba"]) {
       if (!e.is_array() || e.size() != 4) fail(path, "each 'rgba' entry must be 4 numbers");
@@ -256,7 +260,10 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
       s.camera.center = vec3_of(c, "center", s.camera.center, path);
       s.camera.up = vec3_of(c, "up", s.camera.up, path);
       s.camera.fov_y = c.value("fov_y", s.camera.fov_y);
-      s.camera.orthographic = c.value("projection", std::string("perspective")) == "orthographic";
+      const std::string proj = c.value("projection", std::string("perspective"));
+      if (proj != "perspective" && proj != "orthographic")
+        fail(path, "camera.projection '" + proj.substr(0, 40) + "' is not perspective or orthographic");
+      s.camera.orthographic = proj == "orthographic";
       s.camera.ortho_height = c.value("ortho_height", s.camera.ortho_height);
       s.camera.width = c.value("width", s.camera.width);
       s.camera.height = c.value("height", s.camera.height);
@@ -298,17 +305,34 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
   } catch (const json::exception& e) {
     fail(path, std::string("bad scene field (") + e.what() + ")");
   }
+  check_scene(s, path);
+  return s;
+}
+
+void check_scene(const Scene& s, const std::string& path) {
+  const auto finite3 = [](const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); };
   if (s.camera.width < 1 || s.camera.height < 1 || s.camera.width > 16384 || s.camera.height > 16384)
     fail(path, "image size must be 1..16384 pixels per side");
+  if (!finite3(s.camera.eye) || !finite3(s.camera.center) || !finite3(s.camera.up))
+    fail(path, "camera eye, center and up must be finite");
   if (!(s.camera.fov_y > 0 && s.camera.fov_y < 180)) fail(path, "fov_y must lie in (0, 180) degrees");
-  if (!(s.params.step > 0)) fail(path, "step must be > 0");
+  if (s.camera.orthographic && !(s.camera.ortho_height > 0 && std::isfinite(s.camera.ortho_height)))
+    fail(path, "ortho_height must be a finite number > 0");
+  // Below a thousandth of a voxel a ray's sample count leaves every counter's range and no image
+  // changes any more; above a thousand voxels a ray misses whole volumes.
+  if (!(s.params.step >= 1e-3 && s.params.step <= 1e3)) fail(path, "step must lie in [0.001, 1000] voxels");
   if (!std::isfinite(s.params.iso_value)) fail(path, "iso_value must be finite");
+  if (!finite3(s.params.background)) fail(path, "background must be finite");
+  if (s.params.crop.enabled && !(finite3(s.params.crop.lo) && finite3(s.params.crop.hi)))
+    fail(path, "crop box must be finite");
   if (s.params.crop.enabled && !(s.params.crop.lo.x <= s.params.crop.hi.x && s.params.crop.lo.y <= s.params.crop.hi.y &&
                                  s.params.crop.lo.z <= s.params.crop.hi.z))
     fail(path, "crop box: lo must not exceed hi on any axis");
-  if (!(s.params.lod_pixels >= 0)) fail(path, "lod_pixels must be >= 0");
-  if (glm::length(s.camera.eye - s.camera.center) <= 0) fail(path, "camera eye and center coincide");
-  return s;
+  if (!(s.params.lod_pixels >= 0) || !std::isfinite(s.params.lod_pixels)) fail(path, "lod_pixels must be a finite number >= 0");
+  const auto& h = s.params.shading;
+  for (float v : {h.ambient, h.diffuse, h.specular, h.shininess, h.gradient_scale})
+    if (!std::isfinite(v) || v < 0) fail(path, "shading terms must be finite numbers >= 0");
+  if (!(glm::length(s.camera.eye - s.camera.center) > 0)) fail(path, "camera eye and center coincide");
 }
 
 std::string scene_to_json(const Scene& s) {
@@ -346,6 +370,8 @@ std::string scene_to_json(const Scene& s) {
 }
 
 Scene load_scene(const std::string& path) { return scene_from_json(read_text_file(path), path); }
-void save_scene(const std::string& path, const Scene& s) { write_text_file_atomic(path, scene_to_json(s)); }
+void save_scene(const std::string& path, const Scene& s) {
+  write_text_output(path, scene_to_json(s), {OutputKind::Scene, false, {}});
+}
 
 }  // namespace bt

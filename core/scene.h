@@ -111,5 +111,7 @@ Scene load_scene(const std::string& path);          // camera, tf and params; mi
 void save_scene(const std::string& path, const Scene& s);
 std::string scene_to_json(const Scene& s);
 Scene scene_from_json(const std::string& text, const std::string& path);
+// The one set of rules for a scene, wherever it came from (file, defaults, command line).
+void check_scene(const Scene& s, const std::string& where);
 
 }  // namespace bt

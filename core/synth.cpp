@@ -10,6 +10,8 @@
 #include "errors.h"
 #include "file_io.h"
 #include "interrupt.h"
+#include "output_guard.h"
+#include "raw_volume.h"
 
 namespace bt {
 namespace {
@@ -165,17 +167,23 @@ std::vector<std::byte> synth_bytes(SynthKind k, const Dims& dims, DType t, uint6
 }
 
 void write_synth_raw(const std::string& raw_path, SynthKind k, const Dims& dims, DType t, uint64_t seed,
-                     const std::function<void(uint64_t, uint64_t)>& progress) {
+                     const std::function<void(uint64_t, uint64_t)>& progress, bool force) {
   for (int a = 0; a < 3; ++a)
     if (dims[a] < 1) fail(raw_path, "dims must be positive");
+  checked_volume_bytes(dims, dtype_size(t), raw_path);
+  const std::string sidecar = sidecar_path_for(raw_path);
+  OutputPlan plan;
+  plan.write(raw_path, {OutputKind::Raw, force, {}});
+  plan.write(sidecar, {OutputKind::Sidecar, force, {}});
+  plan.check();
   SynthField f(k, dims, seed);
   const size_t plane = size_t(dims[0] * dims[1]) * dtype_size(t);
-  const std::string tmp_path = raw_path + ".partial";
-  File out = File::create(tmp_path);
+  TempOutput tmp(raw_path, {OutputKind::Raw, force, {}});
+  File out = File::create(tmp.temp());
   // Batches of planes generated in parallel, written in order.
   const int64_t batch = std::max<int64_t>(1, int64_t((64u << 20) / std::max<size_t>(plane, 1)));
   std::vector<std::byte> buf;
-  try {
+  {
     for (int64_t z0 = 0; z0 < dims[2]; z0 += batch) {
       throw_if_interrupted();
       const int64_t z1 = std::min(dims[2], z0 + batch);
@@ -189,16 +197,13 @@ void write_synth_raw(const std::string& raw_path, SynthKind k, const Dims& dims,
     }
     out.sync();
     out.close();
-  } catch (...) {
-    std::remove(tmp_path.c_str());
-    throw;
   }
-  if (std::rename(tmp_path.c_str(), raw_path.c_str()) != 0) fail(raw_path, "cannot rename into place");
+  tmp.publish();
   RawDesc d;
   d.path = raw_path;
   d.dims = dims;
   d.dtype = t;
-  write_sidecar(sidecar_path_for(raw_path), d);
+  write_sidecar(sidecar, d, force);
 }
 
 }  // namespace bt

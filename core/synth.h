@@ -34,9 +34,10 @@ class SynthField {
 };
 
 // Writes a raw file plus its sidecar; the value in [0,1] is scaled to the type's range
-// (uint8 0..255, uint16 0..65535, int16 -1000..3000 like CT, float32 0..1).
+// (uint8 0..255, uint16 0..65535, int16 -1000..3000 like CT, float32 0..1). An existing raw
+// file is replaced only with force (core/output_guard.h).
 void write_synth_raw(const std::string& raw_path, SynthKind k, const Dims& dims, DType t, uint64_t seed,
-                     const std::function<void(uint64_t, uint64_t)>& progress = {});
+                     const std::function<void(uint64_t, uint64_t)>& progress = {}, bool force = false);
 
 // The same volume in memory as values of type t, raw little-endian bytes.
 std::vector<std::byte> synth_bytes(SynthKind k, const Dims& dims, DType t, uint64_t seed);

@@ -1,7 +1,6 @@
 // Forest::validate: every checksum (by loading every level) and every structural invariant the
 // builder promises, reported one line per problem.
 #include <algorithm>
-#include <numeric>
 
 #include "errors.h"
 #include "forest.h"
@@ -64,11 +63,8 @@ std::vector<std::string> Forest::validate() const {
       if (index_refs[i] != 1) { report("index brick " + std::to_string(i) + " is referenced " + std::to_string(index_refs[i]) + " times"); break; }
     if (t.value_min < meta_.value_min || t.value_max > meta_.value_max) report("value range outside the forest's");
   }
-  if (!meta_.histogram.counts.empty()) {
-    const uint64_t h = std::accumulate(meta_.histogram.counts.begin(), meta_.histogram.counts.end(), uint64_t(0));
-    const uint64_t all = uint64_t(meta_.dims[0]) * meta_.dims[1] * meta_.dims[2];
-    if (h != all) problems.push_back(dir_ + "/forest.json: histogram counts " + std::to_string(h) + " voxels, the volume has " + std::to_string(all));
-  }
+  // The histogram, spacing and the other forest-wide rules are the reader's (forest_meta_from_json):
+  // a forest that breaks them does not open.
   return problems;
 }
 

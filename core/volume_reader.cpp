@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -10,6 +11,7 @@
 
 #include "errors.h"
 #include "interrupt.h"
+#include "raw_volume.h"
 
 namespace bt {
 
@@ -87,7 +89,9 @@ class LayoutReader final : public VolumeReader {
     convert_ = scaled || dtype_size(desc_.dtype) != src_type_size(l.type);
     format_ = l.format;
     if (convert_) format_ += std::string(", ") + src_type_name(l.type) + " -> " + std::string(dtype_name(desc_.dtype));
-    const uint64_t bytes = uint64_t(l.dims[0]) * uint64_t(l.dims[1]) * uint64_t(l.dims[2]) * src_type_size(l.type);
+    const uint64_t bytes = checked_volume_bytes(l.dims, src_type_size(l.type), l.input);
+    if (l.offset > uint64_t(INT64_MAX) - bytes)
+      fail(l.input, "header offset " + std::to_string(l.offset) + " plus the data's " + std::to_string(bytes) + " bytes overflows");
     File data = File::open_read(l.data_path);
     if (l.compressed) {
       f_ = File::anonymous_temp(l.data_path + " inflated");

@@ -134,7 +134,10 @@ void Streamer::commit_finished(FrameStats& st) {
     if (!error->empty()) {
       pool_.release(it.value_slot, it.index_slot);
       failed_.insert(it.key.packed());
-      const std::string file = error->substr(0, error->find(':'));
+      // One report per file: the message names it first, after "corrupt forest: " if it is one.
+      static const std::string kCorrupt = "corrupt forest: ";
+      const size_t from = error->rfind(kCorrupt, 0) == 0 ? kCorrupt.size() : 0;
+      const std::string file = error->substr(from, error->find(':', from) - from);
       if (error_files_.insert(file).second) errors_.push_back(*error);
       continue;
     }

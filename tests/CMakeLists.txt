@@ -4,7 +4,7 @@ include(GoogleTest)
 add_executable(bt_tests
   test_util.cpp
   format_test.cpp roundtrip_test.cpp semantics_test.cpp lossy_test.cpp
-  corruption_test.cpp builder_options_test.cpp live_build_test.cpp reference_test.cpp vulkan_test.cpp streaming_test.cpp modes_test.cpp sort_last_test.cpp large_volume_test.cpp stability_test.cpp pool_prefault_test.cpp mapped_read_test.cpp)
+  corruption_test.cpp builder_options_test.cpp live_build_test.cpp reference_test.cpp vulkan_test.cpp streaming_test.cpp modes_test.cpp sort_last_test.cpp large_volume_test.cpp stability_test.cpp pool_prefault_test.cpp mapped_read_test.cpp output_guard_test.cpp)
 target_link_libraries(bt_tests PRIVATE bt_core bt_reference bt_image bt_vulkan GTest::gtest_main)
 target_compile_definitions(bt_tests PRIVATE
   BT_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets"
@@ -12,6 +12,7 @@ target_compile_definitions(bt_tests PRIVATE
 gtest_discover_tests(bt_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors_test.sh ${CMAKE_BINARY_DIR}/bin)
+add_test(NAME data_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/data_safety_test.sh ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME cli_sample_roundtrip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_roundtrip_test.sh
          ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw)
 add_test(NAME cli_render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_test.sh ${CMAKE_BINARY_DIR}/bin
@@ -36,3 +37,4 @@ if(NOT BT_SANITIZE)
            bash ${PROJECT_SOURCE_DIR}/tools/bench/run --quick --out ${CMAKE_BINARY_DIR}/bench-quick)
   set_tests_properties(bench_quick PROPERTIES TIMEOUT 600)
 endif()
+add_test(NAME corrupt_forest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/corrupt_forest_test.py ${CMAKE_BINARY_DIR}/bin)

@@ -48,7 +48,7 @@ done
 # Without the module, an EXR is a clear error and nothing is left behind; PNG needs no module.
 mkdir -p "$tmp/nomodule"
 expect 1 "needs the formats module" env BT_MODULE_DIR="$tmp/nomodule" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/m.exr" --size 8
-if ls "$tmp" | grep -q -E "^m\.exr|partial"; then echo "FAIL: an EXR without the module left a file"; fails=$((fails+1)); else passes=$((passes+1)); fi
+if ls -A "$tmp" | grep -q -E "^m\.exr|partial|tmp-"; then echo "FAIL: an EXR without the module left a file"; fails=$((fails+1)); else passes=$((passes+1)); fi
 if BT_MODULE_DIR="$tmp/nomodule" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/m.png" --size 8 >/dev/null 2>"$tmp/err" && [ -s "$tmp/m.png" ]; then
   passes=$((passes+1)); else echo "FAIL: PNG without the module"; cat "$tmp/err"; fails=$((fails+1)); fi
 # Corrupt a level block: --validate must say so and exit 1.

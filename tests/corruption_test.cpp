@@ -58,7 +58,7 @@ TEST_F(Corruption, FlippedByteInALevelBlock) {
     f.read_level(2, 1);
     FAIL() << "corruption not detected";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("tree_000002.bin: level 1 block checksum mismatch"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("tree_000002.bin: level 1 block: checksum mismatch"), std::string::npos) << e.what();
   }
   EXPECT_NO_THROW(f.read_level(2, 0));
   auto problems = f.validate();
@@ -86,9 +86,23 @@ TEST_F(Corruption, MetadataWithWrongDims) {
     s.replace(at, from.size(), to);
     std::ofstream(p, std::ios::trunc) << s;
   };
-  // Same tree grid, different extent: caught by the tree metadata check.
+  // Same tree grid, different extent: caught by the histogram's voxel count, and with that
+  // made to match, by the tree metadata check.
   rewrite("\"dims\": [\n  30,", "\"dims\": [\n  31,");
   std::string e = open_error();
+  EXPECT_NE(e.find("forest.json: histogram counts do not add up to the volume's voxels"), std::string::npos) << e;
+  {
+    std::string s = orig;
+    const std::string from = "\"dims\": [\n  30,";
+    s.replace(s.find(from), from.size(), "\"dims\": [\n  31,");
+    // 31 x 20 x 10 voxels: 200 more than the histogram holds, added to its first bin.
+    const size_t counts = s.find("\"counts\": [\n");
+    ASSERT_NE(counts, std::string::npos);
+    const size_t num = s.find_first_of("0123456789", counts + 10), end = s.find_first_of(",\n]", num);
+    s.replace(num, end - num, std::to_string(std::stoull(s.substr(num, end - num)) + 200));
+    std::ofstream(p, std::ios::trunc) << s;
+  }
+  e = open_error();
   EXPECT_NE(e.find("tree_000001.json: extent does not match the forest dims"), std::string::npos) << e;
   // A different tree grid: caught in forest.json itself.
   rewrite("\"dims\": [\n  30,", "\"dims\": [\n  60,");

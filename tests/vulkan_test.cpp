@@ -528,13 +528,18 @@ TEST(VulkanExactness, RunsChangeNothing) {
 // image of one walk per tap bit for bit, and ask for the same bricks - for every brick size it
 // applies to (N 2 unshaded only), a lossy forest, many trees (blocks that meet at tree borders)
 // and long rays.
-TEST(VulkanExactness, BlockRecordsChangeNothing) {
+// Split in two so that each test stays well under a minute on a busy 2-core machine.
+TEST(VulkanExactness, BlockRecordsChangeNothingSmallBricks) {
   vk::RendererOptions off = test_options();
   off.blocks = false;
-  expect_unchanged_by(off,
-                      {{{34, 30, 27}, 2, 0, 0.0, 32}, {{60, 52, 47}, 4, 0, 0.15, 32}, {{61, 45, 38}, 4, 2, 0.0, 32}, {{70, 66, 50}, 8, 0, 0.0, 28},
-                       {{90, 70, 65}, 16, 0, 0.0, 28}, {{128, 128, 128}, 4, 0, 0.0, 20}},
-                      5, 11, true);
+  expect_unchanged_by(off, {{{34, 30, 27}, 2, 0, 0.0, 32}, {{60, 52, 47}, 4, 0, 0.15, 32}, {{61, 45, 38}, 4, 2, 0.0, 32}}, 5, 11, true);
+}
+
+TEST(VulkanExactness, BlockRecordsChangeNothingLargeBricksAndTrees) {
+  vk::RendererOptions off = test_options();
+  off.blocks = false;
+  expect_unchanged_by(off, {{{70, 66, 50}, 8, 0, 0.0, 28}, {{90, 70, 65}, 16, 0, 0.0, 28}, {{128, 128, 128}, 4, 0, 0.0, 20}}, 5, 11,
+                      true);
 }
 
 // The block table (BrickPool::update_block_table, BT_VARIANT_BLOCKS 3): a complete pool's
@@ -543,27 +548,21 @@ TEST(VulkanExactness, BlockRecordsChangeNothing) {
 // lossy and sparse forests (collapsed cells: the table's cell entries; runs off in both so that
 // the table applies). A pool with a brick evicted walks again (it must ask for the brick), and
 // the brick's return rewrites the table. LOD always walks.
-TEST(VulkanExactness, BlockTableChangesNothing) {
+struct BlockTableCase {
+  SynthKind kind;
+  Dims dims;
+  uint32_t n, depth;
+  double threshold;
+  DType type;
+};
+
+static void expect_block_table_unchanged(const std::vector<BlockTableCase>& cases) {
   test::TempDir dir;
   vk::RendererOptions table = test_options(), walked = test_options();
   table.runs = walked.runs = false;
   walked.block_table = false;
   vk::VulkanRenderer on(table), off(walked);
-  struct Case {
-    SynthKind kind;
-    Dims dims;
-    uint32_t n, depth;
-    double threshold;
-    DType type;
-  };
-  const Case cases[] = {{SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.0, DType::Float32},
-                        {SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.15, DType::Float32},
-                        {SynthKind::Turbulence, {61, 45, 38}, 4, 2, 0.0, DType::UInt8},
-                        {SynthKind::Sparse, {50, 44, 40}, 4, 0, 0.0, DType::Float32},
-                        {SynthKind::Turbulence, {34, 30, 27}, 2, 0, 0.0, DType::Float32},
-                        {SynthKind::Turbulence, {70, 66, 50}, 8, 0, 0.0, DType::Float32},
-                        {SynthKind::Turbulence, {90, 70, 65}, 16, 0, 0.0, DType::Float32}};
-  for (const Case& c : cases) {
+  for (const BlockTableCase& c : cases) {
     auto o = test::quiet_options(c.n, c.depth);
     o.threshold = c.threshold;
     o.force = true;
@@ -614,6 +613,23 @@ TEST(VulkanExactness, BlockTableChangesNothing) {
   }
   EXPECT_EQ(on.context().validation_messages(), 0);
   EXPECT_EQ(off.context().validation_messages(), 0);
+}
+
+// In three parts so that each test stays well under a minute on a busy 2-core machine.
+TEST(VulkanExactness, BlockTableChangesNothingLosslessLossyAndUint8) {
+  expect_block_table_unchanged({{SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.0, DType::Float32},
+                                {SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.15, DType::Float32},
+                                {SynthKind::Turbulence, {61, 45, 38}, 4, 2, 0.0, DType::UInt8}});
+}
+
+TEST(VulkanExactness, BlockTableChangesNothingSparseAndN2) {
+  expect_block_table_unchanged({{SynthKind::Sparse, {50, 44, 40}, 4, 0, 0.0, DType::Float32},
+                                {SynthKind::Turbulence, {34, 30, 27}, 2, 0, 0.0, DType::Float32}});
+}
+
+TEST(VulkanExactness, BlockTableChangesNothingN8AndN16) {
+  expect_block_table_unchanged({{SynthKind::Turbulence, {70, 66, 50}, 8, 0, 0.0, DType::Float32},
+                                {SynthKind::Turbulence, {90, 70, 65}, 16, 0, 0.0, DType::Float32}});
 }
 
 // The block table four records to a texel (BrickPool::block_quads): the same images as the

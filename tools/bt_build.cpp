@@ -10,6 +10,7 @@
 #include "builder.h"
 #include "mpi_group.h"
 #include "open_volume.h"
+#include "raw_volume.h"
 #include "tool_main.h"
 
 
@@ -96,6 +97,10 @@ int main(int argc, char** argv) {
     }
     if (!memory.empty()) o.memory_limit = bt::tool::parse_size("--memory", memory);
     o.group = world.get();
+    // What this build reads, besides the volume the reader names: never to be replaced or
+    // written into (the output is checked against them before the build starts).
+    o.inputs.push_back(input.substr(0, input.find(".h5:") != std::string::npos ? input.find(".h5:") + 3 : input.size()));
+    o.inputs.push_back(sidecar.empty() ? bt::sidecar_path_for(input) : sidecar);
     // Fault injection for the tests: this rank dies as if killed once it has written a tree.
     if (const char* k = std::getenv("BT_TEST_KILL_RANK"); k && world && std::atoi(k) == world->rank())
       o.tree_done = [](const bt::TreeInfo&) { std::raise(SIGKILL); };

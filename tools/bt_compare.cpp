@@ -1,9 +1,11 @@
 // bt-compare: per-channel differences of two images, RMSE, PSNR, pixels over a tolerance, and an
 // optional false-colour difference image. Exit code 0: within tolerance, 1: not (or error).
+#include <cmath>
 #include <cstdio>
 
 #include "image.h"
 #include "image_compare.h"
+#include "output_guard.h"
 #include "tool_main.h"
 
 int main(int argc, char** argv) {
@@ -18,6 +20,13 @@ int main(int argc, char** argv) {
   app.add_option("--diff", diff, "write a false-colour difference image here");
   app.add_option("--scale", scale, "difference mapped to full red in --diff");
   return bt::tool::run("bt-compare", app, argc, argv, [&]() -> int {
+    if (!(tolerance >= 0) || !std::isfinite(tolerance)) throw bt::Error("--tolerance must be a finite number >= 0");
+    if (!(scale > 0) || !std::isfinite(scale)) throw bt::Error("--scale must be a finite number > 0");
+    bt::OutputPlan plan;
+    plan.read(a);
+    plan.read(b);
+    plan.write(diff, {bt::OutputKind::Image, false, {}});
+    plan.check();
     const bt::Image ia = bt::read_image(a), ib = bt::read_image(b);
     const bt::ImageDiff d = bt::compare_images(ia, ib, tolerance);
     std::printf("max abs   R %.6g G %.6g B %.6g A %.6g (worst pixel %d,%d)\n", d.max_abs[0], d.max_abs[1], d.max_abs[2],

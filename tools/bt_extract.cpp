@@ -7,6 +7,7 @@
 #include "file_io.h"
 #include "forest.h"
 #include "interrupt.h"
+#include "output_guard.h"
 #include "raw_volume.h"
 #include "tool_main.h"
 
@@ -16,11 +17,20 @@ int main(int argc, char** argv) {
   std::string dir, out;
   int level = -1;
   std::vector<int64_t> region;
+  bool force = false;
   app.add_option("forest", dir, "forest folder")->required();
   app.add_option("-o,--out", out, "output raw file")->required();
   app.add_option("--level", level, "tree level to stop at (default: full resolution)");
   app.add_option("--region", region, "x0 y0 z0 x1 y1 z1, half-open, in voxels")->expected(6);
+  app.add_flag("--force", force, "replace an existing raw file (and its sidecar)");
   return bt::tool::run("bt-extract", app, argc, argv, [&]() -> int {
+    // The raw file and its sidecar: two outputs, neither an input nor each other.
+    const std::string sidecar = bt::sidecar_path_for(out);
+    bt::OutputPlan plan;
+    plan.read(dir);
+    plan.write(out, {bt::OutputKind::Raw, force, {}});
+    plan.write(sidecar, {bt::OutputKind::Sidecar, force, {}});
+    plan.check();
     bt::Forest f = bt::Forest::open(dir);
     const auto& m = f.meta();
     if (level >= int(m.depth)) throw bt::Error("--level " + std::to_string(level) + ": the forest has levels 0.." + std::to_string(m.depth - 1));
@@ -37,9 +47,9 @@ int main(int argc, char** argv) {
     bt::Dims od;
     for (int a = 0; a < 3; ++a) od[a] = (hi[a] - lo[a] + cs - 1) / cs;
     const size_t vs = bt::dtype_size(m.dtype);
-    const std::string tmp = out + ".partial";
-    bt::File file = bt::File::create(tmp);
-    try {
+    bt::TempOutput tmp(out, {bt::OutputKind::Raw, force, {}});
+    bt::File file = bt::File::create(tmp.temp());
+    {
       // One layer of trees at a time: each tree is loaded once, the output written in z order.
       const int64_t s = m.tree_size;
       for (int64_t tz = lo[2] / s; tz * s < hi[2]; ++tz) {
@@ -73,11 +83,8 @@ int main(int argc, char** argv) {
       }
       file.sync();
       file.close();
-    } catch (...) {
-      std::remove(tmp.c_str());
-      throw;
     }
-    std::filesystem::rename(tmp, out);
+    tmp.publish();
     bt::RawDesc d;
     d.path = out;
     d.dims = od;
@@ -86,7 +93,7 @@ int main(int argc, char** argv) {
       d.spacing[size_t(a)] = m.spacing[size_t(a)] * double(cs);
       d.origin[size_t(a)] = m.origin[size_t(a)] + double(lo[a]) * m.spacing[size_t(a)];
     }
-    bt::write_sidecar(bt::sidecar_path_for(out), d);
+    bt::write_sidecar(sidecar, d, force);
     std::printf("bt-extract: wrote %s (%lld x %lld x %lld %s, level %d)\n", out.c_str(), (long long)od[0],
                 (long long)od[1], (long long)od[2], std::string(bt::dtype_name(m.dtype)).c_str(), lv);
     return 0;

@@ -24,6 +24,7 @@
 #include "scene.h"
 #include "sort_last.h"
 #include "streamer.h"
+#include "output_guard.h"
 #include "tool_main.h"
 #include "trace.h"
 #include "vulkan_renderer.h"
@@ -40,8 +41,9 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", output, "image to write (.png or .exr)")->required();
   app.add_option("--scene", scene_path, "scene JSON (camera, transfer function, params)");
   app.add_option("--tf", tf_path, "transfer function: a JSON file (ours or a ParaView preset) or a bundled preset's name (overrides the scene's)");
-  app.add_option("--size", width, "image width")->check(CLI::Range(1, 16384));
-  app.add_option("--height", height, "image height (default: width)")->check(CLI::Range(1, 16384));
+  app.add_option("--size", width, "image width (with --scene: overrides the scene's, keeping its aspect unless --height is given)")
+      ->check(CLI::Range(1, 16384));
+  app.add_option("--height", height, "image height (default: width; with --scene: overrides the scene's)")->check(CLI::Range(1, 16384));
   app.add_option("--step", step, "step in voxels (default 0.5)")->check([](const std::string& v) {
     try {
       const double x = std::stod(v);
@@ -128,6 +130,30 @@ int main(int argc, char** argv) {
     stats = app.get_option("--stats")->count() > 0;
     if (!stats_csv.empty() && std::filesystem::path(stats_csv).extension() != ".csv")
       throw bt::Error(stats_csv + ": --stats writes a .csv file");
+    // Turntable views: the camera turned about its up axis through the centre, K equal steps.
+    const auto view_output = [&](int v) {
+      if (orbit == 0) return output;
+      const std::filesystem::path p(output);
+      char num[16];
+      std::snprintf(num, sizeof num, "_%04d", v + 1);
+      return (p.parent_path() / (p.stem().string() + num + p.extension().string())).string();
+    };
+    // Everything this run writes, checked against what it reads before any work is done.
+    const std::string kFramesHeader = "frame,seconds,resident,pending,image\n";
+    const std::string kStatsHeader =
+        "view,frame,seconds,render_ms,resident,resident_MiB,pool_MiB,requested,pending,loaded,evicted,failed,load_MBps,accumulated,"
+        "budget_limited,converged\n";
+    {
+      bt::OutputPlan plan;
+      plan.read(input);
+      plan.read(scene_path);
+      if (std::filesystem::exists(tf_path)) plan.read(tf_path);  // else a preset's name
+      for (int v = 0; v < std::max(orbit, 1); ++v) plan.write(view_output(v), {bt::OutputKind::Image, false, {}});
+      plan.write(save_scene, {bt::OutputKind::Scene, false, {}});
+      plan.write(stats_csv, {bt::OutputKind::Csv, false, kStatsHeader});
+      plan.write(save_frames, {bt::OutputKind::Folder, false, {}});
+      plan.check();
+    }
     const bool is_forest = bt::is_forest_folder(input);
     bt::VolumeFrame frame;
     std::optional<bt::Forest> forest;  // opened once: metadata only until a renderer loads it
@@ -245,6 +271,17 @@ int main(int argc, char** argv) {
     } else if (!mode.empty() && scene.params.mode == bt::RenderMode::Iso && scene_path.empty()) {
       scene.params.iso_value = 0.5f * (vmin + vmax);
     }
+    // --size / --height override a scene's image size; --size alone keeps the scene's aspect.
+    if (!scene_path.empty() && app.get_option("--size")->count()) {
+      const int w0 = scene.camera.width, h0 = scene.camera.height;
+      scene.camera.width = width;
+      scene.camera.height = app.get_option("--height")->count()
+                                ? height
+                                : std::clamp(int(std::lround(double(width) * double(h0) / double(w0))), 1, 16384);
+    } else if (!scene_path.empty() && app.get_option("--height")->count()) {
+      scene.camera.height = height;
+    }
+    bt::check_scene(scene, scene_path.empty() ? "the scene" : scene_path);
     if (gold) scene = bt::ref::gold_scene(scene);
     const double threshold = is_forest ? forest->meta().threshold : 0.0;
     if (!scene_path.empty() && !scene.source.path.empty() && scene.source.threshold != threshold)
@@ -296,10 +333,8 @@ int main(int argc, char** argv) {
     }
     if (!stats_csv.empty() && !streamer)
       throw bt::Error(stats_csv + ": --stats FILE needs a streamed forest (not --cpu, --gold, --preload or a raw input)");
-    std::string frames_csv = "frame,seconds,resident,pending,image\n";
-    std::string stats_rows =
-        "view,frame,seconds,render_ms,resident,resident_MiB,pool_MiB,requested,pending,loaded,evicted,failed,load_MBps,accumulated,"
-        "budget_limited,converged\n";
+    std::string frames_csv = kFramesHeader;
+    std::string stats_rows = kStatsHeader;
     if (!save_frames.empty()) std::filesystem::create_directories(save_frames);
     const auto render_view = [&](const bt::Scene& view, int view_no) -> bt::Image {
       if (!vr) return (is_forest && !gold) ? bt::ref::render_forest(fd, view, nullptr, &st) : bt::ref::render_dense(dense, frame, view, &st);
@@ -350,14 +385,6 @@ int main(int argc, char** argv) {
       limited = limited || fs.budget_limited;
       return img;
     };
-    // Turntable views: the camera turned about its up axis through the centre, K equal steps.
-    const auto view_output = [&](int v) {
-      if (orbit == 0) return output;
-      const std::filesystem::path p(output);
-      char num[16];
-      std::snprintf(num, sizeof num, "_%04d", v + 1);
-      return (p.parent_path() / (p.stem().string() + num + p.extension().string())).string();
-    };
     if (repeat > 0 && streamer) throw bt::Error("--repeat renders a finished frame again: use --preload (or a raw input)");
     if (repeat > 0 && orbit > 0) throw bt::Error("--repeat and --orbit: one view at a time");
     std::vector<double> repeat_ms;
@@ -367,6 +394,9 @@ int main(int argc, char** argv) {
       bt::Scene view = scene;
       if (orbit > 0) bt::view::orbit(view.camera, 360.0f * float(v) / float(orbit), 0.0f);
       img = render_view(view, v);
+      // A brick that could not be read (corrupt, truncated, unreadable) stays coarse in the
+      // viewer; here it would be an image that differs from the forest's with exit 0.
+      if (streamer && !streamer->errors().empty()) throw bt::Error(streamer->errors().front());
       for (int r = 0; r < repeat; ++r) {
         bt::throw_if_interrupted();
         const auto t_r = clock::now();
@@ -388,8 +418,9 @@ int main(int argc, char** argv) {
       write_ms += std::chrono::duration<double, std::milli>(clock::now() - t_w).count();
       if (orbit > 0 && stats) std::printf("view %d of %d -> %s\n", v + 1, orbit, view_output(v).c_str());
     }
-    if (!save_frames.empty()) bt::write_text_file_atomic(save_frames + "/frames.csv", frames_csv);
-    if (!stats_csv.empty()) bt::write_text_file_atomic(stats_csv, stats_rows);
+    if (!save_frames.empty())
+      bt::write_text_output(save_frames + "/frames.csv", frames_csv, {bt::OutputKind::Csv, false, kFramesHeader});
+    if (!stats_csv.empty()) bt::write_text_output(stats_csv, stats_rows, {bt::OutputKind::Csv, false, kStatsHeader});
     if (streamer)
       for (const auto& e : streamer->errors()) std::fprintf(stderr, "bt-render: warning: %s (those bricks stay coarse)\n", e.c_str());
     streamer.reset();

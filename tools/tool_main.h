@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <functional>
@@ -56,6 +57,8 @@ inline uint64_t parse_size(const std::string& opt, const std::string& s) {
   else if (suf == "G" || suf == "g" || suf == "GiB") mul = 1024.0 * 1024 * 1024;
   else if (!suf.empty()) throw Error(opt + ": unknown unit '" + suf + "' (use K, M or G)");
   if (!(v > 0)) throw Error(opt + " must be positive");
+  // 2^62 bytes: far beyond any machine, and every sum of such sizes still fits in 64 bits.
+  if (!std::isfinite(v * mul) || v * mul > 4611686018427387904.0) throw Error(opt + ": '" + s + "' is too large");
   return uint64_t(v * mul);
 }
 

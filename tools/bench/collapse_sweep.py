@@ -99,7 +99,7 @@ def main():
         for frac in fracs:
             path, build_s = build(frac)
             out_raw = os.path.join(tmp, "x.raw")
-            subprocess.run([f"{a.bin}/bt-extract", path, "-o", out_raw], check=True, capture_output=True)
+            subprocess.run([f"{a.bin}/bt-extract", path, "-o", out_raw, "--force"], check=True, capture_output=True)
             err = float(np.nanmax(np.abs(volume(out_raw, os.path.splitext(out_raw)[0] + ".json") - data)))
             bound = frac * (hi - lo)
             ok = err <= bound * (1 + 1e-6) + 1e-6 * max(1.0, abs(hi), abs(lo))  # float32 storage rounds a mean
