@@ -86,6 +86,34 @@ refused "is a FIFO" "$bin/bt-render" "$tmp/h.btf" -o "$tmp/h.png" --size 8
 echo '{}' >"$tmp/dir_sc.json"; rm "$tmp/dir_sc.json"; mkdir "$tmp/dir_sc.json"
 refused "is a folder" "$bin/bt-build" "$tmp/proj/vol.raw" -o "$tmp/g.btf" --sidecar "$tmp/dir_sc.json" -q
 
+# The same rules for the same data: a raw volume rendered as it is follows the builder's NaN/Inf
+# rule and gets the default scene of the forest built from it losslessly.
+cp "$tmp/proj/vol.raw" "$tmp/inf.raw"; cp "$tmp/proj/vol.json" "$tmp/inf.json"
+python3 -c "import struct,sys; f=open(sys.argv[1],'r+b'); f.seek(4*(1+24*(2+20*3))); f.write(struct.pack('<f', float('inf')))" "$tmp/inf.raw"
+refused "infinite value at voxel (1, 2, 3)" "$bin/bt-render" "$tmp/inf.raw" -o "$tmp/inf.png" --size 8
+refused "infinite value at voxel (1, 2, 3)" "$bin/bt-build" "$tmp/inf.raw" -o "$tmp/inf.btf" -q
+"$bin/bt-render" "$tmp/inf.raw" -o "$tmp/inf.png" --size 8 --nan-value 0 >/dev/null && ok || bad "--nan-value"
+"$bin/bt-build" "$tmp/proj/vol.raw" -o "$tmp/same.btf" -q
+"$bin/bt-render" "$tmp/proj/vol.raw" -o "$tmp/same_raw.png" --size 24 --save-scene "$tmp/same_raw.json" >/dev/null
+"$bin/bt-render" "$tmp/same.btf" -o "$tmp/same_forest.png" --size 24 --save-scene "$tmp/same_forest.json" >/dev/null
+python3 - "$tmp/same_raw.json" "$tmp/same_forest.json" <<'PY' && ok || bad "raw and forest default scenes differ"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:])
+a["source"] = b["source"] = None
+sys.exit(0 if a == b else 1)
+PY
+# --size overrides a scene's image size (keeping its aspect); --height then sets the height.
+"$bin/bt-render" "$tmp/same.btf" -o "$tmp/sz.png" --scene "$tmp/same_raw.json" --size 12 --save-scene "$tmp/sz.json" >/dev/null
+grep -q '"width": 12' "$tmp/sz.json" && grep -q '"height": 12' "$tmp/sz.json" && ok || bad "--size with --scene"
+"$bin/bt-render" "$tmp/same.btf" -o "$tmp/sz.png" --scene "$tmp/same_raw.json" --size 12 --height 6 --save-scene "$tmp/sz.json" >/dev/null
+grep -q '"height": 6' "$tmp/sz.json" && ok || bad "--height with --scene"
+# Numbers from outside that do not fit are refused, not wrapped or defaulted.
+refused "more than 2^63 bytes" "$bin/bt-build" "$tmp/proj/vol.raw" -o "$tmp/big.btf" --dims 1 1 4611686018427387920 --type float32 -q
+refused "is too large" "$bin/bt-build" "$tmp/proj/vol.raw" -o "$tmp/big.btf" --memory 1e30 -q
+refused "is too large" "$bin/bt-render" "$tmp/same.btf" -o "$tmp/big.png" --budget 1e30 --size 8
+refused "step must lie in" "$bin/bt-render" "$tmp/same.btf" -o "$tmp/big.png" --step 1e-9 --size 8
+refused "tolerance must be" "$bin/bt-compare" "$tmp/same_raw.png" "$tmp/same_forest.png" -t nan
+
 # SIGTERM and SIGINT end a tool within about a second, even in a long CPU-reference frame.
 for sig in TERM INT; do
   "$bin/bt-render" "$tmp/f.btf" -o "$tmp/sig.png" --cpu --size 4000 --step 0.05 >/dev/null 2>&1 & pid=$!

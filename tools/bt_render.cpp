@@ -27,6 +27,7 @@
 #include "output_guard.h"
 #include "tool_main.h"
 #include "trace.h"
+#include "volume_scan.h"
 #include "vulkan_renderer.h"
 
 int main(int argc, char** argv) {
@@ -75,6 +76,8 @@ int main(int argc, char** argv) {
   double iso = std::nan("");
   app.add_option("--mode", mode, "dvr (direct volume rendering), mip (maximum intensity) or iso (isosurface)")
       ->check(CLI::IsMember({"dvr", "mip", "iso"}));
+  double nan_value = 0;
+  auto* nan_opt = app.add_option("--nan-value", nan_value, "raw input: replace NaN/Inf voxels by this value (default: refuse them, as bt-build does)");
   app.add_option("--iso", iso, "isosurface value (default: the middle of the data's range)");
   std::vector<double> crop, crop_world;
   bool crop_invert = false;
@@ -159,6 +162,7 @@ int main(int argc, char** argv) {
     std::optional<bt::Forest> forest;  // opened once: metadata only until a renderer loads it
     bt::ref::ForestData fd;
     bt::ref::DenseVolume dense;
+    bt::VolumeScan raw_scan;  // a raw input's range and histogram
     bool dense_packed = false;
     float vmin = 0, vmax = 1;
     // The Vulkan side lives across the views of a turntable: the pool keeps what earlier views
@@ -185,6 +189,10 @@ int main(int argc, char** argv) {
     } else {
       const auto reader = bt::open_volume(input);
       const bt::RawDesc& d = reader->desc();
+      bt::check_spacing_origin(d.spacing, d.origin, input);
+      // The builder's rules and statistics: NaN/Inf refused (or replaced), and the histogram
+      // that a lossless forest of this volume would carry, for the same default scene.
+      raw_scan = bt::scan_volume(*reader, nan_opt->count() ? std::optional<double>(nan_value) : std::nullopt);
       frame.dims = d.dims;
       frame.spacing = {float(d.spacing[0]), float(d.spacing[1]), float(d.spacing[2])};
       frame.origin = {float(d.origin[0]), float(d.origin[1]), float(d.origin[2])};
@@ -198,8 +206,10 @@ int main(int argc, char** argv) {
         vmin = r[0], vmax = r[1];
       } else {
         dense = bt::ref::load_dense(*reader);
-        vmin = *std::min_element(dense.v.begin(), dense.v.end());
-        vmax = *std::max_element(dense.v.begin(), dense.v.end());
+        if (raw_scan.replaced)
+          for (float& v : dense.v)
+            if (!std::isfinite(v)) v = float(nan_value);
+        vmin = float(raw_scan.value_min), vmax = float(raw_scan.value_max);
       }
     }
     const auto t_load = clock::now();
@@ -213,6 +223,7 @@ int main(int argc, char** argv) {
       scene.camera.orthographic = ortho;
       bt::ForestMeta m;
       m.value_min = vmin, m.value_max = vmax;
+      m.histogram = raw_scan.histogram;
       if (is_forest) m = forest->meta();
       scene.tf = bt::default_transfer_function(m);
     }
@@ -220,6 +231,7 @@ int main(int argc, char** argv) {
     {
       bt::ForestMeta data;
       data.value_min = vmin, data.value_max = vmax;
+      data.histogram = raw_scan.histogram;
       if (is_forest) data = forest->meta();
       bt::resolve_window(scene.tf, data);  // presets' data-relative windows
     }

@@ -435,6 +435,11 @@ int main(int argc, char** argv) {
         if (!f->moving && script_done && f->version == want_version && f->stats.settled && f->stats.stand_ins == 0) ++settled_frames;
       }
       const bt::vk::FrameStats& fs = f->stats;
+      // Corrupt or unreadable bricks: said once each on stderr and kept in the panel, while the
+      // image keeps their parents' values.
+      for (size_t k = ps.errors.size(); k < f->errors.size(); ++k)
+        std::fprintf(stderr, "bt-view: %s (those bricks stay at their parents' values)\n", f->errors[k].c_str());
+      if (f->errors.size() > ps.errors.size()) ps.errors = f->errors;
       const bool full = f->image.width == fw && f->image.height == fh && !f->moving;
       const bool auto_shot = shot_after && settled_frames >= shot_after && full && f->version == want_version;
       const bool capture = (want_shot && full) || auto_shot;

@@ -95,6 +95,8 @@ void Panels::build(PanelState& s) {
     ImGui::SetNextWindowBgAlpha(0.75f);
     ImGui::Begin("Bricktree (F1 hides)");
     ImGui::TextWrapped("%s", s.hud.c_str());
+    for (const std::string& e : s.errors)
+      ImGui::TextColored(ImVec4(1.0f, 0.35f, 0.3f, 1.0f), "%s (shown at its parent's values)", e.c_str());
     if (s.build_progress >= 0) ImGui::ProgressBar(s.build_progress, ImVec2(-1, 0), "building the forest");
     int mode = int(p.mode);
     const char* modes[] = {"direct volume rendering", "maximum intensity", "isosurface"};

@@ -29,6 +29,7 @@ struct Frame {
   double ms = 0;        // the frame's wall time
   bool moving = false;  // requested as a motion frame
   uint64_t version = 0; // of the request it answers
+  std::vector<std::string> errors;  // bricks that could not be read (corrupt, truncated): they stay coarse
 };
 
 class RenderLoop {
@@ -130,6 +131,7 @@ class RenderLoop {
         const auto t0 = std::chrono::steady_clock::now();
         Frame f;
         f.image = streamer_->frame(s, &f.stats);
+        f.errors = streamer_->errors();
         f.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         f.scene = s;
         f.moving = moving;
