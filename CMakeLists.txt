@@ -9,6 +9,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(BT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BT_TSAN "Build with ThreadSanitizer (the loaders, streamer, live build and MPI tests)" OFF)
+option(BT_FUZZ "Build only the libFuzzer targets of tests/fuzz (clang)" OFF)
 option(BT_WERROR "Treat warnings as errors" OFF)
 option(BT_BUILD_TESTS "Build the test suite" ON)
 
@@ -20,6 +22,11 @@ endif()
 if(BT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(BT_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -38,6 +45,15 @@ find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
 # Debian's serial HDF5 (C API); its pkg-config file is the one that names the serial flavour.
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
+
+if(BT_FUZZ)
+  # The readers and what they need, instrumented for libFuzzer with ASan and UBSan; nothing else.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(core)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 add_subdirectory(core)
 add_subdirectory(cpu_reference)

@@ -23,7 +23,9 @@ target_link_libraries(bt_formats PRIVATE PkgConfig::OIIO PkgConfig::HDF5 glm::gl
 # Only its entry points are visible; everything it needs must be inside it or in its libraries.
 set_target_properties(bt_formats PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin CXX_VISIBILITY_PRESET hidden
                                             VISIBILITY_INLINES_HIDDEN ON)
-target_link_options(bt_formats PRIVATE -Wl,--no-undefined)
+if(NOT BT_FUZZ)  # clang's static sanitizer runtimes leave their symbols to the executable
+  target_link_options(bt_formats PRIVATE -Wl,--no-undefined)
+endif()
 add_dependencies(bt_module bt_formats)
 # Bundled transfer-function presets (load_transfer_function("NAME")); BT_PRESET_DIR overrides.
 target_compile_definitions(bt_core PRIVATE BT_PRESET_DIR="${PROJECT_SOURCE_DIR}/assets/tf/presets")

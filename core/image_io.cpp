@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "errors.h"
+#include "file_io.h"
 #include "image.h"
 #include "output_guard.h"
 #include "module.h"
@@ -47,6 +48,7 @@ void write_image(const std::string& path, const Image& img) {
 }
 
 Image read_image(const std::string& path) {
+  require_regular_file(path);
   Image img;
   if (image_extension(path) != ".png") {
     reinterpret_cast<bt_read_image_fn*>(module_symbol("bt_read_image", path))(path, img);

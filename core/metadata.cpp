@@ -45,7 +45,7 @@ T get(const json& j, const char* key, const std::string& path) {
 json parse(const std::string& text, const std::string& path) {
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse errors, and numbers beyond a double (1e9999)
     fail(path, std::string("not valid JSON (") + e.what() + ")");
   }
 }

@@ -2,12 +2,14 @@
 // files other than PNG, and the TIFF and HDF5 volume readers.
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
 
 #include <cstdio>
 #include <filesystem>
 
 #include "errors.h"
 #include "formats_module.h"
+#include "image_limits.h"
 #include "module_api.h"
 
 extern "C" {
@@ -32,6 +34,17 @@ __attribute__((visibility("default"))) void bt_write_exr(const std::string& path
 }
 
 __attribute__((visibility("default"))) void bt_read_image(const std::string& path, bt::Image& img) {
+  {
+    // The header first: its declared size is checked before any pixel is allocated.
+    auto probe = OIIO::ImageInput::open(path);
+    if (!probe) bt::fail(path, "cannot read image (" + OIIO::geterror() + ")");
+    const OIIO::ImageSpec& s = probe->spec();
+    std::error_code ec;
+    const uint64_t bytes = std::filesystem::file_size(path, ec);
+    const uint64_t w = s.width > 0 ? uint64_t(s.width) : 0, h = s.height > 0 ? uint64_t(s.height) : 0;
+    if (s.nchannels < 1 || s.nchannels > 64 || s.depth != 1) bt::fail(path, "is not a 2D image with 1 to 64 channels");
+    bt::check_declared_image_size(path, w, h, ec ? 0 : bytes);
+  }
   OIIO::ImageBuf in(path);
   if (!in.read(0, 0, true, OIIO::TypeDesc::FLOAT)) bt::fail(path, "cannot read image (" + in.geterror() + ")");
   const auto& spec = in.spec();

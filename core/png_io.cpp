@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "errors.h"
+#include "image_limits.h"
 
 namespace bt {
 
@@ -45,6 +46,14 @@ std::vector<unsigned char> read_png_rgba8(const std::string& path, int& width, i
   png_image img{};
   img.version = PNG_IMAGE_VERSION;
   if (!png_image_begin_read_from_file(&img, path.c_str())) fail(path, std::string("cannot read image (") + img.message + ")");
+  std::error_code ec;
+  const uint64_t bytes = std::filesystem::file_size(path, ec);
+  try {
+    check_declared_image_size(path, img.width, img.height, ec ? 0 : bytes);
+  } catch (...) {
+    png_image_free(&img);
+    throw;
+  }
   img.format = PNG_FORMAT_RGBA;
   std::vector<unsigned char> px(PNG_IMAGE_SIZE(img));
   if (!png_image_finish_read(&img, nullptr, px.data(), 0, nullptr)) {

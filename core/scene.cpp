@@ -79,7 +79,7 @@ json tf_json(const TransferFunction& tf) {
 json parse_json(const std::string& text, const std::string& path) {
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse errors, and numbers beyond a double (1e9999)
     fail(path, std::string("not valid JSON (") + e.what() + ")");
   }
 }

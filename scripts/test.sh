@@ -1,11 +1,32 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the whole test suite: release build first, then the
-# Debug build with AddressSanitizer and UndefinedBehaviorSanitizer.
+# Debug build with AddressSanitizer and UndefinedBehaviorSanitizer, then the readers' libFuzzer
+# targets for a bounded time (scripts/fuzz.sh). `scripts/test.sh tsan` instead runs the loaders',
+# streamer's, live build's and MPI tests under ThreadSanitizer.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
+if [ "${1:-}" = tsan ]; then
+  scripts/build.sh tsan
+  # TSAN_OPTIONS: the suppressions name uninstrumented libraries' internals only (tests/tsan.supp).
+  export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tests/tsan.supp"
+  ctest --test-dir build-tsan -j "$(nproc)" --output-on-failure --timeout 600 \
+    -R "Streaming|LiveBuild|BrickReader|MappedRead|Builder|Roundtrip|mpi_build|mpi_render|cli_render"
+  exit
+fi
 # FLIP for the chart tooling's test; without it (no PyPI) that one test is skipped.
 scripts/chart-deps.sh || echo "test.sh: chart tooling unavailable; its FLIP test will be skipped"
+# Says loudly which tests were skipped and why (absent ../shared/data, no FLIP, no holes).
+skipped_summary() {
+  local dir=$1 log=$2 names
+  names=$(grep -E "\(Skipped\)" "$log" | sed -E 's/^[[:space:]]*[0-9]+ - ([^ ]+).*/\1/' | sort -u)
+  [ -n "$names" ] || return 0
+  echo "test.sh: SKIPPED in the $flavour suite: $(echo $names)"
+  echo "test.sh: why (from their output):"
+  { grep -h -A1 -E ": Skipped$" "$dir/Testing/Temporary/LastTest.log" | grep -v -E ": Skipped$|^--$"
+    grep -h -E "^SKIP: | absent" "$dir/Testing/Temporary/LastTest.log"
+  } 2>/dev/null | sort -u | sed 's/^/  /'
+}
 for flavour in release asan; do
   echo "== $flavour build"
   scripts/build.sh "$flavour"
@@ -29,4 +50,7 @@ for flavour in release asan; do
       exit 1
     fi
   fi
+  skipped_summary "$dir" "$log"
 done
+echo "== fuzz targets (libFuzzer, clang)"
+scripts/fuzz.sh

@@ -9,7 +9,8 @@ target_link_libraries(bt_tests PRIVATE bt_core bt_reference bt_image bt_vulkan G
 target_compile_definitions(bt_tests PRIVATE
   BT_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets"
   BT_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
-gtest_discover_tests(bt_tests DISCOVERY_TIMEOUT 60)
+# GTEST_SKIP counts as skipped in ctest's summary (not as passed), so that a skipped test is seen.
+gtest_discover_tests(bt_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors_test.sh ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME data_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/data_safety_test.sh ${CMAKE_BINARY_DIR}/bin)

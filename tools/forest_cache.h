@@ -12,6 +12,7 @@
 #include "builder.h"
 #include "errors.h"
 #include "forest.h"
+#include "output_guard.h"
 #include "open_volume.h"
 #include "tool_main.h"
 
@@ -68,7 +69,9 @@ inline CacheEntry cache_entry(const std::string& input, const std::string& cache
       Forest::open(e.out);
       e.ready = true;
     } catch (const Error&) {
-      fs::remove_all(e.out, ec);  // damaged: build it again
+      // Damaged: built again, after removing only the forest's own files (anything else put
+      // there stays, and the build then says the folder is not a forest).
+      remove_forest_files(e.out, "a forest");
     }
   }
   if (!e.ready) {

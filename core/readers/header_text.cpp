@@ -22,6 +22,27 @@ std::string lower(std::string_view s) {
   return o;
 }
 
+std::string header_quote(std::string_view s) {
+  std::string o;
+  for (char c : s.substr(0, 40)) o += (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) ? '?' : c;
+  if (s.size() > 40) o += "...";
+  return "'" + o + "'";
+}
+
+std::vector<int64_t> integers(const std::string& file, const std::string& field, const std::string& text, size_t n,
+                              int64_t lo, int64_t hi) {
+  std::vector<int64_t> out;
+  for (double v : numbers(file, field, text, n)) {
+    // Exactly a whole number in range: 1e30, 2.5 or nan are not sizes, and converting them is
+    // undefined or silently wrong.
+    if (!(v >= double(lo) && v <= double(hi)) || v != std::floor(v))
+      fail(file, "'" + field + "' value " + header_quote(std::to_string(v)) + " is not a whole number in [" + std::to_string(lo) +
+                     ", " + std::to_string(hi) + "]");
+    out.push_back(int64_t(v));
+  }
+  return out;
+}
+
 std::vector<double> numbers(const std::string& file, const std::string& field, const std::string& text, size_t n) {
   std::istringstream in(text);
   std::vector<double> out;
@@ -37,7 +58,7 @@ std::vector<double> numbers(const std::string& file, const std::string& field, c
     if (used != tok.size()) {
       const std::string l = lower(tok);
       if (l == "nan") v = std::nan("");
-      else fail(file, "'" + field + "' value '" + tok + "' is not a number");
+      else fail(file, "'" + field + "' value " + header_quote(tok) + " is not a number");
     }
     out.push_back(v);
   }

@@ -68,8 +68,8 @@ FileLayout metaimage_layout(const std::string& path) {
   FileLayout l;
   l.input = path;
   l.type = met_type(path, need("ElementType"));
-  const auto ds = numbers(path, "DimSize", need("DimSize"), 3);
-  for (int a = 0; a < 3; ++a) l.dims[a] = int64_t(ds[size_t(a)]);
+  const auto ds = integers(path, "DimSize", need("DimSize"), 3, 1, int64_t(1) << 40);
+  for (int a = 0; a < 3; ++a) l.dims[a] = ds[size_t(a)];
   for (const char* k : {"ElementSpacing", "ElementSize"})
     if (key.count(k)) {
       const auto sp = numbers(path, k, key[k], 3);
@@ -89,7 +89,7 @@ FileLayout metaimage_layout(const std::string& path) {
     }
   l.compressed = key.count("CompressedData") && truth(key["CompressedData"]);
   int64_t header_size = 0;
-  if (key.count("HeaderSize")) header_size = int64_t(numbers(path, "HeaderSize", key["HeaderSize"], 1)[0]);
+  if (key.count("HeaderSize")) header_size = integers(path, "HeaderSize", key["HeaderSize"], 1, -1, int64_t(1) << 53)[0];
   if (header_size < -1) fail(path, "MetaImage HeaderSize " + std::to_string(header_size) + " is invalid");
 
   const std::string& data = key["ElementDataFile"];

@@ -95,8 +95,11 @@ FileLayout nifti_layout(const std::string& path) {
   }
   const float slope = field<float>(h, 112, swap), inter = field<float>(h, 116, swap);
   if (std::isfinite(slope) && slope != 0) {
+    if (!std::isfinite(inter)) fail(path, "NIfTI scl_inter " + std::to_string(inter) + " is not finite");
     l.scale = slope;
-    l.shift = std::isfinite(inter) ? inter : 0;
+    l.shift = inter;
+  } else if (std::isinf(slope)) {
+    fail(path, "NIfTI scl_slope is infinite");
   }
   const int16_t qform = field<int16_t>(h, 252, swap), sform = field<int16_t>(h, 254, swap);
   if (sform > 0)
@@ -104,7 +107,8 @@ FileLayout nifti_layout(const std::string& path) {
   else if (qform > 0)
     for (int a = 0; a < 3; ++a) l.origin[a] = field<float>(h, 268 + 4 * size_t(a), swap);
   const float vox_offset = field<float>(h, 108, swap);
-  if (!(vox_offset >= 0) || vox_offset != std::floor(vox_offset)) fail(path, "NIfTI vox_offset is not a whole number of bytes");
+  if (!(vox_offset >= 0 && vox_offset <= 9007199254740992.0) || vox_offset != std::floor(vox_offset))
+    fail(path, "NIfTI vox_offset " + std::to_string(vox_offset) + " is not a whole number of bytes");
   if (magic == "ni1") {  // header and image in two files
     if (gz) fail(path, "gzipped .hdr/.img pairs are not supported");
     l.data_path = std::filesystem::path(path).replace_extension(".img").string();

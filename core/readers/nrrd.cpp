@@ -90,13 +90,13 @@ FileLayout nrrd_layout(const std::string& path) {
   const std::string* enc = get("encoding");
   if (!type || !dim || !sizes || !enc) fail(path, "NRRD header lacks one of type, dimension, sizes, encoding");
   l.type = nrrd_type(path, *type);
-  const int n = int(numbers(path, "dimension", *dim, 1)[0]);
-  const auto sz = numbers(path, "sizes", *sizes, size_t(std::max(n, 0)));
+  const int n = int(integers(path, "dimension", *dim, 1, 1, 16)[0]);
+  const auto sz = integers(path, "sizes", *sizes, size_t(n), 1, int64_t(1) << 40);
   // A leading axis of size 1 (a scalar "channel") is allowed; anything else must be 3-D.
   size_t first = 0;
   if (n == 4 && sz[0] == 1) first = 1;
-  else if (n != 3) fail(path, "NRRD dimension " + *dim + " is not 3 (a scalar volume)");
-  for (int a = 0; a < 3; ++a) l.dims[a] = int64_t(sz[first + size_t(a)]);
+  else if (n != 3) fail(path, "NRRD dimension " + header_quote(*dim) + " is not 3 (a scalar volume)");
+  for (int a = 0; a < 3; ++a) l.dims[a] = sz[first + size_t(a)];
 
   if (const auto* s = get("spacings")) {
     const auto sp = numbers(path, "spacings", *s, size_t(n));
@@ -125,7 +125,7 @@ FileLayout nrrd_layout(const std::string& path) {
     l.big_endian = en == "big";
   }
   int64_t byte_skip = 0;
-  if (const auto* b = get("byte skip")) byte_skip = int64_t(numbers(path, "byte skip", *b, 1)[0]);
+  if (const auto* b = get("byte skip")) byte_skip = integers(path, "byte skip", *b, 1, -1, int64_t(1) << 53)[0];
   if (const auto* ls = get("line skip"); ls && numbers(path, "line skip", *ls, 1)[0] != 0)
     fail(path, "NRRD 'line skip' is not supported");
   if (byte_skip < -1) fail(path, "NRRD byte skip " + std::to_string(byte_skip) + " is invalid");
