@@ -25,6 +25,7 @@
 #include "interrupt.h"
 #include "metadata.h"
 #include "output_guard.h"
+#include "raw_volume.h"
 #include "tree_builder.h"
 #include "value_keys.h"
 
@@ -495,6 +496,7 @@ BuildReport build_forest(const RawDesc& in, const std::string& out_dir, const Bu
 
 ForestMeta build_layout(const RawDesc& in, const BuildOptions& o) {
   check_spacing_origin(in.spacing, in.origin, in.path);
+  checked_volume_bytes(in.dims, dtype_size(in.dtype), in.path);  // every reader's dims, one rule
   if (o.brick_size != 2 && o.brick_size != 4 && o.brick_size != 8 && o.brick_size != 16)
     fail("", "brick size " + std::to_string(o.brick_size) + " is not one of 2, 4, 8, 16");
   if (!(o.threshold >= 0) || !std::isfinite(o.threshold)) fail("", "threshold must be a finite number >= 0");

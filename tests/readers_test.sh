@@ -96,7 +96,7 @@ head -c 3000 "$tmp/pages.tif" > "$m/cut.tif"
 expect "cut.tif" "$m/cut.tif"
 mkdir -p "$m/mixed" && cp "$tmp/stack/slice_000.tif" "$m/mixed/a.tif" && cp "$tmp/pages.tif" "$m/mixed/b.tif"
 expect "one page each" "$m/mixed"
-expect "spacing -1.000000 must be a finite number > 0" "$tmp/raw.nrrd" --spacing -1 1 1
+expect "spacing -1.000000 must be a finite number in \[1e-20, 1e20\]" "$tmp/raw.nrrd" --spacing -1 1 1
 
 # A real CT from ../shared/data, when there, written as .nii.gz by nibabel and .nrrd by pynrrd:
 # both build the forest its raw + sidecar builds.

@@ -3,6 +3,8 @@
 // chunked and compressed datasets stream too. Optional dataset attributes "spacing" and
 // "origin" (3 numbers, x y z) give the geometry. Debian's HDF5 is not built thread-safe: one
 // lock serialises every call into it.
+#include <sys/stat.h>
+
 #include <hdf5.h>
 
 #include <mutex>
@@ -81,6 +83,8 @@ class Hdf5Reader final : public VolumeReader {
     std::lock_guard lk(h5_lock());
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become our one-line messages, not HDF5's stack dumps
     desc_.path = file;
+    struct stat st{};
+    if (::stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) fail(file, "is not a regular file");
     if (H5Fis_hdf5(file.c_str()) <= 0) fail(file, "not an HDF5 file");
     file_ = Handle(H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
     if (file_.id < 0) fail(file, "cannot open as HDF5");
@@ -92,6 +96,10 @@ class Hdf5Reader final : public VolumeReader {
     if (rank != 3) fail(where_, "dataset has " + std::to_string(rank) + " dimensions, not 3");
     hsize_t d[3];
     H5Sget_simple_extent_dims(space.id, d, nullptr);
+    for (int a = 0; a < 3; ++a)
+      if (d[a] < 1 || d[a] > (hsize_t(1) << 40))
+        fail(where_, "dataset dims " + std::to_string(d[2]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[0]) +
+                        ": every axis must hold 1 to 2^40 voxels");
     desc_.dims = {int64_t(d[2]), int64_t(d[1]), int64_t(d[0])};
     Handle t(H5Dget_type(ds_.id), H5Tclose);
     type_ = h5_type(where_, t.id);

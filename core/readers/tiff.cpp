@@ -1,6 +1,8 @@
 // TIFF through OpenImageIO: a multi-page file (page k is plane z = k) or a folder of single-page
 // files sorted by name (a microscope's or scanner's stack). Values are read in the file's own
 // type and widened exactly here; OIIO's own conversion would rescale integers to the new range.
+#include <sys/stat.h>
+
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -50,11 +52,13 @@ int pages_announced(const std::string& d) {
   static const std::regex shape(R"re("shape"\s*:\s*\[\s*(\d+)\s*,\s*\d+\s*,\s*\d+\s*\])re");
   static const std::regex imagej(R"(images=(\d+))");
   std::smatch m;
-  if (std::regex_search(d, m, shape) || std::regex_search(d, m, imagej)) return std::stoi(m[1].str());
+  if ((std::regex_search(d, m, shape) || std::regex_search(d, m, imagej)) && m[1].length() <= 9) return std::stoi(m[1].str());
   return 0;
 }
 
 std::unique_ptr<OIIO::ImageInput> open_input(const std::string& path) {
+  struct stat st{};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) fail(path, "is not a regular file");
   auto in = OIIO::ImageInput::open(path);
   if (!in) fail(path, "cannot read as TIFF (" + OIIO::geterror() + ")");
   return in;
