@@ -3,6 +3,7 @@
 // one line on stderr and a non-zero exit code.
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace bt {
 
@@ -10,6 +11,15 @@ class Error : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// Text from a file, for a one-line message: at most 40 characters, control bytes shown as '?',
+// in quotes.
+inline std::string quote_for_message(std::string_view s) {
+  std::string o;
+  for (char c : s.substr(0, 40)) o += (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) ? '?' : c;
+  if (s.size() > 40) o += "...";
+  return "'" + o + "'";
+}
 
 // "path: problem" is the shape of every file-related message.
 [[noreturn]] inline void fail(const std::string& where, const std::string& what) {

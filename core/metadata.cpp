@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "errors.h"
+#include "json_fields.h"
 
 namespace bt {
 namespace {
@@ -35,6 +36,7 @@ template <class T>
 T get(const json& j, const char* key, const std::string& path) {
   auto it = j.find(key);
   if (it == j.end()) fail(path, std::string("missing field '") + key + "'");
+  if (!JsonShape<T>::ok(*it)) fail(path, std::string("field '") + key + "' has the wrong type or is out of range");
   try {
     return it->get<T>();
   } catch (const json::exception&) {
@@ -53,7 +55,7 @@ json parse(const std::string& text, const std::string& path) {
 void check_format(const json& j, const char* format, const std::string& path) {
   if (!j.is_object()) fail(path, "not a JSON object");
   auto f = get<std::string>(j, "format", path);
-  if (f != format) fail(path, "format is '" + f + "', expected '" + format + "'");
+  if (f != format) fail(path, "format is " + quote_for_message(f) + ", expected '" + format + "'");
   auto v = get<uint32_t>(j, "version", path);
   if (v != format::kVersion)
     fail(path, "format version " + std::to_string(v) + " is not supported (this build reads " +
@@ -63,7 +65,7 @@ void check_format(const json& j, const char* format, const std::string& path) {
 DType dtype_field(const json& j, const char* key, const std::string& path) {
   auto s = get<std::string>(j, key, path);
   auto t = parse_dtype(s);
-  if (!t) fail(path, std::string("field '") + key + "': unknown type '" + s + "'");
+  if (!t) fail(path, std::string("field '") + key + "': unknown type " + quote_for_message(s));
   return *t;
 }
 }  // namespace

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "errors.h"
+#include "json_fields.h"
 #include "output_guard.h"
 
 namespace bt {
@@ -25,6 +26,11 @@ void read_sidecar(const std::string& path, RawDesc& d) {
   } catch (const nlohmann::json::exception& e) {
     fail(path, std::string("not valid JSON (") + e.what() + ")");
   }
+  // Integers where integers belong: 2.5 or 1e30 as a dim is refused, not truncated.
+  for (const char* k : {"dims", "header_bytes"})
+    if (j.is_object() && j.contains(k) &&
+        !(std::string(k) == "dims" ? JsonShape<std::vector<int64_t>>::ok(j[k]) : JsonShape<uint64_t>::ok(j[k])))
+      fail(path, std::string("'") + k + "' must hold whole numbers in range");
   try {
     auto dims = j.at("dims").get<std::vector<int64_t>>();
     if (dims.size() != 3) fail(path, "'dims' must have 3 entries");

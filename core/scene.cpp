@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "errors.h"
+#include "json_fields.h"
 #include "file_io.h"
 #include "output_guard.h"
 
@@ -265,6 +266,8 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
         fail(path, "camera.projection '" + proj.substr(0, 40) + "' is not perspective or orthographic");
       s.camera.orthographic = proj == "orthographic";
       s.camera.ortho_height = c.value("ortho_height", s.camera.ortho_height);
+      for (const char* k : {"width", "height"})
+        if (c.contains(k) && !JsonShape<int>::ok(c[k])) fail(path, std::string("camera.") + k + " must be a whole number");
       s.camera.width = c.value("width", s.camera.width);
       s.camera.height = c.value("height", s.camera.height);
     }

@@ -19,13 +19,13 @@ scripts/chart-deps.sh || echo "test.sh: chart tooling unavailable; its FLIP test
 # Says loudly which tests were skipped and why (absent ../shared/data, no FLIP, no holes).
 skipped_summary() {
   local dir=$1 log=$2 names
-  names=$(grep -E "\(Skipped\)" "$log" | sed -E 's/^[[:space:]]*[0-9]+ - ([^ ]+).*/\1/' | sort -u)
+  names=$(grep -E "\(Skipped\)" "$log" | sed -E 's/^[[:space:]]*[0-9]+ - ([^ ]+).*/\1/' | sort -u || true)
   [ -n "$names" ] || return 0
   echo "test.sh: SKIPPED in the $flavour suite: $(echo $names)"
   echo "test.sh: why (from their output):"
   { grep -h -A1 -E ": Skipped$" "$dir/Testing/Temporary/LastTest.log" | grep -v -E ": Skipped$|^--$"
     grep -h -E "^SKIP: | absent" "$dir/Testing/Temporary/LastTest.log"
-  } 2>/dev/null | sort -u | sed 's/^/  /'
+  } 2>/dev/null | sort -u | sed 's/^/  /' || true
 }
 for flavour in release asan; do
   echo "== $flavour build"

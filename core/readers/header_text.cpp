@@ -22,12 +22,7 @@ std::string lower(std::string_view s) {
   return o;
 }
 
-std::string header_quote(std::string_view s) {
-  std::string o;
-  for (char c : s.substr(0, 40)) o += (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) ? '?' : c;
-  if (s.size() > 40) o += "...";
-  return "'" + o + "'";
-}
+std::string header_quote(std::string_view s) { return quote_for_message(s); }
 
 std::vector<int64_t> integers(const std::string& file, const std::string& field, const std::string& text, size_t n,
                               int64_t lo, int64_t hi) {

@@ -16,7 +16,7 @@ SrcType met_type(const std::string& path, const std::string& t) {
       {"MET_SHORT", SrcType::I16}, {"MET_UINT", SrcType::U32}, {"MET_INT", SrcType::I32},
       {"MET_FLOAT", SrcType::F32}, {"MET_DOUBLE", SrcType::F64}};
   auto it = types.find(t);
-  if (it == types.end()) fail(path, "MetaImage ElementType '" + t + "' is not supported (MET_UCHAR ... MET_DOUBLE)");
+  if (it == types.end()) fail(path, "MetaImage ElementType " + header_quote(t) + " is not supported (MET_UCHAR ... MET_DOUBLE)");
   return it->second;
 }
 
@@ -58,7 +58,7 @@ FileLayout metaimage_layout(const std::string& path) {
     return it->second;
   };
   if (key.count("ObjectType") && key["ObjectType"] != "Image")
-    fail(path, "MetaImage ObjectType '" + key["ObjectType"] + "' is not Image");
+    fail(path, "MetaImage ObjectType " + header_quote(key["ObjectType"]) + " is not Image");
   const int n = int(numbers(path, "NDims", need("NDims"), 1)[0]);
   if (n != 3) fail(path, "MetaImage NDims " + need("NDims") + " is not 3");
   if (key.count("ElementNumberOfChannels") && numbers(path, "ElementNumberOfChannels", key["ElementNumberOfChannels"], 1)[0] != 1)

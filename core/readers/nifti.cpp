@@ -40,6 +40,7 @@ void read_header(const std::string& path, bool gz, unsigned char* h) {
     f.pread_exact(h, kHeader, 0);
     return;
   }
+  require_regular_file(path);  // zlib opens by name: a FIFO would block it
   gzFile g = gzopen(path.c_str(), "rb");
   if (!g) fail(path, "cannot open");
   const int n = gzread(g, h, unsigned(kHeader));

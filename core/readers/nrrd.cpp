@@ -23,7 +23,7 @@ SrcType nrrd_type(const std::string& path, const std::string& t) {
       {"uint", SrcType::U32}, {"unsigned int", SrcType::U32}, {"uint32", SrcType::U32}, {"uint32_t", SrcType::U32},
       {"float", SrcType::F32}, {"double", SrcType::F64}};
   auto it = types.find(lower(t));
-  if (it == types.end()) fail(path, "NRRD type '" + t + "' is not supported (8-, 16-, 32-bit integers, float, double)");
+  if (it == types.end()) fail(path, "NRRD type " + header_quote(t) + " is not supported (8-, 16-, 32-bit integers, float, double)");
   return it->second;
 }
 
@@ -116,12 +116,12 @@ FileLayout nrrd_layout(const std::string& path) {
 
   const std::string e = lower(*enc);
   if (e == "gzip" || e == "gz") l.compressed = true;
-  else if (e != "raw") fail(path, "NRRD encoding '" + *enc + "' is not supported (raw, gzip)");
+  else if (e != "raw") fail(path, "NRRD encoding " + header_quote(*enc) + " is not supported (raw, gzip)");
   if (src_type_size(l.type) > 1) {
     const std::string* endian = get("endian");
     if (!endian) fail(path, "NRRD header lacks 'endian' for a multi-byte type");
     const std::string en = lower(*endian);
-    if (en != "little" && en != "big") fail(path, "NRRD endian '" + *endian + "' is not little or big");
+    if (en != "little" && en != "big") fail(path, "NRRD endian " + header_quote(*endian) + " is not little or big");
     l.big_endian = en == "big";
   }
   int64_t byte_skip = 0;
