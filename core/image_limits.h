@@ -9,11 +9,12 @@
 
 namespace bt {
 
-inline void check_declared_image_size(const std::string& path, uint64_t width, uint64_t height, uint64_t file_bytes) {
+inline void check_declared_image_size(const std::string& path, uint64_t width, uint64_t height, uint64_t file_bytes,
+                                      uint64_t channels = 1) {
   const std::string dims = std::to_string(width) + "x" + std::to_string(height);
   if (width < 1 || height < 1 || width > 16384 || height > 16384)
     fail(path, "declares " + dims + " pixels: an image must have 1 to 16384 pixels per side");
-  if (width * height / 8 > file_bytes * 1040 + 65536)
+  if (width * height * channels / 8 > file_bytes * 1040 + 65536)
     fail(path, "declares " + dims + " pixels, more than its " + std::to_string(file_bytes) + " bytes can hold");
 }
 

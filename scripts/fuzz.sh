@@ -16,7 +16,7 @@ CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWit
 ninja -C build-fuzz -j "$(nproc)"
 scale=${BT_FUZZ_SCALE:-1}
 # Inputs per target: about 10 s each on a 2-core VM (OpenImageIO's TIFF and EXR readers are slow).
-declare -A runs=([tiff]=800 [exr]=200)
+declare -A runs=([tiff]=800 [exr]=1000)
 passed=0; failed=0
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 for t in sidecar nrrd metaimage nifti tiff hdf5 scene tf png exr metadata; do

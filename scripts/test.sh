@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the whole test suite: release build first, then the
 # Debug build with AddressSanitizer and UndefinedBehaviorSanitizer, then the readers' libFuzzer
-# targets for a bounded time (scripts/fuzz.sh). `scripts/test.sh tsan` instead runs the loaders',
-# streamer's, live build's and MPI tests under ThreadSanitizer.
+# targets on a fixed set of generated inputs (scripts/fuzz.sh). `scripts/test.sh tsan` instead
+# runs the loaders', streamer's, live build's and MPI tests under ThreadSanitizer.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
