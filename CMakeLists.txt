@@ -25,6 +25,8 @@ if(BT_SANITIZE)
 endif()
 
 if(BT_TSAN)
+  # core/parallel.h: the loops on std::threads, which TSan sees (Debian's oneTBB is not instrumented).
+  add_compile_definitions(BT_STD_THREADS)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()

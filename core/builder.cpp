@@ -1,9 +1,6 @@
 #include "builder.h"
+#include "parallel.h"
 
-#include <tbb/global_control.h>
-#include <tbb/info.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -164,7 +161,7 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   };
   // Default: the cores this process may run on (its affinity mask: one each under mpirun's
   // default binding of a rank to a core), not every core of the machine.
-  const int workers = o.workers > 0 ? o.workers : std::max(1, tbb::info::default_concurrency());
+  const int workers = o.workers > 0 ? o.workers : default_workers();
   const size_t src_size = dtype_size(in.dtype);
 
   // Memory: one slab of z-planes for a row of trees, raw read buffers, and k trees in flight.
@@ -259,7 +256,7 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
   std::vector<int> my_trees;  // ids of the trees this process built
   std::exception_ptr my_failure;
 
-  tbb::task_arena arena(workers);
+  WorkerLimit arena(workers);
   const auto build_rows = [&] {
     for (int64_t tz = 0; tz < grid[2]; ++tz)
       for (int64_t ty = 0; ty < grid[1]; ++ty) {
@@ -323,7 +320,7 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
           convert_run<double, T>(&uv, &value, 1, 0, o, b, cl, rp);
           if (cl) clamped += uint64_t(dims[0]) * uint64_t(gy1 - gy0) * uint64_t(gz1 - gz0);
           hist[hist_key(value)] += uint64_t(dims[0]) * uint64_t(oy1 - oy0) * uint64_t(oz1 - oz0);
-          tbb::parallel_for(int64_t(0), grid[0], [&](int64_t tx) {
+          bt::parallel_for(int64_t(0), grid[0], [&](int64_t tx) {
             if (stopping()) return;
             const TreeBuildParams p = params_for(tx);
             emit(p, build_uniform_tree<T>(p, value));
@@ -335,7 +332,7 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
         slab.resize(size_t(plane * (gz1 - gz0)));
         BadVoxel bad;
         std::mutex bad_mu;
-        tbb::parallel_for(gz0, gz1, [&](int64_t z) {
+        bt::parallel_for(gz0, gz1, [&](int64_t z) {
           if (stopping()) return;
           dispatch_any(in.dtype, [&](auto stag) {
             using Src = decltype(stag);
@@ -378,7 +375,7 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
         }
         for (int64_t tx0 = 0; tx0 < grid[0]; tx0 += k) {
           const int64_t tx1 = std::min<int64_t>(tx0 + k, grid[0]);
-          tbb::parallel_for(tx0, tx1, [&](int64_t tx) {
+          bt::parallel_for(tx0, tx1, [&](int64_t tx) {
             if (stopping()) return;
             const TreeBuildParams p = params_for(tx);
             VoxelView<T> v;

@@ -1,6 +1,6 @@
 #include "standin.h"
+#include "parallel.h"
 
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -43,7 +43,7 @@ StandIns standins_typed(const VolumeReader& in, const ForestMeta& l, const Build
   std::mutex mu;
   const size_t src_size = dtype_size(in.desc().dtype);
   const int64_t rows = std::clamp<int64_t>(int64_t((16u << 20) / (uint64_t(d[0]) * src_size)), 1, d[1]);
-  tbb::parallel_for(int64_t(0), layers, [&](int64_t layer) {
+  bt::parallel_for(int64_t(0), layers, [&](int64_t layer) {
     const int64_t z0 = layer * cs;
     if (z0 >= d[2] || stopping()) return;
     const int64_t z = (z0 + std::min(z0 + cs, d[2])) / 2;

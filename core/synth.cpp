@@ -1,6 +1,6 @@
 #include "synth.h"
+#include "parallel.h"
 
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -159,7 +159,7 @@ std::vector<std::byte> synth_bytes(SynthKind k, const Dims& dims, DType t, uint6
   SynthField f(k, dims, seed);
   const size_t plane = size_t(dims[0] * dims[1]) * dtype_size(t);
   std::vector<std::byte> out(plane * size_t(dims[2]));
-  tbb::parallel_for(int64_t(0), dims[2], [&](int64_t z) {
+  bt::parallel_for(int64_t(0), dims[2], [&](int64_t z) {
     std::vector<float> tmp(static_cast<size_t>(dims[0] * dims[1]));
     plane_bytes(f, dims, t, z, tmp, out.data() + size_t(z) * plane);
   });
@@ -188,7 +188,7 @@ void write_synth_raw(const std::string& raw_path, SynthKind k, const Dims& dims,
       throw_if_interrupted();
       const int64_t z1 = std::min(dims[2], z0 + batch);
       buf.resize(plane * size_t(z1 - z0));
-      tbb::parallel_for(z0, z1, [&](int64_t z) {
+      bt::parallel_for(z0, z1, [&](int64_t z) {
         std::vector<float> tmp(static_cast<size_t>(dims[0] * dims[1]));
         plane_bytes(f, dims, t, z, tmp, buf.data() + size_t(z - z0) * plane);
       });

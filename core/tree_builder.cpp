@@ -1,6 +1,6 @@
 #include "tree_builder.h"
+#include "parallel.h"
 
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -65,7 +65,7 @@ std::vector<CellStats> finest_inner_level(const VoxelView<T>& v, const TreeBuild
     double sum;
     float mn, mx, emn, emx;
   };
-  tbb::parallel_for(int64_t(0), cz_n, [&](int64_t k) {
+  bt::parallel_for(int64_t(0), cz_n, [&](int64_t k) {
     const int64_t zi0 = o[2] + k * n, zi1 = std::min(zi0 + n, o[2] + e[2]);
     const int64_t ze0 = std::max(zi0 - 1, v.lo[2]), ze1 = std::min(zi1 + 1, v.hi[2]);
     std::vector<Seg> seg(static_cast<size_t>((ze1 - ze0) * ny * cx_n));
@@ -118,7 +118,7 @@ std::vector<CellStats> finest_inner_level(const VoxelView<T>& v, const TreeBuild
 std::vector<CellStats> coarsen(const std::vector<CellStats>& fine, int64_t c_fine, int64_t n) {
   const int64_t c = c_fine / n;
   std::vector<CellStats> out(static_cast<size_t>(c * c * c));
-  tbb::parallel_for(int64_t(0), c, [&](int64_t k) {
+  bt::parallel_for(int64_t(0), c, [&](int64_t k) {
     for (int64_t j = 0; j < c; ++j)
       for (int64_t i = 0; i < c; ++i) {
         CellStats cs;
@@ -327,7 +327,7 @@ TreeBuildResult assemble(const VoxelView<T>& v, const TreeBuildParams& p, const 
     T* vals = reinterpret_cast<T*>(blk + lays[l].values);
     const bool leaf = l + 1 == depth;
     const int64_t c = ipow(n, uint32_t(l) + 1);
-    tbb::parallel_for(size_t(0), L.coords.size(), [&](size_t b) {
+    bt::parallel_for(size_t(0), L.coords.size(), [&](size_t b) {
       T* out = vals + b * ncell;
       const Coord bc = L.coords[b];
       for (int64_t cz = 0; cz < n; ++cz)
@@ -355,7 +355,7 @@ TreeBuildResult assemble(const VoxelView<T>& v, const TreeBuildParams& p, const 
     std::memset(blk + lays[l].levels, int(l), L.coords.size());
     if (!L.index.empty()) std::memcpy(blk + lays[l].index, L.index.data(), L.index.size() * sizeof(int32_t));
   }
-  tbb::parallel_for(size_t(0), nl, [&](size_t l) { table[l].checksum = checksum64(img + table[l].offset, table[l].bytes); });
+  bt::parallel_for(size_t(0), nl, [&](size_t l) { table[l].checksum = checksum64(img + table[l].offset, table[l].bytes); });
 
   format::TreeFileHeader h{};
   std::memcpy(h.magic, format::kTreeMagic, sizeof h.magic);

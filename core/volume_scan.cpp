@@ -1,7 +1,6 @@
 #include "volume_scan.h"
+#include "parallel.h"
 
-#include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <cstring>
@@ -26,8 +25,8 @@ VolumeScan scan_typed(const VolumeReader& r, std::optional<double> nan_value) {
     uint64_t bad = std::numeric_limits<uint64_t>::max();
     double bad_value = 0;
   };
-  tbb::enumerable_thread_specific<Local> locals;
-  tbb::parallel_for(int64_t(0), d.dims[2], [&](int64_t z) {
+  PerThread<Local> locals;
+  bt::parallel_for(int64_t(0), d.dims[2], [&](int64_t z) {
     Local& l = locals.local();
     thread_local std::vector<Src> buf;
     buf.resize(plane);
@@ -56,13 +55,13 @@ VolumeScan scan_typed(const VolumeReader& r, std::optional<double> nan_value) {
   s.value_max = -s.value_min;
   uint64_t bad = std::numeric_limits<uint64_t>::max();
   double bad_value = 0;
-  for (const Local& l : locals) {
+  locals.each([&](const Local& l) {
     for (size_t k = 0; k < keys.size(); ++k) keys[k] += l.keys[k];
     s.value_min = std::min(s.value_min, l.lo);
     s.value_max = std::max(s.value_max, l.hi);
     s.replaced += l.replaced;
     if (l.bad < bad) bad = l.bad, bad_value = l.bad_value;
-  }
+  });
   if (bad != std::numeric_limits<uint64_t>::max()) {
     const uint64_t x = bad % uint64_t(d.dims[0]), y = (bad / uint64_t(d.dims[0])) % uint64_t(d.dims[1]), z = bad / plane;
     fail(d.path, std::string(std::isnan(bad_value) ? "NaN" : "infinite value") + " at voxel (" + std::to_string(x) + ", " +

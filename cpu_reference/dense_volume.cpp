@@ -1,6 +1,6 @@
 #include "dense_volume.h"
+#include "parallel.h"
 
-#include <tbb/parallel_for.h>
 
 #include <cstring>
 
@@ -15,7 +15,7 @@ DenseVolume load_dense(const VolumeReader& raw) {
   out.v.resize(d.voxels());
   const size_t es = dtype_size(d.dtype);
   const size_t plane = size_t(d.dims[0] * d.dims[1]);
-  tbb::parallel_for(int64_t(0), d.dims[2], [&](int64_t z) {
+  bt::parallel_for(int64_t(0), d.dims[2], [&](int64_t z) {
     std::vector<unsigned char> buf(plane * es);
     raw.read_rows(z, 0, d.dims[1], buf.data());
     float* dst = out.v.data() + size_t(z) * plane;
@@ -39,7 +39,7 @@ DenseVolume dense_from_forest(const Forest& f, int max_level) {
   out.v.resize(size_t(out.dims[0] * out.dims[1] * out.dims[2]));
   for (int id = 0; id < f.num_trees(); ++id) {
     const TreeData t = f.load_tree(id);
-    tbb::parallel_for(int64_t(0), t.extent[2], [&](int64_t z) {
+    bt::parallel_for(int64_t(0), t.extent[2], [&](int64_t z) {
       for (int64_t y = 0; y < t.extent[1]; ++y)
         for (int64_t x = 0; x < t.extent[0]; ++x)
           out.at(t.origin[0] + x, t.origin[1] + y, t.origin[2] + z) = float(t.fetch(x, y, z, max_level));

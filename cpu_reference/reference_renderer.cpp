@@ -1,7 +1,6 @@
 #include "reference_renderer.h"
+#include "parallel.h"
 
-#include <tbb/blocked_range2d.h>
-#include <tbb/parallel_for.h>
 
 #include <atomic>
 #include <cmath>
@@ -237,10 +236,10 @@ Image render(const S& s, const VolumeFrame& frame, const Scene& sc, bool culling
   cull.tf = &tf_cull;
   cull.iso = sc.params.iso_value;
   std::atomic<uint64_t> samples{0}, skipped{0};
-  tbb::parallel_for(tbb::blocked_range2d<int>(0, cam.height, 16, 0, cam.width, 16), [&](const auto& r) {
+  bt::parallel_for_2d(cam.height, cam.width, 16, [&](int y0, int y1, int x0, int x1) {
     RenderStats st;
-    for (int y = r.rows().begin(); y < r.rows().end(); ++y)
-      for (int x = r.cols().begin(); x < r.cols().end(); ++x)
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x)
         img.set(x, y, march(s, rm::camera_ray(cam, frame, x, y), sc, culling ? &cull : nullptr,
                             rm::jitter(x, y, sc.params.jitter_frame), st, frame.spacing));
     samples += st.samples;

@@ -1,4 +1,5 @@
 #include "vulkan_renderer.h"
+#include "parallel.h"
 
 #include <algorithm>
 #include <cfloat>
@@ -9,7 +10,6 @@
 #include <map>
 #include <optional>
 
-#include <tbb/parallel_for.h>
 
 #include "compute_pipeline.h"
 #include "vk_image.h"
@@ -229,7 +229,7 @@ template <class T, class Row>
 void macrocell_ranges(const Dims& dims, const Dims& grid, std::vector<float>& out, Row row) {
   const int64_t mc = int64_t(1) << BT_MACROCELL_LOG;
   out.assign(size_t(grid[0] * grid[1] * grid[2]) * 2, 0.0f);
-  tbb::parallel_for(int64_t(0), grid[2], [&](int64_t kz) {
+  bt::parallel_for(int64_t(0), grid[2], [&](int64_t kz) {
     for (int64_t ky = 0; ky < grid[1]; ++ky)
       for (int64_t kx = 0; kx < grid[0]; ++kx) {
         float lo = FLT_MAX, hi = -FLT_MAX;
@@ -320,7 +320,7 @@ void VulkanRenderer::load_dense(const VolumeReader& raw, const VolumeFrame& fram
   }
   // Read straight into the mapped segments: the volume is held once, as stored.
   auto at = [&](int64_t z) { return static_cast<std::byte*>(m.voxels[size_t(z >> m.dense_shift)].data()) + size_t(z & (per - 1)) * slice; };
-  tbb::parallel_for(int64_t(0), d.dims[2], [&](int64_t z) {
+  bt::parallel_for(int64_t(0), d.dims[2], [&](int64_t z) {
     throw_if_interrupted();
     raw.read_rows(z, 0, d.dims[1], at(z));
   });

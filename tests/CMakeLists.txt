@@ -16,8 +16,10 @@ add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors_tes
 add_test(NAME data_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/data_safety_test.sh ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME cli_sample_roundtrip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_roundtrip_test.sh
          ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw)
-add_test(NAME cli_render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_test.sh ${CMAKE_BINARY_DIR}/bin
-         ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw ${PROJECT_SOURCE_DIR}/assets/tf/water_density.json)
+foreach(part cli_render cli_options)
+  add_test(NAME ${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${part}_test.sh ${CMAKE_BINARY_DIR}/bin
+           ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw ${PROJECT_SOURCE_DIR}/assets/tf/water_density.json)
+endforeach()
 add_test(NAME chart_flip_metric COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/flip_test.sh ${CMAKE_BINARY_DIR}/bin
          ${PROJECT_SOURCE_DIR}/assets/volumes/md_water_density_nachr.raw ${PROJECT_SOURCE_DIR}/tools/charts/image_error.py)
 set_tests_properties(chart_flip_metric PROPERTIES SKIP_RETURN_CODE 77)
@@ -34,8 +36,12 @@ set_tests_properties(mpi_render PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The benchmark suite's quick mode end to end, so that no benchmark rots; not under the
 # sanitizers, whose slowdown says nothing about the benchmarks.
 if(NOT BT_SANITIZE)
-  add_test(NAME bench_quick COMMAND ${CMAKE_COMMAND} -E env BT_BIN=${CMAKE_BINARY_DIR}/bin
-           bash ${PROJECT_SOURCE_DIR}/tools/bench/run --quick --out ${CMAKE_BINARY_DIR}/bench-quick)
-  set_tests_properties(bench_quick PROPERTIES TIMEOUT 600)
+  # In three parts that share one folder (each under a minute); the last writes RESULTS.md from all.
+  foreach(part 1 2 3)
+    add_test(NAME bench_quick_${part} COMMAND ${CMAKE_COMMAND} -E env BT_BIN=${CMAKE_BINARY_DIR}/bin
+             bash ${PROJECT_SOURCE_DIR}/tools/bench/run --quick --part ${part} --out ${CMAKE_BINARY_DIR}/bench-quick)
+    set_tests_properties(bench_quick_${part} PROPERTIES TIMEOUT 600 RESOURCE_LOCK bench_quick)
+  endforeach()
+  set_tests_properties(bench_quick_3 PROPERTIES DEPENDS "bench_quick_1;bench_quick_2")
 endif()
 add_test(NAME corrupt_forest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/corrupt_forest_test.py ${CMAKE_BINARY_DIR}/bin)

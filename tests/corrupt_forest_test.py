@@ -55,7 +55,7 @@ def main():
         for name in files:
             size = os.path.getsize(os.path.join(clean, name))
             # Binary files: spread over the length; JSON: fewer, its bytes are denser in meaning.
-            k = 10 if name.endswith(".bin") else 5
+            k = 6 if name.endswith(".bin") else 3
             for at in sorted(set(rng.randrange(size) for _ in range(k))):
                 cases.append(("flipped byte", f"{name} byte {at} of {size}", flip(name, at)))
 

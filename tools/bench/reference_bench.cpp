@@ -1,6 +1,5 @@
 // bt-bench-reference: frame time of the CPU reference renderer, dense versus bricktree, 1 versus
 // 2 threads, at 512x512 and 1024x768, alternated within one run (BENCH.md). Writes CSV.
-#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
@@ -11,6 +10,7 @@
 
 #include "builder.h"
 #include "dense_volume.h"
+#include "parallel.h"
 #include "reference_renderer.h"
 #include "synth.h"
 #include "bench_common.h"
@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
           for (int threads : {1, 2})
             for (const std::string renderer : {"dense", "bricktree"}) {
               bt::throw_if_interrupted();
-              tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
+              bt::ParallelismCap gc{size_t(threads)};
               bt::ref::RenderStats st;
               const double t0 = now_s();
               if (renderer == "dense") bt::ref::render_dense(dense, bt::frame_of(f.meta()), base, &st);
