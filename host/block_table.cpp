@@ -23,6 +23,17 @@ constexpr size_t kBlockTableFloor = size_t(1) << 20;
 
 int64_t blocks_per_axis(uint64_t voxels, uint32_t n) { return int64_t((voxels + n - 1) / n); }
 
+// After the records, the log2 of each block's final cell (0 for a brick of voxel cells): a run
+// (RENDERING.md "Runs") takes the cell of corner 0's block, aligned to its size, as a walk does.
+// A byte per block, four to a 32-bit word, in texels of `texel_bytes` after the records. After
+// those, per block the child-table entry of the child its walks find missing, or -1: what a
+// walk would ask for (RENDERING.md "Block table"), an int32 per block.
+size_t cell_texels(size_t entries, size_t texel_bytes) { return (entries + texel_bytes - 1) / texel_bytes; }
+size_t miss_texels(size_t entries, size_t texel_bytes) { return (entries * sizeof(int32_t) + texel_bytes - 1) / texel_bytes; }
+size_t table_bytes(size_t entries, size_t texel_bytes) {
+  return (entries + cell_texels(entries, texel_bytes) + miss_texels(entries, texel_bytes)) * texel_bytes;
+}
+
 // The blocks of the box [org, org + span) inside the volume's block grid g get value e.
 template <class T> void fill_box(T* table, const int64_t g[3], uint32_t nlog, const int64_t org[3], int64_t span, T e) {
   int64_t lo[3], hi[3];
@@ -42,15 +53,16 @@ size_t BrickPool::block_table_entries() const {
 }
 
 bool BrickPool::block_table_fits() const {
-  const size_t bytes = block_table_entries() * (sizeof(int32_t) + 1);
-  return bytes <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) && block_table_entries() * sizeof(int32_t) <= ctx_.max_texel_view_bytes(sizeof(int32_t)) &&
-         block_table_entries() < (size_t(1) << 31);
+  const size_t entries = block_table_entries(), bytes = table_bytes(entries, sizeof(int32_t)) + entries;  // + the skip blocks
+  return bytes <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) && table_bytes(entries, sizeof(int32_t)) <= ctx_.max_texel_view_bytes(sizeof(int32_t)) &&
+         entries < (size_t(1) << 30);
 }
 
 bool BrickPool::block_quads_fit() const {
   const size_t entries = block_table_entries();
-  return block_table_fits() && entries * (sizeof(int32_t) + 4 * sizeof(int32_t) + 1) <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) &&
-         entries * 4 * sizeof(int32_t) <= ctx_.max_texel_view_bytes(4 * sizeof(int32_t));
+  const size_t quads = table_bytes(entries, 4 * sizeof(int32_t));
+  return block_table_fits() && table_bytes(entries, sizeof(int32_t)) + quads + entries <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) &&
+         quads <= ctx_.max_texel_view_bytes(4 * sizeof(int32_t));
 }
 
 template <class F> void BrickPool::walk_resident(F&& f) const {
@@ -84,18 +96,21 @@ template <class F> void BrickPool::walk_resident(F&& f) const {
 
 void BrickPool::update_block_table() {
   if (block_table_generation_ == generation_) return;
-  if (can_miss()) throw Error("brick pool: a block table needs a pool where no walk can meet a missing brick");
   if (!block_table_fits()) throw Error("brick pool: the block table does not fit its share of the budget");
   const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
   const int64_t g[3] = {blocks_per_axis(meta_.dims[0], n), blocks_per_axis(meta_.dims[1], n), blocks_per_axis(meta_.dims[2], n)};
   const size_t entries = block_table_entries();
-  if (block_table_.size() < entries * sizeof(int32_t))
-    block_table_ = Buffer(ctx_, std::max<size_t>(entries * sizeof(int32_t), 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
+  if (block_table_.size() < table_bytes(entries, sizeof(int32_t)))
+    block_table_ = Buffer(ctx_, std::max<size_t>(table_bytes(entries, sizeof(int32_t)), 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
   int32_t* table = static_cast<int32_t*>(block_table_.data());
+  uint8_t* cell_log = reinterpret_cast<uint8_t*>(table + entries);  // the words after the records
+  int32_t* miss = table + entries + cell_texels(entries, sizeof(int32_t));
   walk_resident([&](int32_t value_slot, int32_t index_slot, const int64_t org[3], uint32_t level) {
     const int64_t cs = meta_.tree_size >> (nlog * (level + 1));
     if (index_slot < 0 && cs == 1) {  // voxel cells: the brick is one block
       fill_box(table, g, nlog, org, n, value_slot);
+      fill_box(cell_log, g, nlog, org, n, uint8_t(0));
+      fill_box(miss, g, nlog, org, n, int32_t(-1));
       return false;
     }
     // Cells that end the walks: all of a coarse leaf's, an inner brick's without a resident child.
@@ -105,13 +120,18 @@ void BrickPool::update_block_table() {
       if (e && e[2 * c] >= 0) continue;
       const int64_t at[3] = {org[0] + int64_t(c & (n - 1)) * cs, org[1] + int64_t((c >> nlog) & (n - 1)) * cs, org[2] + int64_t(c >> (2 * nlog)) * cs};
       fill_box(table, g, nlog, at, cs, -1 - (first + int32_t(c)));
+      fill_box(cell_log, g, nlog, at, cs, uint8_t(std::countr_zero(uint64_t(cs))));
+      // The entry descend() finds missing: the index slot's cell, as the walk computes it.
+      fill_box(miss, g, nlog, at, cs, e && e[2 * c] == BT_CHILD_MISSING ? (index_slot << (3 * nlog)) | int32_t(c) : int32_t(-1));
     }
     return true;
   });
   if (block_quads_fit()) {
-    if (block_quads_.size() < entries * 4 * sizeof(int32_t))
-      block_quads_ = Buffer(ctx_, std::max<size_t>(entries * 4 * sizeof(int32_t), 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
+    if (block_quads_.size() < table_bytes(entries, 4 * sizeof(int32_t)))
+      block_quads_ = Buffer(ctx_, std::max<size_t>(table_bytes(entries, 4 * sizeof(int32_t)), 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
     int32_t* quads = static_cast<int32_t*>(block_quads_.data());
+    std::memcpy(quads + 4 * entries, cell_log, entries);  // after the quads, in texels of 16 bytes
+    std::memcpy(quads + 4 * (entries + cell_texels(entries, 16)), miss, entries * sizeof(int32_t));
     for (int64_t z = 0; z < g[2]; ++z)
       for (int64_t y = 0; y < g[1]; ++y) {
         const int32_t* row = table + (z * g[1] + y) * g[0];
@@ -144,7 +164,7 @@ void BrickPool::update_skip_blocks() {
     fill_box(table, g, nlog, org, meta_.tree_size >> (nlog * level), uint8_t(level + 1));
     return false;  // the coarsest skippable brick is the skip box
   });
-  if (block_table_generation_ == generation_ && !staging_) skip_block_boxes(table, g);
+  if (block_table_generation_ == generation_ && !staging_ && !can_miss()) skip_block_boxes(table, g);
   skip_blocks_generation_ = generation_;
   skip_blocks_cull_version_ = cull_version_;
   bt::trace("skip blocks written");

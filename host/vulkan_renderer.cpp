@@ -93,6 +93,7 @@ struct VulkanRenderer::Impl {
   bool blocks = true, block_table = true, block_quads = true, skip_table = true;
   bool read_table = false;  // the last frame's blocks came from the block table
   bool read_quads = false;  // ... four records to a texel
+  bool had_runs = false;    // ... had the run code
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
   uint32_t texel_words = 0;
@@ -430,13 +431,17 @@ Image VulkanRenderer::render(const Scene& s) {
   // (BT_VARIANT_BLOCKS 2): as a specialisation constant its dead code cost every other frame's
   // pipeline 25-30 ms more to create.
   const bool voxel_cells = !m.is_forest || !block_records || !m.specialise || m.pool->has_voxel_cells();
-  // Where every walk's end is known before the frame (nothing missing, so nothing to ask for; no
-  // LOD, which decides per sample; no runs, which need a cell's box), the blocks' records come
-  // from the block table: no walks in the march loop. The shader's result is the same.
-  const bool table = m.is_forest && m.block_table && block_records && voxel_cells && !lod && !runs && !requests && !probe &&
+  // Without LOD, which decides per view, where every walk ends is known before the frame in any
+  // pool state: the blocks' records come from the block table (no walks in the march loop), a
+  // run's cell from the log2 of its size kept per block, and what a walk would ask for from the
+  // child entry kept per block that its walks find missing. Not while the pool stamps the bricks
+  // walks end in (it is full and evicting): the table has no stamps. The shader's result and
+  // its requests are the same.
+  const bool table = m.is_forest && m.block_table && block_records && voxel_cells && !lod && !probe && !m.pool->marking() &&
                      m.pool->block_table_fits();
   if (table) m.pool->update_block_table();
   m.read_table = table;
+  m.had_runs = runs;
   const bool quads = table && m.block_quads && m.pool->block_quads_fit();
   m.read_quads = quads;
   // Skips from the skip blocks wherever no LOD decides the walks (any pool state): a frame that
@@ -446,7 +451,7 @@ Image VulkanRenderer::render(const Scene& s) {
   const bool skip_table = skip_walkless && (table || p.culling);
   // Lossless, complete and built (no stand-ins): every value a walk fetches is the voxel's own,
   // so a brick's apron range bounds the corners on its far faces too (skip_box).
-  if (table && m.meta.threshold == 0 && m.forest->stand_ins() == 0) fp.image.w |= BT_FLAG_APRON_SKIP;
+  if (table && !m.pool->can_miss() && m.meta.threshold == 0 && m.forest->stand_ins() == 0) fp.image.w |= BT_FLAG_APRON_SKIP;
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
@@ -534,11 +539,13 @@ Image VulkanRenderer::render(const Scene& s) {
     const int walks = block_records ? 9 : 33;
     int per_iteration = 5 + 8 * (log2i(max_steps) + 1) + walks * (int(m.meta.depth) + 1) + (block_records ? 18 : 0) +
                         (p.mode == RenderMode::Dvr && runs ? run_steps + 1 : 0);
-    // Reading the block table, an iteration has no walks but MIP's skip walk, no runs and no
-    // requests: the march loop and the one around it, one skip's search (two loops) and under
-    // sort-last the search to a tree's end (two more), each loop counted with a step of margin.
+    // Reading the block table, an iteration has no walks but MIP's skip walk and no requests:
+    // the march loop and the one around it, one skip's or run's search (two loops), under
+    // sort-last the search to a tree's end (two more), each loop counted with a step of margin,
+    // a DVR run cut after run_steps steps, and the requests of a sample's blocks (8 at most).
     if (table)
-      per_iteration = 5 + (m.pool->owns_all() ? 2 : 4) * (log2i(max_steps) + 2) + (p.mode == RenderMode::Mip ? int(m.meta.depth) + 1 : 0);
+      per_iteration = 5 + (m.pool->owns_all() ? 2 : 4) * (log2i(max_steps) + 2) + (p.mode == RenderMode::Mip ? int(m.meta.depth) + 1 : 0) +
+                      (p.mode == RenderMode::Dvr && runs ? run_steps + 1 : 0) + (requests ? 9 : 0);
     if (probe) per_iteration = 0;
     // An isosurface hit costs, once per ray, its bisections' samples and a gradient.
     const int reserve = p.mode == RenderMode::Iso ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) + 8 * (BT_ISO_BISECTIONS + 2) : 0;
@@ -628,6 +635,7 @@ void VulkanRenderer::write_brick(int tree, uint32_t brick, const std::byte* valu
 
 bool VulkanRenderer::read_block_table() const { return impl_->read_table; }
 bool VulkanRenderer::read_block_quads() const { return impl_->read_quads; }
+bool VulkanRenderer::had_runs() const { return impl_->had_runs; }
 
 std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {
   const Impl& m = *impl_;

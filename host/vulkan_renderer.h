@@ -124,6 +124,8 @@ class VulkanRenderer {
   bool read_block_table() const;
   // And whether four records to a texel (RendererOptions::block_quads).
   bool read_block_quads() const;
+  // Whether the last frame's module had the run code (RENDERING.md "Runs").
+  bool had_runs() const;
   const BrickReader& reader() const;
 
  private:

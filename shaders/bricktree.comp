@@ -408,7 +408,14 @@ void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
 
 // After a DVR sample (march.glsl): the requests of the blocks its taps used, the gradient's
 // when it was taken. One site for the atomics of the march loop.
+#if BT_VARIANT_BLOCKS == 3
+void table_requests(int need);
+#endif
 void sample_done(bool gradient) {
+#if BT_VARIANT_BLOCKS == 3
+  if (kDefer && kRequests) table_requests(g_cneed | (gradient ? g_gneed : 0));
+  return;
+#endif
   if (!kBlocks || !kDefer || !kRequests) return;
   int req = (g_cneed | (gradient ? g_gneed : 0)) & g_miss_mask;
   g_miss_mask &= ~req;
@@ -436,6 +443,43 @@ layout(binding = BT_BINDING_BLOCKS) uniform isamplerBuffer block_table;
 // the eight are two fetches. Each fetch is a call into lavapipe's sampling code, around which
 // the march's live vectors are spilled and reloaded.
 layout(constant_id = BT_SPEC_TABLE_QUADS) const bool kTableQuads = false;
+int g_tab_at0 = 0;               // table_blocks(): block 0's table index, and the steps to the
+ivec3 g_tab_step = ivec3(0);     // upper blocks per axis
+int g_req_at0 = -1, g_req_done = 0;  // the blocks (of block 0 at g_req_at0) asked for already
+
+// Where a pool can miss bricks, what the walks into blocks `need` (bits as block_bits) would ask
+// for: per block, the child entry its walks find missing, or -1 (BrickPool::update_block_table).
+// A block's entry depends on the block alone, so one already asked for under the same blocks is
+// not fetched again.
+void table_requests(int need) {
+  if (!kRequests) return;
+  if (g_tab_at0 != g_req_at0) {
+    g_req_at0 = g_tab_at0;
+    g_req_done = 0;
+  }
+  need &= ~g_req_done;
+  g_req_done |= need;
+  int nlog = P.forest.y;
+  ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
+  int blocks = grid.x * grid.y * grid.z;
+  int misses = kTableQuads ? blocks + ((blocks + 15) >> 4) : blocks + ((blocks + 3) >> 2);  // after the records and cell sizes
+  while (need != 0) {  // at most 8 iterations (host: counted with the table's)
+    int b = findLSB(need);
+    need &= need - 1;
+    int at = g_tab_at0 + ((b & 1) != 0 ? g_tab_step.x : 0) + ((b & 2) != 0 ? g_tab_step.y : 0) + ((b & 4) != 0 ? g_tab_step.z : 0);
+    int e = kTableQuads ? texelFetch(block_table, misses + (at >> 2))[at & 3] : texelFetch(block_table, misses + at).x;
+    request_entry(e);
+  }
+}
+
+// The blocks that corners i0/i1 touch, and with `gradient` the gradient's taps lo..hi beyond
+// them (as blocks_for), around the split table_blocks() set.
+void table_needs(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
+  ivec3 C = block_bits(ivec3(sides(i0.x, i1.x, g_split.x), sides(i0.y, i1.y, g_split.y), sides(i0.z, i1.z, g_split.z)));
+  ivec3 G = gradient ? block_bits(ivec3(sides(lo.x, hi.x, g_split.x), sides(lo.y, hi.y, g_split.y), sides(lo.z, hi.z, g_split.z))) : ivec3(0);
+  g_cneed = C.x & C.y & C.z;
+  g_gneed = (G.x & C.y & C.z) | (C.x & G.y & C.z) | (C.x & C.y & G.z);
+}
 
 // The records of the blocks of the taps from voxel lo on (four voxels per axis at most, two
 // blocks of N >= 4; or of two voxels, N 2 unshaded): the block of lo and the next one per axis.
@@ -453,6 +497,8 @@ void table_blocks(ivec3 lo) {
   ivec3 at_step = ivec3(d.x, d.y * grid.x, d.z * grid.x * grid.y);
   int org0 = (b0.x << nlog) + (b0.y << (2 * nlog)) + (b0.z << (3 * nlog));
   ivec3 org_step = ivec3(d.x << nlog, d.y << (2 * nlog), d.z << (3 * nlog));
+  g_tab_at0 = at0;
+  g_tab_step = at_step;
   ivec4 q0 = ivec4(0), q1 = ivec4(0);
   if (kTableQuads) {
     q0 = texelFetch(block_table, at0);
@@ -467,6 +513,19 @@ void table_blocks(ivec3 lo) {
     set_base(b, e >= 0 ? (e << (3 * nlog)) - lin_org : -1 - e);
     g_blk_lin |= e >= 0 ? 1 << b : 0;
   }
+}
+#endif
+
+#if BT_VARIANT_BLOCKS == 3
+// The log2 of the final cell of voxel v's block (0: voxel cells), a byte per block after the
+// records (BrickPool::update_block_table): what a run needs of the walk, and only a run.
+int table_cell_log(ivec3 v) {
+  int nlog = P.forest.y;
+  ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
+  ivec3 bc = v >> nlog;
+  int at = bc.x + grid.x * (bc.y + grid.y * bc.z), blocks = grid.x * grid.y * grid.z;
+  int word = kTableQuads ? texelFetch(block_table, blocks + (at >> 4))[(at >> 2) & 3] : texelFetch(block_table, blocks + (at >> 2)).x;
+  return (word >> (8 * (at & 3))) & 0xff;
 }
 #endif
 
@@ -492,7 +551,14 @@ float block_voxel(ivec3 v) {
 void gradient_taps(vec3 p) {
 #if BT_VARIANT_BLOCKS == 3
   // An isosurface's gradient with shading off: sample_at() read the corners' blocks only.
-  if (!kShading) table_blocks(clamp(ivec3(floor(p)) - 1, ivec3(0), P.dims.xyz - 1));
+  ivec3 lo = clamp(ivec3(floor(p)) - 1, ivec3(0), P.dims.xyz - 1);
+  if (!kShading) table_blocks(lo);
+  if (kRequests && !kDefer) {  // the taps' blocks, as gradient_taps' walks would ask
+    ivec3 i0, i1;
+    corners(p, i0, i1);
+    table_needs(i0, i1, lo, clamp(ivec3(floor(p)) + 2, ivec3(0), P.dims.xyz - 1), true);
+    table_requests(g_cneed | g_gneed);
+  }
   return;
 #endif
   if (!kBlocks || (kDefer && kShading)) return;
@@ -521,8 +587,15 @@ float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
   corners(p, i0, i1);
 #if BT_VARIANT_BLOCKS == 3
-  table_blocks(kShading ? clamp(ivec3(floor(p)) - 1, ivec3(0), P.dims.xyz - 1) : i0);
-  g_cell_log = 0;  // no runs (the host leaves them out)
+  ivec3 lo = clamp(ivec3(floor(p)) - 1, ivec3(0), P.dims.xyz - 1);
+  table_blocks(kShading ? lo : i0);
+  if (kRequests) {  // DVR asks in sample_done(), once it knows whether it took the gradient
+    table_needs(i0, i1, lo, clamp(ivec3(floor(p)) + 2, ivec3(0), P.dims.xyz - 1), kShading && kDefer);
+    if (!kDefer) table_requests(g_cneed);
+  }
+  g_cell_log = 0;
+  if (kRuns) g_cell_log = table_cell_log(i0);
+  g_cell_lo = (i0 >> g_cell_log) << g_cell_log;  // cells are aligned to their size in the volume
   for (int i = 0; i < 8; ++i)  // constant bound: unrolled
     v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
@@ -552,7 +625,7 @@ float sample_at(vec3 p, out float v[8]) {
 bool sample_cell(out ivec3 lo, out ivec3 hi) {
   lo = g_cell_lo;
   hi = g_cell_lo + (1 << g_cell_log);
-  return kRuns && BT_VARIANT_BLOCKS != 3 && g_cell_log > 0;
+  return kRuns && g_cell_log > 0;
 }
 
 // A leaf brick (no index brick) or a sealed one that held both corners of the last sample that

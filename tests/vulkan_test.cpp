@@ -545,9 +545,10 @@ TEST(VulkanExactness, BlockRecordsChangeNothingLargeBricksAndTrees) {
 // The block table (BrickPool::update_block_table, BT_VARIANT_BLOCKS 3): a complete pool's
 // records read from the table must give the walked records' images bit for bit - every mode,
 // shaded and not, culling on and off; brick sizes 2 (unshaded only) to 16, several trees, uint8,
-// lossy and sparse forests (collapsed cells: the table's cell entries; runs off in both so that
-// the table applies). A pool with a brick evicted walks again (it must ask for the brick), and
-// the brick's return rewrites the table. LOD always walks.
+// lossy and sparse forests (collapsed cells: the table's cell entries), with runs in both where
+// they pay (sparse, lossy: a run's cell from the table's cell sizes) and with runs off in both.
+// Partial pools read it too, and ask for what the walks would: a random half of the bricks
+// resident, a brick evicted (the table rewritten without it) and returned. LOD always walks.
 struct BlockTableCase {
   SynthKind kind;
   Dims dims;
@@ -556,12 +557,13 @@ struct BlockTableCase {
   DType type;
 };
 
-static void expect_block_table_unchanged(const std::vector<BlockTableCase>& cases) {
+static void expect_block_table_unchanged(const std::vector<BlockTableCase>& cases, bool runs = false) {
   test::TempDir dir;
   vk::RendererOptions table = test_options(), walked = test_options();
-  table.runs = walked.runs = false;
+  table.runs = walked.runs = runs;
   walked.block_table = false;
   vk::VulkanRenderer on(table), off(walked);
+  int runs_seen = 0;
   for (const BlockTableCase& c : cases) {
     auto o = test::quiet_options(c.n, c.depth);
     o.threshold = c.threshold;
@@ -586,6 +588,8 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
             EXPECT_EQ(on.read_block_table(), expect_table && records) << what;
             EXPECT_FALSE(off.read_block_table()) << what;
             EXPECT_EQ(on.requested(), off.requested()) << what;
+            EXPECT_EQ(on.had_runs(), off.had_runs()) << what;
+            if (runs && expect_table) runs_seen += on.had_runs() && on.read_block_table();
           }
     };
     // Another transfer function (iso-value), then a wider one: the skip blocks follow the
@@ -607,10 +611,21 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
     const int tree = f.num_trees() / 2;
     const uint32_t brick = f.tree(tree).num_value_bricks - 1;
     for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, false);
-    compare("one brick evicted", false);
+    compare("one brick evicted", true);
     for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, true);
     compare("the brick back", true);
+    for (vk::VulkanRenderer* r : {&on, &off}) {
+      r->open_forest(f, 0);
+      std::mt19937 rng(17);
+      for (int t = 0; t < f.num_trees(); ++t)
+        for (uint32_t b = 1; b < f.tree(t).num_value_bricks; ++b)
+          if (rng() % 2) r->set_resident(t, b, true);
+    }
+    // Unless no brick of voxel cells came in (then both walk the variant of roots-only pools).
+    compare("half resident", on.pool().has_voxel_cells());
   }
+  // Where runs were asked for, some table frames had them (else this checks nothing about them).
+  if (runs) EXPECT_GT(runs_seen, 0);
   EXPECT_EQ(on.context().validation_messages(), 0);
   EXPECT_EQ(off.context().validation_messages(), 0);
 }
@@ -625,6 +640,14 @@ TEST(VulkanExactness, BlockTableChangesNothingLosslessLossyAndUint8) {
 TEST(VulkanExactness, BlockTableChangesNothingSparseAndN2) {
   expect_block_table_unchanged({{SynthKind::Sparse, {50, 44, 40}, 4, 0, 0.0, DType::Float32},
                                 {SynthKind::Turbulence, {34, 30, 27}, 2, 0, 0.0, DType::Float32}});
+}
+
+// With runs: a sparse forest (most of it collapsed), a lossy one, and N 16 sparse.
+TEST(VulkanExactness, BlockTableWithRunsChangesNothing) {
+  expect_block_table_unchanged({{SynthKind::Sparse, {50, 44, 40}, 4, 0, 0.0, DType::Float32},
+                                {SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.15, DType::Float32},
+                                {SynthKind::Sparse, {90, 70, 65}, 16, 0, 0.0, DType::UInt8}},
+                               true);
 }
 
 TEST(VulkanExactness, BlockTableChangesNothingN8AndN16) {
