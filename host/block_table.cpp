@@ -8,21 +8,15 @@
 #include <cstring>
 #include <limits>
 
+#include "block_grid.h"
 #include "brick_pool.h"
+#include "pool_walk.h"
 #include "errors.h"
 #include "trace.h"
 
 namespace bt::vk {
 
 namespace {
-// At most this share of the pool's budget, on top of it (or 1 MiB, for small pools of
-// heavily collapsed forests): at N 4 a block is 64 voxels, so the table is a 64th of float32
-// values and a 16th of uint8 ones (and its skip companion a byte per block).
-constexpr size_t kBlockTableShare = 8;
-constexpr size_t kBlockTableFloor = size_t(1) << 20;
-
-int64_t blocks_per_axis(uint64_t voxels, uint32_t n) { return int64_t((voxels + n - 1) / n); }
-
 // After the records, the log2 of each block's final cell (0 for a brick of voxel cells): a run
 // (RENDERING.md "Runs") takes the cell of corner 0's block, aligned to its size, as a walk does.
 // A byte per block, four to a 32-bit word, in texels of `texel_bytes` after the records. After
@@ -34,17 +28,6 @@ size_t table_bytes(size_t entries, size_t texel_bytes) {
   return (entries + cell_texels(entries, texel_bytes) + miss_texels(entries, texel_bytes)) * texel_bytes;
 }
 
-// The blocks of the box [org, org + span) inside the volume's block grid g get value e.
-template <class T> void fill_box(T* table, const int64_t g[3], uint32_t nlog, const int64_t org[3], int64_t span, T e) {
-  int64_t lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = org[a] >> nlog;
-    hi[a] = std::min(g[a], (org[a] + span) >> nlog);
-    if (lo[a] >= hi[a]) return;
-  }
-  for (int64_t z = lo[2]; z < hi[2]; ++z)
-    for (int64_t y = lo[1]; y < hi[1]; ++y) std::fill(table + (z * g[1] + y) * g[0] + lo[0], table + (z * g[1] + y) * g[0] + hi[0], e);
-}
 }  // namespace
 
 size_t BrickPool::block_table_entries() const {
@@ -63,35 +46,6 @@ bool BrickPool::block_quads_fit() const {
   const size_t quads = table_bytes(entries, 4 * sizeof(int32_t));
   return block_table_fits() && table_bytes(entries, sizeof(int32_t)) + quads + entries <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) &&
          quads <= ctx_.max_texel_view_bytes(4 * sizeof(int32_t));
-}
-
-template <class F> void BrickPool::walk_resident(F&& f) const {
-  struct Node {
-    int32_t value_slot, index_slot;
-    int64_t org[3];
-    uint32_t level;
-  };
-  const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
-  std::vector<Node> stack;
-  const Dims& tg = meta_.tree_grid;
-  for (int t = 0; t < meta_.num_trees(); ++t) {
-    const auto it = slot_of_.find(NodeKey{t, 0}.packed());
-    if (it == slot_of_.end()) throw Error("brick pool: tree " + std::to_string(t) + " has no root");
-    const int64_t at[3] = {int64_t(t % tg[0]), int64_t(t / tg[0] % tg[1]), int64_t(t / (tg[0] * tg[1]))};
-    stack.push_back({it->second, slots_[size_t(it->second)].index_slot, {at[0] * meta_.tree_size, at[1] * meta_.tree_size, at[2] * meta_.tree_size}, 0});
-  }
-  while (!stack.empty()) {
-    const Node node = stack.back();
-    stack.pop_back();
-    if (!f(node.value_slot, node.index_slot, node.org, node.level) || node.index_slot < 0) continue;
-    const int64_t cs = meta_.tree_size >> (nlog * (node.level + 1));  // a cell's voxels per axis
-    const int32_t* e = child_entries(node.index_slot);
-    for (uint32_t c = 0; c < cells_; ++c)
-      if (e[2 * c] >= 0)
-        stack.push_back({e[2 * c], e[2 * c + 1],
-                         {node.org[0] + int64_t(c & (n - 1)) * cs, node.org[1] + int64_t((c >> nlog) & (n - 1)) * cs, node.org[2] + int64_t(c >> (2 * nlog)) * cs},
-                         node.level + 1});
-  }
 }
 
 void BrickPool::update_block_table() {

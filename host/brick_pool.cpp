@@ -189,6 +189,7 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   block_table_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
   block_quads_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
   skip_blocks_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
+  coarse_table_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
   bytes_ = round16(vals) + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + used_.size() + requests_.size() +
            host_bytes(sv, si);
   for (const Buffer& b : children_) bytes_ += b.size();

@@ -111,6 +111,17 @@ class BrickPool {
   // blocks whose own values and far neighbours' pass the test (skip_block_boxes).
   void update_skip_blocks();
   const Buffer& skip_blocks() const { return skip_blocks_; }
+  // The coarse table (host/coarse_table.cpp, RENDERING.md "Coarse table"): the block table's
+  // records two levels at a time, for pools whose block table does not fit its share. Per
+  // N^2-aligned block (a brick one level above the voxel bricks), 16 bytes: that brick's value
+  // and index slots where the walks reach it, else the one cell they all end in (value index,
+  // log2 of its size, the child entry they find missing); the shader finds a block's record
+  // from its brick's child table. Within the same share of the budget as the block table, a
+  // 16th of its entries at N 4 (a 256th at N 8); needs depth >= 2.
+  size_t coarse_table_entries() const;
+  bool coarse_table_fits() const;
+  void update_coarse_table();  // if the pool changed since; throws where !coarse_table_fits()
+  const Buffer& coarse_table() const { return coarse_table_; }
   // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
   // none is free; evict first. The slot is not visible to the shader until commit().
   bool reserve(bool inner, int32_t& value_slot, int32_t& index_slot);
@@ -230,7 +241,8 @@ class BrickPool {
   std::vector<Buffer> segments_;
   std::unique_ptr<PoolPrefault> prefault_;  // on segments_: declared after them, stopped first
   Buffer trees_, cull_, mip_bound_, used_, requests_;
-  Buffer block_table_, block_quads_, skip_blocks_;
+  Buffer block_table_, block_quads_, skip_blocks_, coarse_table_;
+  uint64_t coarse_table_generation_ = ~uint64_t(0);
   uint64_t block_table_generation_ = ~uint64_t(0), skip_blocks_generation_ = ~uint64_t(0);
   uint64_t cull_version_ = 0, skip_blocks_cull_version_ = ~uint64_t(0);  // update_culling's recomputations
   std::vector<float> own_range_;  // per value slot: a voxel brick's own min, max (skip_block_boxes)

@@ -38,12 +38,13 @@ struct Spirv {
 };
 
 // The module built for a shader, render mode and fetch path (host/CMakeLists.txt).
-Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool table, bool probe, bool packed) {
+Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool table, bool coarse, bool probe, bool packed) {
 #define BT_SPV(name) Spirv{name, sizeof(name)}
-  static const Spirv bricktree[3][4] = {
-      {BT_SPV(bt_spv_bricktree_m0_b0), BT_SPV(bt_spv_bricktree_m0_b1), BT_SPV(bt_spv_bricktree_m0_b2), BT_SPV(bt_spv_bricktree_m0_b3)},
-      {BT_SPV(bt_spv_bricktree_m1_b0), BT_SPV(bt_spv_bricktree_m1_b1), BT_SPV(bt_spv_bricktree_m1_b2), BT_SPV(bt_spv_bricktree_m1_b3)},
-      {BT_SPV(bt_spv_bricktree_m2_b0), BT_SPV(bt_spv_bricktree_m2_b1), BT_SPV(bt_spv_bricktree_m2_b2), BT_SPV(bt_spv_bricktree_m2_b3)}};
+#define BT_SPV_MODE(m) \
+  {BT_SPV(bt_spv_bricktree_m##m##_b0), BT_SPV(bt_spv_bricktree_m##m##_b1), BT_SPV(bt_spv_bricktree_m##m##_b2), \
+   BT_SPV(bt_spv_bricktree_m##m##_b3), BT_SPV(bt_spv_bricktree_m##m##_b4)}
+  static const Spirv bricktree[3][5] = {BT_SPV_MODE(0), BT_SPV_MODE(1), BT_SPV_MODE(2)};
+#undef BT_SPV_MODE
   static const Spirv probes[3] = {BT_SPV(bt_spv_bricktree_m0_b0_probe), BT_SPV(bt_spv_bricktree_m0_b1_probe),
                                   BT_SPV(bt_spv_bricktree_m0_b2_probe)};
   static const Spirv dense[2][3] = {{BT_SPV(bt_spv_dense_m0_b0), BT_SPV(bt_spv_dense_m1_b0), BT_SPV(bt_spv_dense_m2_b0)},
@@ -53,8 +54,8 @@ Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool ta
   static_assert(int(RenderMode::Dvr) == BT_MODE_DVR && int(RenderMode::Mip) == BT_MODE_MIP && int(RenderMode::Iso) == BT_MODE_ISO);
   const int m = int(mode);
   if (m < 0 || m > 2) throw Error("Vulkan renderer: no shader for render mode " + std::to_string(m));
-  const int b = blocks ? (!voxel_cells ? 2 : table ? 3 : 1) : 0;
-  if (probe && b == 3) throw Error("Vulkan renderer: the probe has no block-table module");
+  const int b = blocks ? (!voxel_cells ? 2 : table ? (coarse ? 4 : 3) : 1) : 0;
+  if (probe && b >= 3) throw Error("Vulkan renderer: the probe has no table module");
   return forest ? (probe ? probes[b] : bricktree[m][b]) : dense[packed ? 1 : 0][m];
 }
 
@@ -90,9 +91,10 @@ struct VulkanRenderer::Impl {
   bool runs = true, specialise = true;
   uint64_t runs_generation = ~uint64_t(0);  // the pool generation runs_pay was found for
   bool runs_pay = true;
-  bool blocks = true, block_table = true, block_quads = true, skip_table = true;
+  bool blocks = true, block_table = true, block_quads = true, force_coarse = false, skip_table = true;
   bool read_table = false;  // the last frame's blocks came from the block table
   bool read_quads = false;  // ... four records to a texel
+  bool read_coarse = false;  // ... from the coarse table
   bool had_runs = false;    // ... had the run code
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
@@ -105,7 +107,7 @@ struct VulkanRenderer::Impl {
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), block_quads(o.block_quads), skip_table(o.skip_table), cull_everything(o.debug_cull_everything),
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), block_quads(o.block_quads), force_coarse(o.force_coarse_table), skip_table(o.skip_table), cull_everything(o.debug_cull_everything),
         pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps), search_guess(o.debug_search_guess), texel_words(o.debug_texel_words) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
@@ -116,22 +118,23 @@ struct VulkanRenderer::Impl {
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
                             RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words, bool voxel_cells,
-                            bool table, bool quads, bool skip_table) {
+                            bool table, bool quads, bool skip_table, bool coarse) {
     block_records = block_records && forest;
     table = table && block_records;
     quads = quads && table;
+    coarse = coarse && table;
     const bool owned = forest && pool && !pool->owns_all();
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
                           (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : texel_words == 1 ? 1u << 24 : 0u) |
                           (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u) | (skip_table ? 1u << 25 : 0u) |
-                          (quads ? 1u << 26 : 0u);
+                          (quads ? 1u << 26 : 0u) | (coarse ? 1u << 27 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
                                            runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words, skip_table ? 1u : 0u, quads ? 1u : 0u};
-      const Spirv code = spirv(forest, mode, block_records, voxel_cells, table, probe, !forest && dense_packed);
+      const Spirv code = spirv(forest, mode, block_records, voxel_cells, table, coarse, probe, !forest && dense_packed);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
       if (forest) {
@@ -141,7 +144,7 @@ struct VulkanRenderer::Impl {
         texel[BT_BINDING_VALUES] = texel_words == 1 ? VK_FORMAT_R32_UINT : texel_words == 2 ? VK_FORMAT_R32G32_UINT : VK_FORMAT_R32G32B32A32_UINT;
         texel[BT_BINDING_CHILDREN] = VK_FORMAT_R32G32B32A32_SINT;
         texel[BT_BINDING_CULL] = u32;
-        texel[BT_BINDING_BLOCKS] = quads ? VK_FORMAT_R32G32B32A32_SINT : VK_FORMAT_R32_SINT;
+        texel[BT_BINDING_BLOCKS] = quads || coarse ? VK_FORMAT_R32G32B32A32_SINT : VK_FORMAT_R32_SINT;
         texel[BT_BINDING_SKIP_BLOCKS] = u32;
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS}, texel);
@@ -436,13 +439,16 @@ Image VulkanRenderer::render(const Scene& s) {
   // run's cell from the log2 of its size kept per block, and what a walk would ask for from the
   // child entry kept per block that its walks find missing. Not while the pool stamps the bricks
   // walks end in (it is full and evicting): the table has no stamps. The shader's result and
-  // its requests are the same.
-  const bool table = m.is_forest && m.block_table && block_records && voxel_cells && !lod && !probe && !m.pool->marking() &&
-                     m.pool->block_table_fits();
-  if (table) m.pool->update_block_table();
+  // its requests are the same. Where the block table does not fit its share of the budget, the
+  // coarse table (a record per N^2 block, the rest from the child table) holds the same records.
+  const bool flat = m.is_forest && m.pool->block_table_fits() && !m.force_coarse;
+  const bool coarse = m.is_forest && !flat && m.pool->coarse_table_fits();
+  const bool table = m.is_forest && m.block_table && block_records && voxel_cells && !lod && !probe && !m.pool->marking() && (flat || coarse);
+  if (table) coarse ? m.pool->update_coarse_table() : m.pool->update_block_table();
   m.read_table = table;
+  m.read_coarse = table && coarse;
   m.had_runs = runs;
-  const bool quads = table && m.block_quads && m.pool->block_quads_fit();
+  const bool quads = table && !coarse && m.block_quads && m.pool->block_quads_fit();
   m.read_quads = quads;
   // Skips from the skip blocks wherever no LOD decides the walks (any pool state): a frame that
   // reads the block table always has them in its module, culling or not (masked, they cost a
@@ -455,7 +461,8 @@ Image VulkanRenderer::render(const Scene& s) {
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
-                                   m.is_forest ? m.pool->texel_words() : m.dense_packed ? m.dense_texel_words : 4u, voxel_cells, table, quads, skip_table);
+                                   m.is_forest ? m.pool->texel_words() : m.dense_packed ? m.dense_texel_words : 4u, voxel_cells, table, quads, skip_table,
+                                   table && coarse);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   // Block records N voxels wide, or without voxel cells as wide as the finest resident level's
   // cells: a roots-only frame's taps then change blocks once per root cell, not every N voxels
@@ -482,7 +489,7 @@ Image VulkanRenderer::render(const Scene& s) {
     pl.bind(BT_BINDING_USED, pool.used());
     pool.clear_requests();
     pl.bind(BT_BINDING_REQUESTS, pool.requests_buffer());
-    pl.bind(BT_BINDING_BLOCKS, quads ? pool.block_quads() : pool.block_table());
+    pl.bind(BT_BINDING_BLOCKS, m.read_coarse ? pool.coarse_table() : quads ? pool.block_quads() : pool.block_table());
   }
   std::optional<Buffer> macro_bits;
   if (!m.is_forest) {
@@ -545,7 +552,8 @@ Image VulkanRenderer::render(const Scene& s) {
     // a DVR run cut after run_steps steps, and the requests of a sample's blocks (8 at most).
     if (table)
       per_iteration = 5 + (m.pool->owns_all() ? 2 : 4) * (log2i(max_steps) + 2) + (p.mode == RenderMode::Mip ? int(m.meta.depth) + 1 : 0) +
-                      (p.mode == RenderMode::Dvr && runs ? run_steps + 1 : 0) + (requests ? 9 : 0);
+                      (p.mode == RenderMode::Dvr && runs ? run_steps + 1 : 0) + (requests ? 9 : 0) +
+                      (coarse && !skip_table ? int(m.meta.depth) + 2 : 0);  // the coarse table's skips walk
     if (probe) per_iteration = 0;
     // An isosurface hit costs, once per ray, its bisections' samples and a gradient.
     const int reserve = p.mode == RenderMode::Iso ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) + 8 * (BT_ISO_BISECTIONS + 2) : 0;
@@ -635,6 +643,7 @@ void VulkanRenderer::write_brick(int tree, uint32_t brick, const std::byte* valu
 
 bool VulkanRenderer::read_block_table() const { return impl_->read_table; }
 bool VulkanRenderer::read_block_quads() const { return impl_->read_quads; }
+bool VulkanRenderer::read_coarse_table() const { return impl_->read_coarse; }
 bool VulkanRenderer::had_runs() const { return impl_->had_runs; }
 
 std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {

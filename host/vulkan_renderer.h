@@ -44,6 +44,8 @@ struct RendererOptions {
   // The block table read four records to a texel (BrickPool::block_quads) where they fit; off
   // only to test that this changes nothing.
   bool block_quads = true;
+  // Tests: the coarse table (BrickPool::coarse_table) even where the block table fits.
+  bool force_coarse_table = false;
   // Skips read from the skip blocks (BrickPool::update_skip_blocks) instead of walked, in DVR
   // and isosurfaces without LOD, where the table fits; off only to test that this changes nothing.
   bool skip_table = true;
@@ -124,6 +126,8 @@ class VulkanRenderer {
   bool read_block_table() const;
   // And whether four records to a texel (RendererOptions::block_quads).
   bool read_block_quads() const;
+  // And whether from the coarse table (BrickPool::coarse_table: where the block table does not fit).
+  bool read_coarse_table() const;
   // Whether the last frame's module had the run code (RENDERING.md "Runs").
   bool had_runs() const;
   const BrickReader& reader() const;

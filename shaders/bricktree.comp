@@ -234,6 +234,8 @@ float fetch(ivec3 v) {
 #error "BT_VARIANT_BLOCKS: the build compiles the bricktree shader with and without block records"
 #endif
 const bool kBlocks = BT_VARIANT_BLOCKS != 0;
+// Block records from a table (the block table, 3, or the coarse table, 4) instead of walks.
+#define BT_TABLE (BT_VARIANT_BLOCKS == 3 || BT_VARIANT_BLOCKS == 4)
 // DVR walks a shaded sample's gradient blocks with its corners' (one copy of the walk in the
 // march loop instead of two: lavapipe runs every copy for every lane) and asks for what a block's
 // walk found missing only once a tap uses the block (sample_done), so that the requests are
@@ -408,11 +410,11 @@ void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
 
 // After a DVR sample (march.glsl): the requests of the blocks its taps used, the gradient's
 // when it was taken. One site for the atomics of the march loop.
-#if BT_VARIANT_BLOCKS == 3
+#if BT_TABLE
 void table_requests(int need);
 #endif
 void sample_done(bool gradient) {
-#if BT_VARIANT_BLOCKS == 3
+#if BT_TABLE
   if (kDefer && kRequests) table_requests(g_cneed | (gradient ? g_gneed : 0));
   return;
 #endif
@@ -432,7 +434,7 @@ void sample_done(bool gradient) {
   }
 }
 
-#if BT_VARIANT_BLOCKS == 3
+#if BT_TABLE
 // The block table (RENDERING.md "Block table"): in a complete pool without LOD every walk's end
 // is known before the frame, so the host writes, per N-aligned block of the volume, what
 // block_record() would find there, and a sample reads its eight blocks' records instead of
@@ -459,15 +461,21 @@ void table_requests(int need) {
   }
   need &= ~g_req_done;
   g_req_done |= need;
+#if BT_VARIANT_BLOCKS == 3
   int nlog = P.forest.y;
   ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
   int blocks = grid.x * grid.y * grid.z;
   int misses = kTableQuads ? blocks + ((blocks + 15) >> 4) : blocks + ((blocks + 3) >> 2);  // after the records and cell sizes
+#endif
   while (need != 0) {  // at most 8 iterations (host: counted with the table's)
     int b = findLSB(need);
     need &= need - 1;
+#if BT_VARIANT_BLOCKS == 3
     int at = g_tab_at0 + ((b & 1) != 0 ? g_tab_step.x : 0) + ((b & 2) != 0 ? g_tab_step.y : 0) + ((b & 4) != 0 ? g_tab_step.z : 0);
     int e = kTableQuads ? texelFetch(block_table, misses + (at >> 2))[at & 3] : texelFetch(block_table, misses + at).x;
+#else
+    int e = block_miss(b);  // table_blocks() found it
+#endif
     request_entry(e);
   }
 }
@@ -483,6 +491,48 @@ void table_needs(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
 
 // The records of the blocks of the taps from voxel lo on (four voxels per axis at most, two
 // blocks of N >= 4; or of two voxels, N 2 unshaded): the block of lo and the next one per axis.
+#if BT_VARIANT_BLOCKS == 4
+// The coarse table (BrickPool::update_coarse_table): per N^2-aligned block, the one cell every
+// walk into it ends in, or the brick one level above the voxel bricks that they all reach, whose
+// child entry for the N-block's cell says the rest - a brick of voxel cells (its slot), or that
+// cell itself (collapsed, or its child missing: asked for as the walk would).
+void table_blocks(ivec3 lo) {
+  int nlog = P.forest.y, n = 1 << nlog;
+  ivec3 grid = (P.dims.xyz + n - 1) >> nlog;
+  ivec3 cgrid = (grid + n - 1) >> nlog;
+  ivec3 b0 = lo >> nlog;
+  ivec3 b1 = min(b0 + 1, grid - 1);  // beyond the volume: no tap reads it
+  g_split = (b0 + 1) << nlog;
+  g_blk_lin = 0;
+  g_tab_at0 = b0.x + grid.x * (b0.y + grid.y * b0.z);  // table_requests' key
+  for (int b = 0; b < 8; ++b) {  // constant bound: unrolled
+    ivec3 bb = ivec3((b & 1) != 0 ? b1.x : b0.x, (b & 2) != 0 ? b1.y : b0.y, (b & 4) != 0 ? b1.z : b0.z);
+    ivec3 cb = bb >> nlog, c = bb & (n - 1);
+    ivec4 t = texelFetch(block_table, cb.x + cgrid.x * (cb.y + cgrid.y * cb.z));
+    int cell = c.x | (c.y << nlog) | (c.z << (2 * nlog));
+    int base = (t.x << (3 * nlog)) | cell, size_log = nlog, miss = -1;
+    bool lin = false;
+    if (t.x < 0) {  // one cell for the whole N^2 block
+      base = -1 - t.x;
+      size_log = t.y;
+      miss = t.z;
+    } else if (t.y >= 0) {
+      ivec2 ch = child_entry((t.y << (3 * nlog)) | cell);
+      if (ch.x >= 0) {  // a brick of voxel cells: its first value, less the block origin's offset
+        base = (ch.x << (3 * nlog)) - ((bb.x << nlog) + (bb.y << (2 * nlog)) + (bb.z << (3 * nlog)));
+        lin = true;
+        size_log = 0;
+      } else if (ch.x == BT_CHILD_MISSING) {
+        miss = (t.y << (3 * nlog)) | cell;
+      }
+    }
+    set_base(b, base);
+    g_blk_lin |= lin ? 1 << b : 0;
+    set_miss(b, miss);
+    set_cell(b, ivec4(0, 0, 0, size_log));
+  }
+}
+#else
 void table_blocks(ivec3 lo) {
   int nlog = P.forest.y;
   ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
@@ -514,6 +564,7 @@ void table_blocks(ivec3 lo) {
     g_blk_lin |= e >= 0 ? 1 << b : 0;
   }
 }
+#endif
 #endif
 
 #if BT_VARIANT_BLOCKS == 3
@@ -549,7 +600,7 @@ float block_voxel(ivec3 v) {
 // Before gradient_at(p)'s taps (march.glsl): their blocks, after sample_at(p) set up the corners'
 // (DVR: sample_at walked them already).
 void gradient_taps(vec3 p) {
-#if BT_VARIANT_BLOCKS == 3
+#if BT_TABLE
   // An isosurface's gradient with shading off: sample_at() read the corners' blocks only.
   ivec3 lo = clamp(ivec3(floor(p)) - 1, ivec3(0), P.dims.xyz - 1);
   if (!kShading) table_blocks(lo);
@@ -586,7 +637,7 @@ int g_cell_log = 0;
 float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
   corners(p, i0, i1);
-#if BT_VARIANT_BLOCKS == 3
+#if BT_TABLE
   ivec3 lo = clamp(ivec3(floor(p)) - 1, ivec3(0), P.dims.xyz - 1);
   table_blocks(kShading ? lo : i0);
   if (kRequests) {  // DVR asks in sample_done(), once it knows whether it took the gradient
@@ -594,7 +645,11 @@ float sample_at(vec3 p, out float v[8]) {
     if (!kDefer) table_requests(g_cneed);
   }
   g_cell_log = 0;
+#if BT_VARIANT_BLOCKS == 3
   if (kRuns) g_cell_log = table_cell_log(i0);
+#else
+  if (kRuns) g_cell_log = block_cell((i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0)).w;
+#endif
   g_cell_lo = (i0 >> g_cell_log) << g_cell_log;  // cells are aligned to their size in the volume
   for (int i = 0; i < 8; ++i)  // constant bound: unrolled
     v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));

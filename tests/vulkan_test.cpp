@@ -557,10 +557,11 @@ struct BlockTableCase {
   DType type;
 };
 
-static void expect_block_table_unchanged(const std::vector<BlockTableCase>& cases, bool runs = false) {
+static void expect_block_table_unchanged(const std::vector<BlockTableCase>& cases, bool runs = false, bool coarse = false) {
   test::TempDir dir;
   vk::RendererOptions table = test_options(), walked = test_options();
   table.runs = walked.runs = runs;
+  table.force_coarse_table = coarse;
   walked.block_table = false;
   vk::VulkanRenderer on(table), off(walked);
   int runs_seen = 0;
@@ -586,6 +587,7 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
             // Block records (and so the table) need two blocks per axis to hold a gradient's taps.
             const bool records = c.n >= 4 || (!shading && mode != RenderMode::Iso);
             EXPECT_EQ(on.read_block_table(), expect_table && records) << what;
+            EXPECT_EQ(on.read_coarse_table(), coarse && on.read_block_table()) << what;
             EXPECT_FALSE(off.read_block_table()) << what;
             EXPECT_EQ(on.requested(), off.requested()) << what;
             EXPECT_EQ(on.had_runs(), off.had_runs()) << what;
@@ -625,34 +627,70 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
     compare("half resident", on.pool().has_voxel_cells());
   }
   // Where runs were asked for, some table frames had them (else this checks nothing about them).
-  if (runs) EXPECT_GT(runs_seen, 0);
+  if (runs) {
+    EXPECT_GT(runs_seen, 0);
+  }
   EXPECT_EQ(on.context().validation_messages(), 0);
   EXPECT_EQ(off.context().validation_messages(), 0);
 }
 
-// In three parts so that each test stays well under a minute on a busy 2-core machine.
-TEST(VulkanExactness, BlockTableChangesNothingLosslessLossyAndUint8) {
-  expect_block_table_unchanged({{SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.0, DType::Float32},
-                                {SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.15, DType::Float32},
-                                {SynthKind::Turbulence, {61, 45, 38}, 4, 2, 0.0, DType::UInt8}});
-}
+// One forest per test, so that each stays well under a minute on a busy 2-core machine.
+static const BlockTableCase kTurbN4{SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.0, DType::Float32};
+static const BlockTableCase kTurbN4Lossy{SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.15, DType::Float32};
+static const BlockTableCase kTurbN4Uint8Depth2{SynthKind::Turbulence, {61, 45, 38}, 4, 2, 0.0, DType::UInt8};
+static const BlockTableCase kSparseN4{SynthKind::Sparse, {50, 44, 40}, 4, 0, 0.0, DType::Float32};
+static const BlockTableCase kTurbN2{SynthKind::Turbulence, {34, 30, 27}, 2, 0, 0.0, DType::Float32};
+static const BlockTableCase kTurbN8{SynthKind::Turbulence, {70, 66, 50}, 8, 0, 0.0, DType::Float32};
+static const BlockTableCase kTurbN16{SynthKind::Turbulence, {90, 70, 65}, 16, 0, 0.0, DType::Float32};
+static const BlockTableCase kSparseN16Uint8{SynthKind::Sparse, {90, 70, 65}, 16, 0, 0.0, DType::UInt8};
 
-TEST(VulkanExactness, BlockTableChangesNothingSparseAndN2) {
-  expect_block_table_unchanged({{SynthKind::Sparse, {50, 44, 40}, 4, 0, 0.0, DType::Float32},
-                                {SynthKind::Turbulence, {34, 30, 27}, 2, 0, 0.0, DType::Float32}});
-}
+TEST(VulkanExactness, BlockTableChangesNothingLossless) { expect_block_table_unchanged({kTurbN4}); }
+TEST(VulkanExactness, BlockTableChangesNothingLossy) { expect_block_table_unchanged({kTurbN4Lossy}); }
+TEST(VulkanExactness, BlockTableChangesNothingUint8) { expect_block_table_unchanged({kTurbN4Uint8Depth2}); }
+TEST(VulkanExactness, BlockTableChangesNothingSparse) { expect_block_table_unchanged({kSparseN4}); }
+TEST(VulkanExactness, BlockTableChangesNothingN2) { expect_block_table_unchanged({kTurbN2}); }
+TEST(VulkanExactness, BlockTableChangesNothingN8) { expect_block_table_unchanged({kTurbN8}); }
+TEST(VulkanExactness, BlockTableChangesNothingN16) { expect_block_table_unchanged({kTurbN16}); }
 
 // With runs: a sparse forest (most of it collapsed), a lossy one, and N 16 sparse.
-TEST(VulkanExactness, BlockTableWithRunsChangesNothing) {
-  expect_block_table_unchanged({{SynthKind::Sparse, {50, 44, 40}, 4, 0, 0.0, DType::Float32},
-                                {SynthKind::Turbulence, {60, 52, 47}, 4, 0, 0.15, DType::Float32},
-                                {SynthKind::Sparse, {90, 70, 65}, 16, 0, 0.0, DType::UInt8}},
-                               true);
-}
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingSparse) { expect_block_table_unchanged({kSparseN4}, true); }
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingLossy) { expect_block_table_unchanged({kTurbN4Lossy}, true); }
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingN16Sparse) { expect_block_table_unchanged({kSparseN16Uint8}, true); }
 
-TEST(VulkanExactness, BlockTableChangesNothingN8AndN16) {
-  expect_block_table_unchanged({{SynthKind::Turbulence, {70, 66, 50}, 8, 0, 0.0, DType::Float32},
-                                {SynthKind::Turbulence, {90, 70, 65}, 16, 0, 0.0, DType::Float32}});
+// The coarse table (BrickPool::coarse_table, BT_VARIANT_BLOCKS 4), forced where the block table
+// would fit too: the same images and requests as the walks, with the block table's cases -
+// complete, half-resident, a brick evicted and returned, culling, every mode - and runs.
+TEST(VulkanExactness, CoarseTableWithRunsChangesNothingSparse) { expect_block_table_unchanged({kSparseN4}, true, true); }
+TEST(VulkanExactness, CoarseTableWithRunsChangesNothingLossy) { expect_block_table_unchanged({kTurbN4Lossy}, true, true); }
+TEST(VulkanExactness, CoarseTableChangesNothingN8) { expect_block_table_unchanged({kTurbN8}, false, true); }
+TEST(VulkanExactness, CoarseTableChangesNothingN16Sparse) { expect_block_table_unchanged({kSparseN16Uint8}, false, true); }
+TEST(VulkanExactness, CoarseTableChangesNothingUint8) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, false, true); }
+
+// Where the block table does not fit its share (a sparse 224^3 uint8 forest: few value bricks
+// for 175616 blocks), the renderer reads the coarse table by itself, with the walks' images.
+TEST(VulkanExactness, CoarseTableWhereTheBlockTableDoesNotFit) {
+  test::TempDir dir;
+  vk::RendererOptions table = test_options(), walked = test_options();
+  walked.block_table = false;
+  vk::VulkanRenderer on(table), off(walked);
+  auto o = test::quiet_options(4, 0);
+  o.force = true;
+  const Forest f = test::synth_forest(dir, SynthKind::Sparse, {224, 224, 224}, DType::UInt8, 41, o);
+  for (vk::VulkanRenderer* r : {&on, &off}) r->load_forest(f);
+  for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip, RenderMode::Iso})
+    for (bool shading : {true, false}) {
+      Scene s = scene_for(f.meta(), 28, 24);
+      s.params.mode = mode;
+      s.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
+      s.params.shading.enabled = shading;
+      const std::string what = std::string(mode_name(mode)) + (shading ? " shaded" : "");
+      EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
+      EXPECT_TRUE(on.read_coarse_table()) << what;
+      EXPECT_FALSE(off.read_block_table()) << what;
+    }
+  EXPECT_FALSE(on.pool().block_table_fits());
+  EXPECT_TRUE(on.pool().coarse_table_fits());
+  EXPECT_EQ(on.context().validation_messages(), 0);
 }
 
 // The block table four records to a texel (BrickPool::block_quads): the same images as the
