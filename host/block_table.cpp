@@ -41,6 +41,13 @@ bool BrickPool::block_table_fits() const {
          entries < (size_t(1) << 30);
 }
 
+bool BrickPool::skip_blocks_fit() const {
+  if (block_table_fits()) return true;
+  const size_t skip = (block_table_entries() + 15) / 16 * 16, bytes = skip + (coarse_table_fits() ? coarse_table_entries() * 16 : 0);
+  return bytes <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) && skip <= ctx_.max_texel_view_bytes(sizeof(uint32_t)) &&
+         block_table_entries() < (size_t(1) << 31);
+}
+
 bool BrickPool::block_quads_fit() const {
   const size_t entries = block_table_entries();
   const size_t quads = table_bytes(entries, 4 * sizeof(int32_t));

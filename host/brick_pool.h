@@ -107,8 +107,11 @@ class BrickPool {
   // Its companion for skipping in DVR and isosurfaces, after update_culling(): per block, 1 +
   // the level of the coarsest skippable brick on the path of the walks into it, or 0 (what
   // skip_box's walk finds without LOD: a skip box is that brick's box). Any pool state; within
-  // block_table_fits(). Where the block table is current, also one-block boxes for the other
-  // blocks whose own values and far neighbours' pass the test (skip_block_boxes).
+  // skip_blocks_fit(): a byte a block, in the block table's bytes or beside the coarse table in
+  // the same share. Where the block table is current, also one-block boxes for the other
+  // blocks whose own values and far neighbours' pass the test (skip_block_boxes; not from the
+  // coarse table: on a sparse 256^3 volume they made its frames 1.5x slower, unexplained).
+  bool skip_blocks_fit() const;
   void update_skip_blocks();
   const Buffer& skip_blocks() const { return skip_blocks_; }
   // The coarse table (host/coarse_table.cpp, RENDERING.md "Coarse table"): the block table's

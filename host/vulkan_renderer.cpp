@@ -95,6 +95,7 @@ struct VulkanRenderer::Impl {
   bool read_table = false;  // the last frame's blocks came from the block table
   bool read_quads = false;  // ... four records to a texel
   bool read_coarse = false;  // ... from the coarse table
+  bool read_skips = false;   // the last frame's skips from the skip blocks
   bool had_runs = false;    // ... had the run code
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
@@ -453,8 +454,9 @@ Image VulkanRenderer::render(const Scene& s) {
   // Skips from the skip blocks wherever no LOD decides the walks (any pool state): a frame that
   // reads the block table always has them in its module, culling or not (masked, they cost a
   // fetch where the walk cost its loop).
-  const bool skip_walkless = m.is_forest && p.mode != RenderMode::Mip && !lod && !probe && m.skip_table && m.pool->block_table_fits();
+  const bool skip_walkless = m.is_forest && p.mode != RenderMode::Mip && !lod && !probe && m.skip_table && m.pool->skip_blocks_fit();
   const bool skip_table = skip_walkless && (table || p.culling);
+  m.read_skips = skip_table && p.culling;
   // Lossless, complete and built (no stand-ins): every value a walk fetches is the voxel's own,
   // so a brick's apron range bounds the corners on its far faces too (skip_box).
   if (table && !m.pool->can_miss() && m.meta.threshold == 0 && m.forest->stand_ins() == 0) fp.image.w |= BT_FLAG_APRON_SKIP;
@@ -644,6 +646,7 @@ void VulkanRenderer::write_brick(int tree, uint32_t brick, const std::byte* valu
 bool VulkanRenderer::read_block_table() const { return impl_->read_table; }
 bool VulkanRenderer::read_block_quads() const { return impl_->read_quads; }
 bool VulkanRenderer::read_coarse_table() const { return impl_->read_coarse; }
+bool VulkanRenderer::read_skip_blocks() const { return impl_->read_skips; }
 bool VulkanRenderer::had_runs() const { return impl_->had_runs; }
 
 std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {

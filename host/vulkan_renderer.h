@@ -128,6 +128,8 @@ class VulkanRenderer {
   bool read_block_quads() const;
   // And whether from the coarse table (BrickPool::coarse_table: where the block table does not fit).
   bool read_coarse_table() const;
+  // Whether the last frame skipped from the skip blocks (BrickPool::update_skip_blocks), not walks.
+  bool read_skip_blocks() const;
   // Whether the last frame's module had the run code (RENDERING.md "Runs").
   bool had_runs() const;
   const BrickReader& reader() const;

@@ -667,11 +667,13 @@ TEST(VulkanExactness, CoarseTableChangesNothingN16Sparse) { expect_block_table_u
 TEST(VulkanExactness, CoarseTableChangesNothingUint8) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, false, true); }
 
 // Where the block table does not fit its share (a sparse 224^3 uint8 forest: few value bricks
-// for 175616 blocks), the renderer reads the coarse table by itself, with the walks' images.
+// for 175616 blocks), the renderer reads the coarse table by itself, and skips from the skip
+// blocks beside it, with the images of walks that skip by walking too.
 TEST(VulkanExactness, CoarseTableWhereTheBlockTableDoesNotFit) {
   test::TempDir dir;
   vk::RendererOptions table = test_options(), walked = test_options();
   walked.block_table = false;
+  walked.skip_table = false;
   vk::VulkanRenderer on(table), off(walked);
   auto o = test::quiet_options(4, 0);
   o.force = true;
@@ -684,9 +686,14 @@ TEST(VulkanExactness, CoarseTableWhereTheBlockTableDoesNotFit) {
       s.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
       s.params.shading.enabled = shading;
       const std::string what = std::string(mode_name(mode)) + (shading ? " shaded" : "");
-      EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
-      EXPECT_TRUE(on.read_coarse_table()) << what;
-      EXPECT_FALSE(off.read_block_table()) << what;
+      for (bool culling : {true, false}) {
+        s.params.culling = culling;
+        EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what << (culling ? " culling" : "");
+        EXPECT_TRUE(on.read_coarse_table()) << what;
+        EXPECT_EQ(on.read_skip_blocks(), culling && mode != RenderMode::Mip) << what;
+        EXPECT_FALSE(off.read_block_table()) << what;
+        EXPECT_FALSE(off.read_skip_blocks()) << what;
+      }
     }
   EXPECT_FALSE(on.pool().block_table_fits());
   EXPECT_TRUE(on.pool().coarse_table_fits());
