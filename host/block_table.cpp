@@ -56,7 +56,7 @@ bool BrickPool::block_quads_fit() const {
 }
 
 void BrickPool::update_block_table() {
-  if (block_table_generation_ == generation_) return;
+  if (block_table_generation_ == generation_ && block_table_cut_ == table_cut_key()) return;
   if (!block_table_fits()) throw Error("brick pool: the block table does not fit its share of the budget");
   const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
   const int64_t g[3] = {blocks_per_axis(meta_.dims[0], n), blocks_per_axis(meta_.dims[1], n), blocks_per_axis(meta_.dims[2], n)};
@@ -78,7 +78,7 @@ void BrickPool::update_block_table() {
     const int32_t first = value_slot << (3 * nlog);  // the slot's first value
     const int32_t* e = index_slot >= 0 ? child_entries(index_slot) : nullptr;
     for (uint32_t c = 0; c < cells_; ++c) {
-      if (e && e[2 * c] >= 0) continue;
+      if (e && e[2 * c] >= 0 && !lod_stops(e[2 * c])) continue;  // a resident child below the cut ends nothing here
       const int64_t at[3] = {org[0] + int64_t(c & (n - 1)) * cs, org[1] + int64_t((c >> nlog) & (n - 1)) * cs, org[2] + int64_t(c >> (2 * nlog)) * cs};
       fill_box(table, g, nlog, at, cs, -1 - (first + int32_t(c)));
       fill_box(cell_log, g, nlog, at, cs, uint8_t(std::countr_zero(uint64_t(cs))));
@@ -108,11 +108,12 @@ void BrickPool::update_block_table() {
       }
   }
   block_table_generation_ = generation_;
+  block_table_cut_ = table_cut_key();
   bt::trace("block table written");
 }
 
 void BrickPool::update_skip_blocks() {
-  if (skip_blocks_generation_ == generation_ && skip_blocks_cull_version_ == cull_version_) return;
+  if (skip_blocks_generation_ == generation_ && skip_blocks_cull_version_ == cull_version_ && skip_blocks_cut_ == table_cut_key()) return;
   if (!cull_set_ || cull_mode_ == RenderMode::Mip) throw Error("brick pool: skip blocks need DVR or isosurface culling bits");
   const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
   const int64_t g[3] = {blocks_per_axis(meta_.dims[0], n), blocks_per_axis(meta_.dims[1], n), blocks_per_axis(meta_.dims[2], n)};
@@ -125,8 +126,9 @@ void BrickPool::update_skip_blocks() {
     fill_box(table, g, nlog, org, meta_.tree_size >> (nlog * level), uint8_t(level + 1));
     return false;  // the coarsest skippable brick is the skip box
   });
-  if (block_table_generation_ == generation_ && !staging_ && !can_miss()) skip_block_boxes(table, g);
+  if (block_table_generation_ == generation_ && block_table_cut_ == table_cut_key() && !staging_ && !can_miss()) skip_block_boxes(table, g);
   skip_blocks_generation_ = generation_;
+  skip_blocks_cut_ = table_cut_key();
   skip_blocks_cull_version_ = cull_version_;
   bt::trace("skip blocks written");
 }
@@ -156,7 +158,7 @@ void BrickPool::skip_block_boxes(uint8_t* skip, const int64_t g[3]) {
   };
   // The voxel bricks' own ranges, per value slot, once per pool generation (a new TF only
   // retests them): a scan of their values.
-  if (own_range_generation_ != generation_) {
+  if (own_range_generation_ != generation_ || own_range_cut_ != table_cut_key()) {  // the slots the table holds
     own_range_.resize(2 * slots_.size());
     dispatch_storable(meta_.dtype, [&](auto zero) {
       using T = decltype(zero);
@@ -176,6 +178,7 @@ void BrickPool::skip_block_boxes(uint8_t* skip, const int64_t g[3]) {
       }
     });
     own_range_generation_ = generation_;
+    own_range_cut_ = table_cut_key();
   }
   auto widen_by = [&](int64_t b, float& lo, float& hi) {
     const int32_t e = table[b];

@@ -112,6 +112,16 @@ class BrickPool {
   // blocks whose own values and far neighbours' pass the test (skip_block_boxes; not from the
   // coarse table: on a sparse 256^3 volume they made its frames 1.5x slower, unexplained).
   bool skip_blocks_fit() const;
+  // The LOD cut (host/lod_cut.cpp, RENDERING.md "LOD cut"): where the walks of a frame with
+  // these parameters stop for LOD, decided per resident brick. None: no walk stops (the frame
+  // without LOD is the same image); Cut: every decision is sure, and the block table and skip
+  // blocks are written with it until the next set_lod (the frame reads them without LOD);
+  // Unsure: some brick's projection is too close to lod_pixels to tell (the frame walks with LOD).
+  // nullptr: no LOD. Before the tables of every frame.
+  enum class LodCut { None, Cut, Unsure };
+  LodCut set_lod(const gpu::FrameParams* fp);
+  // Whether the cut in force stops the walks before the brick in this value slot.
+  bool lod_stops(int32_t value_slot) const;
   void update_skip_blocks();
   const Buffer& skip_blocks() const { return skip_blocks_; }
   // The coarse table (host/coarse_table.cpp, RENDERING.md "Coarse table"): the block table's
@@ -248,8 +258,15 @@ class BrickPool {
   uint64_t coarse_table_generation_ = ~uint64_t(0);
   uint64_t block_table_generation_ = ~uint64_t(0), skip_blocks_generation_ = ~uint64_t(0);
   uint64_t cull_version_ = 0, skip_blocks_cull_version_ = ~uint64_t(0);  // update_culling's recomputations
+  // The LOD cut (lod_cut.cpp): per value slot whether the walks stop before it; while active,
+  // walk_resident and the tables follow it, and the tables are keyed by table_cut_key().
+  std::vector<uint8_t> lod_stop_;
+  bool cut_active_ = false;
+  uint64_t cut_version_ = 0;
+  uint64_t table_cut_key() const { return cut_active_ ? cut_version_ + 1 : 0; }
+  uint64_t block_table_cut_ = 0, skip_blocks_cut_ = 0;
   std::vector<float> own_range_;  // per value slot: a voxel brick's own min, max (skip_block_boxes)
-  uint64_t own_range_generation_ = ~uint64_t(0);
+  uint64_t own_range_generation_ = ~uint64_t(0), own_range_cut_ = 0;
   // Calls f(node's value slot, index slot, voxel origin, level) for every resident node reachable
   // from the roots, parents first; f returns whether to go on below the node.
   template <class F> void walk_resident(F&& f) const;

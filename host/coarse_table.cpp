@@ -37,6 +37,8 @@ bool BrickPool::coarse_table_fits() const {
 }
 
 void BrickPool::update_coarse_table() {
+  // Its records defer to the child table below them, which knows no cut (set_lod).
+  if (cut_active_) throw Error("brick pool: the coarse table has no LOD cut");
   if (coarse_table_generation_ == generation_) return;
   if (!coarse_table_fits()) throw Error("brick pool: the coarse table does not fit its share of the budget");
   const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n)), clog = 2 * nlog;

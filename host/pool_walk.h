@@ -1,6 +1,6 @@
 #pragma once
 // BrickPool::walk_resident, for the tables written from the resident trees (block_table.cpp,
-// coarse_table.cpp).
+// coarse_table.cpp, lod_cut.cpp): every resident brick a walk can reach, not below the LOD cut.
 #include <bit>
 #include <string>
 #include <vector>
@@ -32,7 +32,7 @@ template <class F> void BrickPool::walk_resident(F&& f) const {
     const int64_t cs = meta_.tree_size >> (nlog * (node.level + 1));  // a cell's voxels per axis
     const int32_t* e = child_entries(node.index_slot);
     for (uint32_t c = 0; c < cells_; ++c)
-      if (e[2 * c] >= 0)
+      if (e[2 * c] >= 0 && !lod_stops(e[2 * c]))  // the LOD cut (set_lod) ends the walks above
         stack.push_back({e[2 * c], e[2 * c + 1],
                          {node.org[0] + int64_t(c & (n - 1)) * cs, node.org[1] + int64_t((c >> nlog) & (n - 1)) * cs, node.org[2] + int64_t(c >> (2 * nlog)) * cs},
                          node.level + 1});

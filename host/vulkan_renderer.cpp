@@ -91,11 +91,12 @@ struct VulkanRenderer::Impl {
   bool runs = true, specialise = true;
   uint64_t runs_generation = ~uint64_t(0);  // the pool generation runs_pay was found for
   bool runs_pay = true;
-  bool blocks = true, block_table = true, block_quads = true, force_coarse = false, skip_table = true;
+  bool blocks = true, block_table = true, block_quads = true, force_coarse = false, skip_table = true, lod_check = true;
   bool read_table = false;  // the last frame's blocks came from the block table
   bool read_quads = false;  // ... four records to a texel
   bool read_coarse = false;  // ... from the coarse table
   bool read_skips = false;   // the last frame's skips from the skip blocks
+  LodState lod_state = LodState::Off;
   bool had_runs = false;    // ... had the run code
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
@@ -108,7 +109,7 @@ struct VulkanRenderer::Impl {
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
       : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), block_quads(o.block_quads), force_coarse(o.force_coarse_table), skip_table(o.skip_table), cull_everything(o.debug_cull_everything),
+        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), block_quads(o.block_quads), force_coarse(o.force_coarse_table), skip_table(o.skip_table), lod_check(o.lod_check), cull_everything(o.debug_cull_everything),
         pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps), search_guess(o.debug_search_guess), texel_words(o.debug_texel_words) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
@@ -419,14 +420,31 @@ Image VulkanRenderer::render(const Scene& s) {
   // frame of voxel-sized cells, and runs save most of a sample's cost where they apply (water,
   // 7% of its samples in runs by this estimate: 14% faster without; a sparse volume, 83%: 2.3x
   // slower without). Neither changes the image (runs are exact).
-  const bool lod = m.is_forest && p.lod_pixels > 0;
+  // LOD decides per brick and view, so the pool decides it per frame (BrickPool::set_lod): where
+  // no walk stops for LOD the frame is the one without LOD; where every stop is sure and the
+  // block table applies, the table and skip blocks are written with the cut and the frame reads
+  // them without LOD (with runs: the cut's cells are constants). Else the walks decide.
+  bool lod = m.is_forest && p.lod_pixels > 0, cut = false;
+  if (m.is_forest) {
+    const bool flat_usable = block_records && m.block_table && !m.force_coarse && !probe && !m.pool->marking() &&
+                             m.pool->block_table_fits() && (!m.specialise || m.pool->has_voxel_cells());
+    const BrickPool::LodCut lc = lod && m.lod_check && !probe ? m.pool->set_lod(&fp) : m.pool->set_lod(nullptr);
+    if (lod && m.lod_check && !probe && (lc == BrickPool::LodCut::None || (lc == BrickPool::LodCut::Cut && flat_usable))) {
+      cut = lc == BrickPool::LodCut::Cut;
+      lod = false;
+    } else if (lc == BrickPool::LodCut::Cut) {
+      m.pool->set_lod(nullptr);
+    }
+    if (p.lod_pixels > 0) bt::trace(lod ? "lod: walks decide" : cut ? "lod: cut written" : "lod: stops no walk");
+  }
+  m.lod_state = !(m.is_forest && p.lod_pixels > 0) ? LodState::Off : lod ? LodState::Walked : cut ? LodState::Cut : LodState::NoStop;
   bool runs = m.runs;
   if (runs && m.specialise && m.is_forest && !lod && !m.pool->can_miss()) {
     if (m.pool->generation() != m.runs_generation) {
       m.runs_generation = m.pool->generation();
       m.runs_pay = m.pool->has_coarse_cells() && m.pool->run_fraction() > 0.1;
     }
-    runs = m.runs_pay;
+    runs = m.runs_pay || cut;
   }
   const bool requests = m.is_forest && (!m.specialise || m.pool->can_miss());
   // A pool with no brick of voxel-sized cells (the roots-only first frame, and the frames until
@@ -459,7 +477,8 @@ Image VulkanRenderer::render(const Scene& s) {
   m.read_skips = skip_table && p.culling;
   // Lossless, complete and built (no stand-ins): every value a walk fetches is the voxel's own,
   // so a brick's apron range bounds the corners on its far faces too (skip_box).
-  if (table && !m.pool->can_miss() && m.meta.threshold == 0 && m.forest->stand_ins() == 0) fp.image.w |= BT_FLAG_APRON_SKIP;
+  // Not with a LOD cut, whose cells are means.
+  if (table && !cut && !m.pool->can_miss() && m.meta.threshold == 0 && m.forest->stand_ins() == 0) fp.image.w |= BT_FLAG_APRON_SKIP;
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
@@ -647,6 +666,7 @@ bool VulkanRenderer::read_block_table() const { return impl_->read_table; }
 bool VulkanRenderer::read_block_quads() const { return impl_->read_quads; }
 bool VulkanRenderer::read_coarse_table() const { return impl_->read_coarse; }
 bool VulkanRenderer::read_skip_blocks() const { return impl_->read_skips; }
+LodState VulkanRenderer::lod_state() const { return impl_->lod_state; }
 bool VulkanRenderer::had_runs() const { return impl_->had_runs; }
 
 std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {

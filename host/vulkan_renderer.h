@@ -46,6 +46,10 @@ struct RendererOptions {
   bool block_quads = true;
   // Tests: the coarse table (BrickPool::coarse_table) even where the block table fits.
   bool force_coarse_table = false;
+  // LOD decided per brick before the frame (BrickPool::set_lod): a frame where no walk stops is
+  // rendered without LOD, one whose stops are all sure reads the tables written with the cut;
+  // off only to test that this changes nothing (every LOD frame walks).
+  bool lod_check = true;
   // Skips read from the skip blocks (BrickPool::update_skip_blocks) instead of walked, in DVR
   // and isosurfaces without LOD, where the table fits; off only to test that this changes nothing.
   bool skip_table = true;
@@ -66,6 +70,10 @@ struct RendererOptions {
   // Tests only: words of values per texel of the pool's views (1, 2 or 4; 0: by the pool's size).
   uint32_t debug_texel_words = 0;
 };
+
+// A frame's LOD: off (lod_pixels 0), walked (the shader decides per sample), a cut (the pool
+// decided per brick: BrickPool::set_lod) or none stopping (rendered without LOD).
+enum class LodState { Off, Walked, Cut, NoStop };
 
 // Thrown by render() when its cancel flag is set between two passes of a frame.
 struct FrameCancelled : std::exception {
@@ -130,6 +138,8 @@ class VulkanRenderer {
   bool read_coarse_table() const;
   // Whether the last frame skipped from the skip blocks (BrickPool::update_skip_blocks), not walks.
   bool read_skip_blocks() const;
+  // How the last frame's LOD was decided (RendererOptions::lod_check).
+  LodState lod_state() const;
   // Whether the last frame's module had the run code (RENDERING.md "Runs").
   bool had_runs() const;
   const BrickReader& reader() const;
