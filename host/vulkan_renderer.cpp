@@ -435,7 +435,8 @@ Image VulkanRenderer::render(const Scene& s) {
     } else if (lc == BrickPool::LodCut::Cut) {
       m.pool->set_lod(nullptr);
     }
-    if (p.lod_pixels > 0) bt::trace(lod ? "lod: walks decide" : cut ? "lod: cut written" : "lod: stops no walk");
+    if (p.lod_pixels > 0)
+      bt::trace(!lod ? (cut ? "lod: cut written" : "lod: stops no walk") : lc == BrickPool::LodCut::Unsure ? "lod: walks decide (a brick too close to call)" : "lod: walks decide");
   }
   m.lod_state = !(m.is_forest && p.lod_pixels > 0) ? LodState::Off : lod ? LodState::Walked : cut ? LodState::Cut : LodState::NoStop;
   bool runs = m.runs;
