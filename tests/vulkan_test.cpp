@@ -609,7 +609,8 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
     Scene lod = scene_for(f.meta(), 28, 24);
     lod.params.lod_pixels = 2.0f;
     EXPECT_TRUE(test::identical(on.render(lod), off.render(lod))) << name << " lod";
-    EXPECT_FALSE(on.read_block_table()) << name << " lod";
+    // LOD reads the table where the pool decided it (no brick stops, or a sure cut: lod_cut.cpp).
+    EXPECT_EQ(on.read_block_table(), on.lod_state() != vk::LodState::Walked) << name << " lod";
     const int tree = f.num_trees() / 2;
     const uint32_t brick = f.tree(tree).num_value_bricks - 1;
     for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, false);
