@@ -57,13 +57,7 @@ void expect_lod_check_unchanged(const LodCase& c) {
   };
   for (vk::VulkanRenderer* r : {&on, &off}) r->load_forest(f);
   sweep("complete");
-  for (vk::VulkanRenderer* r : {&on, &off}) {
-    r->open_forest(f, 0);
-    std::mt19937 rng(5);
-    for (int t = 0; t < f.num_trees(); ++t)
-      for (uint32_t b = 1; b < f.tree(t).num_value_bricks; ++b)
-        if (rng() % 2) r->set_resident(t, b, true);
-  }
+  for (vk::VulkanRenderer* r : {&on, &off}) test::open_half_resident(*r, f, 5);
   sweep("half resident");
   // The sweep crosses the bricks' sizes (else it checks one side only), and cuts are made.
   EXPECT_GT(no_stop, 0);

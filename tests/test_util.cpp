@@ -1,3 +1,4 @@
+#include <random>
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -88,6 +89,14 @@ BuildOptions quiet_options(uint32_t n, uint32_t depth, double threshold) {
   o.threshold = threshold;
   o.fsync = false;
   return o;
+}
+
+void open_half_resident(vk::VulkanRenderer& r, const Forest& f, uint32_t seed) {
+  r.open_forest(f, 0);
+  std::mt19937 rng(seed);
+  for (int t = 0; t < f.num_trees(); ++t)
+    for (uint32_t b = 1; b < f.tree(t).num_value_bricks; ++b)
+      if (rng() % 2) r.set_resident(t, b, true);
 }
 
 }  // namespace bt::test

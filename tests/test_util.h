@@ -43,6 +43,9 @@ Scene test_scene(const ForestMeta& m, int width, int height);
 void write_all(const std::string& path, const std::vector<std::byte>& bytes);
 // Vulkan renderer options for tests: validation layer on (and required silent), no disk cache.
 vk::RendererOptions vulkan_options();
+// Opens f in r with roots only, then makes a random half of its other bricks resident (the
+// same half for the same seed).
+void open_half_resident(vk::VulkanRenderer& r, const Forest& f, uint32_t seed);
 // Same size and the same bits in every channel of every pixel.
 bool identical(const Image& a, const Image& b);
 

@@ -617,13 +617,7 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
     compare("one brick evicted", true);
     for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, true);
     compare("the brick back", true);
-    for (vk::VulkanRenderer* r : {&on, &off}) {
-      r->open_forest(f, 0);
-      std::mt19937 rng(17);
-      for (int t = 0; t < f.num_trees(); ++t)
-        for (uint32_t b = 1; b < f.tree(t).num_value_bricks; ++b)
-          if (rng() % 2) r->set_resident(t, b, true);
-    }
+    for (vk::VulkanRenderer* r : {&on, &off}) test::open_half_resident(*r, f, 17);
     // Unless no brick of voxel cells came in (then both walk the variant of roots-only pools).
     compare("half resident", on.pool().has_voxel_cells());
   }
