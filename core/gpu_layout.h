@@ -102,6 +102,7 @@ struct FrameParams {       // size 288
 #define BT_FLAG_CULLING 2
 #define BT_FLAG_REUSE 4
 #define BT_FLAG_APRON_SKIP 8  // block table: a skip box takes the corners in its brick's apron too (bricktree.comp skip_box)
+#define BT_FLAG_LEVEL_STEP 16  // RenderParams::level_step (bricktree.comp level_log; walks and block records only)
 
 // One tree: where its root sits in the pool.
 struct TreeRecord {        // size 16

@@ -293,6 +293,7 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
       s.params.lod_pixels = p.value("lod_pixels", s.params.lod_pixels);
       s.params.culling = p.value("culling", s.params.culling);
       s.params.neighbour_reuse = p.value("neighbour_reuse", s.params.neighbour_reuse);
+      s.params.level_step = p.value("level_step", s.params.level_step);
       s.params.termination = p.value("termination", s.params.termination);
       if (p.contains("shading")) {
         const auto& h = p["shading"];
@@ -359,6 +360,7 @@ std::string scene_to_json(const Scene& s) {
                  {"lod_pixels", p.lod_pixels},
                  {"culling", p.culling},
                  {"neighbour_reuse", p.neighbour_reuse},
+                 {"level_step", p.level_step},
                  {"termination", p.termination},
                  {"shading",
                   {{"enabled", p.shading.enabled},

@@ -64,6 +64,10 @@ struct RenderParams {
   float lod_pixels = 0;                   // 0: no level of detail
   bool culling = true;                    // skip regions the TF maps to zero opacity (exact)
   bool neighbour_reuse = true;            // reuse a corner's traversal for the others (exact)
+  // Level step (RENDERING.md "Level step"): where a sample's first corner reads a stand-in (a
+  // parent's cell for a brick not resident, or a LOD cut's cell) of 2^l voxels, only every 2^l-th
+  // sample index is taken, its opacity corrected for 2^l steps. DVR and MIP; an option, off.
+  bool level_step = false;
   float termination = 0.99f;              // early ray termination at this accumulated alpha
   // Progressive accumulation: frame k >= 1 jitters each pixel's samples by rm::jitter(x, y, k)
   // steps; 0 = no jitter. Per frame, not part of a saved scene.

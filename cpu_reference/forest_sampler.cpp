@@ -69,7 +69,7 @@ ForestSampler::ForestSampler(const ForestData& f, const Residency* residency, co
 
 // One traversal step from brick c towards voxel (x,y,z): true and the child if the traversal may
 // go on; false and the current cell's value otherwise.
-bool ForestSampler::descend(const Cursor& c, int64_t x, int64_t y, int64_t z, Cursor& child, float& value) const {
+bool ForestSampler::descend(const Cursor& c, int64_t x, int64_t y, int64_t z, Cursor& child, float& value, bool* stand) const {
   const TreeData& t = f_.trees[size_t(c.tree)];
   // Cell sizes are powers of two: shifts, not divisions, on the hottest path of the reference.
   const int64_t cx = (x - c.org[0]) >> c.shift, cy = (y - c.org[1]) >> c.shift, cz = (z - c.org[2]) >> c.shift;
@@ -86,13 +86,17 @@ bool ForestSampler::descend(const Cursor& c, int64_t x, int64_t y, int64_t z, Cu
   child.shift = c.shift - nlog_;
   if (res_ && !res_->resident(c.tree, child.brick)) {
     res_->request(c.tree, child.brick);
+    if (stand) *stand = true;
     return false;
   }
-  if (lod_.lod_pixels > 0 && lod_.projected_pixels(child.org, c.cs) < lod_.lod_pixels) return false;
+  if (lod_.lod_pixels > 0 && lod_.projected_pixels(child.org, c.cs) < lod_.lod_pixels) {
+    if (stand) *stand = true;
+    return false;
+  }
   return true;
 }
 
-float ForestSampler::fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor) const {
+float ForestSampler::fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor, int64_t* stand_cells) const {
   Cursor c;
   if (cursor && cursor->tree >= 0 && cursor->contains(x, y, z, n_)) {
     c = *cursor;  // same brick region: the path from the root to it is the same
@@ -107,9 +111,18 @@ float ForestSampler::fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor) cons
   }
   float value = 0;
   Cursor child;
-  while (descend(c, x, y, z, child, value)) c = child;
+  bool stand = false;
+  while (descend(c, x, y, z, child, value, &stand)) c = child;
   if (cursor) *cursor = c;
+  if (stand_cells) *stand_cells = stand ? c.cs : 1;
   return value;
+}
+
+int64_t ForestSampler::level_cells(glm::vec3 p) const {
+  const rm::Corners k = rm::corners_of(p, dims());
+  int64_t cells = 1;
+  fetch(k.i0[0], k.i0[1], k.i0[2], nullptr, &cells);
+  return cells;
 }
 
 float ForestSampler::sample(glm::vec3 p, float c[8]) const {

@@ -70,7 +70,12 @@ class ForestSampler {
  public:
   ForestSampler(const ForestData& f, const Residency* residency, const Lod& lod, bool neighbour_reuse);
   const Dims& dims() const { return f_.meta.dims; }
-  float fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor) const;
+  // With `stand_cells`, the voxels per axis of the cell the walk stopped in where that cell
+  // stands in for a child brick (not resident, or cut by LOD), else 1.
+  float fetch(int64_t x, int64_t y, int64_t z, Cursor* cursor, int64_t* stand_cells = nullptr) const;
+  // The level step's sample spacing at p (RENDERING.md "Level step"): stand_cells of p's first
+  // corner, floor(p) clamped to the volume.
+  int64_t level_cells(glm::vec3 p) const;
   float sample(glm::vec3 p) const {
     float c[8];
     return sample(p, c);
@@ -83,7 +88,8 @@ class ForestSampler {
   bool skip_box(glm::vec3 p, const SkipTest& test, SkipBox& box) const;
 
  private:
-  bool descend(const Cursor& c, int64_t x, int64_t y, int64_t z, Cursor& child, float& value) const;
+  // `stand`: false returned because the child exists but is not used (not resident, or LOD).
+  bool descend(const Cursor& c, int64_t x, int64_t y, int64_t z, Cursor& child, float& value, bool* stand = nullptr) const;
   const ForestData& f_;
   const Residency* res_;
   Lod lod_;

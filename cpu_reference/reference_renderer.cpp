@@ -25,6 +25,7 @@ class DenseSampler {
     return rm::gradient(k, c, p - k.floor_p, v_.dims, [&](int64_t x, int64_t y, int64_t z) { return v_.at(x, y, z); });
   }
   bool skip_box(glm::vec3, const SkipTest&, SkipBox&) const { return false; }
+  int64_t level_cells(glm::vec3) const { return 1; }  // no stand-ins
 
  private:
   const DenseVolume& v_;
@@ -97,12 +98,16 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
       k = last;
       continue;
     }
+    // Level step: in a stand-in of c voxels per axis only every c-th sample is taken, and it
+    // stands for c steps.
+    const int64_t cells = prm.level_step ? s.level_cells(p) : 1;
+    if (k % cells != 0) continue;
     ++st.samples;
     float corner[8];
     const float v = s.sample(p, corner);
     const glm::vec4 tf = rm::tf_lookup(sc.tf, v);
     if (!(tf.a > 0.0f)) continue;
-    const float a = rm::correct_opacity(tf.a, h);
+    const float a = rm::correct_opacity(tf.a, h * float(cells));
     glm::vec3 rgb(tf.r, tf.g, tf.b);
     if (prm.shading.enabled) {
       const glm::vec3 g = s.gradient(p, corner);
@@ -144,6 +149,7 @@ glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
       k = last;
       continue;
     }
+    if (sc.params.level_step && k % s.level_cells(p) != 0) continue;  // as in DVR
     ++st.samples;
     float corner[8];
     const float v = s.sample(p, corner);
@@ -274,6 +280,7 @@ Image render_forest(const ForestData& fd, const Scene& scene, const Residency* r
 Scene gold_scene(Scene s) {
   s.params.step *= 0.25f;
   s.params.lod_pixels = 0;
+  s.params.level_step = false;
   return s;
 }
 

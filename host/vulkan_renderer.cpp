@@ -377,8 +377,11 @@ Image VulkanRenderer::render(const Scene& s) {
   fp.origin = glm::vec4(m.frame.origin, 0);
   const Dims& d = m.meta.dims;
   fp.dims = glm::ivec4(int(d[0]), int(d[1]), int(d[2]), c.orthographic ? 1 : 0);
+  // The level step reads whether a sample's cell stands in for a child from the walks; the
+  // tables and the LOD cut do not say, so where stand-ins can occur those frames walk.
+  const bool level_step = m.is_forest && p.level_step && p.mode != RenderMode::Iso;
   int flags = (p.shading.enabled ? BT_FLAG_SHADING : 0) | (p.culling ? BT_FLAG_CULLING : 0) |
-              (p.neighbour_reuse ? BT_FLAG_REUSE : 0);
+              (p.neighbour_reuse ? BT_FLAG_REUSE : 0) | (level_step ? BT_FLAG_LEVEL_STEP : 0);
   fp.image = glm::ivec4(c.width, c.height, int(s.tf.table.size()), flags);
   fp.march = glm::vec4(p.step, p.termination, m.is_forest ? p.lod_pixels : 0.0f, c.ortho_height);
   fp.shading = glm::vec4(p.shading.ambient, p.shading.diffuse, p.shading.specular, p.shading.shininess);
@@ -429,7 +432,7 @@ Image VulkanRenderer::render(const Scene& s) {
     const bool flat_usable = block_records && m.block_table && !m.force_coarse && !probe && !m.pool->marking() &&
                              m.pool->block_table_fits() && (!m.specialise || m.pool->has_voxel_cells());
     const BrickPool::LodCut lc = lod && m.lod_check && !probe ? m.pool->set_lod(&fp) : m.pool->set_lod(nullptr);
-    if (lod && m.lod_check && !probe && (lc == BrickPool::LodCut::None || (lc == BrickPool::LodCut::Cut && flat_usable))) {
+    if (lod && m.lod_check && !probe && (lc == BrickPool::LodCut::None || (lc == BrickPool::LodCut::Cut && flat_usable && !level_step))) {
       cut = lc == BrickPool::LodCut::Cut;
       lod = false;
     } else if (lc == BrickPool::LodCut::Cut) {
@@ -463,7 +466,8 @@ Image VulkanRenderer::render(const Scene& s) {
   // coarse table (a record per N^2 block, the rest from the child table) holds the same records.
   const bool flat = m.is_forest && m.pool->block_table_fits() && !m.force_coarse;
   const bool coarse = m.is_forest && !flat && m.pool->coarse_table_fits();
-  const bool table = m.is_forest && m.block_table && block_records && voxel_cells && !lod && !probe && !m.pool->marking() && (flat || coarse);
+  const bool table = m.is_forest && m.block_table && block_records && voxel_cells && !lod && !probe && !m.pool->marking() && (flat || coarse) &&
+                     !(level_step && m.pool->can_miss());
   if (table) coarse ? m.pool->update_coarse_table() : m.pool->update_block_table();
   m.read_table = table;
   m.read_coarse = table && coarse;

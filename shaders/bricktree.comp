@@ -167,6 +167,7 @@ ivec4 g_id = ivec4(-1, 0, 0, 0), g_org = ivec4(0);
 ivec4 g_pid = ivec4(-1, 0, 0, 0), g_porg = ivec4(0);
 int g_requested = -1;  // the child entry this invocation requested last
 int g_missing = -1;    // the child entry the last walk found missing, or -1
+bool g_walk_stand = false;  // the last walk ended in a cell that stands in for a child (missing or cut by LOD)
 
 // Not in the pool: the parent's cell stands in, and the brick is asked for. Atomics are slow
 // on lavapipe (one lane at a time) and every sample near a missing brick asks again: skip the
@@ -195,18 +196,23 @@ void walk_to(ivec3 v) {
   }
   int start = g_id.y;
   int missing = -1;
+  bool stand = false;
   // At most depth steps, counted: written as `while (descend(...))` the walk gave wrong values
   // on lavapipe (Mesa 22.3) once it went past one level; this form matches the reference.
   for (int l = 0; l < P.forest.z; ++l) {
     if (g_org.w < 0) break;  // no Indexbrick: every cell is final
     bool go = descend(g_id, g_org, v, cid, corg, missing);
-    if (!go) break;
+    if (!go) {
+      stand = missing >= 0 || (kLod && cid.y >= 0);
+      break;
+    }
     g_pid = g_id;
     g_porg = g_org;
     g_id = cid;
     g_org = corg;
   }
   g_missing = missing;
+  g_walk_stand = stand;
   // Only the brick a walk ends in is stamped: a brick is evictable only when none of its
   // children is resident, and then every walk through it ends in it. The host turns stamping on
   // only when it needs to evict.
@@ -297,6 +303,7 @@ BT_BLOCK_FIELD(float, value, 0.0)
 #endif
 int g_blk_lin = 0;  // bit b: block b's cells are voxels (lin 1); a mask, not an array: one
                     // fewer per-lane index into a private array per tap
+int g_stand_mask = 0;  // bit b: block b's cell stands in for a child (the level step's test)
 int g_miss_mask = 0;          // bit b: block b's walk found a brick missing, not yet asked for
 int g_cneed = 0, g_gneed = 0;  // the blocks the last sample's corners / gradient taps touch
 ivec3 g_split = ivec3(0);  // per axis, the first voxel of the upper block
@@ -339,6 +346,7 @@ void block_record(int b, ivec3 r) {
     set_cell(b, ivec4(g_org.xyz + (cc << g_id.z), g_id.z));
   }
   set_base(b, base);
+  g_stand_mask = g_walk_stand ? g_stand_mask | (1 << b) : g_stand_mask & ~(1 << b);
 #if BT_VARIANT_BLOCKS == 2
   set_value(b, pool_value(base));  // one cell: the block's value
 #endif
@@ -376,6 +384,7 @@ void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
       shift_cell(d);
       g_walked = shift_mask(g_walked, d);
       g_blk_lin = shift_mask(g_blk_lin, d);
+      g_stand_mask = shift_mask(g_stand_mask, d);
       g_miss_mask = shift_mask(g_miss_mask, d);
     }
 #else
@@ -633,6 +642,12 @@ layout(constant_id = BT_SPEC_RUNS) const bool kRuns = true;
 // value (the walk to any of them takes the same path and stops at the same decision).
 ivec3 g_cell_lo = ivec3(0);
 int g_cell_log = 0;
+bool g_stand = false;  // that cell stands in for a child brick (walks and block records; the tables: never)
+
+// The level step (RENDERING.md "Level step", as ForestSampler::level_cells): log2 of the voxels
+// per axis of the last sample's first-corner cell where it stands in for a child, else 0. The
+// host reads no table where a stand-in can occur with the level step on.
+int level_log() { return (P.image.w & BT_FLAG_LEVEL_STEP) != 0 && g_stand ? g_cell_log : 0; }
 
 float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
@@ -662,11 +677,13 @@ float sample_at(vec3 p, out float v[8]) {
   ivec4 cell = block_cell(b);
   g_cell_lo = cell.xyz;
   g_cell_log = cell.w;
+  g_stand = ((g_stand_mask >> b) & 1) != 0;
   for (int i = 0; i < 8; ++i)  // constant bound: unrolled
     v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
 #else
   v[0] = voxel_at(i0);
+  g_stand = g_walk_stand;
   g_cell_log = g_id.z;
   g_cell_lo = g_org.xyz + (((i0 - g_org.xyz) >> g_id.z) << g_id.z);
   // A constant bound: unrolled, so that it adds nothing to lavapipe's loop-iteration budget.
@@ -778,4 +795,5 @@ layout(constant_id = BT_SPEC_PROBE) const bool kProbe = false;
 #define BT_PASSES
 #define BT_OWNED
 #define BT_RUNS
+#define BT_LEVEL_STEP
 #include "march.glsl"

@@ -122,6 +122,33 @@ int last_in_tree(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, iv
 }
 #endif
 
+#ifdef BT_LEVEL_STEP
+// The level step (RENDERING.md "Level step"): after sample k, whose first corner lies in a
+// stand-in of 2^l voxels at [lo, lo + 2^l), the next sample that can be taken - the next multiple
+// of 2^l, unless the first corner leaves the stand-in before it (the samples between have its
+// spacing and are not taken). Straight-line code, so that it stays in the sample loop: the exit
+// is the slab test's guess, checked on the samples themselves (floor(p) in the box, a convex
+// set: two samples in it hold every one between); a guess the check cannot confirm gives k + 1.
+int level_next(vec3 o, vec3 d, float t0, float j, float h, int k, int lstep, ivec3 lo) {
+  ivec3 hi = lo + (1 << lstep);
+  float c0, c1;
+  int e = k;
+  if (clip_box(o, d, vec3(lo), vec3(hi), c0, c1)) {
+    float ke = floor((c1 - t0) / h - j);
+    e = ke > float(k) ? int(min(ke, float(k + (1 << 24)))) : k;
+  }
+  if (e > k) {
+    if (!in_tree_box(point_at(o, d, t0 + (float(e) + j) * h), lo, hi)) {
+      --e;
+      if (e > k && !in_tree_box(point_at(o, d, t0 + (float(e) + j) * h), lo, hi)) e = k;
+    } else if (in_tree_box(point_at(o, d, t0 + (float(e + 1) + j) * h), lo, hi)) {
+      ++e;
+    }
+  }
+  return min(((k >> lstep) + 1) << lstep, e + 1);
+}
+#endif
+
 // Bounds that spare a cropped ray its samples outside the box: keeps() still decides every
 // sample, so these only need to be conservative (an extra step of margin each way). Keeping the
 // box: no sample before k_first, none after t1. Keeping the outside: a sample found inside may
@@ -263,8 +290,16 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
           float cv[8];
           float v = sample_at(p, cv);
           vec4 tf = tf_lookup(v);
+          float hs = h;
+#ifdef BT_LEVEL_STEP
+          // In a stand-in of 2^l voxels only every 2^l-th sample is taken, standing for 2^l
+          // steps; the samples up to the next one are left in the outer loop (as a skip).
+          int lstep = level_log();
+          if ((k & ((1 << lstep) - 1)) != 0) tf.a = 0.0;
+          hs = h * float(1 << lstep);
+#endif
           if (tf.a > 0.0) {
-            float a = correct_opacity(tf.a, h);
+            float a = correct_opacity(tf.a, hs);
             vec3 rgb = tf.rgb;
             if (kShading) rgb = shade(rgb, gradient_at(p, cv), eye);
             float w = (1.0 - acc) * a;
@@ -281,11 +316,14 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
           // its unconditional copies keeping more values live (session 19).
           ivec3 clo, chi;
           if (sample_cell(clo, chi)) {
-            cell = true;
+            cell = level_log() == 0;
             cell_v = cv[0];
             blo = clo;
             bhi = chi;
           }
+#endif
+#ifdef BT_LEVEL_STEP
+          if (lstep > 0) k = level_next(o, d, t0, j, h, k, lstep, g_cell_lo) - 1;  // the loop's ++k takes it
 #endif
         }
       }
@@ -378,17 +416,24 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
         if (!jump) {
           float cv[8];
           float v = sample_at(p, cv);
+#ifdef BT_LEVEL_STEP
+          int lstep = level_log();
+          if ((k & ((1 << lstep) - 1)) != 0) v = -BT_INF;  // not taken
+#endif
           if (v > mx) mx = v;
 #ifdef BT_RUNS
           // The samples whose corners all lie in corner 0's final cell have its value (as in
           // DVR): up to the last kept one, which must not count.
           ivec3 clo, chi;
-          if (sample_cell(clo, chi)) {
+          if (sample_cell(clo, chi) && level_log() == 0) {
             run = true;
             cv0 = cv[0];
             blo = clo;
             bhi = chi;
           }
+#endif
+#ifdef BT_LEVEL_STEP
+          if (lstep > 0) k = level_next(o, d, t0, j, h, k, lstep, g_cell_lo) - 1;  // as in DVR
 #endif
         }
       }

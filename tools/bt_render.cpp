@@ -62,6 +62,9 @@ int main(int argc, char** argv) {
         }
         return "--lod-pixels must be a number >= 0, not '" + v + "'";
       });
+  bool level_step = false;
+  app.add_flag("--level-step", level_step,
+               "where a sample reads a coarse stand-in (a brick not yet streamed, a LOD cut), step at that level's cell size");
   app.add_flag("--orthographic", ortho, "orthographic default camera");
   std::vector<float> eye, center, up, background;
   float fov = 0;
@@ -258,6 +261,7 @@ int main(int argc, char** argv) {
     }
     if (step > 0) scene.params.step = step;
     if (lod >= 0) scene.params.lod_pixels = lod;
+    if (level_step) scene.params.level_step = true;
     if (no_shading) scene.params.shading.enabled = false;
     if (no_culling) scene.params.culling = false;
     if (!mode.empty()) bt::parse_mode(mode, scene.params.mode);

@@ -3,7 +3,8 @@
 path"): the real volumes of ../shared/data where present, a sparse and a dense synthetic volume
 (EDGE^3 float32), with --big a 1024^3 float32 one; each unshaded and shaded, fully resident; plus
 streaming frames (the frames of a streamed render before it converges, pools partly resident)
-and LOD frames (--lod-pixels 1, resident). Per row the frame time of the bricktree shader over
+and LOD frames (--lod-pixels 1, resident); streaming and LOD frames also with --level-step
+(pass --states to choose). Per row the frame time of the bricktree shader over
 the dense shader's on the same raw volume and scene: medians of --reps alternated rounds of
 `bt-render --repeat` (streaming: the median render_ms of the frames before convergence, from
 --stats). With --base-bin, the same rows for an older build too, side by side. Prints every
@@ -86,14 +87,17 @@ def main():
                     "resident": ([forest, "--preload"], "repeat"),
                     "streaming": ([forest], "stream"),
                     "lod 1 px": ([forest, "--preload", "--lod-pixels", "1"], "repeat"),
+                    "streaming, level step": ([forest, "--level-step"], "stream"),
+                    "lod 1 px, level step": ([forest, "--preload", "--lod-pixels", "1", "--level-step"], "repeat"),
                 }
                 dense_cmd = {b: [f"{d}/bt-render", raw, "-o", out, "--repeat", str(a.repeat)] + size + shade for b, d in bins.items()}
                 for state, (args, how) in scenes.items():
                     if state not in a.states.split(","):
                         continue
-                    t = {b: {"tree": [], "dense": []} for b in bins}
+                    state_bins = {b: d for b, d in bins.items() if b == "new" or "level step" not in state}  # older builds lack it
+                    t = {b: {"tree": [], "dense": []} for b in state_bins}
                     for r in range(a.reps):
-                        for b, d in bins.items():
+                        for b, d in state_bins.items():
                             tree_cmd = [f"{d}/bt-render"] + args + ["-o", out] + size + shade
                             if how == "repeat":
                                 t[b]["tree"].append(median_ms(tree_cmd + ["--repeat", str(a.repeat)]))
@@ -103,7 +107,7 @@ def main():
                     row = {"rev": benchlib.git_rev(), "cpu": model, "volume": name, "pool": state, "shaded": int(shading),
                            "width": a.width, "height": a.height, "reps": a.reps}
                     line = f"{name:30s} {state:10s} {'shaded  ' if shading else 'unshaded'}"
-                    for b in bins:
+                    for b in state_bins:
                         tree, dense = statistics.median(t[b]["tree"]), statistics.median(t[b]["dense"])
                         row[f"{b}_bricktree_ms"] = round(tree, 1)
                         row[f"{b}_dense_ms"] = round(dense, 1)

@@ -11,7 +11,11 @@ The dense baseline is the Vulkan dense shader where the volume fits its 8 texel-
 (integer volumes as stored, 2 GiB a segment on lavapipe; float32 as float, 512 MiB a segment), and
 the CPU reference's dense renderer where it fits in memory as float; beyond that only its floor is
 measured: the time to read the raw file once (no renderer can show the volume sooner). The floor
-is reported beside the baseline in every row."""
+is reported beside the baseline in every row.
+
+With --level-step, a second bricktree configuration renders the same first frame with the level
+step (docs/RENDERING.md "Level step": samples in the roots' stand-in cells at the cells' spacing),
+and the table gives both, each against the dense baseline."""
 import argparse
 import csv
 import os
@@ -19,6 +23,9 @@ import statistics
 import subprocess
 import sys
 import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from integrity_cost import cpu_model  # noqa: E402
 
 SIZES = {"quick": [("256c_float32", 256, "float32"), ("512c_uint8", 512, "uint8"), ("512c_float32", 512, "float32"),
                    ("1024c_uint8", 1024, "uint8")],
@@ -56,14 +63,17 @@ def main():
     ap.add_argument("--big", action="store_true", help="add the 4 GiB float32 and 8 GiB uint8 volumes")
     ap.add_argument("--cold", action="store_true", help="drop the page cache before every run (needs root)")
     ap.add_argument("--reps", type=int, default=3)
-    ap.add_argument("--size", type=int, default=256, help="image width and height")
+    ap.add_argument("--size", type=int, default=256, help="image width (and height, unless --height)")
+    ap.add_argument("--height", type=int, default=0, help="image height (default: --size)")
+    ap.add_argument("--level-step", action="store_true", help="also the bricktree's first frame with --level-step")
     ap.add_argument("--only", nargs="+", metavar="VOLUME", help="only these volumes (e.g. 2048c_uint8)")
     ap.add_argument("--csv", default="out/bench/first_frame.csv")
     a = ap.parse_args()
     os.makedirs(a.data, exist_ok=True)
     os.makedirs(os.path.dirname(a.csv), exist_ok=True)
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() or "unknown"
-    machine = f"{os.uname().nodename} {os.cpu_count()} cores"
+    machine = f"{cpu_model()}, {os.cpu_count()} cores"
+    height = a.height or a.size
     mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     sizes = SIZES["quick"] + (SIZES["big"] if a.big or a.only else [])
     if a.only:
@@ -83,8 +93,10 @@ def main():
             print(f"building {forest}", file=sys.stderr)
             subprocess.run([f"{a.bin}/bt-build", raw, "-o", forest, "-q"], check=True)
         raw_bytes = n ** 3 * TYPE_BYTES[dtype]
-        common = ["-o", img, "--size", str(a.size)]
+        common = ["-o", img, "--size", str(a.size), "--height", str(height)]
         configs = {"bricktree, first frame": [f"{a.bin}/bt-render", forest, "--frames", "1"] + common}
+        if a.level_step:
+            configs["bricktree, first frame, level step"] = [f"{a.bin}/bt-render", forest, "--frames", "1", "--level-step"] + common
         # Eight texel-buffer segments on lavapipe: of 512 MiB of floats (the volume held twice as
         # float, host and device), or of 2 GiB of integer voxels as stored (held once).
         if dtype != "float32" and n ** 3 * TYPE_BYTES[dtype] <= min(8 * (2 << 30), mem // 2):
@@ -111,15 +123,17 @@ def main():
             times["dense floor: read the raw file"].append(read_floor(raw, a.cold))
             for k in times:
                 rows.append({"git_rev": rev, "machine": machine, "volume": name, "raw_bytes": raw_bytes, "cold": int(a.cold),
-                             "image": f"{a.size}x{a.size}", "config": k, "rep": r, "seconds": f"{times[k][-1]:.4f}"})
+                             "image": f"{a.size}x{height}", "config": k, "rep": r, "seconds": f"{times[k][-1]:.4f}"})
         med = {k: statistics.median(v) for k, v in times.items()}
         bt = med["bricktree, first frame"]
         dense_k = next((k for k in med if k.startswith("dense baseline")), "dense floor: read the raw file")
-        table.append((name, raw_bytes, bt, dense_k, med[dense_k], med["dense floor: read the raw file"]))
-    print(f"time to first frame ({'cold' if a.cold else 'warm'} page cache, {a.size}x{a.size}, median of {a.reps}, rev {rev})")
-    print(f"{'volume':16s} {'raw GiB':>8s} {'bricktree s':>12s} {'dense s':>9s} {'ratio':>7s} {'read-floor s':>13s} {'ratio':>7s}  dense is")
-    for name, b, bt, dk, d, fl in table:
-        print(f"{name:16s} {b / 2**30:8.3f} {bt:12.3f} {d:9.3f} {d / bt:6.1f}x {fl:13.3f} {fl / bt:6.1f}x  {dk}")
+        ls = med.get("bricktree, first frame, level step")
+        table.append((name, raw_bytes, bt, ls, dense_k, med[dense_k], med["dense floor: read the raw file"]))
+    print(f"time to first frame ({'cold' if a.cold else 'warm'} page cache, {a.size}x{height}, median of {a.reps}, rev {rev}, {machine})")
+    print(f"{'volume':16s} {'raw GiB':>8s} {'bricktree s':>12s} {'level step s':>13s} {'dense s':>9s} {'ratio':>7s} {'ratio ls':>9s} {'read-floor s':>13s} {'ratio':>7s}  dense is")
+    for name, b, bt, ls, dk, d, fl in table:
+        lss, lsr = (f"{ls:13.3f}", f"{d / ls:8.1f}x") if ls else (f"{'-':>13s}", f"{'-':>9s}")
+        print(f"{name:16s} {b / 2**30:8.3f} {bt:12.3f} {lss} {d:9.3f} {d / bt:6.1f}x {lsr} {fl:13.3f} {fl / bt:6.1f}x  {dk}")
     with open(a.csv, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()

@@ -4,7 +4,8 @@ dataset, the Pareto front marked and the default settings highlighted.
 
 Knobs, one at a time from the defaults (N 4, lossless, LOD off, step 0.5, every brick loaded):
 collapse threshold (fractions of the value range), lod_pixels, step, brick size N, and seconds of
-progressive streaming from the roots (`--time-budget`). Time is bt-render's own render time of a
+progressive streaming from the roots (`--time-budget`); lod_pixels and streaming also with the
+level step (docs/RENDERING.md "Level step"). Time is bt-render's own render time of a
 preloaded frame (Vulkan, this machine's device), or for streaming the seconds granted. Error is
 against gold (the CPU reference on the dense volume, lossless, no LOD, step / 4): RMSE and PSNR
 in linear RGB and mean FLIP, from tools/charts/image_error.py. Run with the chart tooling's
@@ -104,6 +105,7 @@ def main():
             point("threshold", t, forest(4, t), ["--preload"])
         for lod in lods[1:]:
             point("lod_pixels", lod, forest(4, 0.0), ["--preload", "--lod-pixels", str(lod)])
+            point("lod + level step", lod, forest(4, 0.0), ["--preload", "--lod-pixels", str(lod), "--level-step"])
         for st in steps:
             if st != 0.5:
                 point("step", st, forest(4, 0.0), ["--preload", "--step", str(st)])
@@ -112,6 +114,7 @@ def main():
                 point("brick size", n, forest(n, 0.0), ["--preload"])
         for b in budgets:
             point("streaming s", b, forest(4, 0.0), ["--time-budget", str(b)], seconds=b)
+            point("streaming + level step", b, forest(4, 0.0), ["--time-budget", str(b), "--level-step"], seconds=b)
     benchlib.write_csv(a.csv, rows)
     try:
         import matplotlib
@@ -121,7 +124,8 @@ def main():
         print("speed_accuracy.py: matplotlib missing: no chart (scripts/chart-deps.sh installs it)")
         return 0
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    markers = {"threshold": "s", "lod_pixels": "^", "step": "o", "brick size": "D", "streaming s": "v"}
+    markers = {"threshold": "s", "lod_pixels": "^", "lod + level step": ">", "step": "o", "brick size": "D", "streaming s": "v",
+               "streaming + level step": "<"}
     pts = [(float(r["seconds"]), float(r["psnr"])) for r in rows]
     for knob, m in markers.items():
         sel = [r for r in rows if r["knob"] == knob]

@@ -393,6 +393,8 @@ int main(int argc, char** argv) {
       // ... and coarser bricks: what is smaller than a pixel of the reduced image cannot show,
       // and its walk, fetches and loads would cost the motion frame and the streaming behind it.
       if (moving && motion_lod > 0) want.params.lod_pixels = std::max(scene.params.lod_pixels, motion_lod);
+      // ... sampled at their own spacing where the frame reads them (RENDERING.md "Level step").
+      if (moving) want.params.level_step = true;
       if (!have_request || bt::scene_to_json(want) != bt::scene_to_json(requested) || moving != requested_moving) {
         requested = want;
         requested_moving = moving;
