@@ -514,33 +514,44 @@ static void expect_unchanged_by(const vk::RendererOptions& off, const std::vecto
 // happen: roots only, a random half of the pool, a lossy forest (collapsed cells that are not
 // constant), LOD, shading on and off, and rays long enough for several passes; full pools with
 // the run code kept (the renderer leaves it out where runs would be rare).
-TEST(VulkanExactness, RunsChangeNothing) {
+TEST(VulkanExactness, RunsChangeNothingN2) {
   vk::RendererOptions off = test_options();
   off.runs = false;
   // Isosurfaces: the image only. A ray samples the first step of every skipped region (a crossing
   // may lie between it and the step before), and where a run ends decides which step that is,
   // so the bricks it asks for can differ; the converged image cannot (RENDERING.md "Runs").
-  expect_unchanged_by(off, {{{34, 30, 27}, 2, 0, 0.0, 40}, {{60, 52, 47}, 4, 0, 0.15, 36}, {{128, 128, 128}, 4, 0, 0.0, 24}}, 3, 7, true,
-                      false, false);
+  expect_unchanged_by(off, {{{34, 30, 27}, 2, 0, 0.0, 40}}, 3, 7, true, false, false);
+}
+// One forest per test, each of these well under a minute on a busy 2-core machine (the three
+// in one test took 157 s there).
+TEST(VulkanExactness, RunsChangeNothingLossyN4) {
+  vk::RendererOptions off = test_options();
+  off.runs = false;
+  expect_unchanged_by(off, {{{60, 52, 47}, 4, 0, 0.15, 36}}, 3, 7, true, false, false);
+}
+TEST(VulkanExactness, RunsChangeNothingLongRays) {
+  vk::RendererOptions off = test_options();
+  off.runs = false;
+  expect_unchanged_by(off, {{{128, 128, 128}, 4, 0, 0.0, 24}}, 3, 7, true, false, false);
 }
 
 // Block records (bricktree.comp): one walk per N-aligned block of a sample's taps must give the
 // image of one walk per tap bit for bit, and ask for the same bricks - for every brick size it
 // applies to (N 2 unshaded only), a lossy forest, many trees (blocks that meet at tree borders)
 // and long rays.
-// Split in two so that each test stays well under a minute on a busy 2-core machine.
-TEST(VulkanExactness, BlockRecordsChangeNothingSmallBricks) {
+// One forest per test, so that each stays well under a minute on a busy 2-core machine (three
+// to a test took 233-330 s there).
+static void expect_blocks_change_nothing(const ExactCase& c) {
   vk::RendererOptions off = test_options();
   off.blocks = false;
-  expect_unchanged_by(off, {{{34, 30, 27}, 2, 0, 0.0, 32}, {{60, 52, 47}, 4, 0, 0.15, 32}, {{61, 45, 38}, 4, 2, 0.0, 32}}, 5, 11, true);
+  expect_unchanged_by(off, {c}, 5, 11, true);
 }
-
-TEST(VulkanExactness, BlockRecordsChangeNothingLargeBricksAndTrees) {
-  vk::RendererOptions off = test_options();
-  off.blocks = false;
-  expect_unchanged_by(off, {{{70, 66, 50}, 8, 0, 0.0, 28}, {{90, 70, 65}, 16, 0, 0.0, 28}, {{128, 128, 128}, 4, 0, 0.0, 20}}, 5, 11,
-                      true);
-}
+TEST(VulkanExactness, BlockRecordsChangeNothingN2) { expect_blocks_change_nothing({{34, 30, 27}, 2, 0, 0.0, 32}); }
+TEST(VulkanExactness, BlockRecordsChangeNothingLossyN4) { expect_blocks_change_nothing({{60, 52, 47}, 4, 0, 0.15, 32}); }
+TEST(VulkanExactness, BlockRecordsChangeNothingDepth2Trees) { expect_blocks_change_nothing({{61, 45, 38}, 4, 2, 0.0, 32}); }
+TEST(VulkanExactness, BlockRecordsChangeNothingN8) { expect_blocks_change_nothing({{70, 66, 50}, 8, 0, 0.0, 28}); }
+TEST(VulkanExactness, BlockRecordsChangeNothingN16) { expect_blocks_change_nothing({{90, 70, 65}, 16, 0, 0.0, 28}); }
+TEST(VulkanExactness, BlockRecordsChangeNothingLongRays) { expect_blocks_change_nothing({{128, 128, 128}, 4, 0, 0.0, 20}); }
 
 // The block table (BrickPool::update_block_table, BT_VARIANT_BLOCKS 3): a complete pool's
 // records read from the table must give the walked records' images bit for bit - every mode,
@@ -743,18 +754,19 @@ TEST(VulkanExactness, BlockQuadsChangeNothing) {
 // the walked skips' images and requests bit for bit, in roots-only, half-resident and complete
 // pools (walks and block table), DVR and isosurfaces, shaded and not, a sparse and a lossy
 // forest, with a window that makes much of the volume skippable. (LOD walks its skips.)
-TEST(VulkanExactness, SkipTableChangesNothing) {
+struct SkipCase {
+  SynthKind kind;
+  Dims dims;
+  uint32_t n;
+  double threshold;
+};
+// One forest per test (two to a test took 74 s on a busy machine).
+static void expect_skip_table_unchanged(const SkipCase& c) {
   test::TempDir dir;
   vk::RendererOptions walked = test_options();
   walked.skip_table = false;
   vk::VulkanRenderer on(test_options()), off(walked);
-  struct Case {
-    SynthKind kind;
-    Dims dims;
-    uint32_t n;
-    double threshold;
-  };
-  for (const Case& c : {Case{SynthKind::Sparse, {50, 44, 40}, 4, 0.0}, Case{SynthKind::Turbulence, {70, 66, 50}, 8, 0.1}}) {
+  {
     auto o = test::quiet_options(c.n, 0);
     o.threshold = c.threshold;
     o.force = true;
@@ -790,28 +802,36 @@ TEST(VulkanExactness, SkipTableChangesNothing) {
   EXPECT_EQ(on.context().validation_messages(), 0);
   EXPECT_EQ(off.context().validation_messages(), 0);
 }
+TEST(VulkanExactness, SkipTableChangesNothingSparse) { expect_skip_table_unchanged({SynthKind::Sparse, {50, 44, 40}, 4, 0.0}); }
+TEST(VulkanExactness, SkipTableChangesNothingLossyN8) { expect_skip_table_unchanged({SynthKind::Turbulence, {70, 66, 50}, 8, 0.1}); }
 
 // Passes (march.glsl): a frame marched in passes of a few iterations, with DVR runs cut after a
 // few steps, must give the one-pass image bit for bit and ask for the same bricks - coarse cells
 // (roots only, half resident, lossy) are where runs are long, shaded and not, isosurfaces too.
-TEST(VulkanExactness, PassesChangeNothing) {
+// One forest per test (three to a test took 104 s on a busy machine).
+static void expect_passes_change_nothing(const ExactCase& c) {
   vk::RendererOptions small = test_options();
   small.debug_pass_iterations = 5;
   small.debug_run_steps = 3;
-  expect_unchanged_by(small, {{{60, 52, 47}, 4, 0, 0.15, 28}, {{61, 45, 38}, 4, 2, 0.0, 24}, {{34, 30, 27}, 2, 0, 0.0, 24}}, 7, 13, true);
+  expect_unchanged_by(small, {c}, 7, 13, true);
 }
+TEST(VulkanExactness, PassesChangeNothingLossyN4) { expect_passes_change_nothing({{60, 52, 47}, 4, 0, 0.15, 28}); }
+TEST(VulkanExactness, PassesChangeNothingDepth2Trees) { expect_passes_change_nothing({{61, 45, 38}, 4, 2, 0.0, 24}); }
+TEST(VulkanExactness, PassesChangeNothingN2) { expect_passes_change_nothing({{34, 30, 27}, 2, 0, 0.0, 24}); }
 
 // Where a skip or a run ends is searched from a guess (march.glsl, last_in_box): a guess too far,
 // too short or none at all must change nothing, bit for bit, requests included: roots only, half
 // resident and full pools, lossy, shaded and not, LOD, isosurfaces.
-TEST(VulkanExactness, SearchGuessChangesNothing) {
-  for (int guess : {1, -2, -(1 << 20)}) {
-    SCOPED_TRACE("guess offset " + std::to_string(guess));
-    vk::RendererOptions off = test_options();
-    off.debug_search_guess = guess;
-    expect_unchanged_by(off, {{{60, 52, 47}, 4, 0, 0.15, 24}}, 7, 13, true);
-  }
+// One guess per test (three to a test took 76 s on a busy machine).
+static void expect_guess_changes_nothing(int guess) {
+  SCOPED_TRACE("guess offset " + std::to_string(guess));
+  vk::RendererOptions off = test_options();
+  off.debug_search_guess = guess;
+  expect_unchanged_by(off, {{{60, 52, 47}, 4, 0, 0.15, 24}}, 7, 13, true);
 }
+TEST(VulkanExactness, SearchGuessTooFarChangesNothing) { expect_guess_changes_nothing(1); }
+TEST(VulkanExactness, SearchGuessTooShortChangesNothing) { expect_guess_changes_nothing(-2); }
+TEST(VulkanExactness, SearchWithoutGuessChangesNothing) { expect_guess_changes_nothing(-(1 << 20)); }
 
 // The pool's counts of what a walk can meet (BrickPool::can_miss, has_coarse_cells), which decide
 // whether a frame is rendered without its request and run code, against a scan of the pool:
@@ -858,11 +878,15 @@ TEST(VulkanPool, KnowsWhetherAWalkCanMeetAMissingBrickOrACoarseCell) {
 // where every walk ends in a voxel also without the run code: the same image and requests as
 // with both left in, bit for bit (the full pools of these cases are where it applies: lossless
 // turbulence leaves out both, the lossy forest only the requests).
-TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothing) {
+// One forest per test (three to a test took 60 s on a busy machine).
+static void expect_specialising_changes_nothing(const ExactCase& c) {
   vk::RendererOptions off = test_options();
   off.specialise = false;
-  expect_unchanged_by(off, {{{40, 36, 30}, 4, 2, 0.0, 28}, {{60, 52, 47}, 4, 0, 0.15, 28}, {{90, 70, 65}, 16, 0, 0.0, 24}}, 9, 19, true);
+  expect_unchanged_by(off, {c}, 9, 19, true);
 }
+TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothingLossless) { expect_specialising_changes_nothing({{40, 36, 30}, 4, 2, 0.0, 28}); }
+TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothingLossy) { expect_specialising_changes_nothing({{60, 52, 47}, 4, 0, 0.15, 28}); }
+TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothingN16) { expect_specialising_changes_nothing({{90, 70, 65}, 16, 0, 0.0, 24}); }
 
 // Pools with no brick of voxel-sized cells (roots only, or coarse levels only: the first frames
 // of a stream) are rendered with each block's value read once by its walk (BT_VARIANT_BLOCKS 2),
