@@ -291,10 +291,11 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
           float v = sample_at(p, cv);
           vec4 tf = tf_lookup(v);
           float hs = h;
+          int lstep = 0;
 #ifdef BT_LEVEL_STEP
           // In a stand-in of 2^l voxels only every 2^l-th sample is taken, standing for 2^l
-          // steps; the samples up to the next one are left in the outer loop (as a skip).
-          int lstep = level_log();
+          // steps; level_next() below jumps over the others.
+          lstep = level_log();
           if ((k & ((1 << lstep) - 1)) != 0) tf.a = 0.0;
           hs = h * float(1 << lstep);
 #endif
@@ -316,7 +317,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
           // its unconditional copies keeping more values live (session 19).
           ivec3 clo, chi;
           if (sample_cell(clo, chi)) {
-            cell = level_log() == 0;
+            cell = lstep == 0;
             cell_v = cv[0];
             blo = clo;
             bhi = chi;
@@ -416,8 +417,9 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
         if (!jump) {
           float cv[8];
           float v = sample_at(p, cv);
+          int lstep = 0;
 #ifdef BT_LEVEL_STEP
-          int lstep = level_log();
+          lstep = level_log();
           if ((k & ((1 << lstep) - 1)) != 0) v = -BT_INF;  // not taken
 #endif
           if (v > mx) mx = v;
@@ -425,7 +427,7 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
           // The samples whose corners all lie in corner 0's final cell have its value (as in
           // DVR): up to the last kept one, which must not count.
           ivec3 clo, chi;
-          if (sample_cell(clo, chi) && level_log() == 0) {
+          if (sample_cell(clo, chi) && lstep == 0) {
             run = true;
             cv0 = cv[0];
             blo = clo;
