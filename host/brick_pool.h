@@ -260,7 +260,7 @@ class BrickPool {
   uint64_t cull_version_ = 0, skip_blocks_cull_version_ = ~uint64_t(0);  // update_culling's recomputations
   // The LOD cut (lod_cut.cpp): per value slot whether the walks stop before it; while active,
   // walk_resident and the tables follow it, and the tables are keyed by table_cut_key().
-  std::vector<uint8_t> lod_stop_;
+  std::vector<uint8_t> lod_stop_, lod_scratch_;
   bool cut_active_ = false;
   uint64_t cut_version_ = 0;
   uint64_t table_cut_key() const { return cut_active_ ? cut_version_ + 1 : 0; }

@@ -49,7 +49,8 @@ BrickPool::LodCut BrickPool::set_lod(const gpu::FrameParams* fp) {
   cut_active_ = false;
   if (!fp || !(fp->march[2] > 0)) return LodCut::None;
   const uint32_t nlog = uint32_t(std::countr_zero(meta_.brick_size));
-  std::vector<uint8_t> stop(slots_.size(), 0);
+  std::vector<uint8_t>& stop = lod_scratch_;  // kept between frames: no allocation per frame
+  stop.assign(slots_.size(), 0);
   bool any = false, unsure = false;
   // Over every brick a walk can reach (walk_resident with no cut active): none below a stop.
   walk_resident([&](int32_t value_slot, int32_t, const int64_t org[3], uint32_t level) {
@@ -66,7 +67,7 @@ BrickPool::LodCut BrickPool::set_lod(const gpu::FrameParams* fp) {
   if (!any) return LodCut::None;
   // A new cut gets a new key for the tables written with it; the same cut as before keeps its key.
   if (stop != lod_stop_) {
-    lod_stop_ = std::move(stop);
+    lod_stop_.swap(stop);
     ++cut_version_;
   }
   cut_active_ = true;

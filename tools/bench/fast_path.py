@@ -87,8 +87,8 @@ def main():
                     "resident": ([forest, "--preload"], "repeat"),
                     "streaming": ([forest], "stream"),
                     "lod 1 px": ([forest, "--preload", "--lod-pixels", "1"], "repeat"),
-                    "streaming, level step": ([forest, "--level-step"], "stream"),
-                    "lod 1 px, level step": ([forest, "--preload", "--lod-pixels", "1", "--level-step"], "repeat"),
+                    "streaming + level step": ([forest, "--level-step"], "stream"),
+                    "lod 1 px + level step": ([forest, "--preload", "--lod-pixels", "1", "--level-step"], "repeat"),
                 }
                 dense_cmd = {b: [f"{d}/bt-render", raw, "-o", out, "--repeat", str(a.repeat)] + size + shade for b, d in bins.items()}
                 for state, (args, how) in scenes.items():
