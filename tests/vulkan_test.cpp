@@ -568,7 +568,10 @@ struct BlockTableCase {
   DType type;
 };
 
-static void expect_block_table_unchanged(const std::vector<BlockTableCase>& cases, bool runs = false, bool coarse = false) {
+// The complete pool (two TF changes, every mode, LOD) or the partial ones (a brick evicted and
+// returned, half resident): one test each, so that each stays under a minute on a busy machine.
+enum class Pools { Complete, Partial };
+static void expect_block_table_unchanged(const std::vector<BlockTableCase>& cases, Pools pools, bool runs = false, bool coarse = false) {
   test::TempDir dir;
   vk::RendererOptions table = test_options(), walked = test_options();
   table.runs = walked.runs = runs;
@@ -605,6 +608,18 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
             if (runs && expect_table) runs_seen += on.had_runs() && on.read_block_table();
           }
     };
+    if (pools == Pools::Partial) {
+      const int tree = f.num_trees() / 2;
+      const uint32_t brick = f.tree(tree).num_value_bricks - 1;
+      for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, false);
+      compare("one brick evicted", true);
+      for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, true);
+      compare("the brick back", true);
+      for (vk::VulkanRenderer* r : {&on, &off}) test::open_half_resident(*r, f, 17);
+      // Unless no brick of voxel cells came in (then both walk the variant of roots-only pools).
+      compare("half resident", on.pool().has_voxel_cells());
+      continue;
+    }
     // Another transfer function (iso-value), then a wider one: the skip blocks follow the
     // culling bits (left as they were, the narrower one's would skip what the first shows).
     for (RenderMode mode : {RenderMode::Dvr, RenderMode::Iso}) {
@@ -622,15 +637,6 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
     EXPECT_TRUE(test::identical(on.render(lod), off.render(lod))) << name << " lod";
     // LOD reads the table where the pool decided it (no brick stops, or a sure cut: lod_cut.cpp).
     EXPECT_EQ(on.read_block_table(), on.lod_state() != vk::LodState::Walked) << name << " lod";
-    const int tree = f.num_trees() / 2;
-    const uint32_t brick = f.tree(tree).num_value_bricks - 1;
-    for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, false);
-    compare("one brick evicted", true);
-    for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, true);
-    compare("the brick back", true);
-    for (vk::VulkanRenderer* r : {&on, &off}) test::open_half_resident(*r, f, 17);
-    // Unless no brick of voxel cells came in (then both walk the variant of roots-only pools).
-    compare("half resident", on.pool().has_voxel_cells());
   }
   // Where runs were asked for, some table frames had them (else this checks nothing about them).
   if (runs) {
@@ -650,27 +656,42 @@ static const BlockTableCase kTurbN8{SynthKind::Turbulence, {70, 66, 50}, 8, 0, 0
 static const BlockTableCase kTurbN16{SynthKind::Turbulence, {90, 70, 65}, 16, 0, 0.0, DType::Float32};
 static const BlockTableCase kSparseN16Uint8{SynthKind::Sparse, {90, 70, 65}, 16, 0, 0.0, DType::UInt8};
 
-TEST(VulkanExactness, BlockTableChangesNothingLossless) { expect_block_table_unchanged({kTurbN4}); }
-TEST(VulkanExactness, BlockTableChangesNothingLossy) { expect_block_table_unchanged({kTurbN4Lossy}); }
-TEST(VulkanExactness, BlockTableChangesNothingUint8) { expect_block_table_unchanged({kTurbN4Uint8Depth2}); }
-TEST(VulkanExactness, BlockTableChangesNothingSparse) { expect_block_table_unchanged({kSparseN4}); }
-TEST(VulkanExactness, BlockTableChangesNothingN2) { expect_block_table_unchanged({kTurbN2}); }
-TEST(VulkanExactness, BlockTableChangesNothingN8) { expect_block_table_unchanged({kTurbN8}); }
-TEST(VulkanExactness, BlockTableChangesNothingN16) { expect_block_table_unchanged({kTurbN16}); }
+TEST(VulkanExactness, BlockTableChangesNothingLosslessComplete) { expect_block_table_unchanged({kTurbN4}, Pools::Complete); }
+TEST(VulkanExactness, BlockTableChangesNothingLosslessPartial) { expect_block_table_unchanged({kTurbN4}, Pools::Partial); }
+TEST(VulkanExactness, BlockTableChangesNothingLossyComplete) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Complete); }
+TEST(VulkanExactness, BlockTableChangesNothingLossyPartial) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Partial); }
+TEST(VulkanExactness, BlockTableChangesNothingUint8Complete) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Complete); }
+TEST(VulkanExactness, BlockTableChangesNothingUint8Partial) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Partial); }
+TEST(VulkanExactness, BlockTableChangesNothingSparseComplete) { expect_block_table_unchanged({kSparseN4}, Pools::Complete); }
+TEST(VulkanExactness, BlockTableChangesNothingSparsePartial) { expect_block_table_unchanged({kSparseN4}, Pools::Partial); }
+TEST(VulkanExactness, BlockTableChangesNothingN2Complete) { expect_block_table_unchanged({kTurbN2}, Pools::Complete); }
+TEST(VulkanExactness, BlockTableChangesNothingN2Partial) { expect_block_table_unchanged({kTurbN2}, Pools::Partial); }
+TEST(VulkanExactness, BlockTableChangesNothingN8Complete) { expect_block_table_unchanged({kTurbN8}, Pools::Complete); }
+TEST(VulkanExactness, BlockTableChangesNothingN8Partial) { expect_block_table_unchanged({kTurbN8}, Pools::Partial); }
+TEST(VulkanExactness, BlockTableChangesNothingN16Complete) { expect_block_table_unchanged({kTurbN16}, Pools::Complete); }
+TEST(VulkanExactness, BlockTableChangesNothingN16Partial) { expect_block_table_unchanged({kTurbN16}, Pools::Partial); }
 
 // With runs: a sparse forest (most of it collapsed), a lossy one, and N 16 sparse.
-TEST(VulkanExactness, BlockTableWithRunsChangesNothingSparse) { expect_block_table_unchanged({kSparseN4}, true); }
-TEST(VulkanExactness, BlockTableWithRunsChangesNothingLossy) { expect_block_table_unchanged({kTurbN4Lossy}, true); }
-TEST(VulkanExactness, BlockTableWithRunsChangesNothingN16Sparse) { expect_block_table_unchanged({kSparseN16Uint8}, true); }
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingSparseComplete) { expect_block_table_unchanged({kSparseN4}, Pools::Complete, true); }
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingSparsePartial) { expect_block_table_unchanged({kSparseN4}, Pools::Partial, true); }
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingLossyComplete) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Complete, true); }
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingLossyPartial) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Partial, true); }
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingN16SparseComplete) { expect_block_table_unchanged({kSparseN16Uint8}, Pools::Complete, true); }
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingN16SparsePartial) { expect_block_table_unchanged({kSparseN16Uint8}, Pools::Partial, true); }
 
 // The coarse table (BrickPool::coarse_table, BT_VARIANT_BLOCKS 4), forced where the block table
 // would fit too: the same images and requests as the walks, with the block table's cases -
 // complete, half-resident, a brick evicted and returned, culling, every mode - and runs.
-TEST(VulkanExactness, CoarseTableWithRunsChangesNothingSparse) { expect_block_table_unchanged({kSparseN4}, true, true); }
-TEST(VulkanExactness, CoarseTableWithRunsChangesNothingLossy) { expect_block_table_unchanged({kTurbN4Lossy}, true, true); }
-TEST(VulkanExactness, CoarseTableChangesNothingN8) { expect_block_table_unchanged({kTurbN8}, false, true); }
-TEST(VulkanExactness, CoarseTableChangesNothingN16Sparse) { expect_block_table_unchanged({kSparseN16Uint8}, false, true); }
-TEST(VulkanExactness, CoarseTableChangesNothingUint8) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, false, true); }
+TEST(VulkanExactness, CoarseTableWithRunsChangesNothingSparseComplete) { expect_block_table_unchanged({kSparseN4}, Pools::Complete, true, true); }
+TEST(VulkanExactness, CoarseTableWithRunsChangesNothingSparsePartial) { expect_block_table_unchanged({kSparseN4}, Pools::Partial, true, true); }
+TEST(VulkanExactness, CoarseTableWithRunsChangesNothingLossyComplete) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Complete, true, true); }
+TEST(VulkanExactness, CoarseTableWithRunsChangesNothingLossyPartial) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Partial, true, true); }
+TEST(VulkanExactness, CoarseTableChangesNothingN8Complete) { expect_block_table_unchanged({kTurbN8}, Pools::Complete, false, true); }
+TEST(VulkanExactness, CoarseTableChangesNothingN8Partial) { expect_block_table_unchanged({kTurbN8}, Pools::Partial, false, true); }
+TEST(VulkanExactness, CoarseTableChangesNothingN16SparseComplete) { expect_block_table_unchanged({kSparseN16Uint8}, Pools::Complete, false, true); }
+TEST(VulkanExactness, CoarseTableChangesNothingN16SparsePartial) { expect_block_table_unchanged({kSparseN16Uint8}, Pools::Partial, false, true); }
+TEST(VulkanExactness, CoarseTableChangesNothingUint8Complete) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Complete, false, true); }
+TEST(VulkanExactness, CoarseTableChangesNothingUint8Partial) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Partial, false, true); }
 
 // Where the block table does not fit its share (a sparse 224^3 uint8 forest: few value bricks
 // for 175616 blocks), the renderer reads the coarse table by itself, and skips from the skip
