@@ -18,7 +18,8 @@ namespace bt::vk {
 
 namespace {
 // After the records, the log2 of each block's final cell (0 for a brick of voxel cells): a run
-// (RENDERING.md "Runs") takes the cell of corner 0's block, aligned to its size, as a walk does.
+// (RENDERING.md "Runs") takes the cell of corner 0's block, aligned to its size, as a walk does;
+// in bit 7 whether that cell stands in for a child (RENDERING.md "Level step").
 // A byte per block, four to a 32-bit word, in texels of `texel_bytes` after the records. After
 // those, per block the child-table entry of the child its walks find missing, or -1: what a
 // walk would ask for (RENDERING.md "Block table"), an int32 per block.
@@ -81,7 +82,9 @@ void BrickPool::update_block_table() {
       if (e && e[2 * c] >= 0 && !lod_stops(e[2 * c])) continue;  // a resident child below the cut ends nothing here
       const int64_t at[3] = {org[0] + int64_t(c & (n - 1)) * cs, org[1] + int64_t((c >> nlog) & (n - 1)) * cs, org[2] + int64_t(c >> (2 * nlog)) * cs};
       fill_box(table, g, nlog, at, cs, -1 - (first + int32_t(c)));
-      fill_box(cell_log, g, nlog, at, cs, uint8_t(std::countr_zero(uint64_t(cs))));
+      // Bit 7: the cell stands in for a child (missing, or below the cut): the level step's test.
+      const bool stand = e && e[2 * c] != BT_CHILD_COLLAPSED;
+      fill_box(cell_log, g, nlog, at, cs, uint8_t(std::countr_zero(uint64_t(cs)) | (stand ? 0x80 : 0)));
       // The entry descend() finds missing: the index slot's cell, as the walk computes it.
       fill_box(miss, g, nlog, at, cs, e && e[2 * c] == BT_CHILD_MISSING ? (index_slot << (3 * nlog)) | int32_t(c) : int32_t(-1));
     }
@@ -126,7 +129,7 @@ void BrickPool::update_skip_blocks() {
     fill_box(table, g, nlog, org, meta_.tree_size >> (nlog * level), uint8_t(level + 1));
     return false;  // the coarsest skippable brick is the skip box
   });
-  if (block_table_generation_ == generation_ && block_table_cut_ == table_cut_key() && !staging_ && !can_miss()) skip_block_boxes(table, g);
+  if (block_table_generation_ == generation_ && block_table_cut_ == table_cut_key() && !staging_) skip_block_boxes(table, g);
   skip_blocks_generation_ = generation_;
   skip_blocks_cut_ = table_cut_key();
   skip_blocks_cull_version_ = cull_version_;
@@ -141,12 +144,16 @@ void BrickPool::update_skip_blocks() {
 // itself may be narrowed by its stored range (apron both sides). In the water scene a quarter of
 // the cells lie in blocks of one cell, whose bricks' ranges span much more and rarely pass: the
 // bricktree skipped 19% of the cells where the dense shader's 8^3 macrocells skip 29%; with these
-// boxes about 35%. Read from the block table, so only where it is current (no walk misses: no
-// request is lost) and from host-visible values (not staging).
+// boxes about 35%. Read from the block table, so only where it is current, and from host-visible
+// values (not staging). Where the pool can miss, only blocks whose walks find no child missing:
+// the box then holds only the corners inside the block (no BT_FLAG_APRON_SKIP), whose walks ask
+// for nothing, so no request is lost by skipping them. (The frames' requests rarely show it:
+// the samples across the block's faces, not skipped, ask for the same child.)
 void BrickPool::skip_block_boxes(uint8_t* skip, const int64_t g[3]) {
   const int32_t* table = static_cast<const int32_t*>(block_table_.data());
   const uint8_t one_block = uint8_t(meta_.depth);  // 1 + the finest level, whose bricks are one block
   const size_t dsize = dtype_size(meta_.dtype), seg = size_t(4) << segment_shift_, blocks = block_table_entries();
+  const int32_t* miss = table + blocks + cell_texels(blocks, sizeof(int32_t));  // update_block_table's layout
   auto value_at = [&](size_t index) {
     const size_t at = index * dsize;
     const std::byte* p = static_cast<const std::byte*>(segments_.at(at / seg).data()) + at % seg;
@@ -196,6 +203,7 @@ void BrickPool::skip_block_boxes(uint8_t* skip, const int64_t g[3]) {
       for (int64_t x = 0; x < g[0]; ++x) {
         const int64_t b = (z * g[1] + y) * g[0] + x;
         if (skip[b] != 0) continue;
+        if (miss[b] >= 0) continue;
         float lo = std::numeric_limits<float>::infinity(), hi = -lo;
         for (int i = 0; i < 8; ++i) {
           const int64_t nx = x + (i & 1), ny = y + ((i >> 1) & 1), nz = z + (i >> 2);

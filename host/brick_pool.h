@@ -89,11 +89,12 @@ class BrickPool {
   uint64_t generation() const { return generation_; }
   // The block table (host/block_table.cpp, RENDERING.md "Block table"): per N-aligned block of
   // the volume, where every walk into it ends without LOD, so that the shader reads that instead
-  // of walking. Only for a pool where no walk can miss (no requests to make); allowed an eighth
-  // of the budget on top of it (a 64th of float32 values at N 4; at least 1 MiB) and one texel view.
+  // of walking; in a pool that can miss, also per block the child entry its walks find missing
+  // (what they would ask for). Allowed an eighth of the budget on top of it (a 64th of float32
+  // values at N 4; at least 1 MiB) and one texel view.
   size_t block_table_entries() const;
   bool block_table_fits() const;
-  // Rewrites the table if the pool changed since (between frames); throws where !fits or can_miss.
+  // Rewrites the table if the pool changed since (between frames); throws where !fits.
   void update_block_table();
   // The table, or 16 bytes before the first update (every pipeline binds it).
   const Buffer& block_table() const { return block_table_; }

@@ -377,8 +377,6 @@ Image VulkanRenderer::render(const Scene& s) {
   fp.origin = glm::vec4(m.frame.origin, 0);
   const Dims& d = m.meta.dims;
   fp.dims = glm::ivec4(int(d[0]), int(d[1]), int(d[2]), c.orthographic ? 1 : 0);
-  // The level step reads whether a sample's cell stands in for a child from the walks; the
-  // tables and the LOD cut do not say, so where stand-ins can occur those frames walk.
   const bool level_step = m.is_forest && p.level_step && p.mode != RenderMode::Iso;
   int flags = (p.shading.enabled ? BT_FLAG_SHADING : 0) | (p.culling ? BT_FLAG_CULLING : 0) |
               (p.neighbour_reuse ? BT_FLAG_REUSE : 0) | (level_step ? BT_FLAG_LEVEL_STEP : 0);
@@ -432,7 +430,7 @@ Image VulkanRenderer::render(const Scene& s) {
     const bool flat_usable = block_records && m.block_table && !m.force_coarse && !probe && !m.pool->marking() &&
                              m.pool->block_table_fits() && (!m.specialise || m.pool->has_voxel_cells());
     const BrickPool::LodCut lc = lod && m.lod_check && !probe ? m.pool->set_lod(&fp) : m.pool->set_lod(nullptr);
-    if (lod && m.lod_check && !probe && (lc == BrickPool::LodCut::None || (lc == BrickPool::LodCut::Cut && flat_usable && !level_step))) {
+    if (lod && m.lod_check && !probe && (lc == BrickPool::LodCut::None || (lc == BrickPool::LodCut::Cut && flat_usable))) {
       cut = lc == BrickPool::LodCut::Cut;
       lod = false;
     } else if (lc == BrickPool::LodCut::Cut) {
@@ -457,6 +455,13 @@ Image VulkanRenderer::render(const Scene& s) {
   // (BT_VARIANT_BLOCKS 2): as a specialisation constant its dead code cost every other frame's
   // pipeline 25-30 ms more to create.
   const bool voxel_cells = !m.is_forest || !block_records || !m.specialise || m.pool->has_voxel_cells();
+  // The tables hold a record per N-block, so they serve a pool without voxel cells too, where
+  // its finest cells are no wider than a block (measured at 1024x768: with cells of N the
+  // table's frame took 0.6-0.7x the time of the coarse blocks' walks; with 4N about the same;
+  // with 16N, the 4 GiB forest's roots, 1.8x as long). Such a frame reads the voxel cells'
+  // module, so a stream creates no pipeline of its own for its first levels.
+  const bool table_cells =
+      voxel_cells || (m.is_forest && (m.meta.tree_size >> (log2i(m.meta.brick_size) * (m.pool->finest_level() + 1))) <= m.meta.brick_size);
   // Without LOD, which decides per view, where every walk ends is known before the frame in any
   // pool state: the blocks' records come from the block table (no walks in the march loop), a
   // run's cell from the log2 of its size kept per block, and what a walk would ask for from the
@@ -466,8 +471,7 @@ Image VulkanRenderer::render(const Scene& s) {
   // coarse table (a record per N^2 block, the rest from the child table) holds the same records.
   const bool flat = m.is_forest && m.pool->block_table_fits() && !m.force_coarse;
   const bool coarse = m.is_forest && !flat && m.pool->coarse_table_fits();
-  const bool table = m.is_forest && m.block_table && block_records && voxel_cells && !lod && !probe && !m.pool->marking() && (flat || coarse) &&
-                     !(level_step && m.pool->can_miss());
+  const bool table = m.is_forest && m.block_table && block_records && table_cells && !lod && !probe && !m.pool->marking() && (flat || coarse);
   if (table) coarse ? m.pool->update_coarse_table() : m.pool->update_block_table();
   m.read_table = table;
   m.read_coarse = table && coarse;
@@ -487,15 +491,21 @@ Image VulkanRenderer::render(const Scene& s) {
   ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
-                                   m.is_forest ? m.pool->texel_words() : m.dense_packed ? m.dense_texel_words : 4u, voxel_cells, table, quads, skip_table,
+                                   m.is_forest ? m.pool->texel_words() : m.dense_packed ? m.dense_texel_words : 4u, voxel_cells || table, table, quads, skip_table,
                                    table && coarse);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
+  if (m.is_forest) {
+    const std::string path = std::string("path:") + (table ? (coarse ? " coarse table" : quads ? " block quads" : " block table") : " walks") +
+                             (runs ? " runs" : "") + (requests ? " requests" : "") + (voxel_cells || table ? "" : " coarse blocks") + (lod ? " lod" : "") +
+                             (level_step ? " level-step" : "") + (skip_table ? " skips" : "") + (m.pool->marking() ? " marking" : "");
+    bt::trace(path.c_str());
+  }
   // Block records N voxels wide, or without voxel cells as wide as the finest resident level's
   // cells: a roots-only frame's taps then change blocks once per root cell, not every N voxels
   // (each change a walk per block).
   if (m.is_forest) {
     const int nlog = log2i(m.meta.brick_size);
-    fp.stream.w = voxel_cells ? nlog : log2i(m.meta.tree_size) - nlog * (m.pool->finest_level() + 1);
+    fp.stream.w = voxel_cells || table ? nlog : log2i(m.meta.tree_size) - nlog * (m.pool->finest_level() + 1);
   }
   pl.bind(BT_BINDING_FRAME, frame);
   pl.bind(BT_BINDING_TF, tf);

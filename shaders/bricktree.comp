@@ -470,6 +470,7 @@ void table_requests(int need) {
   }
   need &= ~g_req_done;
   g_req_done |= need;
+  need &= ~g_blk_lin;  // a brick of voxel cells has no children: its walks miss nothing
 #if BT_VARIANT_BLOCKS == 3
   int nlog = P.forest.y;
   ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
@@ -577,9 +578,10 @@ void table_blocks(ivec3 lo) {
 #endif
 
 #if BT_VARIANT_BLOCKS == 3
-// The log2 of the final cell of voxel v's block (0: voxel cells), a byte per block after the
-// records (BrickPool::update_block_table): what a run needs of the walk, and only a run.
-int table_cell_log(ivec3 v) {
+// The final cell of voxel v's block, a byte per block after the records
+// (BrickPool::update_block_table): the log2 of its size (0: voxel cells), and in bit 7 whether
+// it stands in for a child. What a run and the level step need of the walk, and only they.
+int table_cell_byte(ivec3 v) {
   int nlog = P.forest.y;
   ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
   ivec3 bc = v >> nlog;
@@ -642,11 +644,10 @@ layout(constant_id = BT_SPEC_RUNS) const bool kRuns = true;
 // value (the walk to any of them takes the same path and stops at the same decision).
 ivec3 g_cell_lo = ivec3(0);
 int g_cell_log = 0;
-bool g_stand = false;  // that cell stands in for a child brick (walks and block records; the tables: never)
+bool g_stand = false;  // that cell stands in for a child brick
 
 // The level step (RENDERING.md "Level step", as ForestSampler::level_cells): log2 of the voxels
-// per axis of the last sample's first-corner cell where it stands in for a child, else 0. The
-// host reads no table where a stand-in can occur with the level step on.
+// per axis of the last sample's first-corner cell where it stands in for a child, else 0.
 int level_log() { return (P.image.w & BT_FLAG_LEVEL_STEP) != 0 && g_stand ? g_cell_log : 0; }
 
 float sample_at(vec3 p, out float v[8]) {
@@ -660,11 +661,19 @@ float sample_at(vec3 p, out float v[8]) {
     if (!kDefer) table_requests(g_cneed);
   }
   g_cell_log = 0;
+  g_stand = false;
+  if (kRuns || (P.image.w & BT_FLAG_LEVEL_STEP) != 0) {
 #if BT_VARIANT_BLOCKS == 3
-  if (kRuns) g_cell_log = table_cell_log(i0);
+    int cb = table_cell_byte(i0);
+    g_cell_log = cb & 0x7f;
+    g_stand = (cb & 0x80) != 0;
 #else
-  if (kRuns) g_cell_log = block_cell((i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0)).w;
+    // The coarse table has no LOD cut: a cell stands in where its walks find the child missing.
+    int b0 = (i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0);
+    g_cell_log = block_cell(b0).w;
+    g_stand = block_miss(b0) >= 0;
 #endif
+  }
   g_cell_lo = (i0 >> g_cell_log) << g_cell_log;  // cells are aligned to their size in the volume
   for (int i = 0; i < 8; ++i)  // constant bound: unrolled
     v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));

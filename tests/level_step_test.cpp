@@ -5,6 +5,7 @@
 // fixed-step one, and stream to that image.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "image_compare.h"
@@ -47,12 +48,19 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
   test::TempDir dir;
   const Forest f = test::synth_forest(dir, kind, dims, DType::Float32, 31, test::quiet_options(n, 0, threshold));
   const ref::ForestData fd = ref::ForestData::load(f);
-  vk::VulkanRenderer r(test::vulkan_options());
-  r.load_forest(f);
+  // The block table's and the coarse table's records (with a stand-in bit, or the missing
+  // child) against the walks', bit for bit; the walks against the reference.
+  vk::RendererOptions walks = test::vulkan_options(), coarse = test::vulkan_options();
+  walks.block_table = false;
+  coarse.force_coarse_table = true;
+  vk::VulkanRenderer r(test::vulkan_options()), walked(walks), rc(coarse);
+  for (vk::VulkanRenderer* x : {&r, &walked, &rc}) x->load_forest(f);
   ref::Residency res(fd, true);
-  int differs = 0;
+  int differs = 0, tables = 0, coarse_tables = 0, cuts = 0;
   for (int pattern : {0, 1, 2}) {
     set_pattern(fd, res, r, pattern, 100 * n + uint32_t(pattern));
+    set_pattern(fd, res, walked, pattern, 100 * n + uint32_t(pattern));
+    set_pattern(fd, res, rc, pattern, 100 * n + uint32_t(pattern));
     for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip})
       for (bool shaded : {false, true}) {
         if (mode == RenderMode::Mip && shaded) continue;
@@ -60,11 +68,18 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
           const Scene s = scene_of(f, mode, shaded, lod);
           const std::string w = what(n, pattern, mode, shaded, lod);
           const Image want = ref::render_forest(fd, s, &res);
-          const Image got = r.render(s);
+          const Image got = walked.render(s);
           const ImageDiff d = compare_images(got, want, test::kShaderTolerance);
           EXPECT_EQ(d.over_tolerance, 0u) << w << ": max abs " << d.max_abs[0] << " " << d.max_abs[1] << " " << d.max_abs[2]
                                           << " " << d.max_abs[3] << " at " << d.worst_x << "," << d.worst_y;
-          EXPECT_FALSE(r.read_block_table()) << w << ": the tables do not say which cells stand in";
+          EXPECT_FALSE(walked.read_block_table()) << w;
+          EXPECT_TRUE(test::identical(r.render(s), got)) << w << " block table";
+          EXPECT_EQ(r.requested(), walked.requested()) << w << " block table";
+          EXPECT_TRUE(test::identical(rc.render(s), got)) << w << " coarse table";
+          EXPECT_EQ(rc.requested(), walked.requested()) << w << " coarse table";
+          tables += r.read_block_table() && !r.read_coarse_table();
+          coarse_tables += rc.read_coarse_table();
+          cuts += r.lod_state() == vk::LodState::Cut;
           // Culling skips exactly the samples it would without (transparent, taken or not).
           Scene nc = s;
           nc.params.culling = false;
@@ -77,7 +92,10 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
       }
   }
   EXPECT_GT(differs, 0) << "the level step changed no image: the test checks nothing";
-  EXPECT_EQ(r.context().validation_messages(), 0);
+  EXPECT_GT(tables, 0) << "no frame read the block table";
+  EXPECT_GT(coarse_tables, 0) << "no frame read the coarse table";
+  std::printf("level step, N %u: %d block-table frames, %d coarse-table frames, %d of them LOD cuts\n", n, tables, coarse_tables, cuts);
+  for (vk::VulkanRenderer* x : {&r, &walked, &rc}) EXPECT_EQ(x->context().validation_messages(), 0);
 }
 
 }  // namespace

@@ -587,6 +587,17 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
     for (vk::VulkanRenderer* r : {&on, &off}) r->load_forest(f);
     const std::string name = "N " + std::to_string(c.n) + " trees " + std::to_string(f.num_trees()) + " threshold " +
                              std::to_string(c.threshold) + (c.kind == SynthKind::Sparse ? " sparse" : "") + (c.type == DType::UInt8 ? " uint8" : "");
+    // A block skipped as a box of its own (skip level 1 + depth - 1, update_skip_blocks) is one
+    // whose walks find no child missing (the block table's miss entries after its records and
+    // cell bytes): skipping it must lose no request.
+    auto no_lost_request = [&](const std::string& what) {
+      const size_t blocks = on.pool().block_table_entries();
+      const auto* skip = static_cast<const uint8_t*>(on.pool().skip_blocks().data());
+      const auto* miss = static_cast<const int32_t*>(on.pool().block_table().data()) + blocks + (blocks + 3) / 4;
+      size_t lost = 0;
+      for (size_t b = 0; b < blocks; ++b) lost += skip[b] == f.meta().depth && miss[b] >= 0;
+      EXPECT_EQ(lost, 0u) << what;
+    };
     auto compare = [&](const std::string& state, bool expect_table) {
       for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip, RenderMode::Iso})
         for (bool shading : {true, false})
@@ -606,7 +617,18 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
             EXPECT_EQ(on.requested(), off.requested()) << what;
             EXPECT_EQ(on.had_runs(), off.had_runs()) << what;
             if (runs && expect_table) runs_seen += on.had_runs() && on.read_block_table();
+            if (culling && mode != RenderMode::Mip && on.read_block_table() && !on.read_coarse_table()) no_lost_request(what);
           }
+      // A narrow TF: stand-in cells (means) of bricks that are not culled map to zero opacity,
+      // which the skip blocks' one-block boxes may skip only where no walk would ask for a child.
+      for (bool shading : {false, true}) {
+        Scene narrow = scene_for(f.meta(), 28, 24);
+        narrow.tf.lo = float(f.meta().value_min + 0.55 * (f.meta().value_max - f.meta().value_min));
+        narrow.params.shading.enabled = shading;
+        const std::string what = name + " " + state + " narrow TF" + (shading ? " shaded" : "");
+        EXPECT_TRUE(test::identical(on.render(narrow), off.render(narrow))) << what;
+        EXPECT_EQ(on.requested(), off.requested()) << what;
+      }
     };
     if (pools == Pools::Partial) {
       const int tree = f.num_trees() / 2;
@@ -616,8 +638,20 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
       for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(tree, brick, true);
       compare("the brick back", true);
       for (vk::VulkanRenderer* r : {&on, &off}) test::open_half_resident(*r, f, 17);
-      // Unless no brick of voxel cells came in (then both walk the variant of roots-only pools).
-      compare("half resident", on.pool().has_voxel_cells());
+      // The table serves pools whose finest cells are at most N voxels wide: with voxel cells,
+      // or down to the level above them (else both walk the variant of roots-only pools).
+      const auto coarse_enough = [&] { return on.pool().has_voxel_cells() || on.pool().finest_level() + 2 >= int(f.meta().depth); };
+      compare("half resident", coarse_enough());
+      // Every brick of voxel cells out: the table's records are all coarse cells, and what the
+      // walks ask for is the finest level.
+      const ref::ForestData fd = ref::ForestData::load(f);
+      for (int t = 0; t < f.num_trees(); ++t)
+        test::walk_bricks(fd.trees[size_t(t)], [&](const test::BrickVisit& v) {
+          if (v.cell_size == 1 && v.level > 0)
+            for (vk::VulkanRenderer* r : {&on, &off}) r->set_resident(t, v.brick, false);
+        });
+      ASSERT_FALSE(on.pool().has_voxel_cells()) << name;
+      compare("no voxel cells", coarse_enough());
       continue;
     }
     // Another transfer function (iso-value), then a wider one: the skip blocks follow the

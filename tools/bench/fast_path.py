@@ -58,6 +58,8 @@ def main():
     bins = {"new": a.bin}
     if a.base_bin:
         bins["base"] = a.base_bin
+    # Builds before session 23 lack --level-step: their level-step rows are left out.
+    level_step = {b: "--level-step" in subprocess.run([f"{d}/bt-render", "--help"], capture_output=True, text=True).stdout for b, d in bins.items()}
     rows, worst = [], None
     with tempfile.TemporaryDirectory() as tmp:
         raws = {}
@@ -94,7 +96,7 @@ def main():
                 for state, (args, how) in scenes.items():
                     if state not in a.states.split(","):
                         continue
-                    state_bins = {b: d for b, d in bins.items() if b == "new" or "level step" not in state}  # older builds lack it
+                    state_bins = {b: d for b, d in bins.items() if b == "new" or "level step" not in state or level_step[b]}
                     t = {b: {"tree": [], "dense": []} for b in state_bins}
                     for r in range(a.reps):
                         for b, d in state_bins.items():
