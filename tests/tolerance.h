@@ -7,8 +7,8 @@
 // few thousand samples they stay far below 1e-3 in any channel. Where a sample position lands
 // within an ulp of a voxel boundary the two may pick neighbouring corner sets, which moves that
 // sample by at most one voxel's gradient times an ulp. 2e-3 (half an 8-bit sRGB step in the darks)
-// bounds both with margin; ReferenceVsShader.OneWrongBrickIsCaught proves it still catches a
-// single wrong Valuebrick.
+// bounds both with margin; VulkanVsReferenceMutation.OneWrongBrickIsCaught (and its shader-side
+// twin) proves it still catches a single wrong Valuebrick.
 namespace bt::test {
 inline constexpr float kShaderTolerance = 2e-3f;
 }

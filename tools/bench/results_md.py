@@ -337,7 +337,10 @@ def main():
                 figs.append(f"![{title}]({os.path.relpath(p, md_dir)})\n")
         parts.append("## Figures 6 and 9\n\n" + ("\n".join(figs) if figs else "No data for them in this run.\n"))
     except ImportError:
-        parts.append("## Figures 6 and 9\n\nmatplotlib missing (scripts/chart-deps.sh): not drawn.\n")
+        # Charts committed from another run stay where they are, but are not this run's figures.
+        older = sorted(f for f in os.listdir(charts) if f.startswith(("fig6_", "fig9_"))) if os.path.isdir(charts) else []
+        parts.append("## Figures 6 and 9\n\nmatplotlib missing (scripts/chart-deps.sh): not drawn from this run's CSVs." +
+                     (f" The charts in docs/charts ({', '.join(older)}) are from an earlier run (RESULTS_HISTORY.md).\n" if older else "\n"))
 
     met = sum(1 for _, _, ok in targets if ok)
     head = [
