@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Progressive accumulation: the mean of the frames added since the last reset, pixel by pixel,
 // in float. Both renderers' accumulated images go through this, so they average identically.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // One node of a tree, read on its own for streaming: its Valuebrick, its indexBrickID, its apron
 // range and, for inner nodes, the child ids of its Indexbrick. Copies at computed offsets out of

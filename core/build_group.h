@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The processes that build one forest together (the ranks of `mpirun -n K bt-build`,
 // tools/mpi_group.h): each builds the rows of trees assigned to it into one temporary folder on

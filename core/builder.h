@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The out-of-core, parallel forest builder behind bt-build: reads the raw input one row of trees
 // at a time (a slab of whole z-planes), builds the trees of the row concurrently with oneTBB,

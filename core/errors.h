@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Library code never terminates the process: it throws bt::Error, and each tool turns it into
 // one line on stderr and a non-zero exit code.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "file_io.h"
 
 #ifndef _GNU_SOURCE

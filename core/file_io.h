@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Thin checked wrappers over POSIX I/O: every failure becomes bt::Error naming the file.
 #include <cstddef>

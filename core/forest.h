@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Reading a Bricktree forest: metadata, one brick, one level block, one whole tree, one voxel.
 // Opening reads metadata and checks every tree file's header and size; level blocks are

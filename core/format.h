@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // On-disk layout of one tree's binary file (tree_NNNNNN.bin). The metadata (forest.json,
 // tree_NNNNNN.json) is JSON; this header is the part a loader reads by offset.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The structs the compute shaders read, defined once for C++ (host/) and GLSL (shaders/).
 // std430 layout; every member is a 16-byte vector so that both sides agree without padding
 // rules, and the C++ side checks sizes and offsets with static_asserts.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A linear-float RGBA image, row 0 at the top: what every renderer produces.
 #include <glm/glm.hpp>

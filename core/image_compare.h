@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Image differences in linear float: what bt-compare prints and what the differential tests assert.
 #include <array>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Refuses an image file whose header declares more pixels than a tool ever makes (16384 per side)
 // or than its bytes can hold at the best compression its format has (about 1000:1 at one bit per

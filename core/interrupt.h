@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Cooperative cancellation for long work: tools install the SIGINT handler, library loops poll.
 namespace bt {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Numbers read from JSON into C++ types without nlohmann's silent conversions: a float (2.5,
 // 1e30) where an integer belongs, a negative number for an unsigned field, or a value beyond

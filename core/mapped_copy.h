@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Copying out of a read-only file mapping. Streaming copies bricks straight from the page cache
 // this way, one copy instead of pread's copy into a buffer and a second into the pool slot

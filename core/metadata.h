@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // JSON form of the forest and tree metadata. The writer and the reader live together so the
 // two cannot drift; the reader names the file and the field in every error.

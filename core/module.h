@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The formats module, libbt_formats.so: the code that needs OpenImageIO (EXR images, TIFF
 // stacks) or HDF5, loaded with dlopen the first time a file of such a type is opened. Linked

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The formats module's entry points (core/module.h). C linkage for dlsym; C++ types across it,
 // since the module is built with the tools, by the same compiler, against the same headers.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The formats module's entry points (core/module.h, core/module_api.h): OpenImageIO's image
 // files other than PNG, and the TIFF and HDF5 volume readers.
 #include <OpenImageIO/imagebuf.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "output_guard.h"
 
 #ifndef _GNU_SOURCE

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The one rule for everything a command writes: it never replaces, deletes or writes into what it
 // did not make. Each tool names what it reads and what it writes before it writes anything

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Faulting memory in before it is written: fresh pages are otherwise faulted (and zeroed) one at
 // a time by the first write. MADV_POPULATE_WRITE (Linux 5.14) maps them writable without

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The one place where Bricktree's data-parallel loops meet oneTBB. Debian's oneTBB is not built
 // with ThreadSanitizer, so TSan cannot see its task hand-over and reports every result a task

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // PNG through libpng's simplified API: the common output of every tool, without OpenImageIO's
 // dependency tree (250 shared libraries, 0.2-0.4 s at each process start; core/plugin.h).
 #include "png_io.h"

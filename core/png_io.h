@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // 8-bit sRGB PNG files (libpng) and the sRGB transfer curve (IEC 61966-2-1).
 #include <string>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Headerless raw volumes (x fastest, then y, then z) and their JSON sidecars, the format of
 // ../shared/data and of bt-extract's output.

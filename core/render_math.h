@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The formulas of SEMANTICS.md "Ray marching", in float32, in one place for every host-side
 // renderer. The GLSL shader mirrors them line for line (same operation order), so that the two

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The scene every renderer and tool shares: camera, transfer function, render parameters.
 // One JSON file holds a whole scene, so a view saved anywhere re-renders anywhere.

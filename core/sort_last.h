@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Sort-last rendering across processes (mpirun bt-render, docs/MPI.md): the trees are split into
 // K slabs along one axis of the tree grid, each process renders the samples of its slab's trees

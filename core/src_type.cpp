@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Source value types and their conversion to stored types (volume_reader.h): pure functions,
 // also compiled into the formats module (core/module.h).
 #include <cstdint>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Stand-in roots for a forest whose build has not reached a tree yet (bt-view's background
 // build): each root cell is the mean of the cell's voxels on one z-plane, the middle plane of the

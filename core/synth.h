@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Deterministic synthetic volumes for tests and benchmarks, any dims and type, generated plane by
 // plane so that volumes larger than memory can be written.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Opacity-zero test of a value range under a transfer function (SEMANTICS.md "Culling"). One
 // definition for the CPU reference and for the Vulkan host, which evaluates it per brick and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Builds one tree of the forest from its voxels plus a one-voxel apron (SEMANTICS.md,
 // "Bricktree forest"): cell means in double, exact values for uniform cells, collapse of children

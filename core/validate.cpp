@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Forest::validate: every checksum (by loading every level) and every structural invariant the
 // builder promises, reported one line per problem.
 #include <algorithm>

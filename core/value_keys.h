@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // 16-bit keys that order a stored type's values: a histogram of 65536 bins needs no first pass
 // over the data to find its range (the builder's, and the stand-ins' of a live build).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Every input format behind one interface: what the volume is (dims, type, spacing, origin) and a
 // slab reader that the builder and the dense loader call from several threads at once, so inputs

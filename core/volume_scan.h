@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What the builder learns of a volume while it builds (value range, histogram, NaN/Inf), for a
 // volume rendered as it is: a raw file and the forest built from it losslessly then get the same

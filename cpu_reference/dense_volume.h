@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The dense volume as float32, for the ground-truth sampler of SEMANTICS.md.
 #include <vector>

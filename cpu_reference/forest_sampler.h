@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The reference bricktree sampler (paper, Algorithms 2 and 4; SEMANTICS.md "Fetching a voxel"):
 // per-corner traversal from the tree's root, stopping at non-resident bricks (the parent cell's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The CPU reference renderer: SEMANTICS.md implemented plainly, over a dense volume (the truth)
 // or a bricktree forest (with residency, LOD, neighbour reuse and culling). oneTBB over tiles.

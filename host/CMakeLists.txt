@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Shaders: GLSL -> SPIR-V by glslang at build time (an error fails the build with the GLSL line),
 # embedded as C arrays; depfiles track the included files. One module per render mode, and for
 # the bricktree shader without block records, with them, with them for pools without voxel

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What the block table (block_table.cpp) and the coarse table (coarse_table.cpp) share: the
 // budget share they may take, and filling the records of a box of blocks.

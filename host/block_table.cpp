@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The block table and its skip companion (RENDERING.md "Block table"): BrickPool's per-block
 // records of where the walks end, for the shader's BT_VARIANT_BLOCKS 3. Written by walking the
 // resident tree from each root, as the shader's walk_to() would without LOD: a brick without an

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The brick pool: a fixed number of Valuebrick slots and Indexbrick slots, allocated once within
 // a byte budget, and the slot-addressed tree the shader walks. A resident inner node's index slot

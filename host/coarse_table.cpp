@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The coarse table (RENDERING.md "Coarse table"): the block table's records for pools whose
 // block table would not fit its share of the budget (a sparse forest's few value bricks, a large
 // volume). A walk into an N-aligned block ends either in a brick of voxel cells (one block) or

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // One compute pipeline over bindings 0..n-1 (BT_BINDING_IMAGE a storage image, the others
 // storage buffers or uniform texel buffers), its descriptor set, and an on-disk

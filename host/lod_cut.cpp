@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The LOD cut (BrickPool::set_lod, RENDERING.md "LOD cut"): the shader's walk stops at a
 // resident child whose bounding sphere projects to fewer than lod_pixels pixels (bricktree.comp
 // descend, RENDERING.md "Fetch"). That decision depends on the brick and the view only, so it

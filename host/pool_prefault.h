@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Faults in the brick pool's memory ahead of the slots handed out, on a thread that runs only
 // when a core is idle (SCHED_IDLE). On lavapipe the pool is host memory that the kernel zeroes

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // BrickPool::walk_resident, for the tables written from the resident trees (block_table.cpp,
 // coarse_table.cpp, lod_cut.cpp): every resident brick a walk can reach, not below the LOD cut.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Ray-guided streaming (paper, Sec. 5): after each frame the host reads the shader's requests,
 // loader threads read those bricks from the tree files straight into free or evicted pool slots,

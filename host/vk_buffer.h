@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A storage buffer: host-visible, coherent and mapped for its lifetime (on lavapipe, and any
 // device whose memory is host-visible and device-local, this is the device's own memory), or

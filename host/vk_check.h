@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Every Vulkan call is checked, in every build type: a failure becomes bt::Error naming the call.
 #include <vulkan/vulkan.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A headless Vulkan compute context: instance (validation layer on request), one physical
 // device (lavapipe by default, or chosen by name or index), one compute queue.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The render target: a 2D RGBA32F storage image in device memory, kept in the GENERAL layout,
 // that the shaders write with imageStore and read back (passes) with imageLoad, and that is

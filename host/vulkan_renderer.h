@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The Vulkan compute renderer: a forest in a brick pool (host/brick_pool.h; streamed by
 // host/streamer.h, or preloaded) or a dense volume in storage buffers, and the GLSL ray marcher

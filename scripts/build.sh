@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Configures and builds one flavour: release (default) into build/, asan into build-asan/, or
 # tsan (ThreadSanitizer) into build-tsan/.
 set -euo pipefail

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Chart and data tooling only (never the render path): numpy and matplotlib from Debian, FLIP from
 # PyPI (flip-evaluator) into a virtual environment at .venv-charts that sees the system packages.
 # The readers' test writes its inputs with independent libraries: nibabel, h5py, tifffile from

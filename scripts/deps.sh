@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs the Debian 12 packages Bricktree needs, only those that are missing.
 # Each package and why it is here:
 #   cmake, ninja-build, g++, pkg-config  - the build

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Builds the libFuzzer targets with Debian's clang (build-fuzz/) and runs each from its committed
 # seed corpus and the kept crashers (tests/fuzz/regressions/TARGET/), for a fixed number of
 # inputs with a fixed seed: every run of the same build tries the same inputs, so CI cannot fail

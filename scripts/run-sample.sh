@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The main job on the bundled sample: install what is missing, build, build the forest, validate
 # it, render it through Vulkan (lavapipe) to PNG and EXR, streaming bricks from the roots (one
 # line of statistics per frame), check that against the CPU reference

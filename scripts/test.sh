@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs what is missing, builds, and runs the whole test suite: release build first, then the
 # Debug build with AddressSanitizer and UndefinedBehaviorSanitizer, then the readers' libFuzzer
 # targets on a fixed set of generated inputs (scripts/fuzz.sh). `scripts/test.sh tsan` instead

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Shared by the render shaders: the formulas of core/render_math.h, line for line, so that the
 // shader and the CPU reference differ only by fused multiply-adds and transcendental
 // approximations (SEMANTICS.md "Progress and equality").

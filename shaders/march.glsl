@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The ray marcher of SEMANTICS.md, as reference_renderer.cpp's march(). Each render shader
 // defines voxel_at(v), sample_at(p, corners) and skip_box(p, lo, hi) before including this file;
 // with BT_RUNS also sample_cell(lo, hi), the box of the final cell the last sample's first corner

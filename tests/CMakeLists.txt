@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -12,6 +13,7 @@ target_compile_definitions(bt_tests PRIVATE
 # GTEST_SKIP counts as skipped in ctest's summary (not as passed), so that a skipped test is seen.
 gtest_discover_tests(bt_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 
+add_test(NAME licence_headers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/licence_headers_test.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors_test.sh ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME data_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/data_safety_test.sh ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME cli_sample_roundtrip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_roundtrip_test.sh

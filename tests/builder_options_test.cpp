@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Builder behaviour: determinism across worker counts, memory bound, bad input, interruption,
 // and that a failed build leaves nothing that looks like a forest.
 #include <gtest/gtest.h>

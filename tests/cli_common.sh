@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Shared by the bt-render end-to-end tests (cli_render_test.sh, cli_options_test.sh): a forest of
 # the sample, its scene file and the preloaded image every other render is compared with.
 set -u

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Bad input to the tools: a non-zero exit, one line on stderr that names the problem, no crash,
 # and nothing left behind that looks like a forest.
 set -u

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # bt-render's options end to end (camera, background, stats, modes, crop, step, LOD) and its
 # one-line errors for bad input; each option checked against the image it must change or keep.
 . "$(dirname "$0")/cli_common.sh"

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # bt-render end to end: a scene file re-rendered to the same image, bt-compare's exit codes,
 # streaming to convergence, budgets, turntables and accumulation. Options and one-line errors:
 # cli_options_test.sh.

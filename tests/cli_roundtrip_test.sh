@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The tools end to end on the bundled sample: build, validate, extract, byte-compare with the input.
 set -eu
 bin=$1 raw=$2

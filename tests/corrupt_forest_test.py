@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Deterministic corruption of a small forest, file by file: flipped bytes across each file's
 length, truncations, deletions, junk files, JSON values of the wrong type, huge and negative
 numbers, a FIFO. For every case:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Integrity: truncated, corrupted or mismatched files are detected with a message that names the
 // file and the problem.
 #include <gtest/gtest.h>

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # No command destroys what it did not make, reads a FIFO for ever, or outlives a signal by more
 # than a second: each case as a user would meet it, through the tools themselves.
 set -u

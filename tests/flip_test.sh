@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The chart tooling's error metric: zero for identical images, positive and ordered for worse ones.
 # Skipped (exit 77) when flip_evaluator is not installed (scripts/chart-deps.sh installs it).
 set -eu

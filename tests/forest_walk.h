@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Test-side walk of a tree's bricks with the voxel region each covers, written independently of
 // the builder so that the checks below do not inherit its bugs.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Huge and sparse inputs: the builder makes the trees of a sparse file's holes without reading
 // them, byte for byte as it would from the data; and a forest with the paper's DNS dimensions
 // (10240 x 7680 x 1536, 120 GB of uint8 as a raw file, here a sparse file holding one feature at

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The level step (RENDERING.md "Level step"): where a sample's first corner reads a stand-in of
 // 2^l voxels (a brick not resident, a LOD cut), only every 2^l-th sample index is taken, its
 // opacity corrected for 2^l steps. The reference defines it; the shader must match it on every

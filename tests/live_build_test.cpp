@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A forest shown while it is built (bt-view's background build): stand-in roots from one plane
 // per root-cell layer, trees replacing them as the builder finishes each, and the finished
 // forest taking over at its final place.

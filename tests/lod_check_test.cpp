@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // LOD decided per brick before the frame (BrickPool::set_lod, RENDERING.md "LOD cut"): frames
 // where no walk stops render without LOD, frames with a sure cut read the block table and skip
 // blocks written with it; bit for bit the image and the requests of LOD's walks, every mode,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Lossy collapse (SEMANTICS.md): with t > 0 every voxel reconstructs within t of its input, and
 // the forest is smaller than the lossless one.
 #include <gtest/gtest.h>

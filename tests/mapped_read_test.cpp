@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Streaming copies bricks out of tree files mapped read-only. A file that shrinks under the
 // mapping must become a reported error, never a SIGBUS that kills the viewer, and the pages
 // copied from must not pile up in the process's RSS.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Render modes (RENDERING.md "Render modes"): maximum intensity projection and isosurface in
 // both renderers. Analytic cases (one bright voxel; a sphere's distance field, also with
 // anisotropic spacing), the shader against the reference on every pixel, and skipping, runs and

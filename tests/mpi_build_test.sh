@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # `mpirun -n K bt-build` (tools/mpi_group.h, core/build_group.h): builds by 1, 2 and 3 ranks are
 # byte-identical to the one-process build, on a volume whose rows of trees cost very different
 # amounts (a third dense, the rest a hole of the sparse file, border trees cut short); a NaN

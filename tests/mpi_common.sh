@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Sourced by the mpirun tests, with bin (build/bin) set and the tool whose MPI support they need
 # as $1: skips (77) without it, and sets up mpi(), a temporary folder, ok() and bad().
 if ! command -v mpirun >/dev/null || ! "$bin/$1" --help | grep -q '^MPI: yes'; then

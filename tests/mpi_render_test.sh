@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # `mpirun -n K bt-render` (sort-last, core/sort_last.h): each rank streams and renders one slab
 # of the forest's trees, rank 0 blends the partials front to back; the image equals the
 # one-process render within the differential tolerance (2e-3, tests/tolerance.h), streaming from

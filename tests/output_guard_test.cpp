@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Data safety (core/output_guard.h): no command replaces, deletes or writes into what it did not
 // make. Each rule is tried with what it must refuse and what it must allow.
 #include <gtest/gtest.h>

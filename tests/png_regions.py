@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Counts the pixels where two 8-bit RGB(A) PNGs (as bt::write_png8 writes them) differ, inside and
 outside a box: png_regions.py A.png B.png X0 Y0 X1 Y1 -> prints "inside outside". Standard
 library only (the tests' python3 may have no numpy or PIL)."""

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // PoolPrefault: faults pool memory in ahead of the slots handed out, never further, and never
 // changes what the memory holds.
 #include <gtest/gtest.h>

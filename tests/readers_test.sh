@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Every input format against files written by independent libraries (tests/data/
 # make_reader_inputs.py: pynrrd, SimpleITK, nibabel, tifffile, h5py): each builds a forest
 # byte-identical to the one built from the same volume as raw + sidecar; malformed headers give

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The CPU reference renderer against closed-form answers and against itself across paths
 // (SEMANTICS.md): dense vs lossless forest, neighbour reuse and culling on/off, progressive
 // fallback, LOD, and the corner cases that break ray marchers.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Lossless round trip (SEMANTICS.md): with t = 0 every voxel reconstructs bit for bit.
 #include <gtest/gtest.h>
 

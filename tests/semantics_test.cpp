@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Brute-force checks of SEMANTICS.md "Bricktree forest" over the dense input: every brick's
 // apron value range, every inner cell's value, the collapse rule, the value range, the histogram.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Sort-last rendering (core/sort_last.h, VulkanRenderer::set_owned_trees): partial images of
 // slabs of trees, blended front to back in each ray's slab order, give the one-process image.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Stability where methods fail (issue 6): lossy collapse on a real volume, LOD seams, features
 // on brick and tree borders, and degenerate settings (an opaque TF, a step longer than the
 // volume). Each test reports its error figures as gtest properties (in the XML output).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Streaming into a fixed pool (host/streamer.h): the converged image equals the preloaded one,
 // a small budget settles, only bricks the rays reach are loaded, read errors are survived.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The one tolerance for shader-versus-reference comparisons (SEMANTICS.md "Progress and equality").
 //

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # bt-view under a virtual X display that this test starts and stops: a scripted camera (orbits,
 # a pan, a zoom and a window resize), then a screenshot of the window's content, which must equal
 # bt-render's image of the scene saved with it, every pixel, within the differential tolerance

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Vulkan renderer (lavapipe here) against the CPU reference, every pixel, with the validation
 // layer on and required to stay silent.
 #include <gtest/gtest.h>

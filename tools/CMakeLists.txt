@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
 add_library(bt_tool_common INTERFACE)
 target_include_directories(bt_tool_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR} ${CLI11_INCLUDE_DIR})

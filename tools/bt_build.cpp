@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bt-build: raw volume -> Bricktree forest.
 #include <malloc.h>
 

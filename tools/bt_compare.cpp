@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bt-compare: per-channel differences of two images, RMSE, PSNR, pixels over a tolerance, and an
 // optional false-colour difference image. Exit code 0: within tolerance, 1: not (or error).
 #include <cmath>

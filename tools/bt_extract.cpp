@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bt-extract: reconstruct a region of a forest to raw (plus sidecar), at full resolution or at a
 // coarser level. Tests and outside tools compare this output with the input byte for byte.
 #include <cstdio>

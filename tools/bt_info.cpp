@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bt-info: what a forest holds, and --validate to check every checksum and invariant.
 #include <algorithm>
 #include <cstdio>

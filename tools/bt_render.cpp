@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bt-render: headless rendering of a forest (bricktree shader) or a raw volume (dense baseline
 // shader) to PNG or EXR, through Vulkan (lavapipe here) or, with --cpu, the CPU reference.
 // A forest streams into a brick pool from its roots, frame after frame, until it converges

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bt-synth: deterministic synthetic volumes (dense turbulence or sparse blobs) for tests and benchmarks.
 #include <cstdio>
 

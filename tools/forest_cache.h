@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A forest for any input the readers take: the input itself when it is a forest folder, else a
 // lossless forest built once into a cache folder and reused while the input is unchanged (same

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // `mpirun -n K bt-build ...`: the ranks of MPI_COMM_WORLD as one build group
 // (core/build_group.h). MPI is initialised only when a launcher started this process (its

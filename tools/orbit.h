@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Mouse-driven camera around a centre: orbit (yaw about the camera's up axis, pitch about its
 // right axis), pan in the view plane, zoom along the view direction. It edits a bt::Camera in

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What every tool shares: one-line errors, exit codes, and a progress bar for a terminal.
 //   0 success, 1 failure (bad input, I/O), 2 usage error, 130 interrupted.

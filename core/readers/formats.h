@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The format parsers behind open_volume(); each reads only its header and says where the voxels
 // are (FileLayout), or is a reader of its own where a library does the decoding (TIFF, HDF5).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Inside the formats module (core/module.h): the readers that need OpenImageIO or HDF5.
 #include "formats.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // HDF5 through the HDF5 C library: a 3-D dataset named by its path in the file, stored z, y, x
 // (C order, x fastest, as every array library writes a volume). Slabs are read as hyperslabs, so
 // chunked and compressed datasets stream too. Optional dataset attributes "spacing" and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Helpers the header parsers share (formats.h); also compiled into the formats module.
 #include <cmath>
 #include <filesystem>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MetaImage (ITK's MetaIO, https://itk.org/Wiki/ITK/MetaIO/Documentation): "Key = Value" lines
 // ending with ElementDataFile, which is LOCAL (.mha: the data follows that line) or a file
 // name (.mhd + .raw). CompressedData = True is one zlib stream.

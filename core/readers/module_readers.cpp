@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // TIFF and HDF5 volumes are read by the formats module (core/module.h), loaded on first use.
 #include "formats.h"
 #include "module.h"

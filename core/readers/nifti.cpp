@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // NIfTI-1 (https://nifti.nimh.nih.gov/nifti-1): a 348-byte binary header, in the data's byte
 // order, then the voxels at vox_offset (.nii, or .nii.gz as one gzip stream), or a .hdr/.img
 // pair. Values are scaled by scl_slope/scl_inter when the header asks for it. The orientation

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // NRRD (teem's format, https://teem.sourceforge.net/nrrd/format.html): a text header of
 // "field: value" lines ended by a blank line, then the data (attached .nrrd) or a "data file"
 // field naming it (detached .nhdr). Encodings raw and gzip; others are refused by name.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Picks a reader by the input's name (and checks its magic inside each parser).
 #include <filesystem>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The input formats bt-build, bt-render and bt-view take (library bt_readers).
 #include <memory>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // TIFF through OpenImageIO: a multi-page file (page k is plane z = k) or a folder of single-page
 // files sorted by name (a microscope's or scanner's stack). Values are read in the file's own
 // type and widened exactly here; OIIO's own conversion would rescale integers to the new range.

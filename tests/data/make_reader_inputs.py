@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Writes one small volume in every input format bt-build reads, each by an independent library
 (pynrrd, SimpleITK, nibabel, tifffile, h5py), plus the same volume as raw + JSON sidecar, written
 with numpy alone. tests/readers_test.sh builds a forest from each and requires them identical.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # One libFuzzer executable per reader of outside input (fuzz_input.cpp, BT_FUZZ_TARGET).
 set(targets sidecar nrrd metaimage nifti tiff hdf5 scene tf png exr metadata)
 set(i 1)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer targets, one per reader of outside input (BT_FUZZ_TARGET picks which): the input is
 // written to a file of the reader's kind and read as a tool would read it. A reader may refuse
 // it (bt::Error) but must not crash, hang, leak or allocate without bound.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What every benchmark shares: a monotonic clock, the median of repetitions, the git revision
 // that goes into each CSV row (BENCH.md).

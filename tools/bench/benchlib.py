@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """What the Python benchmarks share: the git revision they measured and their CSV output."""
 import csv
 import os

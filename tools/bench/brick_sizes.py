@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The paper's Table 1 on this machine (issue 6): per brick size N = 2, 4, 8, 16, on a dense and a
 sparse volume, the build time, the tree size against the raw size, the time to the first frame,
 the streaming cost in seconds per 1000 Valuebricks, and the frame rate with every brick loaded.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bt-bench-build: builder throughput against the raw read bandwidth of the same input, measured
 // side by side in one run (BENCH.md). Each build runs as a bt-build child process so that its
 // peak memory (wait4 maxrss) and wall time are its own. Writes one CSV row per measurement.

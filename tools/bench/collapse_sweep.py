@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The paper's Figure 7 and beyond (issue 6): the collapse threshold against build time, tree size
 over raw size, frame rate, the largest per-voxel error and the image error against gold.
 

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The bricktree shader against the dense shader on a matrix of scenes (docs/RESULTS.md "One fast
 path"): the real volumes of ../shared/data where present, a sparse and a dense synthetic volume
 (EDGE^3 float32), with --big a 1024^3 float32 one; each unshaded and shaded, fully resident; plus

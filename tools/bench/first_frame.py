@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Time to first frame: process start to first image written, bt-render streaming a forest from
 its roots (--frames 1) against the dense baseline, which must read the whole volume first.
 Runs are alternated within one run (BENCH.md), after one untimed run of each that puts the pipelines

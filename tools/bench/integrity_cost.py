@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """What checking every block before use costs (docs/SAFETY.md "Integrity end to end"): two builds
 of bt-render side by side, --bin (checks each level block the first time it is read) against
 --base-bin (a build before the check), on the same forests, runs alternated within one run

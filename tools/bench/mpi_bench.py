@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Build and render time under MPI on this machine (issue 8). Build: the same raw volume built by
 one process with all cores, one process with one core, and `mpirun -n K` (one core per rank,
 mpirun's default binding), alternated, median of --reps; every output checked byte-identical.

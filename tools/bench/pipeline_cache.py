@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Second start with the pipeline cache versus without (issue 9): process start to image written by
 `bt-render --size 8 --frames 1`, for the bricktree and the dense shader, each start alternating
 between an empty cache folder (lavapipe compiles the shader with LLVM) and a warm one (the

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Peak resident memory while streaming into a pool of a fixed budget (the target: pool +
 metadata + a small constant). Each run is its own process of the same bt-render, measured by
 wait4's ru_maxrss:

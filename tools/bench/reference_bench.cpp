@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bt-bench-reference: frame time of the CPU reference renderer, dense versus bricktree, 1 versus
 // 2 threads, at 512x512 and 1024x768, alternated within one run (BENCH.md). Writes CSV.
 

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Frame time of the bricktree shader (every brick preloaded), the dense shader and the CPU reference on one scene,
 alternated within one run (BENCH.md). A shader's frame time is the median of the frames bt-render
 renders again after its first (--repeat: the first pays for compiling the shader on lavapipe); the

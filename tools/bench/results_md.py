@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Writes docs/RESULTS.md from the CSVs of one tools/bench/run folder (issue 6): the machine, the
 git revisions measured, the targets and whether they are met, a table per benchmark, and the
 charts (copied beside the Markdown). A CSV that is missing leaves its section saying so; nothing

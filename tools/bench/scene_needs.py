@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """"Model no more than a scene needs", measured (issue 6): bricks and bytes resident once streaming
 has converged, for four views of one forest, against the whole forest. The views: the default
 full view; a zoomed-in corner; a transfer function that hides all but the top 10% of the value

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Speed against accuracy (issue 6): every knob as points of time against error, one chart per
 dataset, the Pareto front marked and the default settings highlighted.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bt-bench-stream: streaming cost, seconds per 1000 Valuebricks, per strategy and brick size,
 // against the raw read bandwidth of the same tree files in the same run (BENCH.md). A forest is
 // streamed from its roots to convergence; only the time the loaders take (from scheduling to

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """bt-view under a virtual X display (started here): a scripted orbit (every frame moves the
 camera, so the viewer renders at reduced resolution), then the camera stops and the view refines
 to full resolution. Reports per volume, in one run: motion frames/s on screen and render time, the

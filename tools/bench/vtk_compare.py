@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Issue 9's yardstick on this machine: VTK's CPU ray caster (vtkFixedPointVolumeRayCastMapper) on the
 scene bt-render renders, and bt-render's dense and bricktree shaders on it, alternated within one run
 (BENCH.md). The scene (camera, transfer function, step, shading) is bt-render's, saved with

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Convergence curve: error against gold versus seconds since the forest was opened, one line per
 streaming strategy. Each strategy streams the same view from its roots with
 `bt-render --save-frames`, which writes every frame and the second it was ready; each frame is

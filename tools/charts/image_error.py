@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Error of a test image against a reference image, for the accuracy charts.
 
 Prints RMSE and PSNR in linear RGB and the mean FLIP error (perceptual; NVIDIA's FLIP from PyPI's

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The paper's evaluations from the benchmark CSVs of one tools/bench/run folder (issue 6):
 Table 1 (per brick size: build time, tree size, first frame, seconds per 1000 Valuebricks streamed,
 frame rate), Figure 6

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bt-view: a window on a forest. It opens with metadata and root bricks only, shows a first image
 // at once and refines it as bricks stream in (host/streamer.h); while the camera moves it renders
 // at reduced resolution (and coarser level of detail), sized so a frame takes about --motion-ms,

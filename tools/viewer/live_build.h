@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // bt-view's background build: a raw (or NRRD, NIfTI, ...) input is built into its cache folder
 // on a thread of its own while the viewer renders the live forest (Forest::live): stand-in roots

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // bt-view's on-screen controls (Dear ImGui from Debian's libimgui-dev, its GLFW and Vulkan
 // backends): the render settings, the streaming strategy, the crop box, a HUD, and a

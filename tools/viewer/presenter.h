@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Shows finished frames in a GLFW window through a Vulkan swapchain. It draws nothing itself:
 // the renderer's image arrives as the sRGB bytes bt-render would write to a PNG and is copied

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The viewer's render thread: it renders the latest requested scene through a Streamer, frame
 // after frame while there is anything to gain (the view changed, bricks are pending, or

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A scripted session for bt-view (tests, benchmarks, demos): one command per line, one line per
 // frame, '#' starts a comment.
