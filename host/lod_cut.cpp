@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The LOD cut (BrickPool::set_lod, RENDERING.md "LOD cut"): the shader's walk stops at a
 // resident child whose bounding sphere projects to fewer than lod_pixels pixels (bricktree.comp
-// descend, RENDERING.md "Fetch"). That decision depends on the brick and the view only, so it
+// descend, SEMANTICS.md "Fetching a voxel"). That decision depends on the brick and the view only, so it
 // is made here once per brick and frame, in double with bounds far wider than the shader's float
 // rounding: a brick that surely descends or surely stops is cut the same way by the shader, and
 // a frame whose reachable bricks are all sure reads the tables written with the cut instead of
