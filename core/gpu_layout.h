@@ -60,6 +60,7 @@ using uvec4 = glm::uvec4;
 #define BT_SPEC_TEXEL_WORDS 10  // words of values per texel of the pool's views: 1, 2 or 4 (BrickPool::texel_words)
 #define BT_SPEC_SKIP_TABLE 11   // DVR and isosurfaces without LOD: skip_box reads the skip blocks instead of walking
 #define BT_SPEC_TABLE_QUADS 12  // the block table four records to a texel (BrickPool::block_quads)
+#define BT_SPEC_GRADIENT 13     // bt::Gradient: BT_GRADIENT_CENTRAL, _FORWARD or _ANALYTIC
 // Not specialisation constants but separate SPIR-V modules, built per value (host/CMakeLists.txt):
 // BT_VARIANT_MODE, bt::RenderMode (BT_MODE_DVR, BT_MODE_MIP, BT_MODE_ISO); and for the bricktree
 // shader BT_VARIANT_BLOCKS, one walk per N-aligned block of a sample's taps (N >= 4 or unshaded):
@@ -73,6 +74,9 @@ using uvec4 = glm::uvec4;
 #define BT_MODE_MIP 1
 #define BT_MODE_ISO 2
 #define BT_ISO_BISECTIONS 8  // rm::kIsoBisections
+#define BT_GRADIENT_CENTRAL 0
+#define BT_GRADIENT_FORWARD 1
+#define BT_GRADIENT_ANALYTIC 2
 
 struct FrameParams {       // size 288
   vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)

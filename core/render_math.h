@@ -85,6 +85,47 @@ glm::vec3 gradient(const Corners& k, const float c[8], glm::vec3 f, const Dims& 
   return g;
 }
 
+// Forward differences (SEMANTICS.md): s(p + e_a) - s(p). s(p + e_a) shares four corners with
+// s(p) and fetches the four beyond floor(p) + 1 on axis a (clamped): 12 fetches a gradient.
+// v = trilinear(c, f), the sample's value. The shader has the same code (march.glsl).
+template <class Fetch>
+glm::vec3 gradient_forward(const Corners& k, const float c[8], float v, glm::vec3 f, const Dims& d, Fetch&& fetch) {
+  glm::vec3 g;
+  for (int a = 0; a < 3; ++a) {
+    const int b = 1 << a;
+    const int64_t hi = std::clamp<int64_t>(int64_t(k.floor_p[a]) + 2, 0, d[a] - 1);
+    float plus[8];
+    for (int i = 0; i < 8; ++i) {
+      if (i & b) {
+        int64_t x[3] = {k.x(i), k.y(i), k.z(i)};
+        x[a] = hi;
+        plus[i] = fetch(x[0], x[1], x[2]);
+      } else {
+        plus[i] = c[i | b];
+      }
+    }
+    g[a] = trilinear(plus, f) - v;
+  }
+  return g;
+}
+
+// The trilinear cell's own derivative at f from its corners c (SEMANTICS.md): no fetch. Where
+// a corner is clamped at the volume's border its pair is equal, and the derivative there zero.
+inline glm::vec3 gradient_analytic(const float c[8], glm::vec3 f) {
+  const float gx = lerp(lerp(c[1] - c[0], c[3] - c[2], f.y), lerp(c[5] - c[4], c[7] - c[6], f.y), f.z);
+  const float gy = lerp(lerp(c[2] - c[0], c[3] - c[1], f.x), lerp(c[6] - c[4], c[7] - c[5], f.x), f.z);
+  const float gz = lerp(lerp(c[4] - c[0], c[5] - c[1], f.x), lerp(c[6] - c[2], c[7] - c[3], f.x), f.y);
+  return {gx, gy, gz};
+}
+
+// The scene's gradient (Shading::gradient) at p, from its corners c.
+template <class Fetch>
+glm::vec3 gradient_of(Gradient kind, const Corners& k, const float c[8], glm::vec3 f, const Dims& d, Fetch&& fetch) {
+  if (kind == Gradient::Analytic) return gradient_analytic(c, f);
+  if (kind == Gradient::Forward) return gradient_forward(k, c, trilinear(c, f), f, d, fetch);
+  return gradient(k, c, f, d, fetch);
+}
+
 // Table position of value v: [0, K-1], clamped.
 inline float tf_position(const TransferFunction& tf, float v) {
   const float u = std::clamp((v - tf.lo) / (tf.hi - tf.lo), 0.0f, 1.0f);

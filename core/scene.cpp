@@ -30,6 +30,22 @@ bool parse_mode(const std::string& name, RenderMode& m) {
   return true;
 }
 
+const char* gradient_name(Gradient g) {
+  switch (g) {
+    case Gradient::Forward: return "forward";
+    case Gradient::Analytic: return "analytic";
+    default: return "central";
+  }
+}
+
+bool parse_gradient(const std::string& name, Gradient& g) {
+  if (name == "central") g = Gradient::Central;
+  else if (name == "forward") g = Gradient::Forward;
+  else if (name == "analytic") g = Gradient::Analytic;
+  else return false;
+  return true;
+}
+
 namespace {
 using json = nlohmann::ordered_json;
 
@@ -305,6 +321,8 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
         sh.specular = h.value("specular", sh.specular);
         sh.shininess = h.value("shininess", sh.shininess);
         sh.gradient_scale = h.value("gradient_scale", sh.gradient_scale);
+        if (h.contains("gradient") && !parse_gradient(h["gradient"].get<std::string>(), sh.gradient))
+          fail(path, "params.shading.gradient '" + h["gradient"].get<std::string>() + "' is not central, forward or analytic");
       }
     }
   } catch (const json::exception& e) {
@@ -369,7 +387,8 @@ std::string scene_to_json(const Scene& s) {
                    {"diffuse", p.shading.diffuse},
                    {"specular", p.shading.specular},
                    {"shininess", p.shading.shininess},
-                   {"gradient_scale", p.shading.gradient_scale}}}};
+                   {"gradient_scale", p.shading.gradient_scale},
+                   {"gradient", gradient_name(p.shading.gradient)}}}};
   if (p.crop.enabled)
     j["params"]["crop"] = {{"lo", vec3_json(p.crop.lo)}, {"hi", vec3_json(p.crop.hi)}, {"invert", p.crop.invert}};
   return j.dump(1) + "\n";

@@ -29,8 +29,17 @@ struct TransferFunction {
   enum class Window { Given, Data, Percentiles } window = Window::Given;
 };
 
+// How a shaded sample's gradient is estimated (SEMANTICS.md "Ray marching"): central
+// differences of the trilinear field (24 more voxel fetches a sample), forward differences (12),
+// or the trilinear cell's own derivative from the 8 corners the sample fetched (none; constant
+// per axis across a cell face, so it steps where cells meet).
+enum class Gradient : int { Central = 0, Forward = 1, Analytic = 2 };
+const char* gradient_name(Gradient g);
+bool parse_gradient(const std::string& name, Gradient& g);
+
 struct Shading {
   bool enabled = true;
+  Gradient gradient = Gradient::Central;
   float ambient = 0.35f, diffuse = 0.65f, specular = 0.25f, shininess = 24.0f;
   // Full shading weight at a gradient of gradient_scale * (tf.hi - tf.lo) per voxel; weaker
   // gradients blend towards the unshaded colour, so homogeneous regions stay unshaded.

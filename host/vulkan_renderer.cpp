@@ -121,7 +121,7 @@ struct VulkanRenderer::Impl {
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
                             RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words, bool voxel_cells,
-                            bool table, bool quads, bool skip_table, bool coarse) {
+                            bool table, bool quads, bool skip_table, bool coarse, Gradient gradient) {
     block_records = block_records && forest;
     table = table && block_records;
     quads = quads && table;
@@ -131,12 +131,13 @@ struct VulkanRenderer::Impl {
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
                           (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : texel_words == 1 ? 1u << 24 : 0u) |
                           (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u) | (skip_table ? 1u << 25 : 0u) |
-                          (quads ? 1u << 26 : 0u) | (coarse ? 1u << 27 : 0u);
+                          (quads ? 1u << 26 : 0u) | (coarse ? 1u << 27 : 0u) | (uint32_t(gradient) << 28);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
-                                           runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words, skip_table ? 1u : 0u, quads ? 1u : 0u};
+                                           runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words, skip_table ? 1u : 0u, quads ? 1u : 0u,
+                                           uint32_t(gradient)};
       const Spirv code = spirv(forest, mode, block_records, voxel_cells, table, coarse, probe, !forest && dense_packed);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
@@ -413,8 +414,10 @@ Image VulkanRenderer::render(const Scene& s) {
       image(m.ctx, size_t(out_w) * size_t(out_h) * sizeof(glm::vec4));
   frame.upload(&fp, sizeof fp);
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
-  // N 2: a gradient's taps span three blocks per axis; isosurfaces take one even unshaded.
-  const bool block_records = m.is_forest && m.blocks && (m.meta.brick_size >= 4 || (!p.shading.enabled && p.mode != RenderMode::Iso));
+  // N 2: central differences' taps span three blocks per axis (forward ones two, the analytic
+  // gradient's none beyond the corners); isosurfaces take a gradient even unshaded.
+  const bool block_records = m.is_forest && m.blocks &&
+                             (m.meta.brick_size >= 4 || p.shading.gradient != Gradient::Central || (!p.shading.enabled && p.mode != RenderMode::Iso));
   // A pool where no walk can meet a missing brick needs no request code: it is specialised away.
   // So is the run code where runs cannot pay for it: no LOD, nothing missing, and coarse cells
   // (collapsed, coarse leaves) that could take under a tenth of the samples. On lavapipe, which
@@ -493,7 +496,7 @@ Image VulkanRenderer::render(const Scene& s) {
                                    uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
                                    m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
                                    m.is_forest ? m.pool->texel_words() : m.dense_packed ? m.dense_texel_words : 4u, voxel_cells || table, table, quads, skip_table,
-                                   table && coarse);
+                                   table && coarse, p.shading.enabled || p.mode == RenderMode::Iso ? p.shading.gradient : Gradient::Central);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   if (m.is_forest) {
     const std::string path = std::string("path:") + (table ? (coarse ? " coarse table" : quads ? " block quads" : " block table") : " walks") +

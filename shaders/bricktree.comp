@@ -231,8 +231,8 @@ float fetch(ivec3 v) {
 // Block records (RENDERING.md "Block records"). Every final box of a walk - a brick without an
 // Indexbrick, or one cell of a brick with one - is at least N voxels wide and aligned to N, so
 // each N-aligned block of voxels lies in one final box. A sample's taps (its corners, and shaded
-// also its gradient's: floor(p) - 1 ... floor(p) + 2, four voxels) fall in at most two blocks per
-// axis when N >= 4: one walk per block instead of one per tap, and none while the next samples'
+// also its gradient's: taps_lo ... taps_hi, at most four voxels) fall in at most two blocks per
+// axis when N >= 4 (N 2: central differences reach three): one walk per block instead of one per tap, and none while the next samples'
 // taps stay in the same blocks. In a block the value is base + lin * (x + N y + N^2 z): lin 1 in
 // a brick of voxel-sized cells, 0 (one cell's value) otherwise. The host turns this on for N >= 4,
 // or any N without a gradient (unshaded, not an isosurface: two corners per axis); off, the
@@ -612,14 +612,15 @@ float block_voxel(ivec3 v) {
 // Before gradient_at(p)'s taps (march.glsl): their blocks, after sample_at(p) set up the corners'
 // (DVR: sample_at walked them already).
 void gradient_taps(vec3 p) {
+  if (!kTaps) return;
 #if BT_TABLE
   // An isosurface's gradient with shading off: sample_at() read the corners' blocks only.
-  ivec3 lo = clamp(ivec3(floor(p)) - 1, ivec3(0), P.dims.xyz - 1);
+  ivec3 lo = taps_lo(p);
   if (!kShading) table_blocks(lo);
   if (kRequests && !kDefer) {  // the taps' blocks, as gradient_taps' walks would ask
     ivec3 i0, i1;
     corners(p, i0, i1);
-    table_needs(i0, i1, lo, clamp(ivec3(floor(p)) + 2, ivec3(0), P.dims.xyz - 1), true);
+    table_needs(i0, i1, lo, taps_hi(p), true);
     table_requests(g_cneed | g_gneed);
   }
   return;
@@ -627,8 +628,7 @@ void gradient_taps(vec3 p) {
   if (!kBlocks || (kDefer && kShading)) return;
   ivec3 i0, i1;
   corners(p, i0, i1);
-  ivec3 fl = ivec3(floor(p));
-  blocks_for(i0, i1, clamp(fl - 1, ivec3(0), P.dims.xyz - 1), clamp(fl + 2, ivec3(0), P.dims.xyz - 1), true);
+  blocks_for(i0, i1, taps_lo(p), taps_hi(p), true);
 }
 
 float voxel_at(ivec3 v) {
@@ -655,10 +655,10 @@ float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
   corners(p, i0, i1);
 #if BT_TABLE
-  ivec3 lo = clamp(ivec3(floor(p)) - 1, ivec3(0), P.dims.xyz - 1);
-  table_blocks(kShading ? lo : i0);
+  ivec3 lo = taps_lo(p);
+  table_blocks(kShading && kTaps ? lo : i0);
   if (kRequests) {  // DVR asks in sample_done(), once it knows whether it took the gradient
-    table_needs(i0, i1, lo, clamp(ivec3(floor(p)) + 2, ivec3(0), P.dims.xyz - 1), kShading && kDefer);
+    table_needs(i0, i1, lo, taps_hi(p), kShading && kTaps && kDefer);
     if (!kDefer) table_requests(g_cneed);
   }
   g_cell_log = 0;
@@ -680,8 +680,7 @@ float sample_at(vec3 p, out float v[8]) {
     v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
 #elif BT_VARIANT_BLOCKS
-  ivec3 fl = ivec3(floor(p));
-  if (kShading) blocks_for(i0, i1, clamp(fl - 1, ivec3(0), P.dims.xyz - 1), clamp(fl + 2, ivec3(0), P.dims.xyz - 1), kDefer);
+  if (kShading && kTaps) blocks_for(i0, i1, taps_lo(p), taps_hi(p), kDefer);
   else blocks_for(i0, i1, i0, i1, false);
   int b = (i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0);
   ivec4 cell = block_cell(b);

@@ -10,6 +10,10 @@ layout(local_size_x = BT_LOCAL_SIZE, local_size_y = BT_LOCAL_SIZE) in;
 // evaluated the LOD projection for every lane even when LOD was off (30% of a frame).
 layout(constant_id = BT_SPEC_LOD) const bool kLod = false;
 layout(constant_id = BT_SPEC_SHADING) const bool kShading = true;
+// The gradient (bt::Gradient). Analytic takes no taps beyond the sample's corners, so a shaded
+// sample then fetches, walks and asks for what an unshaded one does (kTaps false).
+layout(constant_id = BT_SPEC_GRADIENT) const int kGradient = BT_GRADIENT_CENTRAL;
+const bool kTaps = kGradient != BT_GRADIENT_ANALYTIC;
 // The render mode (bt::RenderMode), one SPIR-V module per mode (gpu_layout.h, BT_VARIANT_MODE).
 // MIP's skip tables hold bounds that are compared with the ray's maximum so far, kept here for
 // the shaders' skip_box().
@@ -155,3 +159,8 @@ void corners(vec3 p, out ivec3 i0, out ivec3 i1) {
   i0 = clamp(f, ivec3(0), P.dims.xyz - 1);
   i1 = clamp(f + 1, ivec3(0), P.dims.xyz - 1);
 }
+
+// The box of a gradient's taps at p (march.glsl gradient_at), its corners' included: central
+// differences reach floor(p) - 1 ... floor(p) + 2, forward ones floor(p) ... floor(p) + 2.
+ivec3 taps_lo(vec3 p) { return clamp(ivec3(floor(p)) - (kGradient == BT_GRADIENT_CENTRAL ? 1 : 0), ivec3(0), P.dims.xyz - 1); }
+ivec3 taps_hi(vec3 p) { return clamp(ivec3(floor(p)) + 2, ivec3(0), P.dims.xyz - 1); }

@@ -11,25 +11,32 @@
 float gradient_diff(float plus[8], float minus[8], vec3 f) { return 0.5 * (trilinear(plus, f) - trilinear(minus, f)); }
 
 vec3 gradient_at(vec3 p, float c[8]) {
+  vec3 f = p - floor(p);
+  if (kGradient == BT_GRADIENT_ANALYTIC) {  // as rm::gradient_analytic: the corners alone
+    return vec3(lerp1(lerp1(c[1] - c[0], c[3] - c[2], f.y), lerp1(c[5] - c[4], c[7] - c[6], f.y), f.z),
+                lerp1(lerp1(c[2] - c[0], c[3] - c[1], f.x), lerp1(c[6] - c[4], c[7] - c[5], f.x), f.z),
+                lerp1(lerp1(c[4] - c[0], c[5] - c[1], f.x), lerp1(c[6] - c[2], c[7] - c[3], f.x), f.y));
+  }
   gradient_taps(p);
   ivec3 i0, i1;
   corners(p, i0, i1);
-  ivec3 fl = ivec3(floor(p));
-  vec3 f = p - floor(p);
-  ivec3 lo = clamp(fl - 1, ivec3(0), P.dims.xyz - 1);
-  ivec3 hi = clamp(fl + 2, ivec3(0), P.dims.xyz - 1);
+  ivec3 lo = taps_lo(p), hi = taps_hi(p);
   // Corner i = x + 2y + 4z is floor(p) + (x, y, z); along axis a its neighbour beyond is the
   // voxel at hi[a], the one before at lo[a].
   float xp[8] = float[8](c[1], voxel_at(ivec3(hi.x, i0.y, i0.z)), c[3], voxel_at(ivec3(hi.x, i1.y, i0.z)),
                          c[5], voxel_at(ivec3(hi.x, i0.y, i1.z)), c[7], voxel_at(ivec3(hi.x, i1.y, i1.z)));
-  float xm[8] = float[8](voxel_at(ivec3(lo.x, i0.y, i0.z)), c[0], voxel_at(ivec3(lo.x, i1.y, i0.z)), c[2],
-                         voxel_at(ivec3(lo.x, i0.y, i1.z)), c[4], voxel_at(ivec3(lo.x, i1.y, i1.z)), c[6]);
   float yp[8] = float[8](c[2], c[3], voxel_at(ivec3(i0.x, hi.y, i0.z)), voxel_at(ivec3(i1.x, hi.y, i0.z)),
                          c[6], c[7], voxel_at(ivec3(i0.x, hi.y, i1.z)), voxel_at(ivec3(i1.x, hi.y, i1.z)));
-  float ym[8] = float[8](voxel_at(ivec3(i0.x, lo.y, i0.z)), voxel_at(ivec3(i1.x, lo.y, i0.z)), c[0], c[1],
-                         voxel_at(ivec3(i0.x, lo.y, i1.z)), voxel_at(ivec3(i1.x, lo.y, i1.z)), c[4], c[5]);
   float zp[8] = float[8](c[4], c[5], c[6], c[7], voxel_at(ivec3(i0.x, i0.y, hi.z)), voxel_at(ivec3(i1.x, i0.y, hi.z)),
                          voxel_at(ivec3(i0.x, i1.y, hi.z)), voxel_at(ivec3(i1.x, i1.y, hi.z)));
+  if (kGradient == BT_GRADIENT_FORWARD) {  // as rm::gradient_forward
+    float v = trilinear(c, f);
+    return vec3(trilinear(xp, f) - v, trilinear(yp, f) - v, trilinear(zp, f) - v);
+  }
+  float xm[8] = float[8](voxel_at(ivec3(lo.x, i0.y, i0.z)), c[0], voxel_at(ivec3(lo.x, i1.y, i0.z)), c[2],
+                         voxel_at(ivec3(lo.x, i0.y, i1.z)), c[4], voxel_at(ivec3(lo.x, i1.y, i1.z)), c[6]);
+  float ym[8] = float[8](voxel_at(ivec3(i0.x, lo.y, i0.z)), voxel_at(ivec3(i1.x, lo.y, i0.z)), c[0], c[1],
+                         voxel_at(ivec3(i0.x, lo.y, i1.z)), voxel_at(ivec3(i1.x, lo.y, i1.z)), c[4], c[5]);
   float zm[8] = float[8](voxel_at(ivec3(i0.x, i0.y, lo.z)), voxel_at(ivec3(i1.x, i0.y, lo.z)), voxel_at(ivec3(i0.x, i1.y, lo.z)),
                          voxel_at(ivec3(i1.x, i1.y, lo.z)), c[0], c[1], c[2], c[3]);
   return vec3(gradient_diff(xp, xm, f), gradient_diff(yp, ym, f), gradient_diff(zp, zm, f));
@@ -308,7 +315,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
             c += w * rgb;
             acc += w;
           }
-          sample_done(kShading && tf.a > 0.0);
+          sample_done(kShading && kTaps && tf.a > 0.0);
           if (acc >= P.march.y) {
             done = true;
             break;
@@ -334,16 +341,16 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
     if (done || paused) break;
 #ifdef BT_RUNS
     // A run: the next samples whose corners all lie in the final cell that this sample's first
-    // corner came from have that cell's value (cv[0]); shaded, with their taps one voxel
-    // further in the cell too, zero gradient. Transparent, they are jumped over; otherwise
+    // corner came from have that cell's value (cv[0]); shaded, with their gradient's taps in
+    // the cell too (taps_lo/taps_hi: a voxel further on the sides they reach), zero gradient. Transparent, they are jumped over; otherwise
     // composited one step at a time as the full path would (bit for bit), up to the last kept
     // sample. Where the run ends is searched before its loop, so that the loop only composites.
     if (cell) {
       vec4 tc = tf_lookup(cell_v);
       run = tc.a > 0.0;
       jump = !run;
-      if (run && kShading) {
-        blo += 1;
+      if (run && kShading && kTaps) {  // the taps' box in the cell: taps_lo/taps_hi
+        if (kGradient == BT_GRADIENT_CENTRAL) blo += 1;
         bhi -= 1;
       }
       run_rgb = tc.rgb;

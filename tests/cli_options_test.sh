@@ -79,4 +79,14 @@ check "negative LOD is a usage error" 'one_line_error 2 "lod-pixels" "$bin/bt-re
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/huge_step.exr" --size 16 --step 1000 --preload >/dev/null
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/huge_step_cpu.exr" --size 16 --step 1000 --cpu >/dev/null
 check "a step longer than the volume renders and matches the reference" '"$bin/bt-compare" "$tmp/huge_step.exr" "$tmp/huge_step_cpu.exr" -t 2e-3 >/dev/null'
+# --gradient reaches both renderers and a saved scene; the kinds give different images.
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/ga.exr" --size 40 --gradient analytic --preload --save-scene "$tmp/ga.json" >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/gac.exr" --size 40 --gradient analytic --cpu >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/gc.exr" --size 40 --preload >/dev/null
+check "--gradient analytic: shader equals the CPU reference" '"$bin/bt-compare" "$tmp/ga.exr" "$tmp/gac.exr" -t 2e-3 >/dev/null'
+check "--gradient analytic differs from central differences" '! "$bin/bt-compare" "$tmp/ga.exr" "$tmp/gc.exr" -t 2e-3 >/dev/null'
+check "a saved scene keeps the gradient" 'grep -q "\"gradient\": \"analytic\"" "$tmp/ga.json"'
+check "unknown gradient" 'one_line_error 2 "gradient" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --gradient sobel'
+sed 's/"analytic"/"sobel"/' "$tmp/ga.json" >"$tmp/gbad.json"
+check "a scene with an unknown gradient names the file" 'one_line_error 1 "gbad.json.*gradient .sobel. is not central" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --scene "$tmp/gbad.json"'
 finish

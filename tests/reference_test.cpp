@@ -132,6 +132,62 @@ TEST(ReferenceAnalytic, SharedCornerGradientIsTheCentralDifferenceOfSamples) {
   }
 }
 
+// The other gradients of SEMANTICS.md: forward differences s(p + e_a) - s(p), clamping
+// included, and the trilinear cell's own derivative, which equals a difference quotient taken
+// inside the cell and, on a linear field, the field's slope wherever no corner is clamped.
+TEST(ReferenceAnalytic, ForwardAndAnalyticGradientsAreTheirDefinitions) {
+  test::TempDir dir;
+  const Dims d{9, 12, 7};
+  auto v = make_volume(dir, "g", d, [](auto x, auto y, auto z) { return float(std::sin(0.9 * double(x)) + 0.3 * double(y * z) + 0.1 * double(x * x)); });
+  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+  const ref::ForestData fd = ref::ForestData::load(Forest::open(dir / "f.btf"));
+  const ref::DenseVolume dense = ref::load_dense(v.desc);
+  ref::ForestSampler fs(fd, nullptr, ref::Lod{}, true);
+  const auto s = [&](glm::vec3 p) {
+    const rm::Corners k = rm::corners_of(p, d);
+    float c[8];
+    for (int i = 0; i < 8; ++i) c[i] = dense.at(k.x(i), k.y(i), k.z(i));
+    return rm::trilinear(c, p - k.floor_p);
+  };
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<float> ux(-0.5f, 8.5f), uy(-0.5f, 11.5f), uz(-0.5f, 6.5f), u(0.05f, 0.95f);
+  for (int i = 0; i < 3000; ++i) {
+    const glm::vec3 p(ux(rng), uy(rng), uz(rng));
+    float c[8];
+    fs.sample(p, c);
+    const glm::vec3 fwd = fs.gradient(p, c, Gradient::Forward);
+    for (int a = 0; a < 3; ++a) {
+      glm::vec3 e(0.0f);
+      e[a] = 1.0f;
+      const float want = s(p + e) - s(p);
+      ASSERT_NEAR(fwd[a], want, 1e-4f * (1.0f + std::fabs(want))) << "forward, axis " << a << " at " << p.x << "," << p.y << "," << p.z;
+    }
+    // Inside one cell (corners unclamped), central quotients of the cell's own interpolant.
+    const glm::vec3 q = glm::floor(glm::clamp(p, glm::vec3(0.0f), glm::vec3(d[0] - 2, d[1] - 2, d[2] - 2))) + glm::vec3(u(rng), u(rng), u(rng));
+    fs.sample(q, c);
+    const glm::vec3 an = fs.gradient(q, c, Gradient::Analytic);
+    for (int a = 0; a < 3; ++a) {
+      glm::vec3 e(0.0f);
+      e[a] = 0.01f;
+      const float want = (s(q + e) - s(q - e)) / 0.02f;
+      ASSERT_NEAR(an[a], want, 2e-3f * (1.0f + std::fabs(want))) << "analytic, axis " << a << " at " << q.x << "," << q.y << "," << q.z;
+    }
+  }
+  // A linear field: every kind gives its slope away from the faces.
+  auto lin = make_volume(dir, "lin", d, [](auto x, auto y, auto z) { return float(0.5 * double(x) - 0.25 * double(y) + 2.0 * double(z)); });
+  const ref::DenseVolume ld = ref::load_dense(lin.desc);
+  for (Gradient g : {Gradient::Central, Gradient::Forward, Gradient::Analytic}) {
+    const glm::vec3 p(3.3f, 4.6f, 2.2f);
+    const rm::Corners k = rm::corners_of(p, d);
+    float c[8];
+    for (int i = 0; i < 8; ++i) c[i] = ld.at(k.x(i), k.y(i), k.z(i));
+    const glm::vec3 got = rm::gradient_of(g, k, c, p - k.floor_p, d, [&](int64_t x, int64_t y, int64_t z) { return ld.at(x, y, z); });
+    EXPECT_NEAR(got.x, 0.5f, 1e-5f) << gradient_name(g);
+    EXPECT_NEAR(got.y, -0.25f, 1e-5f) << gradient_name(g);
+    EXPECT_NEAR(got.z, 2.0f, 1e-5f) << gradient_name(g);
+  }
+}
+
 TEST(ReferenceAnalytic, SingleBrightVoxelGivesASymmetricImage) {
   test::TempDir dir;
   const Dims d{21, 21, 21};
@@ -463,11 +519,13 @@ TEST(Scene, JsonRoundTrip) {
   s.params.lod_pixels = 2.5f;
   s.params.culling = false;
   s.params.shading.shininess = 7;
+  s.params.shading.gradient = Gradient::Forward;
   save_scene(dir / "s.json", s);
   const Scene r = load_scene(dir / "s.json");
   EXPECT_EQ(scene_to_json(r), scene_to_json(s));
   EXPECT_EQ(r.camera.eye, s.camera.eye);
   EXPECT_TRUE(r.camera.orthographic);
+  EXPECT_EQ(r.params.shading.gradient, Gradient::Forward);
   test::write_all(dir / "bad.json", {std::byte('{'), std::byte('x')});
   EXPECT_THROW(load_scene(dir / "bad.json"), Error);
 }

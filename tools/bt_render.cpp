@@ -75,6 +75,11 @@ int main(int argc, char** argv) {
   app.add_option("--fov", fov, "vertical field of view in degrees (perspective)")->check(CLI::Range(1.0, 179.0));
   app.add_option("--background", background, "background colour R G B, linear, 0 to 1 (default black)")->expected(3);
   app.add_flag("--no-shading", no_shading, "no gradient shading");
+  std::string gradient;
+  app.add_option("--gradient", gradient,
+                 "shading's gradient: central (differences, 24 more fetches a sample; the default), forward (12) or analytic "
+                 "(the trilinear cell's own, no more fetches)")
+      ->check(CLI::IsMember({"central", "forward", "analytic"}));
   app.add_flag("--no-culling", no_culling, "no empty-space skipping");
   std::string mode;
   double iso = std::nan("");
@@ -88,7 +93,7 @@ int main(int argc, char** argv) {
   app.add_option("--crop", crop, "render only the box X0 Y0 Z0 X1 Y1 Z1, in voxels (inclusive)")->expected(6);
   app.add_option("--crop-world", crop_world, "the crop box in world coordinates")->expected(6)->excludes("--crop");
   app.add_flag("--crop-invert", crop_invert, "render everything but the crop box");
-  app.add_flag("--gold", gold, "gold reference: dense volume, no LOD, step / 4");
+  app.add_flag("--gold", gold, "gold reference: dense volume, no LOD, no level step, central differences, step / 4");
   app.add_flag("--cpu", cpu, "use the CPU reference renderer instead of Vulkan");
   std::string device;
   bool validation = false;
@@ -264,6 +269,7 @@ int main(int argc, char** argv) {
     if (lod >= 0) scene.params.lod_pixels = lod;
     if (level_step) scene.params.level_step = true;
     if (no_shading) scene.params.shading.enabled = false;
+    if (!gradient.empty()) bt::parse_gradient(gradient, scene.params.shading.gradient);
     if (no_culling) scene.params.culling = false;
     if (!mode.empty()) bt::parse_mode(mode, scene.params.mode);
     if (!crop.empty() || !crop_world.empty()) {

@@ -297,6 +297,11 @@ def main():
     parts.append("## What a view needs\n\n" + section_simple(
         a.bench, "scene_needs.csv", list(rows(a.bench, "scene_needs.csv")[0].keys()) if rows(a.bench, "scene_needs.csv") else [],
         lambda r: list(r.values()), "tools/bench/scene_needs.py: bricks resident at convergence against the whole forest"))
+    parts.append("## Gradients\n\n" + section_simple(
+        a.bench, "gradients.csv", ["volume", "renderer", "gradient", "ms", "/ central", "PSNR vs gold dB"],
+        lambda r: [r["volume"], r["renderer"], r["gradient"], r["ms"], r["ratio_to_central"], r["psnr_vs_gold"]],
+        "tools/bench/gradients.py: frame time of each gradient (SEMANTICS.md) against central differences, alternated, "
+        "and its error against the gold"))
     accuracy = []
     for f in sorted(os.listdir(a.bench)):
         if f.startswith("speed_accuracy") and f.endswith(".csv"):

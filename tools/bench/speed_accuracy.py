@@ -4,7 +4,8 @@
 dataset, the Pareto front marked and the default settings highlighted.
 
 Knobs, one at a time from the defaults (N 4, lossless, LOD off, step 0.5, every brick loaded):
-collapse threshold (fractions of the value range), lod_pixels, step, brick size N, and seconds of
+collapse threshold (fractions of the value range), lod_pixels, step, brick size N, the gradient
+(forward differences and the analytic gradient, at step 0.5 and 1.0), and seconds of
 progressive streaming from the roots (`--time-budget`); lod_pixels and streaming also with the
 level step (docs/RENDERING.md "Level step"). Time is bt-render's own render time of a
 preloaded frame (Vulkan, this machine's device), or for streaming the seconds granted. Error is
@@ -21,6 +22,7 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import benchlib  # noqa: E402
+from integrity_cost import cpu_model  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -110,6 +112,9 @@ def main():
         for st in steps:
             if st != 0.5:
                 point("step", st, forest(4, 0.0), ["--preload", "--step", str(st)])
+        for g in ["forward", "analytic"]:
+            point("gradient", g, forest(4, 0.0), ["--preload", "--gradient", g])
+            point("gradient, step 1", g, forest(4, 0.0), ["--preload", "--gradient", g, "--step", "1.0"])
         for n in sizes:
             if n != 4:
                 point("brick size", n, forest(n, 0.0), ["--preload"])
@@ -125,7 +130,7 @@ def main():
         print("speed_accuracy.py: matplotlib missing: no chart (scripts/chart-deps.sh installs it)")
         return 0
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    markers = {"threshold": "s", "lod_pixels": "^", "lod + level step": ">", "step": "o", "brick size": "D", "streaming s": "v",
+    markers = {"gradient": "P", "gradient, step 1": "X", "threshold": "s", "lod_pixels": "^", "lod + level step": ">", "step": "o", "brick size": "D", "streaming s": "v",
                "streaming + level step": "<"}
     pts = [(float(r["seconds"]), float(r["psnr"])) for r in rows]
     for knob, m in markers.items():
@@ -144,7 +149,7 @@ def main():
     ax.set_xscale("log")
     ax.set_xlabel("seconds (render time of a preloaded frame; streaming: seconds granted)")
     ax.set_ylabel("PSNR against gold (dB)")
-    ax.set_title(f"{name}, {a.size}x{a.size}, rev {rev}")
+    ax.set_title(f"{name}, {a.size}x{a.size}, rev {rev}\n{cpu_model()}", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

@@ -133,6 +133,9 @@ void Panels::build(PanelState& s) {
     ImGui::Checkbox("shading", &p.shading.enabled);
     ImGui::SameLine();
     ImGui::Checkbox("empty-space skipping", &p.culling);
+    int gradient = int(p.shading.gradient);
+    const char* gradients[] = {"central differences", "forward differences", "analytic (no fetches)"};
+    if (ImGui::Combo("gradient", &gradient, gradients, 3)) p.shading.gradient = Gradient(gradient);
     const vk::Strategy order[] = {vk::Strategy::Level, vk::Strategy::Brick, vk::Strategy::Tree};
     int strat = int(std::find(std::begin(order), std::end(order), *s.strategy) - std::begin(order));
     const char* strategies[] = {"by level", "by brick", "by tree"};
