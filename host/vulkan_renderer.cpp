@@ -429,10 +429,24 @@ Image VulkanRenderer::render(const Scene& s) {
   // no walk stops for LOD the frame is the one without LOD; where every stop is sure and the
   // block table applies, the table and skip blocks are written with the cut and the frame reads
   // them without LOD (with runs: the cut's cells are constants). Else the walks decide.
+  // A pool with no brick of voxel-sized cells (the roots-only first frame, and the frames until
+  // the finest level arrives): every block a sample's taps touch is one cell's value, read once
+  // per block walk instead of once per tap (32 fetches a shaded sample). A module of its own
+  // (BT_VARIANT_BLOCKS 2): as a specialisation constant its dead code cost every other frame's
+  // pipeline 25-30 ms more to create.
+  const bool voxel_cells = !m.is_forest || !block_records || !m.specialise || m.pool->has_voxel_cells();
+  // The tables hold a record per N-block, so they serve a pool without voxel cells too, where
+  // its finest cells are no wider than a block (measured at 1024x768: with cells of N the
+  // table's frame took 0.6-0.7x the time of the coarse blocks' walks; with 4N about the same;
+  // with 16N, the 4 GiB forest's roots, 1.8x as long). Such a frame reads the voxel cells'
+  // module, so a stream creates no pipeline of its own for its first levels. A LOD cut is
+  // written into the block table under the same rule.
+  const bool table_cells =
+      voxel_cells || (m.is_forest && (m.meta.tree_size >> (log2i(m.meta.brick_size) * (m.pool->finest_level() + 1))) <= m.meta.brick_size);
   bool lod = m.is_forest && p.lod_pixels > 0, cut = false;
   if (m.is_forest) {
     const bool flat_usable = block_records && m.block_table && !m.force_coarse && !probe && !m.pool->marking() &&
-                             m.pool->block_table_fits() && (!m.specialise || m.pool->has_voxel_cells());
+                             m.pool->block_table_fits() && table_cells;
     const BrickPool::LodCut lc = lod && m.lod_check && !probe ? m.pool->set_lod(&fp) : m.pool->set_lod(nullptr);
     if (lod && m.lod_check && !probe && (lc == BrickPool::LodCut::None || (lc == BrickPool::LodCut::Cut && flat_usable))) {
       cut = lc == BrickPool::LodCut::Cut;
@@ -453,19 +467,6 @@ Image VulkanRenderer::render(const Scene& s) {
     runs = m.runs_pay || cut;
   }
   const bool requests = m.is_forest && (!m.specialise || m.pool->can_miss());
-  // A pool with no brick of voxel-sized cells (the roots-only first frame, and the frames until
-  // the finest level arrives): every block a sample's taps touch is one cell's value, read once
-  // per block walk instead of once per tap (32 fetches a shaded sample). A module of its own
-  // (BT_VARIANT_BLOCKS 2): as a specialisation constant its dead code cost every other frame's
-  // pipeline 25-30 ms more to create.
-  const bool voxel_cells = !m.is_forest || !block_records || !m.specialise || m.pool->has_voxel_cells();
-  // The tables hold a record per N-block, so they serve a pool without voxel cells too, where
-  // its finest cells are no wider than a block (measured at 1024x768: with cells of N the
-  // table's frame took 0.6-0.7x the time of the coarse blocks' walks; with 4N about the same;
-  // with 16N, the 4 GiB forest's roots, 1.8x as long). Such a frame reads the voxel cells'
-  // module, so a stream creates no pipeline of its own for its first levels.
-  const bool table_cells =
-      voxel_cells || (m.is_forest && (m.meta.tree_size >> (log2i(m.meta.brick_size) * (m.pool->finest_level() + 1))) <= m.meta.brick_size);
   // Without LOD, which decides per view, where every walk ends is known before the frame in any
   // pool state: the blocks' records come from the block table (no walks in the march loop), a
   // run's cell from the log2 of its size kept per block, and what a walk would ask for from the

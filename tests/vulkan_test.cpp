@@ -579,7 +579,7 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
   table.force_coarse_table = coarse;
   walked.block_table = false;
   vk::VulkanRenderer on(table), off(walked);
-  int runs_seen = 0;
+  int runs_seen = 0, cuts_in_table = 0;
   for (const BlockTableCase& c : cases) {
     auto o = test::quiet_options(c.n, c.depth);
     o.threshold = c.threshold;
@@ -653,6 +653,18 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
         });
       ASSERT_FALSE(on.pool().has_voxel_cells()) << name;
       compare("no voxel cells", coarse_enough());
+      // A LOD cut there is written into the block table under the same rule (cells at most N
+      // wide), else walked: the same image and requests either way.
+      for (float px : {1.0f, 16.0f}) {
+        Scene lod = scene_for(f.meta(), 28, 24);
+        lod.params.lod_pixels = px;
+        const std::string what = name + " no voxel cells, lod " + std::to_string(px);
+        EXPECT_TRUE(test::identical(on.render(lod), off.render(lod))) << what;
+        EXPECT_EQ(on.requested(), off.requested()) << what;
+        const bool table_read = on.lod_state() != vk::LodState::Walked && coarse_enough() && c.n >= 4;
+        EXPECT_EQ(on.read_block_table(), table_read) << what;
+        cuts_in_table += table_read && on.lod_state() == vk::LodState::Cut && !coarse;
+      }
       continue;
     }
     // Another transfer function (iso-value), then a wider one: the skip blocks follow the
@@ -672,6 +684,11 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
     EXPECT_TRUE(test::identical(on.render(lod), off.render(lod))) << name << " lod";
     // LOD reads the table where the pool decided it (no brick stops, or a sure cut: lod_cut.cpp).
     EXPECT_EQ(on.read_block_table(), on.lod_state() != vk::LodState::Walked) << name << " lod";
+  }
+  // The float32 N 4 forests' pools without voxel cells cut at 16 px (else the above would check
+  // only frames where LOD stops nothing).
+  if (pools == Pools::Partial && !coarse && cases[0].n == 4 && cases[0].type == DType::Float32) {
+    EXPECT_GT(cuts_in_table, 0);
   }
   // Where runs were asked for, some table frames had them (else this checks nothing about them).
   if (runs) {
