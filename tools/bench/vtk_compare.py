@@ -8,6 +8,11 @@ scene bt-render renders, and bt-render's dense and bricktree shaders on it, alte
 terms, and its default threads (--threads K: K VTK threads and LP_NUM_THREADS=K for lavapipe, to
 see how each scales with cores). A frame is the median of --repeat renders after the first (VTK's
 first pays for its setup, the shaders' for their compile). Prints ratios and writes CSV.
+--knob 'NAME=ARGS' (repeatable) adds a bricktree row rendered with those bt-render options
+(e.g. 'analytic, step 1=--gradient analytic --step 1'). With --errors, each row also gets its
+error as issue 31 defines it: VTK's image at the scene's step against VTK's own at step / 4,
+ours against our gold (bt-render --gold: CPU reference, step / 4, central differences); PSNR of
+the 8-bit PNGs (tools/charts/image_error.py), the same measure on both sides.
 
 Needs the Debian packages python3-vtk9 and xvfb (benchmark only: nothing in the render path uses
 VTK); run with the system Python: xvfb-run -a /usr/bin/python3 tools/bench/vtk_compare.py."""
@@ -128,6 +133,8 @@ def main():
     ap.add_argument("--out", default="out/bench")
     ap.add_argument("--csv", default="out/bench/vtk_compare.csv")
     ap.add_argument("--threads", type=int, default=0, help="threads for VTK and for lavapipe (LP_NUM_THREADS); 0: their defaults")
+    ap.add_argument("--knob", action="append", default=[], help="NAME=ARGS: a bricktree row with these bt-render options")
+    ap.add_argument("--errors", action="store_true", help="PSNR of every row against its own reference (VTK: step / 4; ours: --gold)")
     a = ap.parse_args()
     if a.threads < 0:
         sys.exit(f"vtk_compare: --threads {a.threads}: must be 0 (defaults) or more")
@@ -150,6 +157,15 @@ def main():
         "bricktree shader": [f"{a.bin}/bt-render", forest, "-o", img, "--scene", scene_path, "--preload", "--repeat", str(a.repeat)],
         "dense shader": [f"{a.bin}/bt-render", a.raw, "-o", img, "--scene", scene_path, "--repeat", str(a.repeat)],
     }
+    images = {"bricktree shader": img, "dense shader": img}
+    for knob in a.knob:
+        name, _, args = knob.partition("=")
+        if not name or not args:
+            sys.exit(f"vtk_compare: --knob '{knob}': want NAME=ARGS")
+        out = os.path.join(a.out, "vtk-compare-" + re.sub(r"[^A-Za-z0-9]+", "_", name) + ".png")
+        configs["bricktree, " + name] = [f"{a.bin}/bt-render", forest, "-o", out, "--scene", scene_path, "--preload", "--repeat",
+                                         str(a.repeat)] + args.split()
+        images["bricktree, " + name] = out
     runs = {k: [] for k in ["vtk fixed-point ray cast"] + list(configs)}
     threads = 0
     for _ in range(a.reps):
@@ -158,11 +174,32 @@ def main():
         for k, cmd in configs.items():
             runs[k].append(bt_frame(cmd, env))
     med = {k: statistics.median(v) for k, v in runs.items()}
+    psnr = {}
+    if a.errors:
+        charts_py = ".venv-charts/bin/python" if os.path.exists(".venv-charts/bin/python") else sys.executable
+        err = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "charts", "image_error.py")
+
+        def psnr_of(ref, got):
+            out = subprocess.run([charts_py, err, ref, got], check=True, capture_output=True, text=True).stdout.strip().splitlines()[-1]
+            return float(out.split(",")[1])
+
+        fine = dict(scene, params=dict(scene["params"], step=scene["params"]["step"] / 4))
+        vtk_fine = os.path.join(a.out, "vtk-compare-vtk-fine.png")
+        vtk_frames(a.raw, meta, fine, 1, vtk_fine, a.threads)
+        psnr["vtk fixed-point ray cast"] = psnr_of(vtk_fine, os.path.join(a.out, "vtk-compare-vtk.png"))
+        gold = os.path.join(a.out, "vtk-compare-gold.png")
+        subprocess.run([f"{a.bin}/bt-render", forest, "-o", gold, "--scene", scene_path, "--gold", "--cpu"], check=True, capture_output=True)
+        for k, cmd in configs.items():
+            if k == "dense shader":
+                continue
+            subprocess.run(cmd[:cmd.index("--repeat")] + cmd[cmd.index("--repeat") + 2:], check=True, capture_output=True, env=env)
+            psnr[k] = psnr_of(gold, images[k])
     vtk_ms = med["vtk fixed-point ray cast"]
     rows = []
     for k, v in med.items():
-        print(f"{a.size}  {k:28s} {v:8.1f} ms   vtk / this: {vtk_ms / v:5.2f}")
-        rows.append({"git_rev": benchlib.git_rev(), "volume": a.raw, "size": a.size, "renderer": k, "ms": round(v, 1), "vtk_over_this": round(vtk_ms / v, 3),
+        q = f"   PSNR {psnr[k]:6.2f} dB" if k in psnr else ""
+        print(f"{a.size}  {k:34s} {v:8.1f} ms   vtk / this: {vtk_ms / v:5.2f}{q}")
+        rows.append({"psnr_vs_own_reference": f"{psnr[k]:.2f}" if k in psnr else "", "git_rev": benchlib.git_rev(), "volume": a.raw, "size": a.size, "renderer": k, "ms": round(v, 1), "vtk_over_this": round(vtk_ms / v, 3),
                      "runs_ms": " ".join(f"{x:.1f}" for x in runs[k]), "vtk_threads": threads,
                      "lavapipe_threads": a.threads or os.environ.get("LP_NUM_THREADS", "default")})
     print(f"target: a frame <= 0.3 s and 3x faster than VTK's CPU ray caster; bricktree {med['bricktree shader'] / 1000:.3f} s, "
