@@ -180,6 +180,7 @@ Image Streamer::frame(const Scene& s, FrameStats* out, bool load) {
   st.stand_ins = r_.stand_ins();
   Image img = r_.render(fs);
   st.render_ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+  st.pipeline_ms = r_.last_pipeline_ms();
   if (o_.accumulate) {
     acc_.add(img);
     img = acc_.mean();

@@ -50,6 +50,7 @@ struct FrameStats {
   size_t evicted = 0;
   size_t failed = 0;     // bricks given up on after a read error
   double render_ms = 0, load_mb_s = 0;
+  double pipeline_ms = 0;  // of render_ms, creating pipelines (VulkanRenderer::last_pipeline_ms)
   bool budget_limited = false;  // requests left unserved because every slot is in use
   bool waiting_for_stamps = false;  // the pool is full: the next frame records use, then evicts
   size_t scheduled = 0;         // loads started after this frame

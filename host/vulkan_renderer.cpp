@@ -3,6 +3,7 @@
 #include "parallel.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cfloat>
 #include <cmath>
 #include <cstdint>
@@ -99,6 +100,7 @@ struct VulkanRenderer::Impl {
   bool read_skips = false;   // the last frame's skips from the skip blocks
   LodState lod_state = LodState::Off;
   bool had_runs = false;    // ... had the run code
+  double pipeline_ms = 0;   // ... spent creating pipelines (a module's first use in this process)
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
   uint32_t texel_words = 0;
@@ -134,6 +136,12 @@ struct VulkanRenderer::Impl {
                           (quads ? 1u << 26 : 0u) | (coarse ? 1u << 27 : 0u) | (uint32_t(gradient) << 28);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
+      const auto t0 = std::chrono::steady_clock::now();
+      struct Timed {  // counted into pipeline_ms however the creation ends
+        double& ms;
+        std::chrono::steady_clock::time_point t0;
+        ~Timed() { ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(); }
+      } timed{pipeline_ms, t0};
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
                                            runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words, skip_table ? 1u : 0u, quads ? 1u : 0u,
@@ -364,6 +372,7 @@ static_assert(rm::kIsoBisections == BT_ISO_BISECTIONS);
 Image VulkanRenderer::render(const Scene& s) {
   Impl& m = *impl_;
   if (!m.loaded) throw Error("Vulkan renderer: nothing loaded");
+  m.pipeline_ms = 0;
   const Camera& c = s.camera;
   const RenderParams& p = s.params;
   gpu::FrameParams fp{};
@@ -688,6 +697,7 @@ bool VulkanRenderer::read_coarse_table() const { return impl_->read_coarse; }
 bool VulkanRenderer::read_skip_blocks() const { return impl_->read_skips; }
 LodState VulkanRenderer::lod_state() const { return impl_->lod_state; }
 bool VulkanRenderer::had_runs() const { return impl_->had_runs; }
+double VulkanRenderer::last_pipeline_ms() const { return impl_->pipeline_ms; }
 
 std::vector<std::pair<int, uint32_t>> VulkanRenderer::requested() const {
   const Impl& m = *impl_;

@@ -143,6 +143,9 @@ class VulkanRenderer {
   LodState lod_state() const;
   // Whether the last frame's module had the run code (RENDERING.md "Runs").
   bool had_runs() const;
+  // Milliseconds of the last render() spent creating pipelines: lavapipe compiles a module the
+  // first time a frame needs it (the first frame, a pool state's first frame), once a process.
+  double last_pipeline_ms() const;
   const BrickReader& reader() const;
 
  private:

@@ -49,7 +49,9 @@ check "--eye equal to --center" 'one_line_error 1 "must differ" "$bin/bt-render"
 check "--up along the view" 'one_line_error 1 "parallel" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --eye 0 0 0 --center 0 0 5 --up 0 0 1'
 # --stats FILE.csv: one row per streamed frame, the last one converged.
 "$bin/bt-render" "$tmp/f.btf" -o "$tmp/sc.exr" --scene "$tmp/s.json" --stats "$tmp/stats.csv" >"$tmp/sc.log"
-check "--stats FILE writes a row per frame" '[ "$(head -1 "$tmp/stats.csv" | cut -d, -f1-5)" = "view,frame,seconds,render_ms,resident" ] && [ $(($(wc -l <"$tmp/stats.csv") - 1)) -eq "$(grep -c "^frame " "$tmp/sc.log")" ] && tail -1 "$tmp/stats.csv" | grep -q ",1$"'
+check "--stats FILE writes a row per frame" '[ "$(head -1 "$tmp/stats.csv" | cut -d, -f1-5)" = "view,frame,seconds,render_ms,resident" ] && [ $(($(wc -l <"$tmp/stats.csv") - 1)) -eq "$(grep -c "^frame " "$tmp/sc.log")" ] && [ "$(tail -1 "$tmp/stats.csv" | cut -d, -f16)" = 1 ]'
+# The first frame creates its pipeline, and says how long that took of its render_ms.
+check "--stats FILE: pipeline_ms of the first frame, within its render_ms" 'awk -F, "NR == 1 { ok = \$17 == \"pipeline_ms\" } NR == 2 { ok = ok && \$17 > 0 && \$17 <= \$4 } END { exit !ok }" "$tmp/stats.csv"'
 check "--stats FILE must be .csv" 'one_line_error 1 "writes a .csv file" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --stats "$tmp/st.txt"'
 check "--stats FILE with the CPU reference" 'one_line_error 1 "needs a streamed forest" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --cpu --stats "$tmp/s2.csv" && [ ! -e "$tmp/s2.csv" ] && [ ! -e "$tmp/x.png" ]'
 # Render modes and cropping: options reach the renderer, a saved scene keeps them, bad values fail.

@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
     const std::string kFramesHeader = "frame,seconds,resident,pending,image\n";
     const std::string kStatsHeader =
         "view,frame,seconds,render_ms,resident,resident_MiB,pool_MiB,requested,pending,loaded,evicted,failed,load_MBps,accumulated,"
-        "budget_limited,converged\n";
+        "budget_limited,converged,pipeline_ms\n";
     {
       bt::OutputPlan plan;
       plan.read(input);
@@ -391,10 +391,10 @@ int main(int argc, char** argv) {
                       fs.budget_limited ? "  budget-limited" : "", fs.converged ? "  converged" : "");
         if (!stats_csv.empty()) {
           char row[320];
-          std::snprintf(row, sizeof row, "%d,%u,%.4f,%.2f,%zu,%.3f,%.3f,%zu,%zu,%zu,%zu,%zu,%.2f,%d,%d,%d\n", view_no + 1, fs.frame, secs,
+          std::snprintf(row, sizeof row, "%d,%u,%.4f,%.2f,%zu,%.3f,%.3f,%zu,%zu,%zu,%zu,%zu,%.2f,%d,%d,%d,%.2f\n", view_no + 1, fs.frame, secs,
                         fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0, double(fs.pool_bytes) / 1048576.0, fs.requested,
                         fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s, fs.accumulated, fs.budget_limited ? 1 : 0,
-                        fs.converged ? 1 : 0);
+                        fs.converged ? 1 : 0, fs.pipeline_ms);
           stats_rows += row;
         }
         const bool done = (fs.converged || fs.settled) && fs.accumulated >= accumulate;

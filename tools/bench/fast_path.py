@@ -8,7 +8,7 @@ and LOD frames (--lod-pixels 1, resident); streaming and LOD frames also with --
 (pass --states to choose). Per row the frame time of the bricktree shader over
 the dense shader's on the same raw volume and scene: medians of --reps alternated rounds of
 `bt-render --repeat` (streaming: the median render_ms of the frames before convergence, from
---stats). With --base-bin, the same rows for an older build too, side by side. Prints every
+--stats, less the pipeline creation a frame holds where the build reports it). With --base-bin, the same rows for an older build too, side by side. Prints every
 row, the worst, and the CPU model; writes CSV."""
 import argparse
 import csv
@@ -36,8 +36,12 @@ def median_ms(cmd):
 def streaming_ms(cmd, stats):
     subprocess.run(cmd + ["--stats", stats], check=True, capture_output=True)
     rows = list(csv.DictReader(open(stats)))
-    partial = [float(r["render_ms"]) for r in rows[1:-1]]  # after the roots-only frame, before convergence
-    return statistics.median(partial) if partial else float(rows[-1]["render_ms"])
+    # Less the pipeline creation a frame holds (a module's first use in the process, which a
+    # longer session pays once), where the build reports it (pipeline_ms, session 25 on).
+    def frame(r):
+        return float(r["render_ms"]) - float(r.get("pipeline_ms") or 0)
+    partial = [frame(r) for r in rows[1:-1]]  # after the roots-only frame, before convergence
+    return statistics.median(partial) if partial else frame(rows[-1])
 
 
 def main():
