@@ -232,11 +232,12 @@ float fetch(ivec3 v) {
 // Indexbrick, or one cell of a brick with one - is at least N voxels wide and aligned to N, so
 // each N-aligned block of voxels lies in one final box. A sample's taps (its corners, and shaded
 // also its gradient's: taps_lo ... taps_hi, at most four voxels) fall in at most two blocks per
-// axis when N >= 4 (N 2: central differences reach three): one walk per block instead of one per tap, and none while the next samples'
-// taps stay in the same blocks. In a block the value is base + lin * (x + N y + N^2 z): lin 1 in
-// a brick of voxel-sized cells, 0 (one cell's value) otherwise. The host turns this on for N >= 4,
-// or any N without a gradient (unshaded, not an isosurface: two corners per axis); off, the
-// literal per-tap walk. One SPIR-V module each (gpu_layout.h, BT_VARIANT_BLOCKS).
+// axis when N >= 4 (N 2: central differences reach three): one walk per block instead of one
+// per tap, and none while the next samples' taps stay in the same blocks. In a block the value
+// is base + lin * (x + N y + N^2 z): lin 1 in a brick of voxel-sized cells, 0 (one cell's value)
+// otherwise. The host turns this on for N >= 4, or any N without central differences' taps
+// (unshaded and not an isosurface, or forward or analytic gradients: at most three voxels per
+// axis); off, the literal per-tap walk. One SPIR-V module each (gpu_layout.h, BT_VARIANT_BLOCKS).
 #ifndef BT_VARIANT_BLOCKS
 #error "BT_VARIANT_BLOCKS: the build compiles the bricktree shader with and without block records"
 #endif
