@@ -135,8 +135,9 @@ TEST(Gradients, PartialPoolsRequestWhatTheReferenceFetches) {
             EXPECT_EQ(got, want) << what;
           } else {
             // Isosurfaces: the shader asks for a few bricks more than the reference (at most 5 of
-            // 345 here, with every kind, central differences included: a crossing found on one
-            // side only, by rounding), never fewer.
+            // 345 here, with every kind, central differences included), never fewer. With
+            // culling off they are equal: the two skip an isosurface's regions differently in a
+            // partial pool, the shader less (an open difference, not this test's subject).
             EXPECT_TRUE(std::includes(got.begin(), got.end(), want.begin(), want.end())) << what;
             EXPECT_LE(got.size(), want.size() + want.size() / 50 + 1) << what;
           }
