@@ -137,11 +137,6 @@ struct VulkanRenderer::Impl {
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const auto t0 = std::chrono::steady_clock::now();
-      struct Timed {  // counted into pipeline_ms however the creation ends
-        double& ms;
-        std::chrono::steady_clock::time_point t0;
-        ~Timed() { ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(); }
-      } timed{pipeline_ms, t0};
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
       const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
                                            runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words, skip_table ? 1u : 0u, quads ? 1u : 0u,
@@ -168,6 +163,7 @@ struct VulkanRenderer::Impl {
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_DENSE_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS, 1}, texel);
       }
+      pipeline_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     }
     return *p;
   }

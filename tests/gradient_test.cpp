@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <random>
 
 #include "brick_pool.h"
 #include "dense_volume.h"
@@ -32,14 +31,6 @@ Scene scene_of(const Forest& f, Gradient g, RenderMode mode, bool shading) {
   s.params.mode = mode;
   s.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
   return s;
-}
-
-std::vector<std::pair<int, uint32_t>> reference_requests(const ref::ForestData& fd, const ref::Residency& res) {
-  std::vector<std::pair<int, uint32_t>> out;
-  for (size_t t = 0; t < fd.trees.size(); ++t)
-    for (uint32_t b = 0; b < fd.trees[t].num_value_bricks(); ++b)
-      if (res.requested(int(t), b)) out.emplace_back(int(t), b);
-  return out;
 }
 
 }  // namespace
@@ -116,20 +107,14 @@ TEST(Gradients, PartialPoolsRequestWhatTheReferenceFetches) {
     r.load_forest(f);
     for (int pattern = 1; pattern < 3; ++pattern) {
       ref::Residency res(fd, true);
-      std::mt19937 rng(uint32_t(n * 10 + pattern));
-      for (size_t t = 0; t < fd.trees.size(); ++t)
-        for (uint32_t b = 1; b < fd.trees[t].num_value_bricks(); ++b) {
-          const bool keep = rng() % (pattern + 1) != 0;
-          res.set_resident(int(t), b, keep);
-          r.set_resident(int(t), b, keep);
-        }
+      test::set_random_residency(fd, res, r, pattern, uint32_t(n * 10 + pattern));
       for (Gradient g : kNewKinds)
         for (RenderMode mode : {RenderMode::Dvr, RenderMode::Iso}) {
           const Scene s = scene_of(f, g, mode, true);
           const std::string what = std::string(gradient_name(g)) + " N " + std::to_string(n) + " pattern " + std::to_string(pattern) + " " + mode_name(mode);
           res.clear_requests();
           EXPECT_EQ(over(r.render(s), ref::render_forest(fd, s, &res)), 0u) << what;
-          const auto want = reference_requests(fd, res), got = r.requested();
+          const auto want = test::reference_requests(fd, res), got = r.requested();
           EXPECT_FALSE(want.empty()) << what;
           if (mode == RenderMode::Dvr) {
             EXPECT_EQ(got, want) << what;

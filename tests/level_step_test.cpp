@@ -19,18 +19,6 @@ using namespace bt;
 
 namespace {
 
-// Roots only (pattern 0) or a random part of the other bricks (pattern 1: half, 2: two thirds),
-// the same in the reference's residency and the renderer's pool.
-void set_pattern(const ref::ForestData& fd, ref::Residency& res, vk::VulkanRenderer& r, int pattern, uint32_t seed) {
-  std::mt19937 rng(seed);
-  for (size_t t = 0; t < fd.trees.size(); ++t)
-    for (uint32_t b = 1; b < fd.trees[t].num_value_bricks(); ++b) {
-      const bool keep = pattern != 0 && rng() % uint32_t(pattern + 1) != 0;
-      res.set_resident(int(t), b, keep);
-      r.set_resident(int(t), b, keep);
-    }
-}
-
 Scene scene_of(const Forest& f, RenderMode mode, bool shaded, float lod) {
   Scene s = test::test_scene(f.meta(), 44, 36);
   s.params.mode = mode;
@@ -59,9 +47,9 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
   ref::Residency res(fd, true);
   int differs = 0, tables = 0, coarse_tables = 0, cuts = 0;
   for (int pattern : {0, 1, 2}) {
-    set_pattern(fd, res, r, pattern, 100 * n + uint32_t(pattern));
-    set_pattern(fd, res, walked, pattern, 100 * n + uint32_t(pattern));
-    set_pattern(fd, res, rc, pattern, 100 * n + uint32_t(pattern));
+    test::set_random_residency(fd, res, r, pattern, 100 * n + uint32_t(pattern));
+    test::set_random_residency(fd, res, walked, pattern, 100 * n + uint32_t(pattern));
+    test::set_random_residency(fd, res, rc, pattern, 100 * n + uint32_t(pattern));
     for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip})
       for (bool shaded : {false, true}) {
         if (mode == RenderMode::Mip && shaded) continue;
@@ -127,7 +115,7 @@ TEST(LevelStep, CompletePoolIsTheFixedStepImageAndStreamsToIt) {
       ref::Residency none(fd, true);
       vk::VulkanRenderer streamed(test::vulkan_options());
       streamed.load_forest(f);
-      set_pattern(fd, none, streamed, 0, 1);
+      test::set_random_residency(fd, none, streamed, 0, 1);
       Image last;
       int frames = 0;
       for (; frames < 20; ++frames) {

@@ -422,10 +422,7 @@ TEST(Cropping, BricksOutsideTheBoxAreNeverRequested) {
     s.params.crop.hi = hi;
     r.render(s);
     ref::render_forest(fd, s, &res);
-    std::vector<std::pair<int, uint32_t>> want;
-    for (size_t t = 0; t < fd.trees.size(); ++t)
-      for (uint32_t b = 0; b < fd.trees[t].num_value_bricks(); ++b)
-        if (res.requested(int(t), b)) want.emplace_back(int(t), b);
+    const std::vector<std::pair<int, uint32_t>> want = test::reference_requests(fd, res);
     EXPECT_EQ(r.requested(), want);
     EXPECT_FALSE(want.empty());
     if (!invert_check) EXPECT_EQ(outside(want), 0) << "cropped: a brick outside the box was requested";

@@ -99,22 +99,35 @@ TEST(ReferenceAnalytic, LinearRampIsReproducedExactlyByBothSamplers) {
   (void)dense;
 }
 
-// rm::gradient shares corners between the six taps; it must be SEMANTICS.md's central
-// difference of s at p +- e_a, clamping included (points within a voxel of every face).
-TEST(ReferenceAnalytic, SharedCornerGradientIsTheCentralDifferenceOfSamples) {
+// The smooth field of the gradient tests on a 9x12x7 volume, as a forest (N 4, depth 2) with its
+// sampler, and s(p): the trilinear sample of the dense volume, SEMANTICS.md's sample function.
+struct GradientField {
   test::TempDir dir;
   const Dims d{9, 12, 7};
-  auto v = make_volume(dir, "g", d, [](auto x, auto y, auto z) { return float(std::sin(0.9 * double(x)) + 0.3 * double(y * z) + 0.1 * double(x * x)); });
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
-  const ref::ForestData fd = ref::ForestData::load(Forest::open(dir / "f.btf"));
-  const ref::DenseVolume dense = ref::load_dense(v.desc);
-  ref::ForestSampler fs(fd, nullptr, ref::Lod{}, true);
-  const auto s = [&](glm::vec3 p) {
+  test::Volume v = make_volume(dir, "g", d, [](auto x, auto y, auto z) {
+    return float(std::sin(0.9 * double(x)) + 0.3 * double(y * z) + 0.1 * double(x * x));
+  });
+  ref::ForestData fd = build(v, dir);
+  ref::DenseVolume dense = ref::load_dense(v.desc);
+  ref::ForestSampler fs{fd, nullptr, ref::Lod{}, true};
+  static ref::ForestData build(const test::Volume& v, test::TempDir& dir) {
+    build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
+    return ref::ForestData::load(Forest::open(dir / "f.btf"));
+  }
+  float s(glm::vec3 p) const {
     const rm::Corners k = rm::corners_of(p, d);
     float c[8];
     for (int i = 0; i < 8; ++i) c[i] = dense.at(k.x(i), k.y(i), k.z(i));
     return rm::trilinear(c, p - k.floor_p);
-  };
+  }
+};
+
+// rm::gradient shares corners between the six taps; it must be SEMANTICS.md's central
+// difference of s at p +- e_a, clamping included (points within a voxel of every face).
+TEST(ReferenceAnalytic, SharedCornerGradientIsTheCentralDifferenceOfSamples) {
+  GradientField field;
+  const ref::ForestSampler& fs = field.fs;
+  const auto s = [&](glm::vec3 p) { return field.s(p); };
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> ux(-0.5f, 8.5f), uy(-0.5f, 11.5f), uz(-0.5f, 6.5f);
   for (int i = 0; i < 3000; ++i) {
@@ -136,19 +149,10 @@ TEST(ReferenceAnalytic, SharedCornerGradientIsTheCentralDifferenceOfSamples) {
 // included, and the trilinear cell's own derivative, which equals a difference quotient taken
 // inside the cell and, on a linear field, the field's slope wherever no corner is clamped.
 TEST(ReferenceAnalytic, ForwardAndAnalyticGradientsAreTheirDefinitions) {
-  test::TempDir dir;
-  const Dims d{9, 12, 7};
-  auto v = make_volume(dir, "g", d, [](auto x, auto y, auto z) { return float(std::sin(0.9 * double(x)) + 0.3 * double(y * z) + 0.1 * double(x * x)); });
-  build_forest(v.desc, dir / "f.btf", test::quiet_options(4, 2));
-  const ref::ForestData fd = ref::ForestData::load(Forest::open(dir / "f.btf"));
-  const ref::DenseVolume dense = ref::load_dense(v.desc);
-  ref::ForestSampler fs(fd, nullptr, ref::Lod{}, true);
-  const auto s = [&](glm::vec3 p) {
-    const rm::Corners k = rm::corners_of(p, d);
-    float c[8];
-    for (int i = 0; i < 8; ++i) c[i] = dense.at(k.x(i), k.y(i), k.z(i));
-    return rm::trilinear(c, p - k.floor_p);
-  };
+  GradientField field;
+  const Dims& d = field.d;
+  const ref::ForestSampler& fs = field.fs;
+  const auto s = [&](glm::vec3 p) { return field.s(p); };
   std::mt19937 rng(12);
   std::uniform_real_distribution<float> ux(-0.5f, 8.5f), uy(-0.5f, 11.5f), uz(-0.5f, 6.5f), u(0.05f, 0.95f);
   for (int i = 0; i < 3000; ++i) {
@@ -174,7 +178,7 @@ TEST(ReferenceAnalytic, ForwardAndAnalyticGradientsAreTheirDefinitions) {
     }
   }
   // A linear field: every kind gives its slope away from the faces.
-  auto lin = make_volume(dir, "lin", d, [](auto x, auto y, auto z) { return float(0.5 * double(x) - 0.25 * double(y) + 2.0 * double(z)); });
+  auto lin = make_volume(field.dir, "lin", d, [](auto x, auto y, auto z) { return float(0.5 * double(x) - 0.25 * double(y) + 2.0 * double(z)); });
   const ref::DenseVolume ld = ref::load_dense(lin.desc);
   for (Gradient g : {Gradient::Central, Gradient::Forward, Gradient::Analytic}) {
     const glm::vec3 p(3.3f, 4.6f, 2.2f);

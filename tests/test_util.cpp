@@ -100,6 +100,24 @@ void open_half_resident(vk::VulkanRenderer& r, const Forest& f, uint32_t seed) {
       if (rng() % 2) r.set_resident(t, b, true);
 }
 
+void set_random_residency(const ref::ForestData& fd, ref::Residency& res, vk::VulkanRenderer& r, int pattern, uint32_t seed) {
+  std::mt19937 rng(seed);
+  for (size_t t = 0; t < fd.trees.size(); ++t)
+    for (uint32_t b = 1; b < fd.trees[t].num_value_bricks(); ++b) {
+      const bool keep = pattern != 0 && rng() % uint32_t(pattern + 1) != 0;
+      res.set_resident(int(t), b, keep);
+      r.set_resident(int(t), b, keep);
+    }
+}
+
+std::vector<std::pair<int, uint32_t>> reference_requests(const ref::ForestData& fd, const ref::Residency& res) {
+  std::vector<std::pair<int, uint32_t>> out;
+  for (size_t t = 0; t < fd.trees.size(); ++t)
+    for (uint32_t b = 0; b < fd.trees[t].num_value_bricks(); ++b)
+      if (res.requested(int(t), b)) out.emplace_back(int(t), b);
+  return out;
+}
+
 }  // namespace bt::test
 
 bool bt::test::identical(const Image& a, const Image& b) {

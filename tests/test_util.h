@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "builder.h"
+#include "forest_sampler.h"
 #include "forest.h"
 #include "image.h"
 #include "scene.h"
@@ -47,6 +48,11 @@ vk::RendererOptions vulkan_options();
 // Opens f in r with roots only, then makes a random half of its other bricks resident (the
 // same half for the same seed).
 void open_half_resident(vk::VulkanRenderer& r, const Forest& f, uint32_t seed);
+// Roots only (pattern 0) or a random part of the other bricks (pattern 1: half, 2: two thirds),
+// the same in the reference's residency and the renderer's pool.
+void set_random_residency(const ref::ForestData& fd, ref::Residency& res, vk::VulkanRenderer& r, int pattern, uint32_t seed);
+// The bricks the reference asked for since res.clear_requests(), in VulkanRenderer::requested()'s order.
+std::vector<std::pair<int, uint32_t>> reference_requests(const ref::ForestData& fd, const ref::Residency& res);
 // Same size and the same bits in every channel of every pixel.
 bool identical(const Image& a, const Image& b);
 

@@ -142,13 +142,7 @@ TEST(VulkanResidency, PartialPoolMatchesTheReferenceAndRequestsTheSameBricks) {
     r.load_forest(f);
     for (int pattern = 0; pattern < 3; ++pattern) {
       ref::Residency res(fd, true);
-      std::mt19937 rng(uint32_t(n * 10 + pattern));
-      for (size_t t = 0; t < fd.trees.size(); ++t)
-        for (uint32_t b = 1; b < fd.trees[t].num_value_bricks(); ++b) {
-          const bool keep = pattern == 0 ? false : rng() % (pattern + 1) != 0;
-          res.set_resident(int(t), b, keep);
-          r.set_resident(int(t), b, keep);
-        }
+      test::set_random_residency(fd, res, r, pattern, uint32_t(n * 10 + pattern));
       for (bool lod : {false, true}) {
         Scene s = scene_for(f.meta(), 40, 36);
         s.params.lod_pixels = lod ? 3.0f : 0.0f;
@@ -156,10 +150,7 @@ TEST(VulkanResidency, PartialPoolMatchesTheReferenceAndRequestsTheSameBricks) {
         const Image want = ref::render_forest(fd, s, &res);
         const Image got = r.render(s);
         expect_close(got, want, "N " + std::to_string(n) + " pattern " + std::to_string(pattern));
-        std::vector<std::pair<int, uint32_t>> want_req;
-        for (size_t t = 0; t < fd.trees.size(); ++t)
-          for (uint32_t b = 0; b < fd.trees[t].num_value_bricks(); ++b)
-            if (res.requested(int(t), b)) want_req.emplace_back(int(t), b);
+        const std::vector<std::pair<int, uint32_t>> want_req = test::reference_requests(fd, res);
         EXPECT_EQ(r.requested(), want_req) << "N " << n << " pattern " << pattern << " lod " << lod;
         EXPECT_FALSE(want_req.empty()) << "a pool missing bricks must request some";
       }
