@@ -118,11 +118,11 @@ inline glm::vec3 gradient_analytic(const float c[8], glm::vec3 f) {
   return {gx, gy, gz};
 }
 
-// The scene's gradient (Shading::gradient) at p, from its corners c.
+// The scene's gradient (Shading::gradient) at p, from its corners c; v = trilinear(c, f).
 template <class Fetch>
-glm::vec3 gradient_of(Gradient kind, const Corners& k, const float c[8], glm::vec3 f, const Dims& d, Fetch&& fetch) {
+glm::vec3 gradient_of(Gradient kind, const Corners& k, const float c[8], float v, glm::vec3 f, const Dims& d, Fetch&& fetch) {
   if (kind == Gradient::Analytic) return gradient_analytic(c, f);
-  if (kind == Gradient::Forward) return gradient_forward(k, c, trilinear(c, f), f, d, fetch);
+  if (kind == Gradient::Forward) return gradient_forward(k, c, v, f, d, fetch);
   return gradient(k, c, f, d, fetch);
 }
 

@@ -134,11 +134,11 @@ float ForestSampler::sample(glm::vec3 p, float c[8]) const {
   return rm::trilinear(c, p - k.floor_p);
 }
 
-glm::vec3 ForestSampler::gradient(glm::vec3 p, const float c[8], Gradient kind) const {
+glm::vec3 ForestSampler::gradient(glm::vec3 p, const float c[8], float v, Gradient kind) const {
   const rm::Corners k = rm::corners_of(p, dims());
   Cursor cur;
   Cursor* cp = reuse_ ? &cur : nullptr;
-  return rm::gradient_of(kind, k, c, p - k.floor_p, dims(), [&](int64_t x, int64_t y, int64_t z) { return fetch(x, y, z, cp); });
+  return rm::gradient_of(kind, k, c, v, p - k.floor_p, dims(), [&](int64_t x, int64_t y, int64_t z) { return fetch(x, y, z, cp); });
 }
 
 bool ForestSampler::skip_box(glm::vec3 p, const SkipTest& test, SkipBox& box) const {

@@ -83,7 +83,8 @@ class ForestSampler {
   }
   // The sample, and its 8 corner values (rm::trilinear order) for gradient().
   float sample(glm::vec3 p, float c[8]) const;
-  glm::vec3 gradient(glm::vec3 p, const float c[8], Gradient kind = Gradient::Central) const;
+  // v: the sample at p (what sample(p, c) returned), which forward differences subtract.
+  glm::vec3 gradient(glm::vec3 p, const float c[8], float v, Gradient kind = Gradient::Central) const;
   // The coarsest brick on floor(p)'s path whose range the test skips and that holds all 8
   // corners of p.
   bool skip_box(glm::vec3 p, const SkipTest& test, SkipBox& box) const;

@@ -21,9 +21,9 @@ class DenseSampler {
     for (int i = 0; i < 8; ++i) c[i] = v_.at(k.x(i), k.y(i), k.z(i));
     return rm::trilinear(c, p - k.floor_p);
   }
-  glm::vec3 gradient(glm::vec3 p, const float c[8], Gradient kind) const {
+  glm::vec3 gradient(glm::vec3 p, const float c[8], float v, Gradient kind) const {
     const rm::Corners k = rm::corners_of(p, v_.dims);
-    return rm::gradient_of(kind, k, c, p - k.floor_p, v_.dims, [&](int64_t x, int64_t y, int64_t z) { return v_.at(x, y, z); });
+    return rm::gradient_of(kind, k, c, v, p - k.floor_p, v_.dims, [&](int64_t x, int64_t y, int64_t z) { return v_.at(x, y, z); });
   }
   bool skip_box(glm::vec3, const SkipTest&, SkipBox&) const { return false; }
   int64_t level_cells(glm::vec3) const { return 1; }  // no stand-ins
@@ -111,7 +111,7 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
     const float a = rm::correct_opacity(tf.a, h * float(cells));
     glm::vec3 rgb(tf.r, tf.g, tf.b);
     if (prm.shading.enabled) {
-      const glm::vec3 g = s.gradient(p, corner, prm.shading.gradient);
+      const glm::vec3 g = s.gradient(p, corner, v, prm.shading.gradient);
       rgb = rm::shade(rgb, g, eye, prm.shading, window, spacing);
     }
     const float w = (1.0f - alpha_acc) * a;
@@ -202,9 +202,9 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
         else b = m;
       }
       const glm::vec3 ph = point_at(r, 0.5f * (a + b));
-      s.sample(ph, corner);
+      const float vh = s.sample(ph, corner);
       const glm::vec4 tf = rm::tf_lookup(sc.tf, iso);
-      const glm::vec3 rgb = rm::shade_surface(glm::vec3(tf.r, tf.g, tf.b), s.gradient(ph, corner, prm.shading.gradient), rm::eye_world(-r.d, spacing), prm.shading, spacing);
+      const glm::vec3 rgb = rm::shade_surface(glm::vec3(tf.r, tf.g, tf.b), s.gradient(ph, corner, vh, prm.shading.gradient), rm::eye_world(-r.d, spacing), prm.shading, spacing);
       return {rgb.r, rgb.g, rgb.b, 1.0f};
     }
     if (skip) {

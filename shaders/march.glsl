@@ -10,7 +10,7 @@
 // shader's), and the arrays indexed by the axis went to per-lane loads from memory.
 float gradient_diff(float plus[8], float minus[8], vec3 f) { return 0.5 * (trilinear(plus, f) - trilinear(minus, f)); }
 
-vec3 gradient_at(vec3 p, float c[8]) {
+vec3 gradient_at(vec3 p, float c[8], float v) {  // v: the sample at p, trilinear(c, p - floor(p))
   vec3 f = p - floor(p);
   if (kGradient == BT_GRADIENT_ANALYTIC) {  // as rm::gradient_analytic: the corners alone
     return vec3(lerp1(lerp1(c[1] - c[0], c[3] - c[2], f.y), lerp1(c[5] - c[4], c[7] - c[6], f.y), f.z),
@@ -30,7 +30,6 @@ vec3 gradient_at(vec3 p, float c[8]) {
   float zp[8] = float[8](c[4], c[5], c[6], c[7], voxel_at(ivec3(i0.x, i0.y, hi.z)), voxel_at(ivec3(i1.x, i0.y, hi.z)),
                          voxel_at(ivec3(i0.x, i1.y, hi.z)), voxel_at(ivec3(i1.x, i1.y, hi.z)));
   if (kGradient == BT_GRADIENT_FORWARD) {  // as rm::gradient_forward
-    float v = trilinear(c, f);
     return vec3(trilinear(xp, f) - v, trilinear(yp, f) - v, trilinear(zp, f) - v);
   }
   float xm[8] = float[8](voxel_at(ivec3(lo.x, i0.y, i0.z)), c[0], voxel_at(ivec3(lo.x, i1.y, i0.z)), c[2],
@@ -310,7 +309,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
           if (tf.a > 0.0) {
             float a = correct_opacity(tf.a, hs);
             vec3 rgb = tf.rgb;
-            if (kShading) rgb = shade(rgb, gradient_at(p, cv), eye);
+            if (kShading) rgb = shade(rgb, gradient_at(p, cv, v), eye);
             float w = (1.0 - acc) * a;
             c += w * rgb;
             acc += w;
@@ -476,9 +475,9 @@ vec4 iso_hit(vec3 o, vec3 d, float a, float b, bool below_a, float iso) {
     else b = m;
   }
   vec3 ph = point_at(o, d, 0.5 * (a + b));
-  sample_at(ph, cv);
+  float vh = sample_at(ph, cv);
   vec4 tf = tf_lookup(iso);
-  return vec4(shade_surface(tf.rgb, gradient_at(ph, cv), eye_world(-d)), 1.0);
+  return vec4(shade_surface(tf.rgb, gradient_at(ph, cv, vh), eye_world(-d)), 1.0);
 }
 
 // Isosurface, as the reference's march_iso. Between passes the last sample's t, side and

@@ -139,8 +139,8 @@ TEST(ReferenceAnalytic, SharedCornerGradientIsTheCentralDifferenceOfSamples) {
       want[a] = 0.5f * (s(p + e) - s(p - e));
     }
     float c[8];
-    fs.sample(p, c);
-    const glm::vec3 got = fs.gradient(p, c);
+    const float v = fs.sample(p, c);
+    const glm::vec3 got = fs.gradient(p, c, v);
     for (int a = 0; a < 3; ++a) ASSERT_NEAR(got[a], want[a], 1e-4f * (1.0f + std::fabs(want[a]))) << "axis " << a << " at " << p.x << "," << p.y << "," << p.z;
   }
 }
@@ -158,8 +158,8 @@ TEST(ReferenceAnalytic, ForwardAndAnalyticGradientsAreTheirDefinitions) {
   for (int i = 0; i < 3000; ++i) {
     const glm::vec3 p(ux(rng), uy(rng), uz(rng));
     float c[8];
-    fs.sample(p, c);
-    const glm::vec3 fwd = fs.gradient(p, c, Gradient::Forward);
+    const float v = fs.sample(p, c);
+    const glm::vec3 fwd = fs.gradient(p, c, v, Gradient::Forward);
     for (int a = 0; a < 3; ++a) {
       glm::vec3 e(0.0f);
       e[a] = 1.0f;
@@ -168,8 +168,8 @@ TEST(ReferenceAnalytic, ForwardAndAnalyticGradientsAreTheirDefinitions) {
     }
     // Inside one cell (corners unclamped), central quotients of the cell's own interpolant.
     const glm::vec3 q = glm::floor(glm::clamp(p, glm::vec3(0.0f), glm::vec3(d[0] - 2, d[1] - 2, d[2] - 2))) + glm::vec3(u(rng), u(rng), u(rng));
-    fs.sample(q, c);
-    const glm::vec3 an = fs.gradient(q, c, Gradient::Analytic);
+    const float vq = fs.sample(q, c);
+    const glm::vec3 an = fs.gradient(q, c, vq, Gradient::Analytic);
     for (int a = 0; a < 3; ++a) {
       glm::vec3 e(0.0f);
       e[a] = 0.01f;
@@ -185,7 +185,7 @@ TEST(ReferenceAnalytic, ForwardAndAnalyticGradientsAreTheirDefinitions) {
     const rm::Corners k = rm::corners_of(p, d);
     float c[8];
     for (int i = 0; i < 8; ++i) c[i] = ld.at(k.x(i), k.y(i), k.z(i));
-    const glm::vec3 got = rm::gradient_of(g, k, c, p - k.floor_p, d, [&](int64_t x, int64_t y, int64_t z) { return ld.at(x, y, z); });
+    const glm::vec3 got = rm::gradient_of(g, k, c, rm::trilinear(c, p - k.floor_p), p - k.floor_p, d, [&](int64_t x, int64_t y, int64_t z) { return ld.at(x, y, z); });
     EXPECT_NEAR(got.x, 0.5f, 1e-5f) << gradient_name(g);
     EXPECT_NEAR(got.y, -0.25f, 1e-5f) << gradient_name(g);
     EXPECT_NEAR(got.z, 2.0f, 1e-5f) << gradient_name(g);
