@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// Opacity-zero test of a value range under a transfer function (SEMANTICS.md "Culling"). One
-// definition for the CPU reference and for the Vulkan host, which evaluates it per brick and
-// hands the shader the answers, so that both renderers skip exactly the same bricks.
+// Opacity-zero test of a value range under a transfer function (SEMANTICS.md "Culling"), for the
+// Vulkan host, which evaluates it per brick and hands the shader the answers. The CPU reference
+// has its own (cpu_reference/skip_rule.h), written apart; tests/skip_rule_test.cpp checks that
+// both skip the same ranges, which the request tests need.
 #include <limits>
 #include <vector>
 

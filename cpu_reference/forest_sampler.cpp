@@ -141,7 +141,7 @@ glm::vec3 ForestSampler::gradient(glm::vec3 p, const float c[8], float v, Gradie
   return rm::gradient_of(kind, k, c, v, p - k.floor_p, dims(), [&](int64_t x, int64_t y, int64_t z) { return fetch(x, y, z, cp); });
 }
 
-bool ForestSampler::skip_box(glm::vec3 p, const SkipTest& test, SkipBox& box) const {
+bool ForestSampler::skip_box(glm::vec3 p, const SkipRule& test, SkipBox& box) const {
   const Dims& d = dims();
   const rm::Corners k = rm::corners_of(p, d);
   const int64_t* i0 = k.i0;

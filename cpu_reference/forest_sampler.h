@@ -10,7 +10,7 @@
 
 #include "forest.h"
 #include "scene.h"
-#include "tf_culling.h"
+#include "skip_rule.h"
 
 namespace bt::ref {
 
@@ -87,7 +87,7 @@ class ForestSampler {
   glm::vec3 gradient(glm::vec3 p, const float c[8], float v, Gradient kind = Gradient::Central) const;
   // The coarsest brick on floor(p)'s path whose range the test skips and that holds all 8
   // corners of p.
-  bool skip_box(glm::vec3 p, const SkipTest& test, SkipBox& box) const;
+  bool skip_box(glm::vec3 p, const SkipRule& test, SkipBox& box) const;
 
  private:
   // `stand`: false returned because the child exists but is not used (not resident, or LOD).

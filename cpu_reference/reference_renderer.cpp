@@ -25,7 +25,7 @@ class DenseSampler {
     const rm::Corners k = rm::corners_of(p, v_.dims);
     return rm::gradient_of(kind, k, c, v, p - k.floor_p, v_.dims, [&](int64_t x, int64_t y, int64_t z) { return v_.at(x, y, z); });
   }
-  bool skip_box(glm::vec3, const SkipTest&, SkipBox&) const { return false; }
+  bool skip_box(glm::vec3, const SkipRule&, SkipBox&) const { return false; }
   int64_t level_cells(glm::vec3) const { return 1; }  // no stand-ins
 
  private:
@@ -72,7 +72,7 @@ bool in_volume(const rm::Ray& r, const Dims& d, float& t0, float& t1) {
 }
 
 template <class S>
-glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st,
+glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipRule* cull, float jitter, RenderStats& st,
                  glm::vec3 spacing) {
   const Dims& d = s.dims();
   const RenderParams& prm = sc.params;
@@ -126,7 +126,7 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
 // Maximum intensity projection: the TF's colour of the largest sample, over the background
 // with the TF's opacity (not corrected for the step: there is one value per ray).
 template <class S>
-glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st,
+glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipRule* cull, float jitter, RenderStats& st,
                     glm::vec3 /*spacing: MIP is not shaded*/) {
   const Dims& d = s.dims();
   const glm::vec3 bg = sc.params.background;
@@ -134,8 +134,7 @@ glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
   if (!in_volume(r, d, t0, t1)) return {bg.r, bg.g, bg.b, 0.0f};
   const float h = sc.params.step;
   const auto t_at = [&](int64_t k) { return t0 + (float(k) + jitter) * h; };
-  SkipTest test;
-  test.mode = RenderMode::Mip;
+  SkipRule test(RenderMode::Mip, sc.tf, 0.0f);
   float mx = -std::numeric_limits<float>::infinity();
   for (int64_t k = 0;; ++k) {
     const float t = t_at(k);
@@ -143,7 +142,7 @@ glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
     const glm::vec3 p = point_at(r, t);
     if (!sc.params.crop.keeps(p)) continue;
     SkipBox box;
-    test.ray_max = mx;
+    test.set_ray_max(mx);
     if (cull && s.skip_box(p, test, box)) {
       const int64_t last = last_in_box(r, t1, k, box, d, t_at);
       st.skipped += uint64_t(last - k + 1);
@@ -167,7 +166,7 @@ glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
 // gradient there; opaque. Skipped regions lie on one side: the sample where a skip starts is
 // taken (it gives their side), and the last skipped sample is the next pair's first.
 template <class S>
-glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st,
+glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipRule* cull, float jitter, RenderStats& st,
                  glm::vec3 spacing) {
   const Dims& d = s.dims();
   const RenderParams& prm = sc.params;
@@ -176,9 +175,7 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
   if (!in_volume(r, d, t0, t1)) return {bg.r, bg.g, bg.b, 0.0f};
   const float h = prm.step, iso = prm.iso_value;
   const auto t_at = [&](int64_t k) { return t0 + (float(k) + jitter) * h; };
-  SkipTest test;
-  test.mode = RenderMode::Iso;
-  test.iso = iso;
+  const SkipRule test(RenderMode::Iso, sc.tf, iso);
   bool have = false, below_prev = false;
   float t_prev = 0;
   float corner[8];
@@ -224,7 +221,7 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipTes
 }
 
 template <class S>
-glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const SkipTest* cull, float jitter, RenderStats& st,
+glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const SkipRule* cull, float jitter, RenderStats& st,
                  glm::vec3 spacing) {
   switch (sc.params.mode) {
     case RenderMode::Mip: return march_mip(s, r, sc, cull, jitter, st, spacing);
@@ -237,11 +234,7 @@ template <class S>
 Image render(const S& s, const VolumeFrame& frame, const Scene& sc, bool culling, RenderStats* stats) {
   const Camera& cam = sc.camera;
   Image img(cam.width, cam.height);
-  const TfCulling tf_cull(sc.tf);
-  SkipTest cull;
-  cull.mode = sc.params.mode;
-  cull.tf = &tf_cull;
-  cull.iso = sc.params.iso_value;
+  const SkipRule cull(sc.params.mode, sc.tf, sc.params.iso_value);
   std::atomic<uint64_t> samples{0}, skipped{0};
   bt::parallel_for_2d(cam.height, cam.width, 16, [&](int y0, int y1, int x0, int x1) {
     RenderStats st;
