@@ -161,8 +161,7 @@ void BrickReader::read_values(const TreeFile& tf, uint64_t at, uint32_t count, s
     // The source pages too, in one call; EFAULT: the file is shorter now than when it was
     // mapped, and the pread below says so.
     const std::byte* src = tf.map + at;
-    if (populate_for_reading(tf.map + lo, size_t(hi - lo)) != EFAULT &&
-        copy_guarded(tf.map + lo, tf.map + hi, [&] {
+    if (populate_for_reading(tf.map + lo, size_t(hi - lo)) != EFAULT && copy_guarded(tf.map + lo, tf.map + hi, [&] {
           for (uint32_t q = a; q < b; ++q)
             if (values[q]) copy_streamed(values[q], src + uint64_t(q) * vb, vb);
           end_streamed_copies();
@@ -250,7 +249,8 @@ void BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* 
   const int level = level_of(tree, first);
   const auto& e = t.levels[size_t(level)];
   if (count == 0 || first + uint64_t(count) > uint64_t(e.first_value_brick) + e.num_value_bricks)
-    throw Error(t.bin_path + ": bricks " + std::to_string(first) + ".." + std::to_string(first + count - 1) + " are not one level");
+    throw Error(t.bin_path + ": bricks " + std::to_string(first) + ".." + std::to_string(first + count - 1) +
+                " are not one level");
   const ForestMeta& m = f_.meta();
   const auto lay = format::level_layout(e.num_value_bricks, e.num_index_bricks, m.brick_size, dtype_size(m.dtype));
   const uint64_t i = first - e.first_value_brick;
@@ -280,7 +280,8 @@ void BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* 
   if (lo >= 0) {
     const size_t n = size_t(hi - lo + 1) * cells;
     if (index.size() < n) index.resize(n);
-    read(fh, index.data(), n * sizeof(int32_t), e.offset + lay.index + uint64_t(uint32_t(lo) - e.first_index_brick) * lay.index_brick_bytes);
+    read(fh, index.data(), n * sizeof(int32_t),
+         e.offset + lay.index + uint64_t(uint32_t(lo) - e.first_index_brick) * lay.index_brick_bytes);
   }
   for (uint32_t k = 0; k < count; ++k) {
     if (!values[k]) continue;  // a brick the caller reads past
@@ -296,7 +297,8 @@ void BrickReader::read_run(int tree, uint32_t first, uint32_t count, std::byte* 
     const int32_t* src = index.data() + size_t(d.index_brick - lo) * cells;
     for (size_t c = 0; c < cells; ++c)
       if (src[c] < -1 || (src[c] >= 0 && uint64_t(src[c]) >= t.num_value_bricks))
-        throw Error(t.bin_path + ": brick " + std::to_string(first + k) + " has child id " + std::to_string(src[c]) + " out of range");
+        throw Error(t.bin_path + ": brick " + std::to_string(first + k) + " has child id " + std::to_string(src[c]) +
+                    " out of range");
     d.children.assign(src, src + cells);
   }
   read_values(fh, e.offset + lay.values + i * lay.value_brick_bytes, count, values);

@@ -18,9 +18,9 @@ namespace bt {
 
 struct NodeData {
   int level = 0;
-  int32_t index_brick = -1;          // -1: no Indexbrick (every cell is final)
-  float range[2] = {0, 0};           // apron min, max
-  std::vector<int32_t> children;     // N^3 child ids, -1 = collapsed; empty without an Indexbrick
+  int32_t index_brick = -1;       // -1: no Indexbrick (every cell is final)
+  float range[2] = {0, 0};        // apron min, max
+  std::vector<int32_t> children;  // N^3 child ids, -1 = collapsed; empty without an Indexbrick
 };
 
 class BrickReader {

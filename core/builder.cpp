@@ -85,7 +85,6 @@ void remove_stale_partials(const fs::path& out, const BuildOptions& o) {
   }
 }
 
-
 struct BadVoxel {
   uint64_t index = std::numeric_limits<uint64_t>::max();
   double value = 0;
@@ -93,8 +92,8 @@ struct BadVoxel {
 
 // Converts one run of input values to the stored type T; NaN/Inf are reported or replaced.
 template <class Src, class T>
-void convert_run(const Src* in, T* out, size_t n, uint64_t first_index, const BuildOptions& o, BadVoxel& bad,
-                 uint64_t& clamped, uint64_t& replaced) {
+void convert_run(const Src* in, T* out, size_t n, uint64_t first_index, const BuildOptions& o, BadVoxel& bad, uint64_t& clamped,
+                 uint64_t& replaced) {
   if constexpr (std::is_same_v<Src, T>) {
     if (in != out) std::copy(in, in + n, out);
     if constexpr (std::is_floating_point_v<T>) {
@@ -131,7 +130,8 @@ void convert_run(const Src* in, T* out, size_t n, uint64_t first_index, const Bu
   }
 }
 
-template <class F> decltype(auto) dispatch_any(DType t, F&& f) {
+template <class F>
+decltype(auto) dispatch_any(DType t, F&& f) {
   if (t == DType::Float64) return f(double{});
   return dispatch_storable(t, std::forward<F>(f));
 }
@@ -370,9 +370,8 @@ BuildReport build_typed(const VolumeReader& raw, const std::string& out_dir, con
         check_stop();
         if (bad.index != std::numeric_limits<uint64_t>::max()) {
           const uint64_t x = bad.index % dims[0], y = (bad.index / dims[0]) % dims[1], z = bad.index / (dims[0] * dims[1]);
-          fail(in.path, std::string(std::isnan(bad.value) ? "NaN" : "infinite value") + " at voxel (" +
-                            std::to_string(x) + ", " + std::to_string(y) + ", " + std::to_string(z) +
-                            "); use --nan-value V to replace NaN/Inf");
+          fail(in.path, std::string(std::isnan(bad.value) ? "NaN" : "infinite value") + " at voxel (" + std::to_string(x) + ", " +
+                            std::to_string(y) + ", " + std::to_string(z) + "); use --nan-value V to replace NaN/Inf");
         }
         for (int64_t tx0 = 0; tx0 < grid[0]; tx0 += k) {
           const int64_t tx1 = std::min<int64_t>(tx0 + k, grid[0]);

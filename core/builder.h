@@ -18,14 +18,14 @@ namespace bt {
 
 struct BuildOptions {
   uint32_t brick_size = 4;
-  uint32_t depth = 0;                // 0: default_depth()
-  double threshold = 0;              // 0: lossless
-  std::optional<DType> out_type;     // default: the input type (float64 -> float32)
-  int workers = 0;                   // 0: all cores
-  uint64_t memory_limit = 0;         // 0: default_memory_limit()
-  std::optional<double> nan_value;   // replace NaN/Inf by this; unset: reject them
-  bool force = false;                // replace an existing forest (or an empty folder), nothing else
-  std::vector<std::string> inputs;   // files read besides the volume (sidecar, header): never the output
+  uint32_t depth = 0;               // 0: default_depth()
+  double threshold = 0;             // 0: lossless
+  std::optional<DType> out_type;    // default: the input type (float64 -> float32)
+  int workers = 0;                  // 0: all cores
+  uint64_t memory_limit = 0;        // 0: default_memory_limit()
+  std::optional<double> nan_value;  // replace NaN/Inf by this; unset: reject them
+  bool force = false;               // replace an existing forest (or an empty folder), nothing else
+  std::vector<std::string> inputs;  // files read besides the volume (sidecar, header): never the output
   bool fsync = true;
   std::function<void(uint64_t done, uint64_t total)> progress;
   std::function<void(const std::string&)> log;

@@ -8,7 +8,8 @@ namespace bt {
 size_t dtype_size(DType t) {
   switch (t) {
     case DType::UInt8: return 1;
-    case DType::UInt16: case DType::Int16: return 2;
+    case DType::UInt16:
+    case DType::Int16: return 2;
     case DType::Float32: return 4;
     case DType::Float64: return 8;
   }
@@ -37,7 +38,8 @@ std::optional<DType> parse_dtype(std::string_view n) {
 
 double dtype_lowest(DType t) {
   switch (t) {
-    case DType::UInt8: case DType::UInt16: return 0;
+    case DType::UInt8:
+    case DType::UInt16: return 0;
     case DType::Int16: return std::numeric_limits<int16_t>::lowest();
     case DType::Float32: return std::numeric_limits<float>::lowest();
     case DType::Float64: return std::numeric_limits<double>::lowest();

@@ -19,15 +19,32 @@ inline bool dtype_is_float(DType t) { return t == DType::Float32 || t == DType::
 double dtype_lowest(DType t);
 double dtype_highest(DType t);
 
-template <class T> constexpr DType dtype_of();
-template <> constexpr DType dtype_of<uint8_t>() { return DType::UInt8; }
-template <> constexpr DType dtype_of<uint16_t>() { return DType::UInt16; }
-template <> constexpr DType dtype_of<int16_t>() { return DType::Int16; }
-template <> constexpr DType dtype_of<float>() { return DType::Float32; }
-template <> constexpr DType dtype_of<double>() { return DType::Float64; }
+template <class T>
+constexpr DType dtype_of();
+template <>
+constexpr DType dtype_of<uint8_t>() {
+  return DType::UInt8;
+}
+template <>
+constexpr DType dtype_of<uint16_t>() {
+  return DType::UInt16;
+}
+template <>
+constexpr DType dtype_of<int16_t>() {
+  return DType::Int16;
+}
+template <>
+constexpr DType dtype_of<float>() {
+  return DType::Float32;
+}
+template <>
+constexpr DType dtype_of<double>() {
+  return DType::Float64;
+}
 
 // Calls f(T{}) with T the C++ type of a storable dtype.
-template <class F> decltype(auto) dispatch_storable(DType t, F&& f) {
+template <class F>
+decltype(auto) dispatch_storable(DType t, F&& f) {
   switch (t) {
     case DType::UInt8: return f(uint8_t{});
     case DType::UInt16: return f(uint16_t{});

@@ -42,7 +42,7 @@ int make_unique_temp(std::string& tmpl, int suffix_len) {
 }
 
 void require_regular_file(const std::string& path) {
-  struct stat st{};
+  struct stat st {};
   if (::stat(path.c_str(), &st) != 0) fail(path, "cannot open (" + sys_error() + ")");
   if (!S_ISREG(st.st_mode)) fail(path, std::string("is ") + file_type_word(st.st_mode) + ", not a regular file");
 }
@@ -54,7 +54,7 @@ File File::open_read(const std::string& path) {
   // regular file is refused before a byte is read.
   f.fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (f.fd_ < 0) fail(path, "cannot open (" + sys_error() + ")");
-  struct stat st{};
+  struct stat st {};
   if (::fstat(f.fd_, &st) != 0) fail(path, "cannot stat (" + sys_error() + ")");
   if (!S_ISREG(st.st_mode)) fail(path, std::string("is ") + file_type_word(st.st_mode) + ", not a regular file");
   ::fcntl(f.fd_, F_SETFL, ::fcntl(f.fd_, F_GETFL) & ~O_NONBLOCK);

@@ -29,7 +29,7 @@ class File {
   void write_all(const void* src, size_t n);
   void sync();
   void start_writeback();  // asks the kernel to begin writing dirty pages back, without waiting
-  void close();  // checked close; the destructor closes silently
+  void close();            // checked close; the destructor closes silently
   const std::string& path() const { return path_; }
   int fd() const { return fd_; }
 

@@ -32,8 +32,7 @@ bool same_entry(const format::LevelEntry& a, const format::LevelEntry& b) {
 void check_tree(const ForestMeta& m, int id, TreeInfo& t) {
   const std::string& mp = t.meta_path;
   if (t.id != id) fail(mp, "id " + std::to_string(t.id) + " does not match its file name");
-  const Dims coord{id % m.tree_grid[0], (id / m.tree_grid[0]) % m.tree_grid[1],
-                   id / (m.tree_grid[0] * m.tree_grid[1])};
+  const Dims coord{id % m.tree_grid[0], (id / m.tree_grid[0]) % m.tree_grid[1], id / (m.tree_grid[0] * m.tree_grid[1])};
   for (int a = 0; a < 3; ++a) {
     if (t.coord[a] != coord[a]) fail(mp, "coord does not match the tree id");
     if (t.origin[a] != coord[a] * m.tree_size) fail(mp, "origin does not match coord * tree_size");
@@ -48,8 +47,8 @@ void check_tree(const ForestMeta& m, int id, TreeInfo& t) {
   const std::string& bp = t.bin_path;
   const uint64_t size = f.size();
   if (size != t.file_bytes)
-    fail(bp, (size < t.file_bytes ? "truncated: " : "wrong size: ") + std::to_string(size) +
-                 " bytes, metadata says " + std::to_string(t.file_bytes));
+    fail(bp, (size < t.file_bytes ? "truncated: " : "wrong size: ") + std::to_string(size) + " bytes, metadata says " +
+                 std::to_string(t.file_bytes));
   if (size < sizeof(format::TreeFileHeader)) fail(bp, "too short for a tree header");
   format::TreeFileHeader h{};
   f.pread_exact(&h, sizeof h, 0);
@@ -62,7 +61,8 @@ void check_tree(const ForestMeta& m, int id, TreeInfo& t) {
   if (h.file_bytes != size) fail(bp, "header file size does not match the file");
   std::vector<format::LevelEntry> table(h.num_levels);
   f.pread_exact(table.data(), table.size() * sizeof(format::LevelEntry), sizeof h);
-  if (tree_header_checksum(h, table.data(), table.size()) != h.table_checksum) fail(bp, "header checksum mismatch (corrupt header)");
+  if (tree_header_checksum(h, table.data(), table.size()) != h.table_checksum)
+    fail(bp, "header checksum mismatch (corrupt header)");
 
   uint64_t offset = h.header_bytes, vb = 0, ib = 0;
   for (size_t l = 0; l < table.size(); ++l) {
@@ -140,7 +140,8 @@ Forest Forest::live(const ForestMeta& layout, const std::string& dir, std::vecto
   f.dir_ = dir;
   f.meta_ = layout;
   const int nt = layout.num_trees();
-  if (roots.size() != size_t(nt)) fail(dir, "live forest: " + std::to_string(roots.size()) + " stand-ins for " + std::to_string(nt) + " trees");
+  if (roots.size() != size_t(nt))
+    fail(dir, "live forest: " + std::to_string(roots.size()) + " stand-ins for " + std::to_string(nt) + " trees");
   const uint64_t cells = uint64_t(layout.brick_size) * layout.brick_size * layout.brick_size;
   const size_t vbytes = size_t(cells) * dtype_size(layout.dtype);
   // Full trees' counts: what the pool is sized by until the real ones are known.
@@ -154,10 +155,12 @@ Forest Forest::live(const ForestMeta& layout, const std::string& dir, std::vecto
   f.trees_.resize(size_t(nt));
   f.stand_ins_ = nt;
   for (int id = 0; id < nt; ++id) {
-    if (roots[size_t(id)].values.size() != vbytes) fail(dir, "live forest: stand-in " + std::to_string(id) + " has the wrong size");
+    if (roots[size_t(id)].values.size() != vbytes)
+      fail(dir, "live forest: stand-in " + std::to_string(id) + " has the wrong size");
     TreeInfo& t = f.trees_[size_t(id)];
     t.id = id;
-    t.coord = {id % layout.tree_grid[0], (id / layout.tree_grid[0]) % layout.tree_grid[1], id / (layout.tree_grid[0] * layout.tree_grid[1])};
+    t.coord = {id % layout.tree_grid[0], (id / layout.tree_grid[0]) % layout.tree_grid[1],
+               id / (layout.tree_grid[0] * layout.tree_grid[1])};
     for (int a = 0; a < 3; ++a) {
       t.origin[a] = t.coord[a] * layout.tree_size;
       t.extent[a] = std::min<int64_t>(layout.tree_size, layout.dims[a] - t.origin[a]);
@@ -170,7 +173,8 @@ Forest Forest::live(const ForestMeta& layout, const std::string& dir, std::vecto
 }
 
 void Forest::set_tree(const TreeInfo& info) {
-  if (info.id < 0 || info.id >= num_trees()) fail(info.meta_path, "tree id " + std::to_string(info.id) + " is not in this forest");
+  if (info.id < 0 || info.id >= num_trees())
+    fail(info.meta_path, "tree id " + std::to_string(info.id) + " is not in this forest");
   TreeInfo t = info;
   t.standin.reset();
   check_tree(meta_, t.id, t);
@@ -191,8 +195,7 @@ LevelBlock Forest::read_level(int tree_id, int level) const {
   LevelBlock b;
   b.level = level;
   b.entry = t.levels[size_t(level)];
-  b.layout = format::level_layout(b.entry.num_value_bricks, b.entry.num_index_bricks, meta_.brick_size,
-                                  dtype_size(meta_.dtype));
+  b.layout = format::level_layout(b.entry.num_value_bricks, b.entry.num_index_bricks, meta_.brick_size, dtype_size(meta_.dtype));
   b.bytes.resize(b.entry.bytes);
   File::open_read(t.bin_path).pread_exact(b.bytes.data(), b.bytes.size(), b.entry.offset);
   if (checksum64(b.bytes.data(), b.bytes.size()) != b.entry.checksum)
@@ -257,7 +260,8 @@ TreeData Forest::load_tree(int tree_id) const {
     std::memcpy(d.ranges.data() + 2 * size_t(e.first_value_brick), b.ranges(), e.num_value_bricks * 2 * sizeof(float));
     std::memcpy(d.levels.data() + e.first_value_brick, b.levels(), e.num_value_bricks);
     if (e.num_index_bricks)
-      std::memcpy(d.index_bricks.data() + size_t(e.first_index_brick) * cells, b.index(), e.num_index_bricks * cells * sizeof(int32_t));
+      std::memcpy(d.index_bricks.data() + size_t(e.first_index_brick) * cells, b.index(),
+                  e.num_index_bricks * cells * sizeof(int32_t));
   }
   return d;
 }

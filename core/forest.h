@@ -17,8 +17,8 @@ namespace bt {
 using Dims = std::array<int64_t, 3>;
 
 struct Histogram {
-  double lo = 0, hi = 0;          // bin i covers [lo + i*w, lo + (i+1)*w), w = (hi-lo)/bins
-  std::vector<uint64_t> counts;   // the last bin includes hi
+  double lo = 0, hi = 0;         // bin i covers [lo + i*w, lo + (i+1)*w), w = (hi-lo)/bins
+  std::vector<uint64_t> counts;  // the last bin includes hi
 };
 
 struct ForestMeta {
@@ -47,7 +47,7 @@ struct StandIn {
 
 struct TreeInfo {
   int id = 0;
-  Dims coord{}, origin{}, extent{};   // extent: voxels of the volume inside this tree
+  Dims coord{}, origin{}, extent{};     // extent: voxels of the volume inside this tree
   double value_min = 0, value_max = 0;  // over the tree's own voxels
   std::string meta_path, bin_path;
   uint64_t file_bytes = 0, num_value_bricks = 0, num_index_bricks = 0;
@@ -73,11 +73,11 @@ struct TreeData {
   uint32_t n = 4, depth = 1;
   DType dtype = DType::UInt8;
   Dims origin{}, extent{};
-  std::vector<std::byte> values;         // num_value_bricks * N^3 * sizeof(T)
-  std::vector<int32_t> index_brick_of;   // per Valuebrick
-  std::vector<float> ranges;             // 2 per Valuebrick
-  std::vector<uint8_t> levels;           // per Valuebrick
-  std::vector<int32_t> index_bricks;     // num_index_bricks * N^3
+  std::vector<std::byte> values;        // num_value_bricks * N^3 * sizeof(T)
+  std::vector<int32_t> index_brick_of;  // per Valuebrick
+  std::vector<float> ranges;            // 2 per Valuebrick
+  std::vector<uint8_t> levels;          // per Valuebrick
+  std::vector<int32_t> index_bricks;    // num_index_bricks * N^3
 
   size_t num_value_bricks() const { return index_brick_of.size(); }
   double cell_value(uint32_t brick, uint32_t cell) const;

@@ -22,33 +22,33 @@ inline constexpr uint32_t kVersion = 1;
 inline constexpr uint32_t kMaxDepth = 24;
 inline constexpr int32_t kNoBrick = -1;
 
-struct TreeFileHeader {          // size 64
-  char magic[8];                 // (0)
-  uint32_t version;              // (8)
-  uint32_t header_bytes;         // (12) header + level table
-  uint32_t dtype;                // (16) bt::DType
-  uint32_t brick_size;           // (20) N
-  uint32_t depth;                // (24) D of the forest
-  uint32_t num_levels;           // (28) levels present in this tree, 1..D
-  uint64_t num_value_bricks;     // (32)
-  uint64_t num_index_bricks;     // (40)
-  uint64_t file_bytes;           // (48)
-  uint64_t table_checksum;       // (56) XXH3-64 of header bytes [0,56) and the level table
+struct TreeFileHeader {       // size 64
+  char magic[8];              // (0)
+  uint32_t version;           // (8)
+  uint32_t header_bytes;      // (12) header + level table
+  uint32_t dtype;             // (16) bt::DType
+  uint32_t brick_size;        // (20) N
+  uint32_t depth;             // (24) D of the forest
+  uint32_t num_levels;        // (28) levels present in this tree, 1..D
+  uint64_t num_value_bricks;  // (32)
+  uint64_t num_index_bricks;  // (40)
+  uint64_t file_bytes;        // (48)
+  uint64_t table_checksum;    // (56) XXH3-64 of header bytes [0,56) and the level table
 };
 static_assert(sizeof(TreeFileHeader) == 64);
 static_assert(offsetof(TreeFileHeader, version) == 8);
 static_assert(offsetof(TreeFileHeader, num_value_bricks) == 32);
 static_assert(offsetof(TreeFileHeader, table_checksum) == 56);
 
-struct LevelEntry {              // size 48
-  uint64_t offset;               // (0) of the block in the file
-  uint64_t bytes;                // (8)
-  uint32_t first_value_brick;    // (16)
-  uint32_t num_value_bricks;     // (20)
-  uint32_t first_index_brick;    // (24)
-  uint32_t num_index_bricks;     // (28)
-  uint64_t checksum;             // (32) XXH3-64 of the block
-  uint64_t reserved;             // (40) zero
+struct LevelEntry {            // size 48
+  uint64_t offset;             // (0) of the block in the file
+  uint64_t bytes;              // (8)
+  uint32_t first_value_brick;  // (16)
+  uint32_t num_value_bricks;   // (20)
+  uint32_t first_index_brick;  // (24)
+  uint32_t num_index_bricks;   // (28)
+  uint64_t checksum;           // (32) XXH3-64 of the block
+  uint64_t reserved;           // (40) zero
 };
 static_assert(sizeof(LevelEntry) == 48);
 static_assert(offsetof(LevelEntry, checksum) == 32);
@@ -61,8 +61,7 @@ struct LevelLayout {
   uint64_t value_brick_bytes = 0, index_brick_bytes = 0;
 };
 
-constexpr LevelLayout level_layout(uint64_t num_value, uint64_t num_index, uint32_t n,
-                                   uint64_t value_bytes) {
+constexpr LevelLayout level_layout(uint64_t num_value, uint64_t num_index, uint32_t n, uint64_t value_bytes) {
   LevelLayout l;
   const uint64_t cells = uint64_t(n) * n * n;
   l.value_brick_bytes = cells * value_bytes;

@@ -2,6 +2,8 @@
 // The structs the compute shaders read, defined once for C++ (host/) and GLSL (shaders/).
 // std430 layout; every member is a 16-byte vector so that both sides agree without padding
 // rules, and the C++ side checks sizes and offsets with static_asserts.
+// GLSL reads this file too, and its tables keep their columns: not formatted.
+// clang-format off
 #ifndef BT_GPU_LAYOUT_H
 #define BT_GPU_LAYOUT_H
 
@@ -128,3 +130,4 @@ static_assert(sizeof(TreeRecord) == 16);
 #endif
 
 #endif
+// clang-format on

@@ -47,9 +47,10 @@ Image difference_image(const Image& a, const Image& b, float scale) {
       float e = 0;
       for (int c = 0; c < 4; ++c) e = std::max(e, std::isnan(p[c]) || std::isnan(q[c]) ? INFINITY : std::fabs(p[c] - q[c]));
       const float u = std::clamp(e / scale, 0.0f, 1.0f);
-      glm::vec3 col = e == 0 ? glm::vec3(0) : u < 1.0f / 3 ? glm::vec3(0, 0, 0.3f + 2.1f * u)
-                                        : u < 2.0f / 3 ? glm::vec3(0, 3 * (u - 1.0f / 3), 1 - 3 * (u - 1.0f / 3))
-                                                       : glm::vec3(3 * (u - 2.0f / 3), 1 - 3 * (u - 2.0f / 3), 0);
+      glm::vec3 col = e == 0         ? glm::vec3(0)
+                      : u < 1.0f / 3 ? glm::vec3(0, 0, 0.3f + 2.1f * u)
+                      : u < 2.0f / 3 ? glm::vec3(0, 3 * (u - 1.0f / 3), 1 - 3 * (u - 1.0f / 3))
+                                     : glm::vec3(3 * (u - 2.0f / 3), 1 - 3 * (u - 2.0f / 3), 0);
       out.set(x, y, {col, 1.0f});
     }
   return out;

@@ -9,12 +9,12 @@
 namespace bt {
 
 struct ImageDiff {
-  std::array<float, 4> max_abs{};    // per channel R, G, B, A
+  std::array<float, 4> max_abs{};  // per channel R, G, B, A
   std::array<double, 4> mean_abs{};
-  double rmse = 0;                   // over RGB
-  double psnr = 0;                   // dB, peak 1.0; infinite for identical images
-  uint64_t over_tolerance = 0;       // pixels with any channel differing by more than the tolerance
-  int worst_x = 0, worst_y = 0;      // pixel of the largest difference
+  double rmse = 0;               // over RGB
+  double psnr = 0;               // dB, peak 1.0; infinite for identical images
+  uint64_t over_tolerance = 0;   // pixels with any channel differing by more than the tolerance
+  int worst_x = 0, worst_y = 0;  // pixel of the largest difference
 };
 
 ImageDiff compare_images(const Image& a, const Image& b, float tolerance);  // throws on size mismatch

@@ -6,7 +6,7 @@ namespace bt {
 // at once on a second signal (both remove unpublished temporary outputs first).
 void install_interrupt_handler();
 bool interrupt_requested();
-void throw_if_interrupted();       // throws bt::Interrupted
-void request_interrupt();          // for tests
+void throw_if_interrupted();  // throws bt::Interrupted
+void request_interrupt();     // for tests
 void clear_interrupt();
 }  // namespace bt

@@ -42,15 +42,22 @@ bool json_fits_array(const Json& v) {
 // json_fits for T itself, std::array<E, N> or std::vector<E>.
 template <class T>
 struct JsonShape {
-  template <class Json> static bool ok(const Json& v) { return json_fits<T>(v); }
+  template <class Json>
+  static bool ok(const Json& v) {
+    return json_fits<T>(v);
+  }
 };
 template <class E, size_t N>
 struct JsonShape<std::array<E, N>> {
-  template <class Json> static bool ok(const Json& v) { return json_fits_array<E, N>(v); }
+  template <class Json>
+  static bool ok(const Json& v) {
+    return json_fits_array<E, N>(v);
+  }
 };
 template <class E>
 struct JsonShape<std::vector<E>> {
-  template <class Json> static bool ok(const Json& v) {
+  template <class Json>
+  static bool ok(const Json& v) {
     if (!v.is_array()) return false;
     for (const auto& e : v)
       if (!json_fits<E>(e)) return false;

@@ -7,7 +7,6 @@
 #include <cstring>
 #include <mutex>
 
-
 namespace bt {
 namespace {
 
@@ -39,7 +38,7 @@ void on_sigbus(int sig, siginfo_t* si, void* uc) {
 void install_once() {
   static std::once_flag once;
   std::call_once(once, [] {
-    struct sigaction sa{};
+    struct sigaction sa {};
     sa.sa_sigaction = on_sigbus;
     sa.sa_flags = SA_SIGINFO;
     sigemptyset(&sa.sa_mask);

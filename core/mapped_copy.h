@@ -24,7 +24,8 @@ bool copy_guarded(const void* lo, const void* hi, void (*fn)(void*), void* ctx);
 template <class F>
 bool copy_guarded(const void* lo, const void* hi, F&& f) {
   using Fn = std::remove_reference_t<F>;
-  return copy_guarded(lo, hi, [](void* c) { (*static_cast<Fn*>(c))(); }, &f);
+  return copy_guarded(
+      lo, hi, [](void* c) { (*static_cast<Fn*>(c))(); }, &f);
 }
 
 // memcpy for data that will not be read again soon by this core: where the CPU has them,

@@ -59,8 +59,8 @@ void check_format(const json& j, const char* format, const std::string& path) {
   if (f != format) fail(path, "format is " + quote_for_message(f) + ", expected '" + format + "'");
   auto v = get<uint32_t>(j, "version", path);
   if (v != format::kVersion)
-    fail(path, "format version " + std::to_string(v) + " is not supported (this build reads " +
-                   std::to_string(format::kVersion) + ")");
+    fail(path,
+         "format version " + std::to_string(v) + " is not supported (this build reads " + std::to_string(format::kVersion) + ")");
 }
 
 DType dtype_field(const json& j, const char* key, const std::string& path) {
@@ -137,10 +137,8 @@ ForestMeta forest_meta_from_json(const std::string& text, const std::string& pat
   }
   if (s != m.tree_size) fail(path, "tree_size " + std::to_string(m.tree_size) + " != brick_size^depth");
   for (int a = 0; a < 3; ++a)
-    if (m.tree_grid[a] != (m.dims[a] + s - 1) / s)
-      fail(path, "tree_grid does not match dims / tree_size");
-  if (int64_t(m.tree_grid[0]) * m.tree_grid[1] * m.tree_grid[2] > (int64_t(1) << 30))
-    fail(path, "too many trees");
+    if (m.tree_grid[a] != (m.dims[a] + s - 1) / s) fail(path, "tree_grid does not match dims / tree_size");
+  if (int64_t(m.tree_grid[0]) * m.tree_grid[1] * m.tree_grid[2] > (int64_t(1) << 30)) fail(path, "too many trees");
   if (get<int64_t>(j, "num_trees", path) != m.num_trees()) fail(path, "num_trees does not match tree_grid");
   // The builder's other promises, checked here so that --validate and every reader agree.
   check_spacing_origin(m.spacing, m.origin, path);

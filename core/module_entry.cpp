@@ -80,7 +80,6 @@ __attribute__((visibility("default"))) void bt_write_exr(const std::string& path
   if (!out.write(path)) bt::fail(path, "cannot write image (" + out.geterror() + ")");
 }
 
-
 __attribute__((visibility("default"))) void bt_read_image(const std::string& path, bt::Image& img) {
   check_exr_data_window(path);
   // One ImageInput, no ImageCache: the header's declared size is checked before any pixel is

@@ -83,7 +83,7 @@ bool folder_empty(const std::string& dir) {
 }
 
 bool forest_or_empty(const std::string& dir) {
-  struct stat st{};
+  struct stat st {};
   if (::lstat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) return false;
   return folder_empty(dir) || is_replaceable_forest(dir);
 }
@@ -157,7 +157,7 @@ bool is_replaceable_forest(const std::string& path) {
 }
 
 void check_replaceable(const std::string& path, const OutputRule& rule) {
-  struct stat st{};
+  struct stat st {};
   if (::lstat(path.c_str(), &st) != 0) {
     if (errno == ENOENT) return;
     fail(path, "cannot look at the output path (" + sys_error() + ")");
@@ -193,8 +193,7 @@ void check_replaceable(const std::string& path, const OutputRule& rule) {
     case OutputKind::Raw:
       if (!rule.force) fail(path, "already exists (use --force to replace it)");
       return;
-    default:
-      return;
+    default: return;
   }
 }
 
@@ -259,7 +258,7 @@ TempOutput::~TempOutput() {
 
 void TempOutput::publish() {
   check_replaceable(path_, rule_);
-  struct stat st{};
+  struct stat st {};
   const bool absent = ::lstat(path_.c_str(), &st) != 0 && errno == ENOENT;
   int r = -1;
   if (absent) {
@@ -296,7 +295,7 @@ void write_text_output(const std::string& path, const std::string& text, const O
 std::string publish_folder(const std::string& tmp, const std::string& out, bool force) {
   static const std::string kAppeared =
       "appeared while this build ran (another build?); it was left as it is and this build's forest discarded";
-  struct stat st{};
+  struct stat st {};
   if (::lstat(out.c_str(), &st) != 0 && errno == ENOENT) {
     int r = ::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, out.c_str(), RENAME_NOREPLACE);
     // Without RENAME_NOREPLACE, rename(2) still refuses a file or a non-empty folder there.

@@ -49,7 +49,9 @@ class WorkerLimit {
  public:
   explicit WorkerLimit(int workers) : arena_(workers) {}
   template <class F>
-  void execute(F&& f) { arena_.execute(std::forward<F>(f)); }
+  void execute(F&& f) {
+    arena_.execute(std::forward<F>(f));
+  }
 
  private:
   tbb::task_arena arena_;
@@ -69,7 +71,9 @@ class PerThread {
  public:
   T& local() { return ets_.local(); }
   template <class F>
-  void each(F&& f) const { for (const T& t : ets_) f(t); }
+  void each(F&& f) const {
+    for (const T& t : ets_) f(t);
+  }
 
  private:
   tbb::enumerable_thread_specific<T> ets_;
@@ -175,7 +179,7 @@ class PerThread {
 
  private:
   mutable std::mutex mu_;
-  std::list<std::pair<std::thread::id, T>> items_;
+  std::list<std::pair<std::thread::id, T> > items_;
 };
 
 #endif

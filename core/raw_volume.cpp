@@ -56,12 +56,13 @@ void read_sidecar(const std::string& path, RawDesc& d) {
 uint64_t checked_volume_bytes(const Dims& dims, size_t elem, const std::string& where) {
   unsigned __int128 n = elem;
   for (int a = 0; a < 3; ++a) {
-    if (dims[a] < 1) fail(where, "dims " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " +
-                                     std::to_string(dims[2]) + " must all be at least 1");
+    if (dims[a] < 1)
+      fail(where, "dims " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " + std::to_string(dims[2]) +
+                      " must all be at least 1");
     n *= uint64_t(dims[a]);
     if (n > uint64_t(INT64_MAX))
-      fail(where, "dims " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " + std::to_string(dims[2]) +
-                      " of " + std::to_string(elem) + "-byte values are more than 2^63 bytes");
+      fail(where, "dims " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " + std::to_string(dims[2]) + " of " +
+                      std::to_string(elem) + "-byte values are more than 2^63 bytes");
   }
   return uint64_t(n);
 }

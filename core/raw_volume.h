@@ -39,5 +39,4 @@ bool raw_desc_from_name(const std::string& raw_path, RawDesc& d);
 // naming both.
 RawDesc describe_raw(const std::string& raw_path);
 
-
 }  // namespace bt

@@ -69,7 +69,8 @@ TransferFunction tf_from_json(const json& j, const std::string& path) {
     auto w = j["window"].get<std::array<float, 2>>();
     tf.lo = w[0], tf.hi = w[1];
   }
-  if (!(tf.hi > tf.lo) || !std::isfinite(tf.lo) || !std::isfinite(tf.hi)) fail(path, "transfer function window must have hi > lo");
+  if (!(tf.hi > tf.lo) || !std::isfinite(tf.lo) || !std::isfinite(tf.hi))
+    fail(path, "transfer function window must have hi > lo");
   // A transfer function is its table: an object without one (e.g. {}) is a mistake, not a default.
   if (!j.contains("rgba")) fail(path, "transfer function needs 'rgba': 2 to 4096 [r, g, b, a] entries");
   if (!j["rgba"].is_array()) fail(path, "'rgba' must be an array of [r, g, b, a] entries");
@@ -152,8 +153,11 @@ TransferFunction default_transfer_function(const ForestMeta& m) {
   tf.lo = float(lo);
   tf.hi = float(hi);
   // Colours sampled from a perceptually ordered dark-blue -> teal -> yellow ramp.
-  tf.table = {{0.27f, 0.00f, 0.33f, 0.00f}, {0.23f, 0.32f, 0.55f, 0.00f}, {0.13f, 0.57f, 0.55f, 0.01f},
-              {0.37f, 0.79f, 0.38f, 0.05f}, {0.99f, 0.91f, 0.14f, 0.25f}};
+  tf.table = {{0.27f, 0.00f, 0.33f, 0.00f},
+              {0.23f, 0.32f, 0.55f, 0.00f},
+              {0.13f, 0.57f, 0.55f, 0.01f},
+              {0.37f, 0.79f, 0.38f, 0.05f},
+              {0.99f, 0.91f, 0.14f, 0.25f}};
   return tf;
 }
 
@@ -259,7 +263,8 @@ TransferFunction load_transfer_function(const std::string& path_or_preset) {
     if (!std::filesystem::exists(path)) {
       std::string list;
       for (const auto& n : preset_names()) list += (list.empty() ? "" : ", ") + n;
-      fail(path_or_preset, "no such transfer function file or preset (presets: " + (list.empty() ? "none found in " + preset_dir() : list) + ")");
+      fail(path_or_preset,
+           "no such transfer function file or preset (presets: " + (list.empty() ? "none found in " + preset_dir() : list) + ")");
     }
   }
   const json j = parse_json(read_text_file(path), path);
@@ -346,8 +351,7 @@ void check_scene(const Scene& s, const std::string& path) {
   if (!(s.params.step >= 1e-3 && s.params.step <= 1e3)) fail(path, "step must lie in [0.001, 1000] voxels");
   if (!std::isfinite(s.params.iso_value)) fail(path, "iso_value must be finite");
   if (!finite3(s.params.background)) fail(path, "background must be finite");
-  if (s.params.crop.enabled && !(finite3(s.params.crop.lo) && finite3(s.params.crop.hi)))
-    fail(path, "crop box must be finite");
+  if (s.params.crop.enabled && !(finite3(s.params.crop.lo) && finite3(s.params.crop.hi))) fail(path, "crop box must be finite");
   if (s.params.crop.enabled && !(s.params.crop.lo.x <= s.params.crop.hi.x && s.params.crop.lo.y <= s.params.crop.hi.y &&
                                  s.params.crop.lo.z <= s.params.crop.hi.z))
     fail(path, "crop box: lo must not exceed hi on any axis");

@@ -13,9 +13,9 @@ namespace bt {
 
 struct Camera {
   glm::vec3 eye{0, 0, 1}, center{0, 0, 0}, up{0, 1, 0};  // world space
-  float fov_y = 40.0f;              // degrees, perspective
+  float fov_y = 40.0f;                                   // degrees, perspective
   bool orthographic = false;
-  float ortho_height = 1.0f;        // world units covered by the image height, orthographic
+  float ortho_height = 1.0f;  // world units covered by the image height, orthographic
   int width = 512, height = 512;
 };
 
@@ -67,18 +67,18 @@ struct Crop {
 struct RenderParams {
   RenderMode mode = RenderMode::Dvr;
   Crop crop;
-  float iso_value = 0;                    // Iso: the surface's value
-  float step = 0.5f;                      // voxels
+  float iso_value = 0;  // Iso: the surface's value
+  float step = 0.5f;    // voxels
   glm::vec3 background{0.0f, 0.0f, 0.0f};
   Shading shading;
-  float lod_pixels = 0;                   // 0: no level of detail
-  bool culling = true;                    // skip regions the TF maps to zero opacity (exact)
-  bool neighbour_reuse = true;            // reuse a corner's traversal for the others (exact)
+  float lod_pixels = 0;         // 0: no level of detail
+  bool culling = true;          // skip regions the TF maps to zero opacity (exact)
+  bool neighbour_reuse = true;  // reuse a corner's traversal for the others (exact)
   // Level step (RENDERING.md "Level step"): where a sample's first corner reads a stand-in (a
   // parent's cell for a brick not resident, or a LOD cut's cell) of 2^l voxels, only every 2^l-th
   // sample index is taken, its opacity corrected for 2^l steps. DVR and MIP; an option, off.
   bool level_step = false;
-  float termination = 0.99f;              // early ray termination at this accumulated alpha
+  float termination = 0.99f;  // early ray termination at this accumulated alpha
   // Progressive accumulation: frame k >= 1 jitters each pixel's samples by rm::jitter(x, y, k)
   // steps; 0 = no jitter. Per frame, not part of a saved scene.
   uint32_t jitter_frame = 0;
@@ -121,7 +121,7 @@ double histogram_quantile(const Histogram& h, double q);
 // A semi-transparent perceptual ramp over the 2nd..99.8th percentile, transparent at the bottom:
 // the default when the user gives no transfer function.
 TransferFunction default_transfer_function(const ForestMeta& m);
-Scene load_scene(const std::string& path);          // camera, tf and params; missing parts default
+Scene load_scene(const std::string& path);  // camera, tf and params; missing parts default
 void save_scene(const std::string& path, const Scene& s);
 std::string scene_to_json(const Scene& s);
 Scene scene_from_json(const std::string& text, const std::string& path);

@@ -28,8 +28,8 @@ SlabSplit split_slabs(const ForestMeta& m, int k) {
   const int64_t n = g[size_t(s.axis)];
   if (k < 1 || k > n)
     throw Error(std::to_string(k) + " processes cannot share " + std::to_string(n) + " layers of trees (the forest's grid is " +
-                std::to_string(g[0]) + " x " + std::to_string(g[1]) + " x " + std::to_string(g[2]) +
-                "): use at most " + std::to_string(n) + ", or build smaller trees (--depth)");
+                std::to_string(g[0]) + " x " + std::to_string(g[1]) + " x " + std::to_string(g[2]) + "): use at most " +
+                std::to_string(n) + ", or build smaller trees (--depth)");
   for (int r = 0; r <= k; ++r) s.first.push_back(n * r / k);
   return s;
 }
@@ -37,10 +37,12 @@ SlabSplit split_slabs(const ForestMeta& m, int k) {
 Image composite_slabs(const std::vector<Image>& partials, const SlabSplit& s, const Camera& camera, const VolumeFrame& frame,
                       glm::vec3 background, float termination) {
   const int k = s.slabs();
-  if (int(partials.size()) != k) throw Error("composite: " + std::to_string(partials.size()) + " partial images for " + std::to_string(k) + " slabs");
+  if (int(partials.size()) != k)
+    throw Error("composite: " + std::to_string(partials.size()) + " partial images for " + std::to_string(k) + " slabs");
   const int w = camera.width, h = camera.height;
   for (const Image& p : partials)
-    if (p.width != w || p.height != h) throw Error("composite: a partial image is not " + std::to_string(w) + " x " + std::to_string(h));
+    if (p.width != w || p.height != h)
+      throw Error("composite: a partial image is not " + std::to_string(w) + " x " + std::to_string(h));
   Image out(w, h);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {

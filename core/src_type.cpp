@@ -10,9 +10,13 @@ namespace bt {
 
 size_t src_type_size(SrcType t) {
   switch (t) {
-    case SrcType::U8: case SrcType::I8: return 1;
-    case SrcType::U16: case SrcType::I16: return 2;
-    case SrcType::U32: case SrcType::I32: case SrcType::F32: return 4;
+    case SrcType::U8:
+    case SrcType::I8: return 1;
+    case SrcType::U16:
+    case SrcType::I16: return 2;
+    case SrcType::U32:
+    case SrcType::I32:
+    case SrcType::F32: return 4;
     case SrcType::F64: return 8;
   }
   return 1;
@@ -25,7 +29,8 @@ const char* src_type_name(SrcType t) {
 
 namespace {
 
-template <class S> double load_as_double(const unsigned char* p) {
+template <class S>
+double load_as_double(const unsigned char* p) {
   S v;
   std::memcpy(&v, p, sizeof v);
   return double(v);
@@ -47,10 +52,26 @@ double load(SrcType t, const unsigned char* p) {
 
 void store(DType t, double v, unsigned char* p) {
   switch (t) {
-    case DType::UInt8: { uint8_t x = uint8_t(v); std::memcpy(p, &x, 1); break; }
-    case DType::UInt16: { uint16_t x = uint16_t(v); std::memcpy(p, &x, 2); break; }
-    case DType::Int16: { int16_t x = int16_t(v); std::memcpy(p, &x, 2); break; }
-    case DType::Float32: { float x = float(v); std::memcpy(p, &x, 4); break; }
+    case DType::UInt8: {
+      uint8_t x = uint8_t(v);
+      std::memcpy(p, &x, 1);
+      break;
+    }
+    case DType::UInt16: {
+      uint16_t x = uint16_t(v);
+      std::memcpy(p, &x, 2);
+      break;
+    }
+    case DType::Int16: {
+      int16_t x = int16_t(v);
+      std::memcpy(p, &x, 2);
+      break;
+    }
+    case DType::Float32: {
+      float x = float(v);
+      std::memcpy(p, &x, 4);
+      break;
+    }
     case DType::Float64: std::memcpy(p, &v, 8); break;
   }
 }
@@ -60,7 +81,8 @@ void store(DType t, double v, unsigned char* p) {
 DType widened_type(SrcType t) {
   switch (t) {
     case SrcType::U8: return DType::UInt8;
-    case SrcType::I8: case SrcType::I16: return DType::Int16;
+    case SrcType::I8:
+    case SrcType::I16: return DType::Int16;
     case SrcType::U16: return DType::UInt16;
     case SrcType::F32: return DType::Float32;
     default: return DType::Float64;

@@ -2,7 +2,6 @@
 #include "standin.h"
 #include "parallel.h"
 
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -16,7 +15,8 @@ namespace bt {
 namespace {
 
 // A voxel as the build will store it (the builder's conversion: round, clamp).
-template <class T> T stored_value(double v) {
+template <class T>
+T stored_value(double v) {
   if constexpr (std::is_floating_point_v<T>) {
     const double hi = std::numeric_limits<float>::max();
     return T(std::clamp(v, -hi, hi));
@@ -25,7 +25,8 @@ template <class T> T stored_value(double v) {
   }
 }
 
-template <class F> decltype(auto) dispatch_source(DType t, F&& f) {
+template <class F>
+decltype(auto) dispatch_source(DType t, F&& f) {
   if (t == DType::Float64) return f(double{});
   return dispatch_storable(t, std::forward<F>(f));
 }
@@ -90,7 +91,8 @@ StandIns standins_typed(const VolumeReader& in, const ForestMeta& l, const Build
   StandIns out;
   const int nt = l.num_trees();
   out.roots.resize(size_t(nt));
-  std::vector<double> own_lo(size_t(nt), std::numeric_limits<double>::infinity()), own_hi(size_t(nt), -std::numeric_limits<double>::infinity());
+  std::vector<double> own_lo(size_t(nt), std::numeric_limits<double>::infinity()),
+      own_hi(size_t(nt), -std::numeric_limits<double>::infinity());
   const Dims& g = l.tree_grid;
   for (int id = 0; id < nt; ++id) {
     const int64_t tx = id % g[0], ty = id / g[0] % g[1], tz = id / (g[0] * g[1]);

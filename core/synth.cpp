@@ -2,7 +2,6 @@
 #include "synth.h"
 #include "parallel.h"
 
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -134,13 +133,15 @@ void SynthField::plane(int64_t z, float* out) const {
     const double dz = zc - b.cz;
     if (std::fabs(dz) >= b.r) continue;
     const double ry = std::sqrt(b.r * b.r - dz * dz);
-    const int64_t y0 = std::max<int64_t>(0, int64_t(std::floor(b.cy - ry))), y1 = std::min<int64_t>(ny, int64_t(std::ceil(b.cy + ry)) + 1);
+    const int64_t y0 = std::max<int64_t>(0, int64_t(std::floor(b.cy - ry))),
+                  y1 = std::min<int64_t>(ny, int64_t(std::ceil(b.cy + ry)) + 1);
     for (int64_t y = y0; y < y1; ++y) {
       const double dy = double(y) - b.cy;
       const double rr = b.r * b.r - dz * dz - dy * dy;
       if (rr <= 0) continue;
       const double rx = std::sqrt(rr);
-      const int64_t x0 = std::max<int64_t>(0, int64_t(std::floor(b.cx - rx))), x1 = std::min<int64_t>(nx, int64_t(std::ceil(b.cx + rx)) + 1);
+      const int64_t x0 = std::max<int64_t>(0, int64_t(std::floor(b.cx - rx))),
+                    x1 = std::min<int64_t>(nx, int64_t(std::ceil(b.cx + rx)) + 1);
       for (int64_t x = x0; x < x1; ++x) {
         const double dx = double(x) - b.cx;
         const double d2 = (dx * dx + dy * dy + dz * dz) / (b.r * b.r);

@@ -28,9 +28,11 @@ class SynthField {
  private:
   SynthKind kind_;
   Dims dims_;
-  struct Blob { double cx, cy, cz, r, peak; };
+  struct Blob {
+    double cx, cy, cz, r, peak;
+  };
   std::vector<Blob> blobs_;
-  double box_[6] = {};  // uniform block [x0,x1) x [y0,y1) x [z0,z1)
+  double box_[6] = {};                            // uniform block [x0,x1) x [y0,y1) x [z0,z1)
   std::vector<std::vector<float>> ax_, ay_, az_;  // per-octave 1-D noise along each axis
 };
 

@@ -30,8 +30,8 @@ class TfCulling {
 // the range by far more, as TfCulling does.
 struct SkipTest {
   RenderMode mode = RenderMode::Dvr;
-  const TfCulling* tf = nullptr;             // Dvr
-  float iso = 0;                             // Iso
+  const TfCulling* tf = nullptr;                            // Dvr
+  float iso = 0;                                            // Iso
   float ray_max = -std::numeric_limits<float>::infinity();  // Mip: updated by the ray
   static float widen(float lo, float hi);
   bool skip(float lo, float hi) const {

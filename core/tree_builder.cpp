@@ -2,7 +2,6 @@
 #include "tree_builder.h"
 #include "parallel.h"
 
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -46,7 +45,7 @@ T mean_to_value(double m) {
 
 template <class T>
 T cell_value(const CellStats& s) {
-  if (s.count == 0) return T(0);  // wholly outside the volume: never sampled
+  if (s.count == 0) return T(0);     // wholly outside the volume: never sampled
   if (s.mn == s.mx) return T(s.mn);  // uniform: the value itself, so lossless is bit-exact
   return mean_to_value<T>(s.sum / double(s.count));
 }
@@ -148,8 +147,7 @@ CellStats whole_box_stats(const VoxelView<T>& v, const TreeBuildParams& p) {
   for (int64_t z = v.lo[2]; z < v.hi[2]; ++z)
     for (int64_t y = v.lo[1]; y < v.hi[1]; ++y) {
       const T* r = v.row(y, z);
-      const bool own_row = z >= p.origin[2] && z < p.origin[2] + p.extent[2] && y >= p.origin[1] &&
-                           y < p.origin[1] + p.extent[1];
+      const bool own_row = z >= p.origin[2] && z < p.origin[2] + p.extent[2] && y >= p.origin[1] && y < p.origin[1] + p.extent[1];
       for (int64_t x = v.lo[0]; x < v.hi[0]; ++x) {
         const float f = float(r[x]);
         cs.dmn = std::min(cs.dmn, f);
@@ -165,10 +163,10 @@ CellStats whole_box_stats(const VoxelView<T>& v, const TreeBuildParams& p) {
 }
 
 struct LevelBricks {
-  std::vector<Coord> coords;      // brick coord = the parent's cell coord (level-l cell units / N)
-  std::vector<float> ranges;      // 2 per brick
+  std::vector<Coord> coords;  // brick coord = the parent's cell coord (level-l cell units / N)
+  std::vector<float> ranges;  // 2 per brick
   std::vector<int32_t> index_ids;
-  std::vector<int32_t> index;     // N^3 per index brick
+  std::vector<int32_t> index;  // N^3 per index brick
 };
 
 }  // namespace
@@ -177,7 +175,7 @@ uint64_t tree_working_set_bytes(uint32_t n, uint32_t depth, size_t value_bytes) 
   const double cells = double(n) * n * n;
   const double geo = cells / (cells - 1);  // sum over levels of a geometric series
   const double s3 = std::pow(double(n), 3.0 * depth);
-  const double inner = s3 / cells;          // cells of level D-2 = bricks of level D-1
+  const double inner = s3 / cells;  // cells of level D-2 = bricks of level D-1
   const double stats = inner * sizeof(CellStats) * geo;
   const double bfs = inner * (sizeof(Coord) + 2 * sizeof(float) + 2 * sizeof(int32_t)) * geo;
   const double out = (s3 * value_bytes + inner * sizeof(int32_t)) * geo;
@@ -337,7 +335,8 @@ TreeBuildResult assemble(const VoxelView<T>& v, const TreeBuildParams& p, const 
           const int64_t gx0 = bc.x * n, gy = bc.y * n + cy, gz = bc.z * n + cz;
           if (leaf) {
             const int64_t inside = (gy < p.extent[1] && gz < p.extent[2]) ? std::clamp<int64_t>(p.extent[0] - gx0, 0, n) : 0;
-            if (inside > 0) std::memcpy(o, v.row(p.origin[1] + gy, p.origin[2] + gz) + p.origin[0] + gx0, size_t(inside) * sizeof(T));
+            if (inside > 0)
+              std::memcpy(o, v.row(p.origin[1] + gy, p.origin[2] + gz) + p.origin[0] + gx0, size_t(inside) * sizeof(T));
             for (int64_t cx = inside; cx < n; ++cx) o[cx] = T(0);
           } else {
             const CellStats* st = &stats[l][size_t((gz * c + gy) * c + gx0)];

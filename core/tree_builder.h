@@ -31,7 +31,7 @@ struct TreeBuildParams {
 };
 
 struct TreeBuildResult {
-  TreeInfo info;                // levels, counts, own value range, file_bytes; paths left empty
+  TreeInfo info;  // levels, counts, own value range, file_bytes; paths left empty
   // The complete tree_NNNNNN.bin image; not value-initialised, since zeroing tens of MiB per tree
   // costs as much as computing them (every byte, padding included, is written explicitly).
   std::unique_ptr<std::byte[]> file;

@@ -13,7 +13,8 @@
 
 namespace bt {
 
-template <class T> uint16_t hist_key(T v) {
+template <class T>
+uint16_t hist_key(T v) {
   if constexpr (std::is_same_v<T, uint8_t> || std::is_same_v<T, uint16_t>) return uint16_t(v);
   else if constexpr (std::is_same_v<T, int16_t>) return uint16_t(int32_t(v) + 32768);
   else {
@@ -22,7 +23,8 @@ template <class T> uint16_t hist_key(T v) {
     return uint16_t(u >> 16);
   }
 }
-template <class T> double hist_key_value(uint16_t k) {
+template <class T>
+double hist_key_value(uint16_t k) {
   if constexpr (std::is_same_v<T, uint8_t> || std::is_same_v<T, uint16_t>) return k;
   else if constexpr (std::is_same_v<T, int16_t>) return double(int32_t(k) - 32768);
   else {
@@ -34,7 +36,8 @@ template <class T> double hist_key_value(uint16_t k) {
 }
 
 // 256 bins over [lo, hi] from counts per key.
-template <class T> Histogram histogram_of_keys(const std::vector<uint64_t>& keys, double lo, double hi) {
+template <class T>
+Histogram histogram_of_keys(const std::vector<uint64_t>& keys, double lo, double hi) {
   Histogram h;
   h.lo = lo;
   h.hi = hi;

@@ -18,20 +18,20 @@ namespace bt {
 
 namespace {
 
-std::string dims_text(const Dims& d) {
-  return std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" + std::to_string(d[2]);
-}
+std::string dims_text(const Dims& d) { return std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" + std::to_string(d[2]); }
 
 DType stored_as(SrcType t, bool scaled) { return scaled ? DType::Float64 : widened_type(t); }
 
-
 // Inflates [stream_offset, end) of `in` (gzip or zlib, concatenated members too), skips `skip`
 // bytes of output and writes the next `want` bytes to `out`.
-void inflate_to(const File& in, uint64_t stream_offset, uint64_t skip, uint64_t want, File& out,
-                const ReadProgress& progress, const std::string& name) {
+void inflate_to(const File& in, uint64_t stream_offset, uint64_t skip, uint64_t want, File& out, const ReadProgress& progress,
+                const std::string& name) {
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK) fail(name, "cannot start zlib");
-  struct End { z_stream* z; ~End() { inflateEnd(z); } } end{&zs};
+  struct End {
+    z_stream* z;
+    ~End() { inflateEnd(z); }
+  } end{&zs};
   const uint64_t in_size = in.size();
   std::vector<unsigned char> ibuf(1 << 20), obuf(1 << 20);
   uint64_t pos = stream_offset, produced = 0, written = 0;
@@ -92,7 +92,8 @@ class LayoutReader final : public VolumeReader {
     if (convert_) format_ += std::string(", ") + src_type_name(l.type) + " -> " + std::string(dtype_name(desc_.dtype));
     const uint64_t bytes = checked_volume_bytes(l.dims, src_type_size(l.type), l.input);
     if (l.offset > uint64_t(INT64_MAX) - bytes)
-      fail(l.input, "header offset " + std::to_string(l.offset) + " plus the data's " + std::to_string(bytes) + " bytes overflows");
+      fail(l.input,
+           "header offset " + std::to_string(l.offset) + " plus the data's " + std::to_string(bytes) + " bytes overflows");
     File data = File::open_read(l.data_path);
     if (l.compressed) {
       f_ = File::anonymous_temp(l.data_path + " inflated");
@@ -140,9 +141,9 @@ class LayoutReader final : public VolumeReader {
 
  private:
   static std::string size_problem(uint64_t have, uint64_t need, const FileLayout& l) {
-    return "size " + std::to_string(have) + " bytes does not match dims " + dims_text(l.dims) + " " +
-           src_type_name(l.type) + (l.offset ? " after a " + std::to_string(l.offset) + "-byte header" : std::string()) +
-           " (" + std::to_string(need) + " bytes)";
+    return "size " + std::to_string(have) + " bytes does not match dims " + dims_text(l.dims) + " " + src_type_name(l.type) +
+           (l.offset ? " after a " + std::to_string(l.offset) + "-byte header" : std::string()) + " (" + std::to_string(need) +
+           " bytes)";
   }
 
   File f_;

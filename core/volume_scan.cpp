@@ -2,7 +2,6 @@
 #include "volume_scan.h"
 #include "parallel.h"
 
-
 #include <cmath>
 #include <cstring>
 #include <limits>

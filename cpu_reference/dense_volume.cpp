@@ -2,7 +2,6 @@
 #include "dense_volume.h"
 #include "parallel.h"
 
-
 #include <cstring>
 
 namespace bt::ref {
@@ -24,10 +23,25 @@ DenseVolume load_dense(const VolumeReader& raw) {
       const unsigned char* p = buf.data() + i * es;
       switch (d.dtype) {
         case DType::UInt8: dst[i] = float(*p); break;
-        case DType::UInt16: { uint16_t x; std::memcpy(&x, p, 2); dst[i] = float(x); break; }
-        case DType::Int16: { int16_t x; std::memcpy(&x, p, 2); dst[i] = float(x); break; }
+        case DType::UInt16: {
+          uint16_t x;
+          std::memcpy(&x, p, 2);
+          dst[i] = float(x);
+          break;
+        }
+        case DType::Int16: {
+          int16_t x;
+          std::memcpy(&x, p, 2);
+          dst[i] = float(x);
+          break;
+        }
         case DType::Float32: std::memcpy(&dst[i], p, 4); break;
-        case DType::Float64: { double x; std::memcpy(&x, p, 8); dst[i] = float(x); break; }
+        case DType::Float64: {
+          double x;
+          std::memcpy(&x, p, 8);
+          dst[i] = float(x);
+          break;
+        }
       }
     }
   });

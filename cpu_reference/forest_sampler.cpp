@@ -138,7 +138,8 @@ glm::vec3 ForestSampler::gradient(glm::vec3 p, const float c[8], float v, Gradie
   const rm::Corners k = rm::corners_of(p, dims());
   Cursor cur;
   Cursor* cp = reuse_ ? &cur : nullptr;
-  return rm::gradient_of(kind, k, c, v, p - k.floor_p, dims(), [&](int64_t x, int64_t y, int64_t z) { return fetch(x, y, z, cp); });
+  return rm::gradient_of(kind, k, c, v, p - k.floor_p, dims(),
+                         [&](int64_t x, int64_t y, int64_t z) { return fetch(x, y, z, cp); });
 }
 
 bool ForestSampler::skip_box(glm::vec3 p, const SkipRule& test, SkipBox& box) const {

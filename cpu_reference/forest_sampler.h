@@ -53,9 +53,9 @@ struct Lod {
 struct Cursor {
   int tree = -1;
   uint32_t brick = 0;
-  Dims org{};          // global voxel of the brick's first cell
-  int64_t cs = 1;      // voxels per cell axis, a power of two
-  int shift = 0;       // log2(cs)
+  Dims org{};      // global voxel of the brick's first cell
+  int64_t cs = 1;  // voxels per cell axis, a power of two
+  int shift = 0;   // log2(cs)
   bool contains(int64_t x, int64_t y, int64_t z, uint32_t n) const {
     const int64_t span = cs * n;
     return x >= org[0] && y >= org[1] && z >= org[2] && x < org[0] + span && y < org[1] + span && z < org[2] + span;

@@ -2,7 +2,6 @@
 #include "reference_renderer.h"
 #include "parallel.h"
 
-
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -23,7 +22,8 @@ class DenseSampler {
   }
   glm::vec3 gradient(glm::vec3 p, const float c[8], float v, Gradient kind) const {
     const rm::Corners k = rm::corners_of(p, v_.dims);
-    return rm::gradient_of(kind, k, c, v, p - k.floor_p, v_.dims, [&](int64_t x, int64_t y, int64_t z) { return v_.at(x, y, z); });
+    return rm::gradient_of(kind, k, c, v, p - k.floor_p, v_.dims,
+                           [&](int64_t x, int64_t y, int64_t z) { return v_.at(x, y, z); });
   }
   bool skip_box(glm::vec3, const SkipRule&, SkipBox&) const { return false; }
   int64_t level_cells(glm::vec3) const { return 1; }  // no stand-ins
@@ -73,7 +73,7 @@ bool in_volume(const rm::Ray& r, const Dims& d, float& t0, float& t1) {
 
 template <class S>
 glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipRule* cull, float jitter, RenderStats& st,
-                 glm::vec3 spacing) {
+                    glm::vec3 spacing) {
   const Dims& d = s.dims();
   const RenderParams& prm = sc.params;
   const glm::vec3 bg = prm.background;
@@ -167,7 +167,7 @@ glm::vec4 march_mip(const S& s, const rm::Ray& r, const Scene& sc, const SkipRul
 // taken (it gives their side), and the last skipped sample is the next pair's first.
 template <class S>
 glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipRule* cull, float jitter, RenderStats& st,
-                 glm::vec3 spacing) {
+                    glm::vec3 spacing) {
   const Dims& d = s.dims();
   const RenderParams& prm = sc.params;
   const glm::vec3 bg = prm.background;
@@ -201,7 +201,8 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipRul
       const glm::vec3 ph = point_at(r, 0.5f * (a + b));
       const float vh = s.sample(ph, corner);
       const glm::vec4 tf = rm::tf_lookup(sc.tf, iso);
-      const glm::vec3 rgb = rm::shade_surface(glm::vec3(tf.r, tf.g, tf.b), s.gradient(ph, corner, vh, prm.shading.gradient), rm::eye_world(-r.d, spacing), prm.shading, spacing);
+      const glm::vec3 rgb = rm::shade_surface(glm::vec3(tf.r, tf.g, tf.b), s.gradient(ph, corner, vh, prm.shading.gradient),
+                                              rm::eye_world(-r.d, spacing), prm.shading, spacing);
       return {rgb.r, rgb.g, rgb.b, 1.0f};
     }
     if (skip) {
@@ -222,7 +223,7 @@ glm::vec4 march_iso(const S& s, const rm::Ray& r, const Scene& sc, const SkipRul
 
 template <class S>
 glm::vec4 march(const S& s, const rm::Ray& r, const Scene& sc, const SkipRule* cull, float jitter, RenderStats& st,
-                 glm::vec3 spacing) {
+                glm::vec3 spacing) {
   switch (sc.params.mode) {
     case RenderMode::Mip: return march_mip(s, r, sc, cull, jitter, st, spacing);
     case RenderMode::Iso: return march_iso(s, r, sc, cull, jitter, st, spacing);
@@ -240,8 +241,9 @@ Image render(const S& s, const VolumeFrame& frame, const Scene& sc, bool culling
     RenderStats st;
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x)
-        img.set(x, y, march(s, rm::camera_ray(cam, frame, x, y), sc, culling ? &cull : nullptr,
-                            rm::jitter(x, y, sc.params.jitter_frame), st, frame.spacing));
+        img.set(x, y,
+                march(s, rm::camera_ray(cam, frame, x, y), sc, culling ? &cull : nullptr,
+                      rm::jitter(x, y, sc.params.jitter_frame), st, frame.spacing));
     samples += st.samples;
     skipped += st.skipped;
   });

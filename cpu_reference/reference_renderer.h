@@ -15,8 +15,7 @@ struct RenderStats {
 
 Image render_dense(const DenseVolume& v, const VolumeFrame& frame, const Scene& scene, RenderStats* stats = nullptr);
 // residency == nullptr: every brick resident.
-Image render_forest(const ForestData& f, const Scene& scene, const Residency* residency = nullptr,
-                    RenderStats* stats = nullptr);
+Image render_forest(const ForestData& f, const Scene& scene, const Residency* residency = nullptr, RenderStats* stats = nullptr);
 
 // "Gold" for accuracy charts: rendered on the dense volume, no LOD, a quarter of the step.
 Scene gold_scene(Scene s);

@@ -11,7 +11,9 @@ namespace {
 
 // How far a trilinear sample of values in [lo, hi] may round outside that range, with room to
 // spare (SEMANTICS.md "Culling": 16 float epsilons of the larger magnitude).
-float margin(float lo, float hi) { return 16.0f * std::numeric_limits<float>::epsilon() * std::max(std::fabs(lo), std::fabs(hi)); }
+float margin(float lo, float hi) {
+  return 16.0f * std::numeric_limits<float>::epsilon() * std::max(std::fabs(lo), std::fabs(hi));
+}
 
 }  // namespace
 
@@ -28,8 +30,8 @@ SkipRule::SkipRule(RenderMode mode, const TransferFunction& tf, float iso) : mod
 bool SkipRule::transparent(float lo, float hi) const {
   const float e = margin(lo, hi);
   const double x_lo = rm::tf_position(*tf_, lo - e), x_hi = rm::tf_position(*tf_, hi + e);
-  const auto first = std::upper_bound(opaque_entries_.begin(), opaque_entries_.end(), x_lo - 1.0,
-                                      [](double x, int i) { return x < double(i); });
+  const auto first =
+      std::upper_bound(opaque_entries_.begin(), opaque_entries_.end(), x_lo - 1.0, [](double x, int i) { return x < double(i); });
   return first == opaque_entries_.end() || !(double(*first) - 1.0 < x_hi);
 }
 
@@ -37,7 +39,7 @@ bool SkipRule::skip(float lo, float hi) const {
   const float e = margin(lo, hi);
   switch (mode_) {
     case RenderMode::Iso: return hi + e < iso_ || lo - e >= iso_;  // no sample reaches the other side
-    case RenderMode::Mip: return hi + e <= ray_max_;             // none beats the ray's maximum
+    case RenderMode::Mip: return hi + e <= ray_max_;               // none beats the ray's maximum
     default: return transparent(lo, hi);
   }
 }

@@ -26,7 +26,8 @@ void fill_box(T* table, const int64_t g[3], uint32_t nlog, const int64_t org[3],
     if (lo[a] >= hi[a]) return;
   }
   for (int64_t z = lo[2]; z < hi[2]; ++z)
-    for (int64_t y = lo[1]; y < hi[1]; ++y) std::fill(table + (z * g[1] + y) * g[0] + lo[0], table + (z * g[1] + y) * g[0] + hi[0], e);
+    for (int64_t y = lo[1]; y < hi[1]; ++y)
+      std::fill(table + (z * g[1] + y) * g[0] + lo[0], table + (z * g[1] + y) * g[0] + hi[0], e);
 }
 
 }  // namespace bt::vk

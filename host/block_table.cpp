@@ -39,13 +39,14 @@ size_t BrickPool::block_table_entries() const {
 
 bool BrickPool::block_table_fits() const {
   const size_t entries = block_table_entries(), bytes = table_bytes(entries, sizeof(int32_t)) + entries;  // + the skip blocks
-  return bytes <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) && table_bytes(entries, sizeof(int32_t)) <= ctx_.max_texel_view_bytes(sizeof(int32_t)) &&
-         entries < (size_t(1) << 30);
+  return bytes <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) &&
+         table_bytes(entries, sizeof(int32_t)) <= ctx_.max_texel_view_bytes(sizeof(int32_t)) && entries < (size_t(1) << 30);
 }
 
 bool BrickPool::skip_blocks_fit() const {
   if (block_table_fits()) return true;
-  const size_t skip = (block_table_entries() + 15) / 16 * 16, bytes = skip + (coarse_table_fits() ? coarse_table_entries() * 16 : 0);
+  const size_t skip = (block_table_entries() + 15) / 16 * 16,
+               bytes = skip + (coarse_table_fits() ? coarse_table_entries() * 16 : 0);
   return bytes <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) && skip <= ctx_.max_texel_view_bytes(sizeof(uint32_t)) &&
          block_table_entries() < (size_t(1) << 31);
 }
@@ -53,7 +54,8 @@ bool BrickPool::skip_blocks_fit() const {
 bool BrickPool::block_quads_fit() const {
   const size_t entries = block_table_entries();
   const size_t quads = table_bytes(entries, 4 * sizeof(int32_t));
-  return block_table_fits() && table_bytes(entries, sizeof(int32_t)) + quads + entries <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) &&
+  return block_table_fits() &&
+         table_bytes(entries, sizeof(int32_t)) + quads + entries <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) &&
          quads <= ctx_.max_texel_view_bytes(4 * sizeof(int32_t));
 }
 
@@ -64,7 +66,8 @@ void BrickPool::update_block_table() {
   const int64_t g[3] = {blocks_per_axis(meta_.dims[0], n), blocks_per_axis(meta_.dims[1], n), blocks_per_axis(meta_.dims[2], n)};
   const size_t entries = block_table_entries();
   if (block_table_.size() < table_bytes(entries, sizeof(int32_t)))
-    block_table_ = Buffer(ctx_, std::max<size_t>(table_bytes(entries, sizeof(int32_t)), 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
+    block_table_ =
+        Buffer(ctx_, std::max<size_t>(table_bytes(entries, sizeof(int32_t)), 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
   int32_t* table = static_cast<int32_t*>(block_table_.data());
   uint8_t* cell_log = reinterpret_cast<uint8_t*>(table + entries);  // the words after the records
   int32_t* miss = table + entries + cell_texels(entries, sizeof(int32_t));
@@ -81,7 +84,8 @@ void BrickPool::update_block_table() {
     const int32_t* e = index_slot >= 0 ? child_entries(index_slot) : nullptr;
     for (uint32_t c = 0; c < cells_; ++c) {
       if (e && e[2 * c] >= 0 && !lod_stops(e[2 * c])) continue;  // a resident child below the cut ends nothing here
-      const int64_t at[3] = {org[0] + int64_t(c & (n - 1)) * cs, org[1] + int64_t((c >> nlog) & (n - 1)) * cs, org[2] + int64_t(c >> (2 * nlog)) * cs};
+      const int64_t at[3] = {org[0] + int64_t(c & (n - 1)) * cs, org[1] + int64_t((c >> nlog) & (n - 1)) * cs,
+                             org[2] + int64_t(c >> (2 * nlog)) * cs};
       fill_box(table, g, nlog, at, cs, -1 - (first + int32_t(c)));
       // Bit 7: the cell stands in for a child (missing, or below the cut): the level step's test.
       const bool stand = e && e[2 * c] != BT_CHILD_COLLAPSED;
@@ -93,7 +97,8 @@ void BrickPool::update_block_table() {
   });
   if (block_quads_fit()) {
     if (block_quads_.size() < table_bytes(entries, 4 * sizeof(int32_t)))
-      block_quads_ = Buffer(ctx_, std::max<size_t>(table_bytes(entries, 4 * sizeof(int32_t)), 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
+      block_quads_ = Buffer(ctx_, std::max<size_t>(table_bytes(entries, 4 * sizeof(int32_t)), 16), Buffer::Memory::Mapped,
+                            Buffer::Usage::Texel);
     int32_t* quads = static_cast<int32_t*>(block_quads_.data());
     std::memcpy(quads + 4 * entries, cell_log, entries);  // after the quads, in texels of 16 bytes
     std::memcpy(quads + 4 * (entries + cell_texels(entries, 16)), miss, entries * sizeof(int32_t));
@@ -117,7 +122,8 @@ void BrickPool::update_block_table() {
 }
 
 void BrickPool::update_skip_blocks() {
-  if (skip_blocks_generation_ == generation_ && skip_blocks_cull_version_ == cull_version_ && skip_blocks_cut_ == table_cut_key()) return;
+  if (skip_blocks_generation_ == generation_ && skip_blocks_cull_version_ == cull_version_ && skip_blocks_cut_ == table_cut_key())
+    return;
   if (!cull_set_ || cull_mode_ == RenderMode::Mip) throw Error("brick pool: skip blocks need DVR or isosurface culling bits");
   const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
   const int64_t g[3] = {blocks_per_axis(meta_.dims[0], n), blocks_per_axis(meta_.dims[1], n), blocks_per_axis(meta_.dims[2], n)};

@@ -111,8 +111,8 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   const auto ring_slots = [&](size_t v) { return staging ? std::min<size_t>(v, std::max<size_t>(64, (8u << 20) / vbytes_)) : 0; };
   const auto exact = [&](size_t v, size_t i) {
     const auto at_least = [](size_t b) { return std::max<size_t>(b, 16); };
-    return round16(v * vbytes_) + ring_slots(v) * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) + at_least((2 * v + 31) / 32 * 4) + 2 * at_least(v * 4) +
-           at_least((i * cells_ + 31) / 32 * 4) + host_bytes(v, i);
+    return round16(v * vbytes_) + ring_slots(v) * vbytes_ + at_least(ntrees * 16) + at_least(i * cells_ * 8) +
+           at_least((2 * v + 31) / 32 * 4) + 2 * at_least(v * 4) + at_least((i * cells_ + 31) / 32 * 4) + host_bytes(v, i);
   };
   while (budget > 0 && sv > ntrees && exact(sv, si) > budget) {
     --sv;
@@ -143,7 +143,8 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   child_shift_ = 0;  // log2 of the ivec2 entries per child segment, at least one index slot
   while ((size_t(8) << (child_shift_ + 1)) <= child_limit || (size_t(1) << child_shift_) < cells_) ++child_shift_;
   const size_t child_seg_entries = size_t(1) << child_shift_;
-  const size_t si_device = std::min(BT_CHILD_SEGMENTS * (child_seg_entries / cells_), size_t(lim.maxStorageBufferRange) * 8 / cells_);
+  const size_t si_device =
+      std::min(BT_CHILD_SEGMENTS * (child_seg_entries / cells_), size_t(lim.maxStorageBufferRange) * 8 / cells_);
   if (si > si_device) {
     // With fewer index slots, fewer value slots are useful (the same share as above), and the
     // budget is not spent on slots that cannot fill.
@@ -156,9 +157,14 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   // frames than 8-byte texels once the bricktree shader stopped walking complete pools, session
   // 17); those that fit one view of 8-byte texels two words per fetch instead of four (3-8%
   // faster, RENDERING.md). Forced segment sizes keep 16-byte texels; tests force each width.
-  texel_words_ = texel_words ? texel_words : segment_bytes ? 4 : vals <= ctx.max_texel_view_bytes(4) ? 1 : vals <= ctx.max_texel_view_bytes(8) ? 2 : 4;
+  texel_words_ = texel_words                           ? texel_words
+                 : segment_bytes                       ? 4
+                 : vals <= ctx.max_texel_view_bytes(4) ? 1
+                 : vals <= ctx.max_texel_view_bytes(8) ? 2
+                                                       : 4;
   if (texel_words_ != 4 && (segment_bytes || vals > ctx.max_texel_view_bytes(4 * texel_words_)))
-    throw Error("brick pool: values of " + std::to_string(vals) + " bytes do not fit one view of " + std::to_string(4 * texel_words_) + "-byte texels");
+    throw Error("brick pool: values of " + std::to_string(vals) + " bytes do not fit one view of " +
+                std::to_string(4 * texel_words_) + "-byte texels");
   for (size_t at = 0; at < std::max<size_t>(vals, 1); at += seg) {
     const size_t bytes = round16(std::min(seg, vals - at));  // whole texels
     if (staging) segments_.emplace_back(ctx, bytes, Buffer::Memory::DeviceLocal, Buffer::Usage::Texel);
@@ -191,8 +197,8 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
   block_quads_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
   skip_blocks_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
   coarse_table_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
-  bytes_ = round16(vals) + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + used_.size() + requests_.size() +
-           host_bytes(sv, si);
+  bytes_ = round16(vals) + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + used_.size() +
+           requests_.size() + host_bytes(sv, si);
   for (const Buffer& b : children_) bytes_ += b.size();
   index_owner_.assign(si, kFreeSlot);
   free_values_.slots = sv;
@@ -274,8 +280,7 @@ void BrickPool::flush_uploads() {
     VkBufferCopy* last = regions.empty() ? nullptr : &regions.back();
     if (last && last->srcOffset + last->size == size_t(ring) * vbytes_ && last->dstOffset + last->size == at % seg)
       last->size += vbytes_;
-    else
-      regions.push_back(VkBufferCopy{size_t(ring) * vbytes_, at % seg, vbytes_});
+    else regions.push_back(VkBufferCopy{size_t(ring) * vbytes_, at % seg, vbytes_});
   }
   ctx_.run_once([&](VkCommandBuffer cb) {
     for (size_t s = 0; s < per_segment.size(); ++s)
@@ -285,7 +290,8 @@ void BrickPool::flush_uploads() {
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0,
+                         nullptr);
   });
   for (const auto& [ring, slot] : copies_) {
     free_ring_.push_back(ring);
@@ -299,7 +305,9 @@ int32_t* BrickPool::child_entries(int32_t index_slot) {
   const size_t at = size_t(index_slot) * cells_;
   return static_cast<int32_t*>(children_.at(at >> child_shift_).data()) + (at & ((size_t(1) << child_shift_) - 1)) * 2;
 }
-const int32_t* BrickPool::child_entries(int32_t index_slot) const { return const_cast<BrickPool*>(this)->child_entries(index_slot); }
+const int32_t* BrickPool::child_entries(int32_t index_slot) const {
+  return const_cast<BrickPool*>(this)->child_entries(index_slot);
+}
 
 int32_t BrickPool::child_id(int32_t index_slot, int cell) const {
   const int32_t* e = child_entries(index_slot) + 2 * cell;
@@ -353,7 +361,8 @@ bool BrickPool::resident(NodeKey k) const { return slot_of_.count(k.packed()) !=
 
 int32_t BrickPool::value_slot(NodeKey k) const {
   auto it = slot_of_.find(k.packed());
-  if (it == slot_of_.end()) throw Error("brick pool: brick " + std::to_string(k.brick) + " of tree " + std::to_string(k.tree) + " is not resident");
+  if (it == slot_of_.end())
+    throw Error("brick pool: brick " + std::to_string(k.brick) + " of tree " + std::to_string(k.tree) + " is not resident");
   return it->second;
 }
 
@@ -461,7 +470,8 @@ double BrickPool::run_fraction() const {
     const int32_t* e = s.index_slot >= 0 ? child_entries(s.index_slot) : nullptr;
     for (uint32_t c = 0; c < cells_; ++c) {
       if (e && e[2 * c] != kChildCollapsed) continue;
-      const int64_t at[3] = {s.org[0] + int64_t(c % n) * cs, s.org[1] + int64_t(c / n % n) * cs, s.org[2] + int64_t(c / (n * n)) * cs};
+      const int64_t at[3] = {s.org[0] + int64_t(c % n) * cs, s.org[1] + int64_t(c / n % n) * cs,
+                             s.org[2] + int64_t(c / (n * n)) * cs};
       double inside = 1;
       for (int a = 0; a < 3; ++a) inside *= double(std::clamp<int64_t>(int64_t(d[a]) - at[a], 0, cs));
       weighted += inside * double(cs - 3) / double(cs);
@@ -488,7 +498,8 @@ void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std:
   if (it == slot_of_.end()) throw Error("brick pool: tree " + std::to_string(info.id) + " has no root to replace");
   const int32_t vs = it->second;
   Slot& node = slots_[size_t(vs)];
-  if (node.resident_children > 0) throw Error("brick pool: the root of tree " + std::to_string(info.id) + " has resident children");
+  if (node.resident_children > 0)
+    throw Error("brick pool: the root of tree " + std::to_string(info.id) + " has resident children");
   ++generation_;
   const bool inner = !d.children.empty();
   if (node.index_slot >= 0) uncount_missing(node.index_slot);
@@ -512,7 +523,8 @@ void BrickPool::replace_root(const TreeInfo& info, const NodeData& d, const std:
   static_cast<uint32_t*>(used_.data())[vs] = frame_;
   if (inner) link_children(k, vs, d.children);
   seal_after_commit(vs);
-  static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base = glm::uvec4(uint32_t(vs), uint32_t(node.index_slot), owned_[size_t(k.tree)], 0);
+  static_cast<gpu::TreeRecord*>(trees_.data())[k.tree].base =
+      glm::uvec4(uint32_t(vs), uint32_t(node.index_slot), owned_[size_t(k.tree)], 0);
   trees_info_.at(size_t(k.tree)) = info;
 }
 
@@ -665,7 +677,9 @@ void BrickPool::update_culling(const TransferFunction& tf, RenderMode mode, floa
 }
 
 void BrickPool::set_owned(const std::vector<bool>& owned) {
-  if (!owned.empty() && owned.size() != owned_.size()) throw Error("brick pool: ownership for " + std::to_string(owned.size()) + " trees, the forest has " + std::to_string(owned_.size()));
+  if (!owned.empty() && owned.size() != owned_.size())
+    throw Error("brick pool: ownership for " + std::to_string(owned.size()) + " trees, the forest has " +
+                std::to_string(owned_.size()));
   auto* rec = static_cast<gpu::TreeRecord*>(trees_.data());
   for (size_t t = 0; t < owned_.size(); ++t) {
     owned_[t] = owned.empty() || owned[t] ? 1u : 0u;

@@ -205,7 +205,9 @@ class BrickPool {
   // Sort-last rendering: the trees whose samples this process renders (tree records' z); empty:
   // all. Between frames.
   void set_owned(const std::vector<bool>& owned);
-  bool owns_all() const { return std::all_of(owned_.begin(), owned_.end(), [](uint32_t o) { return o != 0; }); }
+  bool owns_all() const {
+    return std::all_of(owned_.begin(), owned_.end(), [](uint32_t o) { return o != 0; });
+  }
   const std::vector<Buffer>& children() const { return children_; }
   int child_shift() const { return child_shift_; }
   const Buffer& cull() const { return cull_mode_ == RenderMode::Mip ? mip_bound_ : cull_; }
@@ -221,7 +223,7 @@ class BrickPool {
     int32_t index_slot = -1;
     int32_t parent = -1;  // the parent's value slot, while the parent is resident and linked
     float range[2] = {0, 0};
-    int32_t org[3] = {0, 0, 0};  // voxel origin; known once the parent is
+    int32_t org[3] = {0, 0, 0};           // voxel origin; known once the parent is
     uint32_t cell : 12 = 0;               // in the parent (N^3 <= 4096)
     uint32_t level : 5 = 0;               // depth <= 24
     uint32_t resident_children : 13 = 0;  // up to N^3
@@ -242,16 +244,16 @@ class BrickPool {
   bool staging_ = false;
   Buffer ring_;
   std::vector<int32_t> free_ring_;
-  std::unordered_map<int32_t, int32_t> ring_of_;         // value slot -> ring slot, until flushed
-  std::vector<std::pair<int32_t, int32_t>> copies_;    // (ring slot, value slot) committed
+  std::unordered_map<int32_t, int32_t> ring_of_;     // value slot -> ring slot, until flushed
+  std::vector<std::pair<int32_t, int32_t>> copies_;  // (ring slot, value slot) committed
   uint32_t cells_ = 0;
   size_t vbytes_ = 0, bytes_ = 0;
   int segment_shift_ = 0;
   uint32_t texel_words_ = 4;
-  size_t missing_ = 0;       // child entries of resident nodes that are missing
+  size_t missing_ = 0;  // child entries of resident nodes that are missing
   void uncount_missing(int32_t index_slot);
   uint64_t generation_ = 0;
-  size_t coarse_trees_ = 0;  // trees not every_cell_refined
+  size_t coarse_trees_ = 0;           // trees not every_cell_refined
   std::vector<size_t> level_bricks_;  // resident bricks per level (the last: voxel-sized cells)
   std::vector<Buffer> segments_;
   std::unique_ptr<PoolPrefault> prefault_;  // on segments_: declared after them, stopped first
@@ -271,8 +273,9 @@ class BrickPool {
   uint64_t own_range_generation_ = ~uint64_t(0), own_range_cut_ = 0;
   // Calls f(node's value slot, index slot, voxel origin, level) for every resident node reachable
   // from the roots, parents first; f returns whether to go on below the node.
-  template <class F> void walk_resident(F&& f) const;
-  std::vector<uint32_t> owned_;  // per tree, 1: its samples are this process's (set_owned)
+  template <class F>
+  void walk_resident(F&& f) const;
+  std::vector<uint32_t> owned_;   // per tree, 1: its samples are this process's (set_owned)
   std::vector<Buffer> children_;  // the child table in segments of 2^child_shift_ entries
   int child_shift_ = 0;
   // Free slots: those released (reused first, last released first), then those never used in
@@ -286,7 +289,7 @@ class BrickPool {
   };
   std::vector<int32_t> index_owner_;  // value slot of the node owning it; -1 free, -2 reserved
   FreeSlots free_values_, free_index_;
-  std::vector<Slot> slots_;                          // up to the highest value slot handed out
+  std::vector<Slot> slots_;                        // up to the highest value slot handed out
   std::unordered_map<uint64_t, int32_t> slot_of_;  // packed key -> value slot, resident nodes
   std::optional<TransferFunction> cull_tf_;
   std::unique_ptr<TfCulling> cull_tf_test_;  // on cull_tf_

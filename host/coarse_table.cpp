@@ -21,7 +21,8 @@ namespace bt::vk {
 namespace {
 // One texel (RGBA32I), as bricktree.comp's variant 4 reads it.
 struct CoarseRecord {
-  int32_t x, y, z, w;  // brick: (value slot >= 0, index slot or -1, 0, 0); one cell: (-1 - value index, log2 size, missing entry or -1, 0)
+  int32_t x, y, z,
+      w;  // brick: (value slot >= 0, index slot or -1, 0, 0); one cell: (-1 - value index, log2 size, missing entry or -1, 0)
 };
 static_assert(sizeof(CoarseRecord) == 16);
 }  // namespace
@@ -46,7 +47,8 @@ void BrickPool::update_coarse_table() {
   const uint64_t w = uint64_t(n) * n;
   const int64_t g[3] = {blocks_per_axis(meta_.dims[0], w), blocks_per_axis(meta_.dims[1], w), blocks_per_axis(meta_.dims[2], w)};
   const size_t bytes = coarse_table_entries() * sizeof(CoarseRecord);
-  if (coarse_table_.size() < bytes) coarse_table_ = Buffer(ctx_, std::max<size_t>(bytes, 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
+  if (coarse_table_.size() < bytes)
+    coarse_table_ = Buffer(ctx_, std::max<size_t>(bytes, 16), Buffer::Memory::Mapped, Buffer::Usage::Texel);
   CoarseRecord* table = static_cast<CoarseRecord*>(coarse_table_.data());
   const uint32_t above_voxels = meta_.depth - 2;  // the level whose cells are N voxels wide
   walk_resident([&](int32_t value_slot, int32_t index_slot, const int64_t org[3], uint32_t level) {
@@ -59,7 +61,8 @@ void BrickPool::update_coarse_table() {
     const int32_t* e = index_slot >= 0 ? child_entries(index_slot) : nullptr;
     for (uint32_t c = 0; c < cells_; ++c) {
       if (e && e[2 * c] >= 0) continue;
-      const int64_t at[3] = {org[0] + int64_t(c & (n - 1)) * cs, org[1] + int64_t((c >> nlog) & (n - 1)) * cs, org[2] + int64_t(c >> (2 * nlog)) * cs};
+      const int64_t at[3] = {org[0] + int64_t(c & (n - 1)) * cs, org[1] + int64_t((c >> nlog) & (n - 1)) * cs,
+                             org[2] + int64_t(c >> (2 * nlog)) * cs};
       const int32_t miss = e && e[2 * c] == BT_CHILD_MISSING ? (index_slot << (3 * nlog)) | int32_t(c) : -1;
       fill_box(table, g, clog, at, cs, CoarseRecord{-1 - (first + int32_t(c)), int32_t(std::countr_zero(uint64_t(cs))), miss, 0});
     }

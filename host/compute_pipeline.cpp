@@ -61,7 +61,12 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
     for (uint32_t i = 0; i < spec.size(); ++i) entries.push_back({i, i * 4, 4});
     VkSpecializationInfo spi{uint32_t(entries.size()), entries.data(), spec.size() * 4, spec.data()};
     VkComputePipelineCreateInfo pi{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-    pi.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module_, "main",
+    pi.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO,
+                nullptr,
+                0,
+                VK_SHADER_STAGE_COMPUTE_BIT,
+                module_,
+                "main",
                 spec.empty() ? nullptr : &spi};
     pi.layout = layout_;
     bt::trace("pipeline: cache read");
@@ -79,7 +84,8 @@ ComputePipeline::ComputePipeline(Context& ctx, const uint32_t* spirv, size_t spi
       std::filesystem::rename(tmp, cache_path_, ec);  // a cache that cannot be saved costs time only
     }
 
-    VkDescriptorPoolSize ps[3] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 0}, {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 0},
+    VkDescriptorPoolSize ps[3] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 0},
+                                  {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 0},
                                   {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 0}};
     for (uint32_t i = 0; i < bindings; ++i)
       for (VkDescriptorPoolSize& p : ps)
@@ -148,7 +154,8 @@ void ComputePipeline::bind(uint32_t binding, const Buffer& b, uint32_t element) 
 }
 
 void ComputePipeline::bind_image(uint32_t binding, VkImageView view) {
-  if (descriptor_type(binding) != VK_DESCRIPTOR_TYPE_STORAGE_IMAGE) throw Error("Vulkan: binding " + std::to_string(binding) + " is not an image");
+  if (descriptor_type(binding) != VK_DESCRIPTOR_TYPE_STORAGE_IMAGE)
+    throw Error("Vulkan: binding " + std::to_string(binding) + " is not an image");
   VkDescriptorImageInfo info{VK_NULL_HANDLE, view, VK_IMAGE_LAYOUT_GENERAL};
   VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
   w.dstSet = set_;
@@ -172,10 +179,11 @@ void ComputePipeline::dispatch(uint32_t gx, uint32_t gy) {
     // next pass's dispatch and to the image's copy.
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+    mb.dstAccessMask =
+        VK_ACCESS_HOST_READ_BIT | VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
     vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb, 0,
-                         nullptr, 0, nullptr);
+                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1,
+                         &mb, 0, nullptr, 0, nullptr);
   });
 }
 

@@ -30,7 +30,7 @@ class ComputePipeline {
   void bind(uint32_t binding, const Buffer& b, uint32_t element = 0);  // before dispatch
   void bind_image(uint32_t binding, VkImageView view);                 // a storage image in GENERAL layout
   VkDescriptorType descriptor_type(uint32_t binding) const;
-  void dispatch(uint32_t gx, uint32_t gy);       // records, submits, waits
+  void dispatch(uint32_t gx, uint32_t gy);  // records, submits, waits
 
  private:
   Context& ctx_;

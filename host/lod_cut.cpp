@@ -36,7 +36,8 @@ Decision decide(const gpu::FrameParams& fp, const int64_t org[3], int64_t span) 
     lo = hi = 2.0 * radius / double(fp.march[3]) * height;
   } else {
     const double dist = std::sqrt(d2), slack = 1e-5 * scale;
-    if (dist - slack <= radius * (1 + 1e-4)) return dist + slack <= radius * (1 - 1e-4) ? Decision::Descend : Decision::Unsure;  // inside: infinity
+    if (dist - slack <= radius * (1 + 1e-4))
+      return dist + slack <= radius * (1 - 1e-4) ? Decision::Descend : Decision::Unsure;  // inside: infinity
     lo = radius * height / ((dist + slack) * double(fp.eye[3]));
     hi = radius * height / ((dist - slack) * double(fp.eye[3]));
   }

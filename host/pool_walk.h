@@ -11,7 +11,8 @@
 
 namespace bt::vk {
 
-template <class F> void BrickPool::walk_resident(F&& f) const {
+template <class F>
+void BrickPool::walk_resident(F&& f) const {
   struct Node {
     int32_t value_slot, index_slot;
     int64_t org[3];
@@ -24,7 +25,10 @@ template <class F> void BrickPool::walk_resident(F&& f) const {
     const auto it = slot_of_.find(NodeKey{t, 0}.packed());
     if (it == slot_of_.end()) throw Error("brick pool: tree " + std::to_string(t) + " has no root");
     const int64_t at[3] = {int64_t(t % tg[0]), int64_t(t / tg[0] % tg[1]), int64_t(t / (tg[0] * tg[1]))};
-    stack.push_back({it->second, slots_[size_t(it->second)].index_slot, {at[0] * meta_.tree_size, at[1] * meta_.tree_size, at[2] * meta_.tree_size}, 0});
+    stack.push_back({it->second,
+                     slots_[size_t(it->second)].index_slot,
+                     {at[0] * meta_.tree_size, at[1] * meta_.tree_size, at[2] * meta_.tree_size},
+                     0});
   }
   while (!stack.empty()) {
     const Node node = stack.back();
@@ -34,8 +38,10 @@ template <class F> void BrickPool::walk_resident(F&& f) const {
     const int32_t* e = child_entries(node.index_slot);
     for (uint32_t c = 0; c < cells_; ++c)
       if (e[2 * c] >= 0 && !lod_stops(e[2 * c]))  // the LOD cut (set_lod) ends the walks above
-        stack.push_back({e[2 * c], e[2 * c + 1],
-                         {node.org[0] + int64_t(c & (n - 1)) * cs, node.org[1] + int64_t((c >> nlog) & (n - 1)) * cs, node.org[2] + int64_t(c >> (2 * nlog)) * cs},
+        stack.push_back({e[2 * c],
+                         e[2 * c + 1],
+                         {node.org[0] + int64_t(c & (n - 1)) * cs, node.org[1] + int64_t((c >> nlog) & (n - 1)) * cs,
+                          node.org[2] + int64_t(c >> (2 * nlog)) * cs},
                          node.level + 1});
   }
 }

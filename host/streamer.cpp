@@ -131,7 +131,8 @@ void Streamer::commit_finished(FrameStats& st) {
   std::sort(done.begin(), done.end(), [](const auto& a, const auto& b) { return a.first.key.packed() < b.first.key.packed(); });
   for (auto& [it, error] : done) {
     pending_.erase(it.key.packed());
-    if (auto p = pending_parents_.find(it.parent.packed()); p != pending_parents_.end() && --p->second == 0) pending_parents_.erase(p);
+    if (auto p = pending_parents_.find(it.parent.packed()); p != pending_parents_.end() && --p->second == 0)
+      pending_parents_.erase(p);
     if (!error->empty()) {
       pool_.release(it.value_slot, it.index_slot);
       failed_.insert(it.key.packed());
@@ -294,8 +295,8 @@ void Streamer::schedule(const Scene& s, FrameStats& st, bool load) {
         victims = pool_.eviction_candidates(pool_.frame(), want.size() * 2 + 16, false);
         victims_listed = true;
       }
-      while (next_victim < victims.size() && (pending_parents_.count(victims[next_victim].packed()) ||
-                                              pool_.has_resident_children(victims[next_victim])))
+      while (next_victim < victims.size() &&
+             (pending_parents_.count(victims[next_victim].packed()) || pool_.has_resident_children(victims[next_victim])))
         ++next_victim;
       if (next_victim >= victims.size()) break;
       pool_.evict(victims[next_victim++]);

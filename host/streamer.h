@@ -27,7 +27,7 @@ const char* strategy_name(Strategy s);
 
 struct StreamOptions {
   Strategy strategy = Strategy::Level;
-  int loader_threads = 4;          // reads are I/O bound: more threads than cores is fine
+  int loader_threads = 4;  // reads are I/O bound: more threads than cores is fine
   // Loads in flight at most (0: no limit; kAutoLoads: about 64 MiB of values, Streamer::schedule):
   // bounds the memory of pending loads, which a view of a huge volume can ask for by the million
   // in one frame, and how long a new view's requests wait behind an old one's.
@@ -48,13 +48,13 @@ struct FrameStats {
   size_t pending = 0;    // loads scheduled and not yet visible to a frame
   size_t committed = 0;  // loads the frame saw for the first time
   size_t evicted = 0;
-  size_t failed = 0;     // bricks given up on after a read error
+  size_t failed = 0;  // bricks given up on after a read error
   double render_ms = 0, load_mb_s = 0;
-  double pipeline_ms = 0;  // of render_ms, creating pipelines (VulkanRenderer::last_pipeline_ms)
-  bool budget_limited = false;  // requests left unserved because every slot is in use
+  double pipeline_ms = 0;           // of render_ms, creating pipelines (VulkanRenderer::last_pipeline_ms)
+  bool budget_limited = false;      // requests left unserved because every slot is in use
   bool waiting_for_stamps = false;  // the pool is full: the next frame records use, then evicts
-  size_t scheduled = 0;         // loads started after this frame
-  bool converged = false;       // nothing requested, nothing pending
+  size_t scheduled = 0;             // loads started after this frame
+  bool converged = false;           // nothing requested, nothing pending
   // Nothing pending and nothing more can be loaded: converged, or held by the budget. Further
   // frames of this view are identical.
   bool settled = false;
@@ -116,7 +116,7 @@ class Streamer {
   std::vector<std::string> errors_;
   uint64_t bytes_loaded_ = 0, bricks_loaded_ = 0;
   size_t trees_replaced_ = 0;  // since the last frame
-  double busy_seconds_ = 0;  // under mu_
+  double busy_seconds_ = 0;    // under mu_
   std::chrono::steady_clock::time_point busy_since_;
   std::chrono::steady_clock::time_point last_frame_ = std::chrono::steady_clock::now();
 

@@ -14,6 +14,7 @@ namespace bt::vk {
 
 const char* result_name(VkResult r) {
   switch (r) {
+    // clang-format off
 #define BT_CASE(x) case x: return #x;
     BT_CASE(VK_SUCCESS) BT_CASE(VK_NOT_READY) BT_CASE(VK_TIMEOUT) BT_CASE(VK_INCOMPLETE)
     BT_CASE(VK_ERROR_OUT_OF_HOST_MEMORY) BT_CASE(VK_ERROR_OUT_OF_DEVICE_MEMORY) BT_CASE(VK_ERROR_INITIALIZATION_FAILED)
@@ -22,12 +23,12 @@ const char* result_name(VkResult r) {
     BT_CASE(VK_ERROR_TOO_MANY_OBJECTS) BT_CASE(VK_ERROR_FORMAT_NOT_SUPPORTED) BT_CASE(VK_ERROR_UNKNOWN)
 #undef BT_CASE
     default: return "VkResult(other)";
+    // clang-format on
   }
 }
 
-VkBool32 VKAPI_CALL on_validation_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
-                                          VkDebugUtilsMessageTypeFlagsEXT, const VkDebugUtilsMessengerCallbackDataEXT* data,
-                                          void* user) {
+VkBool32 VKAPI_CALL on_validation_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity, VkDebugUtilsMessageTypeFlagsEXT,
+                                          const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
   if (severity >= VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
     static_cast<Context*>(user)->messages_++;
     std::fprintf(stderr, "vulkan validation: %s\n", data->pMessage);
@@ -160,7 +161,8 @@ Context::Context(const ContextOptions& o) {
     // Every march leaves its sample loop when any lane of the subgroup meets a skip or a run
     // (subgroupAny, march.glsl); Vulkan 1.1 makes only the basic subgroup operations mandatory.
     if (!(sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) || !(sg.supportedOperations & VK_SUBGROUP_FEATURE_VOTE_BIT))
-      throw Error(std::string("Vulkan: ") + props_.deviceName + " has no subgroup vote operations in compute shaders (the ray march needs them); devices: " + describe(devs));
+      throw Error(std::string("Vulkan: ") + props_.deviceName +
+                  " has no subgroup vote operations in compute shaders (the ray march needs them); devices: " + describe(devs));
     vkGetPhysicalDeviceMemoryProperties(physical_, &mem_);
     uint32_t nq = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, nullptr);

@@ -46,7 +46,8 @@ class Context {
   uint32_t memory_type(uint32_t bits, VkMemoryPropertyFlags want) const;
 
   // Records with f, submits, and waits.
-  template <class F> void run_once(F&& f);
+  template <class F>
+  void run_once(F&& f);
   void submit_and_wait(VkCommandBuffer cb);
   VkCommandBuffer begin_commands();
 
@@ -64,12 +65,12 @@ class Context {
   uint32_t family_ = 0;
   VkCommandPool pool_ = VK_NULL_HANDLE;
   std::atomic<int> messages_{0};
-  friend VkBool32 VKAPI_CALL on_validation_message(VkDebugUtilsMessageSeverityFlagBitsEXT,
-                                                   VkDebugUtilsMessageTypeFlagsEXT,
+  friend VkBool32 VKAPI_CALL on_validation_message(VkDebugUtilsMessageSeverityFlagBitsEXT, VkDebugUtilsMessageTypeFlagsEXT,
                                                    const VkDebugUtilsMessengerCallbackDataEXT*, void*);
 };
 
-template <class F> void Context::run_once(F&& f) {
+template <class F>
+void Context::run_once(F&& f) {
   VkCommandBuffer cb = begin_commands();
   f(cb);
   submit_and_wait(cb);

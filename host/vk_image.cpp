@@ -10,8 +10,8 @@ namespace bt::vk {
 StorageImage::StorageImage(Context& ctx, uint32_t width, uint32_t height) : ctx_(ctx), width_(width), height_(height) {
   const uint32_t max = ctx.properties().limits.maxImageDimension2D;
   if (width == 0 || height == 0 || width > max || height > max)
-    throw Error("Vulkan: an image of " + std::to_string(width) + " x " + std::to_string(height) + " pixels exceeds maxImageDimension2D (" +
-                std::to_string(max) + ") of " + ctx.device_name());
+    throw Error("Vulkan: an image of " + std::to_string(width) + " x " + std::to_string(height) +
+                " pixels exceeds maxImageDimension2D (" + std::to_string(max) + ") of " + ctx.device_name());
   VkDevice dev = ctx.device();
   try {
     VkImageCreateInfo ii{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
@@ -49,7 +49,8 @@ StorageImage::StorageImage(Context& ctx, uint32_t width, uint32_t height) : ctx_
       b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
       b.image = image_;
       b.subresourceRange = vi.subresourceRange;
-      vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0, nullptr, 1, &b);
+      vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0, nullptr,
+                           1, &b);
     });
   } catch (...) {
     this->~StorageImage();
@@ -77,7 +78,8 @@ void StorageImage::read_back(const Buffer& dst) {
     b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
     b.image = image_;
     b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1, &b);
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1,
+                         &b);
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     region.imageExtent = {width_, height_, 1};
@@ -89,8 +91,8 @@ void StorageImage::read_back(const Buffer& dst) {
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
-                         nullptr, 1, &b);
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0,
+                         1, &mb, 0, nullptr, 1, &b);
   });
 }
 

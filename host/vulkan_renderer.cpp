@@ -12,7 +12,6 @@
 #include <map>
 #include <optional>
 
-
 #include "compute_pipeline.h"
 #include "vk_image.h"
 #include "errors.h"
@@ -41,19 +40,22 @@ struct Spirv {
 
 // The module built for a shader, render mode and fetch path (host/CMakeLists.txt).
 Spirv spirv(bool forest, RenderMode mode, bool blocks, bool voxel_cells, bool table, bool coarse, bool probe, bool packed) {
+  // clang-format off
 #define BT_SPV(name) Spirv{name, sizeof(name)}
 #define BT_SPV_MODE(m) \
   {BT_SPV(bt_spv_bricktree_m##m##_b0), BT_SPV(bt_spv_bricktree_m##m##_b1), BT_SPV(bt_spv_bricktree_m##m##_b2), \
    BT_SPV(bt_spv_bricktree_m##m##_b3), BT_SPV(bt_spv_bricktree_m##m##_b4)}
+  // clang-format on
   static const Spirv bricktree[3][5] = {BT_SPV_MODE(0), BT_SPV_MODE(1), BT_SPV_MODE(2)};
 #undef BT_SPV_MODE
   static const Spirv probes[3] = {BT_SPV(bt_spv_bricktree_m0_b0_probe), BT_SPV(bt_spv_bricktree_m0_b1_probe),
                                   BT_SPV(bt_spv_bricktree_m0_b2_probe)};
-  static const Spirv dense[2][3] = {{BT_SPV(bt_spv_dense_m0_b0), BT_SPV(bt_spv_dense_m1_b0), BT_SPV(bt_spv_dense_m2_b0)},
-                                    {BT_SPV(bt_spv_dense_m0_b0_packed), BT_SPV(bt_spv_dense_m1_b0_packed),
-                                     BT_SPV(bt_spv_dense_m2_b0_packed)}};
+  static const Spirv dense[2][3] = {
+      {BT_SPV(bt_spv_dense_m0_b0), BT_SPV(bt_spv_dense_m1_b0), BT_SPV(bt_spv_dense_m2_b0)},
+      {BT_SPV(bt_spv_dense_m0_b0_packed), BT_SPV(bt_spv_dense_m1_b0_packed), BT_SPV(bt_spv_dense_m2_b0_packed)}};
 #undef BT_SPV
-  static_assert(int(RenderMode::Dvr) == BT_MODE_DVR && int(RenderMode::Mip) == BT_MODE_MIP && int(RenderMode::Iso) == BT_MODE_ISO);
+  static_assert(int(RenderMode::Dvr) == BT_MODE_DVR && int(RenderMode::Mip) == BT_MODE_MIP &&
+                int(RenderMode::Iso) == BT_MODE_ISO);
   const int m = int(mode);
   if (m < 0 || m > 2) throw Error("Vulkan renderer: no shader for render mode " + std::to_string(m));
   const int b = blocks ? (!voxel_cells ? 2 : table ? (coarse ? 4 : 3) : 1) : 0;
@@ -81,8 +83,8 @@ struct VulkanRenderer::Impl {
   // Dense macrocells: per macrocell the min and max of its 9^3 voxels, and the grid's size.
   std::vector<float> macro_range;
   Dims macro_grid{0, 0, 0};
-  int dense_shift = 0;          // log2 of floats, or of z-slices when packed, per dense segment
-  bool dense_packed = false;    // integer voxels as stored (dense.comp BT_VARIANT_PACKED)
+  int dense_shift = 0;             // log2 of floats, or of z-slices when packed, per dense segment
+  bool dense_packed = false;       // integer voxels as stored (dense.comp BT_VARIANT_PACKED)
   uint32_t dense_texel_words = 4;  // packed: words per texel of its views (1 where it fits one view of 4-byte texels)
   DType dense_type = DType::Float32;
   std::optional<Forest> forest;
@@ -94,13 +96,13 @@ struct VulkanRenderer::Impl {
   uint64_t runs_generation = ~uint64_t(0);  // the pool generation runs_pay was found for
   bool runs_pay = true;
   bool blocks = true, block_table = true, block_quads = true, force_coarse = false, skip_table = true, lod_check = true;
-  bool read_table = false;  // the last frame's blocks came from the block table
-  bool read_quads = false;  // ... four records to a texel
+  bool read_table = false;   // the last frame's blocks came from the block table
+  bool read_quads = false;   // ... four records to a texel
   bool read_coarse = false;  // ... from the coarse table
   bool read_skips = false;   // the last frame's skips from the skip blocks
   LodState lod_state = LodState::Off;
-  bool had_runs = false;    // ... had the run code
-  double pipeline_ms = 0;   // ... spent creating pipelines (a module's first use in this process)
+  bool had_runs = false;   // ... had the run code
+  double pipeline_ms = 0;  // ... spent creating pipelines (a module's first use in this process)
   bool cull_everything = false;
   int pass_iterations = 0, run_steps = 0, search_guess = 0;  // RendererOptions::debug_*
   uint32_t texel_words = 0;
@@ -111,9 +113,24 @@ struct VulkanRenderer::Impl {
   std::unique_ptr<StorageImage> target;
   uint32_t frame_number = 0;
   explicit Impl(const RendererOptions& o)
-      : ctx(o.context), cache(cache_dir(o.pipeline_cache_dir)), segment_bytes_opt(o.pool_segment_bytes),
-        child_segment_bytes_opt(o.child_segment_bytes), staging(o.staging), runs(o.runs), specialise(o.specialise), blocks(o.blocks), block_table(o.block_table), block_quads(o.block_quads), force_coarse(o.force_coarse_table), skip_table(o.skip_table), lod_check(o.lod_check), cull_everything(o.debug_cull_everything),
-        pass_iterations(o.debug_pass_iterations), run_steps(o.debug_run_steps), search_guess(o.debug_search_guess), texel_words(o.debug_texel_words) {
+      : ctx(o.context),
+        cache(cache_dir(o.pipeline_cache_dir)),
+        segment_bytes_opt(o.pool_segment_bytes),
+        child_segment_bytes_opt(o.child_segment_bytes),
+        staging(o.staging),
+        runs(o.runs),
+        specialise(o.specialise),
+        blocks(o.blocks),
+        block_table(o.block_table),
+        block_quads(o.block_quads),
+        force_coarse(o.force_coarse_table),
+        skip_table(o.skip_table),
+        lod_check(o.lod_check),
+        cull_everything(o.debug_cull_everything),
+        pass_iterations(o.debug_pass_iterations),
+        run_steps(o.debug_run_steps),
+        search_guess(o.debug_search_guess),
+        texel_words(o.debug_texel_words) {
     VkPhysicalDeviceMemoryProperties mp;
     vkGetPhysicalDeviceMemoryProperties(ctx.physical(), &mp);
     bool shared = false;
@@ -121,9 +138,9 @@ struct VulkanRenderer::Impl {
     for (uint32_t i = 0; i < mp.memoryTypeCount; ++i) shared = shared || (mp.memoryTypes[i].propertyFlags & both) == both;
     staging = staging || !shared;
   }
-  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe, uint32_t nchild,
-                            RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words, bool voxel_cells,
-                            bool table, bool quads, bool skip_table, bool coarse, Gradient gradient) {
+  ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe,
+                            uint32_t nchild, RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words,
+                            bool voxel_cells, bool table, bool quads, bool skip_table, bool coarse, Gradient gradient) {
     block_records = block_records && forest;
     table = table && block_records;
     quads = quads && table;
@@ -131,16 +148,21 @@ struct VulkanRenderer::Impl {
     const bool owned = forest && pool && !pool->owns_all();
     const uint32_t spec = (lod ? 1u : 0u) | (shading ? 2u : 0u) | (uint32_t(type) << 2) | (nseg << 4) | (mark ? 1u << 8 : 0u) |
                           (probe ? 1u << 9 : 0u) | (nchild << 10) | (runs ? 1u << 14 : 0u) | (uint32_t(mode) << 15) |
-                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) | (texel_words == 2 ? 1u << 20 : texel_words == 1 ? 1u << 24 : 0u) |
-                          (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u) | (skip_table ? 1u << 25 : 0u) |
-                          (quads ? 1u << 26 : 0u) | (coarse ? 1u << 27 : 0u) | (uint32_t(gradient) << 28);
+                          (block_records ? 1u << 17 : 0u) | (owned ? 1u << 18 : 0u) | (requests ? 1u << 19 : 0u) |
+                          (texel_words == 2   ? 1u << 20
+                           : texel_words == 1 ? 1u << 24
+                                              : 0u) |
+                          (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u) |
+                          (skip_table ? 1u << 25 : 0u) | (quads ? 1u << 26 : 0u) | (coarse ? 1u << 27 : 0u) |
+                          (uint32_t(gradient) << 28);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const auto t0 = std::chrono::steady_clock::now();
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
-      const std::vector<uint32_t> values = {lod ? 1u : 0u, shading ? 1u : 0u, uint32_t(type), nseg, mark ? 1u : 0u, probe ? 1u : 0u, nchild,
-                                           runs ? 1u : 0u, owned ? 1u : 0u, requests ? 1u : 0u, texel_words, skip_table ? 1u : 0u, quads ? 1u : 0u,
-                                           uint32_t(gradient)};
+      const std::vector<uint32_t> values = {lod ? 1u : 0u,   shading ? 1u : 0u,  uint32_t(type), nseg,
+                                            mark ? 1u : 0u,  probe ? 1u : 0u,    nchild,         runs ? 1u : 0u,
+                                            owned ? 1u : 0u, requests ? 1u : 0u, texel_words,    skip_table ? 1u : 0u,
+                                            quads ? 1u : 0u, uint32_t(gradient)};
       const Spirv code = spirv(forest, mode, block_records, voxel_cells, table, coarse, probe, !forest && dense_packed);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
@@ -148,7 +170,9 @@ struct VulkanRenderer::Impl {
         std::vector<VkFormat> texel(BT_BINDING_COUNT, none);
         texel[BT_BINDING_TF] = rgba_f;
         texel[BT_BINDING_TREES] = VK_FORMAT_R32G32B32A32_UINT;
-        texel[BT_BINDING_VALUES] = texel_words == 1 ? VK_FORMAT_R32_UINT : texel_words == 2 ? VK_FORMAT_R32G32_UINT : VK_FORMAT_R32G32B32A32_UINT;
+        texel[BT_BINDING_VALUES] = texel_words == 1   ? VK_FORMAT_R32_UINT
+                                   : texel_words == 2 ? VK_FORMAT_R32G32_UINT
+                                                      : VK_FORMAT_R32G32B32A32_UINT;
         texel[BT_BINDING_CHILDREN] = VK_FORMAT_R32G32B32A32_SINT;
         texel[BT_BINDING_CULL] = u32;
         texel[BT_BINDING_BLOCKS] = quads || coarse ? VK_FORMAT_R32G32B32A32_SINT : VK_FORMAT_R32_SINT;
@@ -158,7 +182,9 @@ struct VulkanRenderer::Impl {
       } else {
         std::vector<VkFormat> texel(BT_DENSE_BINDING_COUNT, none);
         texel[BT_BINDING_TF] = rgba_f;
-        texel[BT_BINDING_DENSE] = !dense_packed ? VK_FORMAT_R32_SFLOAT : texel_words == 1 ? VK_FORMAT_R32_UINT : VK_FORMAT_R32G32B32A32_UINT;
+        texel[BT_BINDING_DENSE] = !dense_packed      ? VK_FORMAT_R32_SFLOAT
+                                  : texel_words == 1 ? VK_FORMAT_R32_UINT
+                                                     : VK_FORMAT_R32G32B32A32_UINT;
         texel[BT_BINDING_MACROCELLS] = u32;
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_DENSE_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, BT_POOL_SEGMENTS, 1}, texel);
@@ -188,7 +214,8 @@ void VulkanRenderer::open_forest(const Forest& f, size_t budget_bytes) {
   m.meta = f.meta();
   m.frame = frame_of(m.meta);
   m.reader = std::make_unique<BrickReader>(*m.forest);
-  m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt, m.staging, m.child_segment_bytes_opt, m.texel_words);
+  m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt, m.staging, m.child_segment_bytes_opt,
+                                       m.texel_words);
   m.runs_generation = ~uint64_t(0);  // a new pool counts its generations from 0 again
   bt::trace("pool allocated");
   m.is_forest = true;
@@ -225,9 +252,10 @@ void VulkanRenderer::load_forest(const Forest& f) {
       int32_t vs, is;
       if (!pool.can_stage()) pool.flush_uploads();
       if (!pool.reserve(nd.index_brick >= 0, vs, is))
-        throw Error("Vulkan renderer: " + f.dir() + " does not fit the device's brick pool (" + std::to_string(pool.value_slots()) +
-                    " slots for " + std::to_string(m.meta.num_value_bricks) + " bricks, at most " + std::to_string(BT_POOL_SEGMENTS) +
-                    " pool segments of " + std::to_string((size_t(4) << pool.segment_shift()) >> 10) + " KiB); open it with a budget to stream it");
+        throw Error("Vulkan renderer: " + f.dir() + " does not fit the device's brick pool (" +
+                    std::to_string(pool.value_slots()) + " slots for " + std::to_string(m.meta.num_value_bricks) +
+                    " bricks, at most " + std::to_string(BT_POOL_SEGMENTS) + " pool segments of " +
+                    std::to_string((size_t(4) << pool.segment_shift()) >> 10) + " KiB); open it with a budget to stream it");
       std::memcpy(pool.value_ptr(vs), d.values.data() + size_t(b) * vb, vb);
       pool.commit(NodeKey{t, b}, nd, vs, is, &parent[b]);
     }
@@ -301,8 +329,8 @@ void VulkanRenderer::load_dense(const VolumeReader& raw, const VolumeFrame& fram
   Impl& m = *impl_;
   const RawDesc& d = raw.desc();
   if (d.dtype != DType::UInt8 && d.dtype != DType::UInt16 && d.dtype != DType::Int16)
-    throw Error(d.path + ": the dense renderer reads uint8, uint16 or int16 voxels as stored; " + std::string(dtype_name(d.dtype)) +
-                " is converted to float first");
+    throw Error(d.path + ": the dense renderer reads uint8, uint16 or int16 voxels as stored; " +
+                std::string(dtype_name(d.dtype)) + " is converted to float first");
   m.loaded = false;
   m.meta = ForestMeta{};
   m.meta.dims = d.dims;
@@ -331,7 +359,9 @@ void VulkanRenderer::load_dense(const VolumeReader& raw, const VolumeFrame& fram
     m.voxels.emplace_back(m.ctx, (slices * slice + 15) / 16 * 16, Buffer::Memory::Mapped, Buffer::Usage::Texel);
   }
   // Read straight into the mapped segments: the volume is held once, as stored.
-  auto at = [&](int64_t z) { return static_cast<std::byte*>(m.voxels[size_t(z >> m.dense_shift)].data()) + size_t(z & (per - 1)) * slice; };
+  auto at = [&](int64_t z) {
+    return static_cast<std::byte*>(m.voxels[size_t(z >> m.dense_shift)].data()) + size_t(z & (per - 1)) * slice;
+  };
   bt::parallel_for(int64_t(0), d.dims[2], [&](int64_t z) {
     throw_if_interrupted();
     raw.read_rows(z, 0, d.dims[1], at(z));
@@ -359,7 +389,8 @@ std::array<float, 2> VulkanRenderer::dense_range() const {
   const Impl& m = *impl_;
   if (!m.loaded || m.is_forest) throw Error("Vulkan renderer: no dense volume loaded");
   std::array<float, 2> r{FLT_MAX, -FLT_MAX};
-  for (size_t i = 0; i < m.macro_range.size(); i += 2) r = {std::min(r[0], m.macro_range[i]), std::max(r[1], m.macro_range[i + 1])};
+  for (size_t i = 0; i < m.macro_range.size(); i += 2)
+    r = {std::min(r[0], m.macro_range[i]), std::max(r[1], m.macro_range[i + 1])};
   return r;
 }
 
@@ -400,8 +431,8 @@ Image VulkanRenderer::render(const Scene& s) {
     m.pool->set_frame(++m.frame_number);
     fp.stream.x = int(m.frame_number);
     fp.stream.z = m.pool->child_shift();
-    fp.tree_grid = glm::ivec4(int(m.meta.tree_grid[0]), int(m.meta.tree_grid[1]), int(m.meta.tree_grid[2]),
-                              (int(m.meta.depth) - 1) * nlog);
+    fp.tree_grid =
+        glm::ivec4(int(m.meta.tree_grid[0]), int(m.meta.tree_grid[1]), int(m.meta.tree_grid[2]), (int(m.meta.depth) - 1) * nlog);
   } else {
     fp.forest.w = m.dense_shift;  // floats (or z-slices, packed) per dense segment, log2
     fp.tree_grid = glm::ivec4(int(m.macro_grid[0]), int(m.macro_grid[1]), int(m.macro_grid[2]), BT_MACROCELL_LOG);
@@ -421,8 +452,9 @@ Image VulkanRenderer::render(const Scene& s) {
   tf.upload(s.tf.table.data(), s.tf.table.size() * sizeof(glm::vec4));
   // N 2: central differences' taps span three blocks per axis (forward ones two, the analytic
   // gradient's none beyond the corners); isosurfaces take a gradient even unshaded.
-  const bool block_records = m.is_forest && m.blocks &&
-                             (m.meta.brick_size >= 4 || p.shading.gradient != Gradient::Central || (!p.shading.enabled && p.mode != RenderMode::Iso));
+  const bool block_records =
+      m.is_forest && m.blocks &&
+      (m.meta.brick_size >= 4 || p.shading.gradient != Gradient::Central || (!p.shading.enabled && p.mode != RenderMode::Iso));
   // A pool where no walk can meet a missing brick needs no request code: it is specialised away.
   // So is the run code where runs cannot pay for it: no LOD, nothing missing, and coarse cells
   // (collapsed, coarse leaves) that could take under a tenth of the samples. On lavapipe, which
@@ -447,7 +479,8 @@ Image VulkanRenderer::render(const Scene& s) {
   // module, so a stream creates no pipeline of its own for its first levels. A LOD cut is
   // written into the block table under the same rule.
   const bool table_cells =
-      voxel_cells || (m.is_forest && (m.meta.tree_size >> (log2i(m.meta.brick_size) * (m.pool->finest_level() + 1))) <= m.meta.brick_size);
+      voxel_cells ||
+      (m.is_forest && (m.meta.tree_size >> (log2i(m.meta.brick_size) * (m.pool->finest_level() + 1))) <= m.meta.brick_size);
   bool lod = m.is_forest && p.lod_pixels > 0, cut = false;
   if (m.is_forest) {
     const bool flat_usable = block_records && m.block_table && !m.force_coarse && !probe && !m.pool->marking() &&
@@ -460,9 +493,14 @@ Image VulkanRenderer::render(const Scene& s) {
       m.pool->set_lod(nullptr);
     }
     if (p.lod_pixels > 0)
-      bt::trace(!lod ? (cut ? "lod: cut written" : "lod: stops no walk") : lc == BrickPool::LodCut::Unsure ? "lod: walks decide (a brick too close to call)" : "lod: walks decide");
+      bt::trace(!lod                              ? (cut ? "lod: cut written" : "lod: stops no walk")
+                : lc == BrickPool::LodCut::Unsure ? "lod: walks decide (a brick too close to call)"
+                                                  : "lod: walks decide");
   }
-  m.lod_state = !(m.is_forest && p.lod_pixels > 0) ? LodState::Off : lod ? LodState::Walked : cut ? LodState::Cut : LodState::NoStop;
+  m.lod_state = !(m.is_forest && p.lod_pixels > 0) ? LodState::Off
+                : lod                              ? LodState::Walked
+                : cut                              ? LodState::Cut
+                                                   : LodState::NoStop;
   bool runs = m.runs;
   if (runs && m.specialise && m.is_forest && !lod && !m.pool->can_miss()) {
     if (m.pool->generation() != m.runs_generation) {
@@ -481,7 +519,8 @@ Image VulkanRenderer::render(const Scene& s) {
   // coarse table (a record per N^2 block, the rest from the child table) holds the same records.
   const bool flat = m.is_forest && m.pool->block_table_fits() && !m.force_coarse;
   const bool coarse = m.is_forest && !flat && m.pool->coarse_table_fits();
-  const bool table = m.is_forest && m.block_table && block_records && table_cells && !lod && !probe && !m.pool->marking() && (flat || coarse);
+  const bool table =
+      m.is_forest && m.block_table && block_records && table_cells && !lod && !probe && !m.pool->marking() && (flat || coarse);
   if (table) coarse ? m.pool->update_coarse_table() : m.pool->update_block_table();
   m.read_table = table;
   m.read_coarse = table && coarse;
@@ -491,23 +530,35 @@ Image VulkanRenderer::render(const Scene& s) {
   // Skips from the skip blocks wherever no LOD decides the walks (any pool state): a frame that
   // reads the block table always has them in its module, culling or not (masked, they cost a
   // fetch where the walk cost its loop).
-  const bool skip_walkless = m.is_forest && p.mode != RenderMode::Mip && !lod && !probe && m.skip_table && m.pool->skip_blocks_fit();
+  const bool skip_walkless =
+      m.is_forest && p.mode != RenderMode::Mip && !lod && !probe && m.skip_table && m.pool->skip_blocks_fit();
   const bool skip_table = skip_walkless && (table || p.culling);
   m.read_skips = skip_table && p.culling;
   // Lossless, complete and built (no stand-ins): every value a walk fetches is the voxel's own,
   // so a brick's apron range bounds the corners on its far faces too (skip_box).
   // Not with a LOD cut, whose cells are means.
-  if (table && !cut && !m.pool->can_miss() && m.meta.threshold == 0 && m.forest->stand_ins() == 0) fp.image.w |= BT_FLAG_APRON_SKIP;
-  ComputePipeline& pl = m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
-                                   uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
-                                   m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
-                                   m.is_forest ? m.pool->texel_words() : m.dense_packed ? m.dense_texel_words : 4u, voxel_cells || table, table, quads, skip_table,
-                                   table && coarse, p.shading.enabled || p.mode == RenderMode::Iso ? p.shading.gradient : Gradient::Central);
+  if (table && !cut && !m.pool->can_miss() && m.meta.threshold == 0 && m.forest->stand_ins() == 0)
+    fp.image.w |= BT_FLAG_APRON_SKIP;
+  ComputePipeline& pl =
+      m.pipeline(m.is_forest, lod, p.shading.enabled, m.is_forest ? m.meta.dtype : m.dense_type,
+                 uint32_t(m.is_forest ? m.pool->segments().size() : m.voxels.size()), m.is_forest && m.pool->marking(), probe,
+                 m.is_forest ? uint32_t(m.pool->children().size()) : 1u, p.mode, block_records, runs, requests,
+                 m.is_forest      ? m.pool->texel_words()
+                 : m.dense_packed ? m.dense_texel_words
+                                  : 4u,
+                 voxel_cells || table, table, quads, skip_table, table && coarse,
+                 p.shading.enabled || p.mode == RenderMode::Iso ? p.shading.gradient : Gradient::Central);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   if (m.is_forest) {
-    const std::string path = std::string("path:") + (table ? (coarse ? " coarse table" : quads ? " block quads" : " block table") : " walks") +
-                             (runs ? " runs" : "") + (requests ? " requests" : "") + (voxel_cells || table ? "" : " coarse blocks") + (lod ? " lod" : "") +
-                             (level_step ? " level-step" : "") + (skip_table ? " skips" : "") + (m.pool->marking() ? " marking" : "");
+    const std::string path = std::string("path:") +
+                             (table ? (coarse  ? " coarse table"
+                                       : quads ? " block quads"
+                                               : " block table")
+                                    : " walks") +
+                             (runs ? " runs" : "") + (requests ? " requests" : "") +
+                             (voxel_cells || table ? "" : " coarse blocks") + (lod ? " lod" : "") +
+                             (level_step ? " level-step" : "") + (skip_table ? " skips" : "") +
+                             (m.pool->marking() ? " marking" : "");
     bt::trace(path.c_str());
   }
   // Block records N voxels wide, or without voxel cells as wide as the finest resident level's
@@ -567,7 +618,8 @@ Image VulkanRenderer::render(const Scene& s) {
     macro_bits->upload(bits.data(), bits.size() * 4);
     pl.bind(BT_BINDING_MACROCELLS, *macro_bits);
   }
-  const uint32_t gx = uint32_t((out_w + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE), gy = uint32_t((out_h + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE);
+  const uint32_t gx = uint32_t((out_w + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE),
+                 gy = uint32_t((out_h + BT_LOCAL_SIZE - 1) / BT_LOCAL_SIZE);
   if (!m.is_forest) {
     bt::trace("frame: bound");
     pl.dispatch(gx, gy);
@@ -597,13 +649,18 @@ Image VulkanRenderer::render(const Scene& s) {
     // sort-last the search to a tree's end (two more), each loop counted with a step of margin,
     // a DVR run cut after run_steps steps, and the requests of a sample's blocks (8 at most).
     if (table)
-      per_iteration = 5 + (m.pool->owns_all() ? 2 : 4) * (log2i(max_steps) + 2) + (p.mode == RenderMode::Mip ? int(m.meta.depth) + 1 : 0) +
+      per_iteration = 5 + (m.pool->owns_all() ? 2 : 4) * (log2i(max_steps) + 2) +
+                      (p.mode == RenderMode::Mip ? int(m.meta.depth) + 1 : 0) +
                       (p.mode == RenderMode::Dvr && runs ? run_steps + 1 : 0) + (requests ? 9 : 0) +
                       (coarse && !skip_table ? int(m.meta.depth) + 2 : 0);  // the coarse table's skips walk
     if (probe) per_iteration = 0;
     // An isosurface hit costs, once per ray, its bisections' samples and a gradient.
-    const int reserve = p.mode == RenderMode::Iso ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) + 8 * (BT_ISO_BISECTIONS + 2) : 0;
-    const int iterations = m.pass_iterations > 0 && !probe ? m.pass_iterations : per_iteration ? std::max(1, (50000 - reserve) / per_iteration) : 0;
+    const int reserve = p.mode == RenderMode::Iso
+                            ? (8 * (BT_ISO_BISECTIONS + 1) + 24) * (int(m.meta.depth) + 1) + 8 * (BT_ISO_BISECTIONS + 2)
+                            : 0;
+    const int iterations = m.pass_iterations > 0 && !probe ? m.pass_iterations
+                           : per_iteration                 ? std::max(1, (50000 - reserve) / per_iteration)
+                                                           : 0;
     const bool cpu = m.ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU || m.pass_iterations > 0;
     // Every iteration takes at least one step: a ray of max_steps needs no more passes than this.
     const int passes = (cpu && iterations && max_steps > iterations) ? (max_steps + iterations - 1) / iterations : 1;

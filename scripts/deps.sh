@@ -31,11 +31,13 @@
 #   libclang-rt-14-dev    - clang 14's sanitizer and libFuzzer runtimes: in Debian 12 a package
 #                           of their own, which `clang` does not pull in (without it the fuzz
 #                           targets fail to link on a fresh machine)
+#   clang-format          - the C++ sources' one layout (.clang-format), checked by the ctest
+#                           `clang_format`
 set -euo pipefail
 pkgs=(cmake ninja-build g++ pkg-config libtbb-dev libxxhash-dev nlohmann-json3-dev libgtest-dev
       libglm-dev libpng-dev libopenimageio-dev libcli11-dev python3-numpy
       libvulkan-dev mesa-vulkan-drivers glslang-tools vulkan-validationlayers libglfw3-dev xvfb xauth
-      zlib1g-dev libhdf5-dev libimgui-dev libopenmpi-dev openmpi-bin clang libclang-rt-14-dev)
+      zlib1g-dev libhdf5-dev libimgui-dev libopenmpi-dev openmpi-bin clang libclang-rt-14-dev clang-format)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

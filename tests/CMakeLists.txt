@@ -14,6 +14,8 @@ target_compile_definitions(bt_tests PRIVATE
 gtest_discover_tests(bt_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 
 add_test(NAME licence_headers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/licence_headers_test.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME clang_format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/clang_format_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors_test.sh ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME data_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/data_safety_test.sh ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME cli_sample_roundtrip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_roundtrip_test.sh

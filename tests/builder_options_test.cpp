@@ -71,7 +71,7 @@ TEST(Builder, DefaultDepthFollowsTheDocumentedRule) {
   EXPECT_EQ(default_depth(16, {512, 512, 512}), 2u);  // 256^3 trees
   EXPECT_EQ(default_depth(8, {512, 512, 512}), 2u);   // 64^3 trees (512^3 would be too big)
   EXPECT_EQ(default_depth(2, {2048, 2048, 2048}), 8u);
-  EXPECT_EQ(default_depth(4, {41, 41, 41}), 3u);      // one 64^3 tree covers it
+  EXPECT_EQ(default_depth(4, {41, 41, 41}), 3u);  // one 64^3 tree covers it
   EXPECT_EQ(default_depth(16, {10, 3, 2}), 1u);
 }
 
@@ -210,7 +210,7 @@ TEST(Builder, TemporaryFoldersOfKilledBuildsAreRemovedByTheNext) {
   ASSERT_GE(child, 0);
   if (child == 0) ::_exit(0);
   ASSERT_EQ(::waitpid(child, nullptr, 0), child);  // reaped: its id names no process now
-  const pid_t zombie = ::fork();  // exits and is not reaped until the end: a zombie
+  const pid_t zombie = ::fork();                   // exits and is not reaped until the end: a zombie
   ASSERT_GE(zombie, 0);
   if (zombie == 0) ::_exit(0);
   siginfo_t info{};

@@ -79,7 +79,10 @@ TEST_F(Corruption, FlippedByteInTheHeader) {
 
 TEST_F(Corruption, MetadataWithWrongDims) {
   const std::string p = forest_ + "/forest.json";
-  const std::string orig = [&] { std::ifstream f(p); return std::string(std::istreambuf_iterator<char>(f), {}); }();
+  const std::string orig = [&] {
+    std::ifstream f(p);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  }();
   auto rewrite = [&](const std::string& from, const std::string& to) {
     std::string s = orig;
     const auto at = s.find(from);

@@ -11,7 +11,7 @@ namespace bt::test {
 struct BrickVisit {
   uint32_t brick = 0;
   uint32_t level = 0;
-  Dims origin{};         // tree-local voxel of the brick's first cell
+  Dims origin{};          // tree-local voxel of the brick's first cell
   int64_t cell_size = 1;  // voxels per cell axis at this level
 };
 

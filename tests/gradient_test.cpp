@@ -50,7 +50,8 @@ TEST(Gradients, ShadersMatchTheReferenceEveryPixel) {
       const ref::ForestData fd = ref::ForestData::load(f);
       const ref::DenseVolume dense = ref::load_dense(v.desc);
       for (Gradient g : kNewKinds) {
-        const std::string name = std::string(gradient_name(g)) + " N " + std::to_string(n) + (kind == SynthKind::Sparse ? " sparse" : "");
+        const std::string name =
+            std::string(gradient_name(g)) + " N " + std::to_string(n) + (kind == SynthKind::Sparse ? " sparse" : "");
         r.load_forest(f);
         for (bool cull : {true, false})
           for (float lod : {0.0f, 2.0f}) {
@@ -66,7 +67,8 @@ TEST(Gradients, ShadersMatchTheReferenceEveryPixel) {
         r.load_dense(dense.dims, dense.v, frame_of(f.meta()));
         for (RenderMode mode : {RenderMode::Dvr, RenderMode::Iso}) {
           const Scene s = scene_of(f, g, mode, true);
-          EXPECT_EQ(over(r.render(s), ref::render_dense(dense, frame_of(f.meta()), s)), 0u) << name << " dense " << mode_name(mode);
+          EXPECT_EQ(over(r.render(s), ref::render_dense(dense, frame_of(f.meta()), s)), 0u)
+              << name << " dense " << mode_name(mode);
         }
       }
     }
@@ -102,7 +104,8 @@ TEST(Gradients, PartialPoolsRequestWhatTheReferenceFetches) {
   test::TempDir dir;
   vk::VulkanRenderer r(test::vulkan_options());
   for (uint32_t n : {2u, 4u}) {
-    const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {34, 30, 27}, DType::Float32, 13, test::quiet_options(n, n == 2 ? 4 : 2));
+    const Forest f =
+        test::synth_forest(dir, SynthKind::Turbulence, {34, 30, 27}, DType::Float32, 13, test::quiet_options(n, n == 2 ? 4 : 2));
     const ref::ForestData fd = ref::ForestData::load(f);
     r.load_forest(f);
     for (int pattern = 1; pattern < 3; ++pattern) {
@@ -111,7 +114,8 @@ TEST(Gradients, PartialPoolsRequestWhatTheReferenceFetches) {
       for (Gradient g : kNewKinds)
         for (RenderMode mode : {RenderMode::Dvr, RenderMode::Iso}) {
           const Scene s = scene_of(f, g, mode, true);
-          const std::string what = std::string(gradient_name(g)) + " N " + std::to_string(n) + " pattern " + std::to_string(pattern) + " " + mode_name(mode);
+          const std::string what = std::string(gradient_name(g)) + " N " + std::to_string(n) + " pattern " +
+                                   std::to_string(pattern) + " " + mode_name(mode);
           res.clear_requests();
           EXPECT_EQ(over(r.render(s), ref::render_forest(fd, s, &res)), 0u) << what;
           const auto want = test::reference_requests(fd, res), got = r.requested();
@@ -158,7 +162,8 @@ void expect_fast_paths_change_nothing(const FastCase& c) {
     auto o = test::quiet_options(c.n);
     o.threshold = c.threshold;
     const Forest f = test::synth_forest(dir, c.kind, c.dims, DType::Float32, 31, o);
-    const std::string name = "N " + std::to_string(c.n) + (c.kind == SynthKind::Sparse ? " sparse" : "") + (c.threshold > 0 ? " lossy" : "");
+    const std::string name =
+        "N " + std::to_string(c.n) + (c.kind == SynthKind::Sparse ? " sparse" : "") + (c.threshold > 0 ? " lossy" : "");
     auto compare = [&](const std::string& state) {
       for (Gradient g : kNewKinds)
         for (RenderMode mode : {RenderMode::Dvr, RenderMode::Iso})
@@ -166,10 +171,14 @@ void expect_fast_paths_change_nothing(const FastCase& c) {
             if (!culling && state != "complete") continue;  // each test well under a minute
             Scene s = scene_of(f, g, mode, true);
             s.params.culling = culling;
-            const std::string what = name + " " + state + " " + gradient_name(g) + " " + mode_name(mode) + (culling ? " culling" : "");
+            const std::string what =
+                name + " " + state + " " + gradient_name(g) + " " + mode_name(mode) + (culling ? " culling" : "");
             const Image want = rw.render(s);
             for (vk::VulkanRenderer* r : fast) {
-              EXPECT_TRUE(test::identical(r->render(s), want)) << what << (r == &rt ? " table" : r == &rc ? " coarse" : " no runs");
+              EXPECT_TRUE(test::identical(r->render(s), want)) << what
+                                                               << (r == &rt   ? " table"
+                                                                   : r == &rc ? " coarse"
+                                                                              : " no runs");
               EXPECT_EQ(r->requested(), rw.requested()) << what;
             }
             EXPECT_TRUE(rt.read_block_table()) << what << ": the table serves these kinds at N " << c.n;

@@ -28,9 +28,7 @@ namespace {
 template <class F>
 RawDesc sparse_raw(const std::string& path, Dims dims, Dims lo, Dims hi, F&& value, bool dense_copy = false) {
   const uint64_t bytes = uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]);
-  {
-    std::ofstream f(path, std::ios::binary);
-  }
+  { std::ofstream f(path, std::ios::binary); }
   std::filesystem::resize_file(path, bytes);
   std::fstream f(path, std::ios::binary | std::ios::in | std::ios::out);
   std::vector<char> row(size_t(hi[0] - lo[0]));
@@ -58,8 +56,9 @@ RawDesc sparse_raw(const std::string& path, Dims dims, Dims lo, Dims hi, F&& val
 
 TEST(SparseInput, HolesBuildTheSameForestWithoutBeingRead) {
   test::TempDir dir;
-  RawDesc d = sparse_raw(dir / "v.raw", {512, 64, 64}, {300, 30, 40}, {320, 40, 48},
-                         [](int64_t x, int64_t y, int64_t z) { return uint8_t(1 + (x + 3 * y + 7 * z) % 250); }, true);
+  RawDesc d = sparse_raw(
+      dir / "v.raw", {512, 64, 64}, {300, 30, 40}, {320, 40, 48},
+      [](int64_t x, int64_t y, int64_t z) { return uint8_t(1 + (x + 3 * y + 7 * z) % 250); }, true);
   auto o = test::quiet_options(4, 2);
   const BuildReport sparse = build_forest(d, dir / "sparse.btf", o);
   d.path = dir / "v.raw.dense";

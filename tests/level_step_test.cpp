@@ -83,7 +83,8 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
   EXPECT_GT(differs, 0) << "the level step changed no image: the test checks nothing";
   EXPECT_GT(tables, 0) << "no frame read the block table";
   EXPECT_GT(coarse_tables, 0) << "no frame read the coarse table";
-  std::printf("level step, N %u: %d block-table frames, %d coarse-table frames, %d of them LOD cuts\n", n, tables, coarse_tables, cuts);
+  std::printf("level step, N %u: %d block-table frames, %d coarse-table frames, %d of them LOD cuts\n", n, tables, coarse_tables,
+              cuts);
   for (vk::VulkanRenderer* x : {&r, &walked, &rc}) EXPECT_EQ(x->context().validation_messages(), 0);
 }
 

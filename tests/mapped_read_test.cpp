@@ -174,19 +174,20 @@ TEST(MappedRead, PagesCopiedFromLeaveTheRssEveryReleaseEveryBytes) {
     const size_t before = rss_file_bytes();
     std::vector<std::byte> slots;
     for (int t = 0; t < f.num_trees(); ++t)
-    for (const auto& e : f.tree(t).levels)
-      for (uint32_t first = e.first_value_brick; first < e.first_value_brick + e.num_value_bricks; first += 4096) {
-        const uint32_t n = std::min<uint32_t>(4096, e.first_value_brick + e.num_value_bricks - first);
-        slots.resize(size_t(n) * bb);
-        std::vector<std::byte*> dst(n);
-        for (uint32_t k = 0; k < n; ++k) dst[k] = slots.data() + size_t(k) * bb;
-        (void)r.read_run(t, first, n, dst.data());
-      }
+      for (const auto& e : f.tree(t).levels)
+        for (uint32_t first = e.first_value_brick; first < e.first_value_brick + e.num_value_bricks; first += 4096) {
+          const uint32_t n = std::min<uint32_t>(4096, e.first_value_brick + e.num_value_bricks - first);
+          slots.resize(size_t(n) * bb);
+          std::vector<std::byte*> dst(n);
+          for (uint32_t k = 0; k < n; ++k) dst[k] = slots.data() + size_t(k) * bb;
+          (void)r.read_run(t, first, n, dst.data());
+        }
     // Then single bricks far apart: little copied, every region touched (where the kernel maps
     // a folio whole, all of the file mapped again by a few kilobytes copied).
     for (int t = 0; t < f.num_trees(); ++t)
       for (const auto& e : f.tree(t).levels)
-        for (uint32_t b = e.first_value_brick; b < e.first_value_brick + e.num_value_bricks; b += 2048) (void)r.read(t, b, slots.data());
+        for (uint32_t b = e.first_value_brick; b < e.first_value_brick + e.num_value_bricks; b += 2048)
+          (void)r.read(t, b, slots.data());
     const size_t after = rss_file_bytes();
     return after > before ? after - before : 0;
   };

@@ -90,8 +90,8 @@ struct RootsOnly {
 
 void expect_close(const Image& gpu, const Image& ref, const std::string& what) {
   const ImageDiff d = compare_images(gpu, ref, test::kShaderTolerance);
-  EXPECT_EQ(d.over_tolerance, 0u) << what << ": max abs " << d.max_abs[0] << " " << d.max_abs[1] << " " << d.max_abs[2]
-                                  << " " << d.max_abs[3] << " at " << d.worst_x << "," << d.worst_y;
+  EXPECT_EQ(d.over_tolerance, 0u) << what << ": max abs " << d.max_abs[0] << " " << d.max_abs[1] << " " << d.max_abs[2] << " "
+                                  << d.max_abs[3] << " at " << d.worst_x << "," << d.worst_y;
 }
 
 float tent(float u) { return std::max(0.0f, 1.0f - std::fabs(u)); }
@@ -167,8 +167,8 @@ TEST(RenderModes, AnisotropicSphereIsRoundInEveryMode) {
           const float u = (float(px) + 0.5f - 32.0f) * 0.5f, v = (32.0f - float(py) - 0.5f) * 0.5f;
           const float r = std::sqrt(u * u + v * v);
           const float a = imgs[i].at(px, py).a;
-          const std::string what = std::string(mode_name(mode)) + (i ? " shader" : " reference") + " at " +
-                                   std::to_string(px) + "," + std::to_string(py) + " r " + std::to_string(r);
+          const std::string what = std::string(mode_name(mode)) + (i ? " shader" : " reference") + " at " + std::to_string(px) +
+                                   "," + std::to_string(py) + " r " + std::to_string(r);
           if (r < 9.4f) {
             EXPECT_GT(a, 0.5f) << what;
             ++inside;
@@ -269,7 +269,8 @@ TEST(RenderModes, SkippingRunsAndDenseChangeNothing) {
         s.params.culling = true;
         s.params.neighbour_reuse = true;
         ref::RenderStats st;
-        const std::string what = std::string(mode_name(mode)) + (kind == SynthKind::Sparse ? " sparse" : " dense") + (shading ? " shaded" : "");
+        const std::string what =
+            std::string(mode_name(mode)) + (kind == SynthKind::Sparse ? " sparse" : " dense") + (shading ? " shaded" : "");
         EXPECT_TRUE(test::identical(with.render(s), plain)) << what << ": skipping + runs + reuse";
         EXPECT_TRUE(test::identical(without.render(s), plain)) << what << ": skipping + reuse";
         EXPECT_TRUE(test::identical(dense.render(s), plain)) << what << ": dense shader with macrocells";
@@ -339,8 +340,8 @@ TEST(Cropping, RunsStopAtThinBoxes) {
           s.params.crop.lo = {x0, -1.0f, -1.0f};
           s.params.crop.hi = {x0 + 0.3f, 64.0f, 64.0f};
           expect_close(r.render(s), ref::render_forest(c.data, s, &c.res),
-                       std::string(mode_name(mode)) + (invert ? " inverted" : "") + " slab at x " + std::to_string(x0) + " eye x " +
-                           std::to_string(eye.x));
+                       std::string(mode_name(mode)) + (invert ? " inverted" : "") + " slab at x " + std::to_string(x0) +
+                           " eye x " + std::to_string(eye.x));
         }
   EXPECT_EQ(r.context().validation_messages(), 0);
 }

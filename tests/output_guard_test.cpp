@@ -64,7 +64,10 @@ TEST(OutputGuard, FileKindsReplaceOnlyTheirOwnKind) {
   ASSERT_EQ(::mkfifo((dir / "fifo.png").c_str(), 0644), 0);
   EXPECT_NE(refusal([&] { check_replaceable(dir / "fifo.png", image); }).find("is a FIFO"), std::string::npos);
   fs::create_directory(dir / "d.raw");
-  EXPECT_NE(refusal([&] { check_replaceable(dir / "d.raw", {OutputKind::Raw, true, {}}); }).find("is a folder"), std::string::npos);
+  EXPECT_NE(refusal([&] {
+              check_replaceable(dir / "d.raw", {OutputKind::Raw, true, {}});
+            }).find("is a folder"),
+            std::string::npos);
   fs::create_symlink(dir / "old.png", dir / "link.png");
   EXPECT_NE(refusal([&] { check_replaceable(dir / "link.png", image); }).find("symbolic link"), std::string::npos);
 }
@@ -76,7 +79,9 @@ TEST(OutputGuard, ForceReplacesOnlyAForestOrAnEmptyFolder) {
   build_forest(v.desc, dir / "f.btf", test::quiet_options(4));
   EXPECT_TRUE(is_replaceable_forest(dir / "f.btf"));
   EXPECT_EQ(refusal([&] { check_replaceable(dir / "f.btf", forced); }), "");
-  EXPECT_NE(refusal([&] { check_replaceable(dir / "f.btf", {OutputKind::Forest, false, {}}); }).find("already exists"),
+  EXPECT_NE(refusal([&] {
+              check_replaceable(dir / "f.btf", {OutputKind::Forest, false, {}});
+            }).find("already exists"),
             std::string::npos);
   fs::create_directory(dir / "empty");
   EXPECT_EQ(refusal([&] { check_replaceable(dir / "empty", forced); }), "");
@@ -178,7 +183,7 @@ TEST(OutputGuard, PublishingIsCheckedAtTheMomentOfTheRename) {
 
 TEST(OutputGuard, TemporariesAreOurOwnAndVanishUnlessPublished) {
   test::TempDir dir;
-  put(dir / "a.png.tmp", "somebody's");     // the name the old writers used: never touched
+  put(dir / "a.png.tmp", "somebody's");  // the name the old writers used: never touched
   put(dir / "a.partial.png", "somebody's");
   {
     TempOutput t(dir / "a.png", {OutputKind::Image, false, {}});
@@ -195,7 +200,7 @@ TEST(OutputGuard, TemporariesAreOurOwnAndVanishUnlessPublished) {
   // Written files get ordinary permissions, not mkstemp's 0600.
   Image img(2, 2);
   write_image(dir / "c.png", img);
-  struct stat st{};
+  struct stat st {};
   ASSERT_EQ(::stat((dir / "c.png").c_str(), &st), 0);
   const mode_t mask = ::umask(022);
   ::umask(mask);

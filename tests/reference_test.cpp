@@ -141,7 +141,9 @@ TEST(ReferenceAnalytic, SharedCornerGradientIsTheCentralDifferenceOfSamples) {
     float c[8];
     const float v = fs.sample(p, c);
     const glm::vec3 got = fs.gradient(p, c, v);
-    for (int a = 0; a < 3; ++a) ASSERT_NEAR(got[a], want[a], 1e-4f * (1.0f + std::fabs(want[a]))) << "axis " << a << " at " << p.x << "," << p.y << "," << p.z;
+    for (int a = 0; a < 3; ++a)
+      ASSERT_NEAR(got[a], want[a], 1e-4f * (1.0f + std::fabs(want[a])))
+          << "axis " << a << " at " << p.x << "," << p.y << "," << p.z;
   }
 }
 
@@ -164,28 +166,33 @@ TEST(ReferenceAnalytic, ForwardAndAnalyticGradientsAreTheirDefinitions) {
       glm::vec3 e(0.0f);
       e[a] = 1.0f;
       const float want = s(p + e) - s(p);
-      ASSERT_NEAR(fwd[a], want, 1e-4f * (1.0f + std::fabs(want))) << "forward, axis " << a << " at " << p.x << "," << p.y << "," << p.z;
+      ASSERT_NEAR(fwd[a], want, 1e-4f * (1.0f + std::fabs(want)))
+          << "forward, axis " << a << " at " << p.x << "," << p.y << "," << p.z;
     }
     // Inside one cell (corners unclamped), central quotients of the cell's own interpolant.
-    const glm::vec3 q = glm::floor(glm::clamp(p, glm::vec3(0.0f), glm::vec3(d[0] - 2, d[1] - 2, d[2] - 2))) + glm::vec3(u(rng), u(rng), u(rng));
+    const glm::vec3 q =
+        glm::floor(glm::clamp(p, glm::vec3(0.0f), glm::vec3(d[0] - 2, d[1] - 2, d[2] - 2))) + glm::vec3(u(rng), u(rng), u(rng));
     const float vq = fs.sample(q, c);
     const glm::vec3 an = fs.gradient(q, c, vq, Gradient::Analytic);
     for (int a = 0; a < 3; ++a) {
       glm::vec3 e(0.0f);
       e[a] = 0.01f;
       const float want = (s(q + e) - s(q - e)) / 0.02f;
-      ASSERT_NEAR(an[a], want, 2e-3f * (1.0f + std::fabs(want))) << "analytic, axis " << a << " at " << q.x << "," << q.y << "," << q.z;
+      ASSERT_NEAR(an[a], want, 2e-3f * (1.0f + std::fabs(want)))
+          << "analytic, axis " << a << " at " << q.x << "," << q.y << "," << q.z;
     }
   }
   // A linear field: every kind gives its slope away from the faces.
-  auto lin = make_volume(field.dir, "lin", d, [](auto x, auto y, auto z) { return float(0.5 * double(x) - 0.25 * double(y) + 2.0 * double(z)); });
+  auto lin = make_volume(field.dir, "lin", d,
+                         [](auto x, auto y, auto z) { return float(0.5 * double(x) - 0.25 * double(y) + 2.0 * double(z)); });
   const ref::DenseVolume ld = ref::load_dense(lin.desc);
   for (Gradient g : {Gradient::Central, Gradient::Forward, Gradient::Analytic}) {
     const glm::vec3 p(3.3f, 4.6f, 2.2f);
     const rm::Corners k = rm::corners_of(p, d);
     float c[8];
     for (int i = 0; i < 8; ++i) c[i] = ld.at(k.x(i), k.y(i), k.z(i));
-    const glm::vec3 got = rm::gradient_of(g, k, c, rm::trilinear(c, p - k.floor_p), p - k.floor_p, d, [&](int64_t x, int64_t y, int64_t z) { return ld.at(x, y, z); });
+    const glm::vec3 got = rm::gradient_of(g, k, c, rm::trilinear(c, p - k.floor_p), p - k.floor_p, d,
+                                          [&](int64_t x, int64_t y, int64_t z) { return ld.at(x, y, z); });
     EXPECT_NEAR(got.x, 0.5f, 1e-5f) << gradient_name(g);
     EXPECT_NEAR(got.y, -0.25f, 1e-5f) << gradient_name(g);
     EXPECT_NEAR(got.z, 2.0f, 1e-5f) << gradient_name(g);
@@ -235,8 +242,8 @@ TEST_P(LosslessForestEqualsDense, BitIdenticalWithAndWithoutReuseAndCulling) {
         s.params.culling = cull;
         ref::RenderStats st;
         const Image img = ref::render_forest(fd, s, nullptr, &st);
-        EXPECT_TRUE(test::identical(img, dense)) << "N " << n << " reuse " << reuse << " cull " << cull << " max diff "
-                                           << compare_images(img, dense, 0).max_abs[0];
+        EXPECT_TRUE(test::identical(img, dense))
+            << "N " << n << " reuse " << reuse << " cull " << cull << " max diff " << compare_images(img, dense, 0).max_abs[0];
         if (cull && kind == SynthKind::Sparse) {
           EXPECT_GT(st.skipped, 0u) << "culling skipped nothing";
         }
@@ -276,7 +283,7 @@ TEST(ReferenceCulling, ExactUnderLossyLodAndPartialResidency) {
         s.params.culling = false;
         const Image off = ref::render_forest(fd, s, r);
         EXPECT_TRUE(test::identical(on, off)) << "N " << n << " lod " << lod << " partial " << (r != nullptr) << " max diff "
-                                        << compare_images(on, off, 0).max_abs[0];
+                                              << compare_images(on, off, 0).max_abs[0];
         EXPECT_GT(on_st.skipped, 0u);
       }
     }
@@ -403,7 +410,7 @@ TEST(ReferenceEdgeCases, CameraInsideGrazingRaysThinVolumeUniformVolumeTranspare
   Scene u = test_scene(of.meta(), 16);
   u.tf.lo = 0, u.tf.hi = 4;
   EXPECT_TRUE(test::identical(ref::render_forest(ref::ForestData::load(of), u),
-                        ref::render_dense(ref::load_dense(one.desc), frame_of(of.meta()), u)));
+                              ref::render_dense(ref::load_dense(one.desc), frame_of(of.meta()), u)));
   // An all-transparent transfer function: exactly the background, alpha 0, and nothing sampled
   // with culling on.
   s = test_scene(f.meta(), 24);

@@ -27,8 +27,8 @@ void expect_lossless(const Forest& f, const test::Volume& in) {
             using T = decltype(tag);
             const T a = T(got), b = T(want);
             if (std::memcmp(&a, &b, sizeof(T)) != 0 && mismatches++ < 5)
-              ADD_FAILURE() << "voxel (" << t.origin[0] + x << "," << t.origin[1] + y << "," << t.origin[2] + z
-                            << ") got " << got << " want " << want;
+              ADD_FAILURE() << "voxel (" << t.origin[0] + x << "," << t.origin[1] + y << "," << t.origin[2] + z << ") got " << got
+                            << " want " << want;
           });
         }
   }

@@ -88,8 +88,8 @@ size_t check_forest(const Forest& f, const test::Volume& v) {
                 << "collapse rule, tree " << id << " brick " << b.brick << " cell " << c;
           }
     });
-    const BoxStats own = box_stats(v, info.origin, {info.origin[0] + info.extent[0], info.origin[1] + info.extent[1],
-                                                     info.origin[2] + info.extent[2]});
+    const BoxStats own = box_stats(
+        v, info.origin, {info.origin[0] + info.extent[0], info.origin[1] + info.extent[1], info.origin[2] + info.extent[2]});
     EXPECT_EQ(info.value_min, own.mn);
     EXPECT_EQ(info.value_max, own.mx);
     vmin = std::min(vmin, own.mn), vmax = std::max(vmax, own.mx);
@@ -106,7 +106,9 @@ TEST_P(Semantics, RangesCellValuesAndCollapseMatchBruteForce) {
   const auto [n, t] = GetParam();
   test::TempDir dir;
   // Several trees, so that aprons cross tree borders, and (for N >= 8) also a deeper single tree.
-  std::vector<uint32_t> depths = n == 2 ? std::vector<uint32_t>{3} : n == 4 ? std::vector<uint32_t>{2} : std::vector<uint32_t>{1, 2};
+  std::vector<uint32_t> depths = n == 2   ? std::vector<uint32_t>{3}
+                                 : n == 4 ? std::vector<uint32_t>{2}
+                                          : std::vector<uint32_t>{1, 2};
   for (uint32_t depth : depths)
     for (DType type : {DType::UInt8, DType::Float32})
       for (SynthKind k : {SynthKind::Turbulence, SynthKind::Sparse}) {
@@ -142,8 +144,7 @@ TEST(Semantics, HistogramCountsEveryVoxelInItsBin) {
   const double w = (h.hi - h.lo) / 256.0;
   for (int64_t z = 0; z < 25; ++z)
     for (int64_t y = 0; y < 17; ++y)
-      for (int64_t x = 0; x < 33; ++x)
-        want[size_t(std::clamp(int(std::floor((v.at(x, y, z) - h.lo) / w)), 0, 255))]++;
+      for (int64_t x = 0; x < 33; ++x) want[size_t(std::clamp(int(std::floor((v.at(x, y, z) - h.lo) / w)), 0, 255))]++;
   EXPECT_EQ(h.counts, want);
 }
 

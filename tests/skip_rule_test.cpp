@@ -62,8 +62,8 @@ TEST(SkipRule, AgreesWithTheHostsTestOnEveryRange) {
         ref::SkipRule mine(mode, tf, iso);
         mine.set_ray_max(host.ray_max);
         const bool a = host.skip(lo, hi), b = mine.skip(lo, hi);
-        ASSERT_EQ(a, b) << mode_name(mode) << " range [" << lo << ", " << hi << "] table " << tf.table.size() << " over [" << tf.lo
-                        << ", " << tf.hi << "] iso " << iso << " ray max " << host.ray_max;
+        ASSERT_EQ(a, b) << mode_name(mode) << " range [" << lo << ", " << hi << "] table " << tf.table.size() << " over ["
+                        << tf.lo << ", " << tf.hi << "] iso " << iso << " ray max " << host.ray_max;
         (a ? skipped : kept) += 1;
       }
     }

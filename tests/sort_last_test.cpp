@@ -74,8 +74,8 @@ TEST(SortLast, SlabsOfTreesCompositeToTheOneProcessImage) {
         s.params.termination = 1.0f;
         const Image one = r.render(s);
         for (int k : {2, 3, 6}) {
-          const std::string what = "pattern " + std::to_string(pattern) + " camera " + std::to_string(cam) + " k " + std::to_string(k) +
-                                   (shading ? " shaded" : "");
+          const std::string what = "pattern " + std::to_string(pattern) + " camera " + std::to_string(cam) + " k " +
+                                   std::to_string(k) + (shading ? " shaded" : "");
           const ImageDiff d = compare_images(render_split(r, f, s, k), one, test::kShaderTolerance);
           EXPECT_EQ(d.over_tolerance, 0u) << what << ": max abs " << d.max_abs[0] << " at " << d.worst_x << "," << d.worst_y;
         }
@@ -112,7 +112,9 @@ TEST(SortLast, TheOrderAlongTheRayMattersAndSlabsArePartial) {
   const Image one = r.render(s);
   EXPECT_GT(compare_images(partials[1], one, 0.05f).over_tolerance, 100u);
   std::vector<Image> reversed(partials.rbegin(), partials.rend());
-  EXPECT_GT(compare_images(composite_slabs(reversed, split, s.camera, frame_of(f.meta()), glm::vec3(0)), one, 0.05f).over_tolerance, 100u);
+  EXPECT_GT(
+      compare_images(composite_slabs(reversed, split, s.camera, frame_of(f.meta()), glm::vec3(0)), one, 0.05f).over_tolerance,
+      100u);
   EXPECT_THROW(split_slabs(f.meta(), 7), Error);  // 6 layers of trees along z
   EXPECT_EQ(r.context().validation_messages(), 0);
 }

@@ -122,7 +122,7 @@ TEST(Stability, FeaturesOnBrickAndTreeBordersRenderAsDense) {
     for (int64_t y = 0; y < dims[1]; ++y) {
       at(15, y, z) = 1.0f, at(16, y, z) = 0.8f;  // the tree border x = 16 (N 4, D 2), and brick borders
       at(31, y, z) = 0.6f;
-      if (y == 16) at(20, y, z) = 0.9f;          // a line on the tree border y = 16
+      if (y == 16) at(20, y, z) = 0.9f;  // a line on the tree border y = 16
     }
   at(16, 16, 16) = 1.0f;  // a tree corner
   at(32, 32, 32) = 1.0f;
@@ -183,7 +183,8 @@ TEST(Stability, OpaqueTfAndHugeStep) {
         for (int y = 0; y < img->height; ++y)
           for (int x = 0; x < img->width; ++x) {
             const auto p = img->at(x, y);
-            ASSERT_TRUE(p.a == 0.0f && p.r == s.params.background.r && p.g == s.params.background.g && p.b == s.params.background.b)
+            ASSERT_TRUE(p.a == 0.0f && p.r == s.params.background.r && p.g == s.params.background.g &&
+                        p.b == s.params.background.b)
                 << (img == &cpu ? "cpu" : "gpu") << " pixel " << x << "," << y;
           }
     }

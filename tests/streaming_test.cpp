@@ -81,7 +81,8 @@ TEST(Streaming, ConvergedImageEqualsThePreloadedOneForEveryStrategy) {
         vk::Streamer st(r, so);
         int frames = 0;
         converge(st, s, 40, &frames);
-        const std::string what = std::string(vk::strategy_name(strategy)) + " N " + std::to_string(n) + " lod " + std::to_string(lod);
+        const std::string what =
+            std::string(vk::strategy_name(strategy)) + " N " + std::to_string(n) + " lod " + std::to_string(lod);
         EXPECT_TRUE(test::identical(r.render(s), want)) << what;
         // Each frame can reach one level deeper than the last: depth frames, and one to see
         // that nothing more is asked for.
@@ -193,7 +194,8 @@ TEST(Streaming, LevelOrderLoadsTheRegionsNearestTheScreenCentreFirst) {
     if (left == 0) continue;
     ++checked;
     EXPECT_LE(loaded, so.max_loads_per_frame);
-    EXPECT_LE(worst_loaded, best_left + 1e-6f) << "frame " << k << ", level " << level << ": " << loaded << " loaded, " << left << " left";
+    EXPECT_LE(worst_loaded, best_left + 1e-6f)
+        << "frame " << k << ", level " << level << ": " << loaded << " loaded, " << left << " left";
   }
   EXPECT_GE(checked, 2) << "the view must ask for more than a frame may load, more than once";
   EXPECT_TRUE(st.errors().empty());

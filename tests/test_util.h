@@ -27,7 +27,7 @@ class TempDir {
 
 struct Volume {
   RawDesc desc;
-  std::vector<std::byte> bytes;  // raw, as on disk
+  std::vector<std::byte> bytes;                      // raw, as on disk
   double at(int64_t x, int64_t y, int64_t z) const;  // value as double
 };
 

@@ -35,8 +35,8 @@ Scene scene_for(const ForestMeta& m, int w, int h) { return test::test_scene(m, 
 
 void expect_close(const Image& gpu, const Image& ref, const std::string& what) {
   const ImageDiff d = compare_images(gpu, ref, test::kShaderTolerance);
-  EXPECT_EQ(d.over_tolerance, 0u) << what << ": max abs " << d.max_abs[0] << " " << d.max_abs[1] << " " << d.max_abs[2]
-                                  << " " << d.max_abs[3] << " at " << d.worst_x << "," << d.worst_y;
+  EXPECT_EQ(d.over_tolerance, 0u) << what << ": max abs " << d.max_abs[0] << " " << d.max_abs[1] << " " << d.max_abs[2] << " "
+                                  << d.max_abs[3] << " at " << d.worst_x << "," << d.worst_y;
 }
 
 class VulkanVsReference : public ::testing::TestWithParam<uint32_t> {};
@@ -61,8 +61,8 @@ TEST_P(VulkanVsReference, BricktreeAndDenseMatchEveryPixel) {
           s.params.culling = cull;
           s.params.lod_pixels = lod;
           expect_close(r.render(s), ref::render_forest(fd, s),
-                       "N " + std::to_string(n) + " reuse " + std::to_string(reuse) + " cull " + std::to_string(cull) +
-                           " lod " + std::to_string(lod));
+                       "N " + std::to_string(n) + " reuse " + std::to_string(reuse) + " cull " + std::to_string(cull) + " lod " +
+                           std::to_string(lod));
         }
     const ref::DenseVolume dense = ref::load_dense(v.desc);
     r.load_dense(dense.dims, dense.v, frame_of(f.meta()));
@@ -73,7 +73,6 @@ TEST_P(VulkanVsReference, BricktreeAndDenseMatchEveryPixel) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBrickSizes, VulkanVsReference, ::testing::Values(2u, 4u, 8u, 16u));
-
 
 // On the shader itself: culling and neighbour reuse change nothing, bit for bit, and the
 // bricktree shader over a lossless, fully resident forest equals the dense shader, bit for bit;
@@ -260,7 +259,7 @@ TEST(VulkanPipelineCache, WrittenOnFirstStartAndReused) {
     EXPECT_GT(std::filesystem::file_size(e.path()), 0u);
     ++files;
   }
-  EXPECT_EQ(files, 1u);  // one pipeline variant used: bricktree, shading on, LOD off
+  EXPECT_EQ(files, 1u);         // one pipeline variant used: bricktree, shading on, LOD off
   vk::VulkanRenderer again(o);  // starts from the cache
   again.load_forest(f);
   const Image second = again.render(scene_for(f.meta(), 16, 16));
@@ -335,7 +334,8 @@ TEST(VulkanImage, TargetBeyondTheDeviceLimitIsAClearError) {
     vk::StorageImage too_wide(r.context(), max + 1, 4);
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("exceeds maxImageDimension2D (" + std::to_string(max) + ")"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("exceeds maxImageDimension2D (" + std::to_string(max) + ")"), std::string::npos)
+        << e.what();
   }
   vk::StorageImage fits(r.context(), 4, 3);
   EXPECT_EQ(fits.width(), 4u);
@@ -449,8 +449,8 @@ struct ExactCase {
   double threshold;
   int w;
 };
-static void expect_unchanged_by(const vk::RendererOptions& off, const std::vector<ExactCase>& cases, uint64_t seed, unsigned rng_seed,
-                                bool isosurface = false, bool iso_requests = true, bool specialise_on = true) {
+static void expect_unchanged_by(const vk::RendererOptions& off, const std::vector<ExactCase>& cases, uint64_t seed,
+                                unsigned rng_seed, bool isosurface = false, bool iso_requests = true, bool specialise_on = true) {
   test::TempDir dir;
   vk::RendererOptions on = test_options();
   on.specialise = specialise_on;
@@ -479,8 +479,8 @@ static void expect_unchanged_by(const vk::RendererOptions& off, const std::vecto
           s.params.shading.enabled = shading;
           s.params.lod_pixels = lod ? 2.0f : 0.0f;
           const std::string what = "N " + std::to_string(c.n) + " dims " + std::to_string(c.dims[0]) + " trees " +
-                                   std::to_string(f.num_trees()) + " pattern " + std::to_string(pattern) + (shading ? " shaded" : "") +
-                                   (lod ? " lod" : "");
+                                   std::to_string(f.num_trees()) + " pattern " + std::to_string(pattern) +
+                                   (shading ? " shaded" : "") + (lod ? " lod" : "");
           EXPECT_TRUE(test::identical(with.render(s), without.render(s))) << what;
           EXPECT_EQ(with.requested(), without.requested()) << what;
         }
@@ -563,7 +563,8 @@ struct BlockTableCase {
 // The complete pool (two TF changes, every mode, LOD) or the partial ones (a brick evicted and
 // returned, half resident): one test each, so that each stays under a minute on a busy machine.
 enum class Pools { Complete, Partial };
-static void expect_block_table_unchanged(const std::vector<BlockTableCase>& cases, Pools pools, bool runs = false, bool coarse = false) {
+static void expect_block_table_unchanged(const std::vector<BlockTableCase>& cases, Pools pools, bool runs = false,
+                                         bool coarse = false) {
   test::TempDir dir;
   vk::RendererOptions table = test_options(), walked = test_options();
   table.runs = walked.runs = runs;
@@ -578,7 +579,8 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
     const Forest f = test::synth_forest(dir, c.kind, c.dims, c.type, 31, o);
     for (vk::VulkanRenderer* r : {&on, &off}) r->load_forest(f);
     const std::string name = "N " + std::to_string(c.n) + " trees " + std::to_string(f.num_trees()) + " threshold " +
-                             std::to_string(c.threshold) + (c.kind == SynthKind::Sparse ? " sparse" : "") + (c.type == DType::UInt8 ? " uint8" : "");
+                             std::to_string(c.threshold) + (c.kind == SynthKind::Sparse ? " sparse" : "") +
+                             (c.type == DType::UInt8 ? " uint8" : "");
     // A block skipped as a box of its own (skip level 1 + depth - 1, update_skip_blocks) is one
     // whose walks find no child missing (the block table's miss entries after its records and
     // cell bytes): skipping it must lose no request.
@@ -599,7 +601,8 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
             s.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
             s.params.shading.enabled = shading;
             s.params.culling = culling;
-            const std::string what = name + " " + state + " " + mode_name(mode) + (shading ? " shaded" : "") + (culling ? " culling" : "");
+            const std::string what =
+                name + " " + state + " " + mode_name(mode) + (shading ? " shaded" : "") + (culling ? " culling" : "");
             EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
             // Block records (and so the table) need two blocks per axis to hold a gradient's taps.
             const bool records = c.n >= 4 || (!shading && mode != RenderMode::Iso);
@@ -632,7 +635,9 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
       for (vk::VulkanRenderer* r : {&on, &off}) test::open_half_resident(*r, f, 17);
       // The table serves pools whose finest cells are at most N voxels wide: with voxel cells,
       // or down to the level above them (else both walk the variant of roots-only pools).
-      const auto coarse_enough = [&] { return on.pool().has_voxel_cells() || on.pool().finest_level() + 2 >= int(f.meta().depth); };
+      const auto coarse_enough = [&] {
+        return on.pool().has_voxel_cells() || on.pool().finest_level() + 2 >= int(f.meta().depth);
+      };
       compare("half resident", coarse_enough());
       // Every brick of voxel cells out: the table's records are all coarse cells, and what the
       // walks ask for is the finest level.
@@ -667,7 +672,8 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
       narrow.params.iso_value = float(0.8 * f.meta().value_max + 0.2 * f.meta().value_min);
       wide.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
       for (const Scene* sc : {&narrow, &wide})
-        EXPECT_TRUE(test::identical(on.render(*sc), off.render(*sc))) << name << (sc == &narrow ? " narrower" : " wider") << " TF " << mode_name(mode);
+        EXPECT_TRUE(test::identical(on.render(*sc), off.render(*sc)))
+            << name << (sc == &narrow ? " narrower" : " wider") << " TF " << mode_name(mode);
     }
     compare("complete", true);
     Scene lod = scene_for(f.meta(), 28, 24);
@@ -703,8 +709,12 @@ TEST(VulkanExactness, BlockTableChangesNothingLosslessComplete) { expect_block_t
 TEST(VulkanExactness, BlockTableChangesNothingLosslessPartial) { expect_block_table_unchanged({kTurbN4}, Pools::Partial); }
 TEST(VulkanExactness, BlockTableChangesNothingLossyComplete) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Complete); }
 TEST(VulkanExactness, BlockTableChangesNothingLossyPartial) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Partial); }
-TEST(VulkanExactness, BlockTableChangesNothingUint8Complete) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Complete); }
-TEST(VulkanExactness, BlockTableChangesNothingUint8Partial) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Partial); }
+TEST(VulkanExactness, BlockTableChangesNothingUint8Complete) {
+  expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Complete);
+}
+TEST(VulkanExactness, BlockTableChangesNothingUint8Partial) {
+  expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Partial);
+}
 TEST(VulkanExactness, BlockTableChangesNothingSparseComplete) { expect_block_table_unchanged({kSparseN4}, Pools::Complete); }
 TEST(VulkanExactness, BlockTableChangesNothingSparsePartial) { expect_block_table_unchanged({kSparseN4}, Pools::Partial); }
 TEST(VulkanExactness, BlockTableChangesNothingN2Complete) { expect_block_table_unchanged({kTurbN2}, Pools::Complete); }
@@ -715,26 +725,58 @@ TEST(VulkanExactness, BlockTableChangesNothingN16Complete) { expect_block_table_
 TEST(VulkanExactness, BlockTableChangesNothingN16Partial) { expect_block_table_unchanged({kTurbN16}, Pools::Partial); }
 
 // With runs: a sparse forest (most of it collapsed), a lossy one, and N 16 sparse.
-TEST(VulkanExactness, BlockTableWithRunsChangesNothingSparseComplete) { expect_block_table_unchanged({kSparseN4}, Pools::Complete, true); }
-TEST(VulkanExactness, BlockTableWithRunsChangesNothingSparsePartial) { expect_block_table_unchanged({kSparseN4}, Pools::Partial, true); }
-TEST(VulkanExactness, BlockTableWithRunsChangesNothingLossyComplete) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Complete, true); }
-TEST(VulkanExactness, BlockTableWithRunsChangesNothingLossyPartial) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Partial, true); }
-TEST(VulkanExactness, BlockTableWithRunsChangesNothingN16SparseComplete) { expect_block_table_unchanged({kSparseN16Uint8}, Pools::Complete, true); }
-TEST(VulkanExactness, BlockTableWithRunsChangesNothingN16SparsePartial) { expect_block_table_unchanged({kSparseN16Uint8}, Pools::Partial, true); }
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingSparseComplete) {
+  expect_block_table_unchanged({kSparseN4}, Pools::Complete, true);
+}
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingSparsePartial) {
+  expect_block_table_unchanged({kSparseN4}, Pools::Partial, true);
+}
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingLossyComplete) {
+  expect_block_table_unchanged({kTurbN4Lossy}, Pools::Complete, true);
+}
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingLossyPartial) {
+  expect_block_table_unchanged({kTurbN4Lossy}, Pools::Partial, true);
+}
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingN16SparseComplete) {
+  expect_block_table_unchanged({kSparseN16Uint8}, Pools::Complete, true);
+}
+TEST(VulkanExactness, BlockTableWithRunsChangesNothingN16SparsePartial) {
+  expect_block_table_unchanged({kSparseN16Uint8}, Pools::Partial, true);
+}
 
 // The coarse table (BrickPool::coarse_table, BT_VARIANT_BLOCKS 4), forced where the block table
 // would fit too: the same images and requests as the walks, with the block table's cases -
 // complete, half-resident, a brick evicted and returned, culling, every mode - and runs.
-TEST(VulkanExactness, CoarseTableWithRunsChangesNothingSparseComplete) { expect_block_table_unchanged({kSparseN4}, Pools::Complete, true, true); }
-TEST(VulkanExactness, CoarseTableWithRunsChangesNothingSparsePartial) { expect_block_table_unchanged({kSparseN4}, Pools::Partial, true, true); }
-TEST(VulkanExactness, CoarseTableWithRunsChangesNothingLossyComplete) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Complete, true, true); }
-TEST(VulkanExactness, CoarseTableWithRunsChangesNothingLossyPartial) { expect_block_table_unchanged({kTurbN4Lossy}, Pools::Partial, true, true); }
-TEST(VulkanExactness, CoarseTableChangesNothingN8Complete) { expect_block_table_unchanged({kTurbN8}, Pools::Complete, false, true); }
-TEST(VulkanExactness, CoarseTableChangesNothingN8Partial) { expect_block_table_unchanged({kTurbN8}, Pools::Partial, false, true); }
-TEST(VulkanExactness, CoarseTableChangesNothingN16SparseComplete) { expect_block_table_unchanged({kSparseN16Uint8}, Pools::Complete, false, true); }
-TEST(VulkanExactness, CoarseTableChangesNothingN16SparsePartial) { expect_block_table_unchanged({kSparseN16Uint8}, Pools::Partial, false, true); }
-TEST(VulkanExactness, CoarseTableChangesNothingUint8Complete) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Complete, false, true); }
-TEST(VulkanExactness, CoarseTableChangesNothingUint8Partial) { expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Partial, false, true); }
+TEST(VulkanExactness, CoarseTableWithRunsChangesNothingSparseComplete) {
+  expect_block_table_unchanged({kSparseN4}, Pools::Complete, true, true);
+}
+TEST(VulkanExactness, CoarseTableWithRunsChangesNothingSparsePartial) {
+  expect_block_table_unchanged({kSparseN4}, Pools::Partial, true, true);
+}
+TEST(VulkanExactness, CoarseTableWithRunsChangesNothingLossyComplete) {
+  expect_block_table_unchanged({kTurbN4Lossy}, Pools::Complete, true, true);
+}
+TEST(VulkanExactness, CoarseTableWithRunsChangesNothingLossyPartial) {
+  expect_block_table_unchanged({kTurbN4Lossy}, Pools::Partial, true, true);
+}
+TEST(VulkanExactness, CoarseTableChangesNothingN8Complete) {
+  expect_block_table_unchanged({kTurbN8}, Pools::Complete, false, true);
+}
+TEST(VulkanExactness, CoarseTableChangesNothingN8Partial) {
+  expect_block_table_unchanged({kTurbN8}, Pools::Partial, false, true);
+}
+TEST(VulkanExactness, CoarseTableChangesNothingN16SparseComplete) {
+  expect_block_table_unchanged({kSparseN16Uint8}, Pools::Complete, false, true);
+}
+TEST(VulkanExactness, CoarseTableChangesNothingN16SparsePartial) {
+  expect_block_table_unchanged({kSparseN16Uint8}, Pools::Partial, false, true);
+}
+TEST(VulkanExactness, CoarseTableChangesNothingUint8Complete) {
+  expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Complete, false, true);
+}
+TEST(VulkanExactness, CoarseTableChangesNothingUint8Partial) {
+  expect_block_table_unchanged({kTurbN4Uint8Depth2}, Pools::Partial, false, true);
+}
 
 // Where the block table does not fit its share (a sparse 224^3 uint8 forest: few value bricks
 // for 175616 blocks), the renderer reads the coarse table by itself, and skips from the skip
@@ -797,7 +839,8 @@ TEST(VulkanExactness, BlockQuadsChangeNothing) {
     o.force = true;
     const Forest f = test::synth_forest(dir, c.kind, c.dims, c.type, 37, o);
     for (vk::VulkanRenderer* r : {&on, &off}) r->load_forest(f);
-    const std::string name = "N " + std::to_string(c.n) + " " + std::to_string(c.dims[0]) + "x" + std::to_string(c.dims[1]) + "x" + std::to_string(c.dims[2]);
+    const std::string name = "N " + std::to_string(c.n) + " " + std::to_string(c.dims[0]) + "x" + std::to_string(c.dims[1]) +
+                             "x" + std::to_string(c.dims[2]);
     for (RenderMode mode : {RenderMode::Dvr, RenderMode::Mip, RenderMode::Iso})
       for (bool shading : {true, false}) {
         Scene s = scene_for(f.meta(), 28, 24);
@@ -850,24 +893,26 @@ static void expect_skip_table_unchanged(const SkipCase& c) {
       }
       for (RenderMode mode : {RenderMode::Dvr, RenderMode::Iso})
         for (bool shading : {true, false}) {
-            Scene s = scene_for(f.meta(), 28, 24);
-            s.tf.lo = float(f.meta().value_min + 0.4 * (f.meta().value_max - f.meta().value_min));
-            s.params.mode = mode;
-            s.params.iso_value = float(0.7 * f.meta().value_max + 0.3 * f.meta().value_min);
-            s.params.shading.enabled = shading;
-            const std::string what = "N " + std::to_string(c.n) + (c.kind == SynthKind::Sparse ? " sparse" : "") + " threshold " +
-                                     std::to_string(c.threshold) + " pattern " + std::to_string(pattern) + " " + mode_name(mode) +
-                                     (shading ? " shaded" : "");
-            EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
-            EXPECT_EQ(on.requested(), off.requested()) << what;
-          }
+          Scene s = scene_for(f.meta(), 28, 24);
+          s.tf.lo = float(f.meta().value_min + 0.4 * (f.meta().value_max - f.meta().value_min));
+          s.params.mode = mode;
+          s.params.iso_value = float(0.7 * f.meta().value_max + 0.3 * f.meta().value_min);
+          s.params.shading.enabled = shading;
+          const std::string what = "N " + std::to_string(c.n) + (c.kind == SynthKind::Sparse ? " sparse" : "") + " threshold " +
+                                   std::to_string(c.threshold) + " pattern " + std::to_string(pattern) + " " + mode_name(mode) +
+                                   (shading ? " shaded" : "");
+          EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
+          EXPECT_EQ(on.requested(), off.requested()) << what;
+        }
     }
   }
   EXPECT_EQ(on.context().validation_messages(), 0);
   EXPECT_EQ(off.context().validation_messages(), 0);
 }
 TEST(VulkanExactness, SkipTableChangesNothingSparse) { expect_skip_table_unchanged({SynthKind::Sparse, {50, 44, 40}, 4, 0.0}); }
-TEST(VulkanExactness, SkipTableChangesNothingLossyN8) { expect_skip_table_unchanged({SynthKind::Turbulence, {70, 66, 50}, 8, 0.1}); }
+TEST(VulkanExactness, SkipTableChangesNothingLossyN8) {
+  expect_skip_table_unchanged({SynthKind::Turbulence, {70, 66, 50}, 8, 0.1});
+}
 
 // Passes (march.glsl): a frame marched in passes of a few iterations, with DVR runs cut after a
 // few steps, must give the one-pass image bit for bit and ask for the same bricks - coarse cells
@@ -902,8 +947,10 @@ TEST(VulkanExactness, SearchWithoutGuessChangesNothing) { expect_guess_changes_n
 // roots only, full, and through a random sequence of evictions and returns.
 TEST(VulkanPool, KnowsWhetherAWalkCanMeetAMissingBrickOrACoarseCell) {
   test::TempDir dense_dir, sparse_dir;
-  const Forest dense = test::synth_forest(dense_dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 3, test::quiet_options(4, 2));
-  const Forest sparse = test::synth_forest(sparse_dir, SynthKind::Sparse, {40, 36, 30}, DType::Float32, 3, test::quiet_options(4, 2));
+  const Forest dense =
+      test::synth_forest(dense_dir, SynthKind::Turbulence, {40, 36, 30}, DType::Float32, 3, test::quiet_options(4, 2));
+  const Forest sparse =
+      test::synth_forest(sparse_dir, SynthKind::Sparse, {40, 36, 30}, DType::Float32, 3, test::quiet_options(4, 2));
   vk::VulkanRenderer r(test_options());
   auto scan_misses = [&](const Forest& f) {
     for (int t = 0; t < f.num_trees(); ++t)
@@ -948,9 +995,15 @@ static void expect_specialising_changes_nothing(const ExactCase& c) {
   off.specialise = false;
   expect_unchanged_by(off, {c}, 9, 19, true);
 }
-TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothingLossless) { expect_specialising_changes_nothing({{40, 36, 30}, 4, 2, 0.0, 28}); }
-TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothingLossy) { expect_specialising_changes_nothing({{60, 52, 47}, 4, 0, 0.15, 28}); }
-TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothingN16) { expect_specialising_changes_nothing({{90, 70, 65}, 16, 0, 0.0, 24}); }
+TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothingLossless) {
+  expect_specialising_changes_nothing({{40, 36, 30}, 4, 2, 0.0, 28});
+}
+TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothingLossy) {
+  expect_specialising_changes_nothing({{60, 52, 47}, 4, 0, 0.15, 28});
+}
+TEST(VulkanExactness, SpecialisingCompletePoolsChangesNothingN16) {
+  expect_specialising_changes_nothing({{90, 70, 65}, 16, 0, 0.0, 24});
+}
 
 // Pools with no brick of voxel-sized cells (roots only, or coarse levels only: the first frames
 // of a stream) are rendered with each block's value read once by its walk (BT_VARIANT_BLOCKS 2),
@@ -1024,8 +1077,9 @@ TEST(VulkanExactness, PoolsWithoutVoxelCellsChangeNothing) {
             s.params.iso_value = float(0.5 * (f.meta().value_min + f.meta().value_max));
             s.params.shading.enabled = shading;
             s.params.lod_pixels = lod ? 2.0f : 0.0f;
-            const std::string what = "depth " + std::to_string(c.depth) + " threshold " + std::to_string(c.threshold) + " pattern " +
-                                     std::to_string(pattern) + " " + mode_name(mode) + (shading ? " shaded" : "") + (lod ? " lod" : "");
+            const std::string what = "depth " + std::to_string(c.depth) + " threshold " + std::to_string(c.threshold) +
+                                     " pattern " + std::to_string(pattern) + " " + mode_name(mode) + (shading ? " shaded" : "") +
+                                     (lod ? " lod" : "");
             EXPECT_TRUE(test::identical(on.render(s), off.render(s))) << what;
             EXPECT_EQ(on.requested(), off.requested()) << what;
           }
@@ -1075,7 +1129,8 @@ TEST(VulkanPool, SealedBricksHaveNothingSkippableBelow) {
         const TreeData& td = fd.trees[size_t(t)];
         if (const int32_t ib = td.index_brick_of[b]; ib >= 0)
           for (uint32_t c = 0; c < td.n * td.n * td.n; ++c)
-            if (const int32_t ch = td.index_bricks[size_t(ib) * td.n * td.n * td.n + c]; ch >= 0) below = visit(uint32_t(ch), res) || below;
+            if (const int32_t ch = td.index_bricks[size_t(ib) * td.n * td.n * td.n + c]; ch >= 0)
+              below = visit(uint32_t(ch), res) || below;
         if (!res) return false;
         const int32_t slot = pool.value_slot(k);
         const bool any = pool.skippable(slot) || below;
@@ -1175,7 +1230,7 @@ TEST(VulkanPool, PackedDenseVolumeEqualsTheFloatOneInEveryModeAndSegmenting) {
     vk::VulkanRenderer floats(test_options());
     floats.load_dense(dv.dims, dv.v, fr);
     vk::RendererOptions o = test_options();
-    o.pool_segment_bytes = 4096;  // 4 slices of 30x26 bytes a segment: 6 segments
+    o.pool_segment_bytes = 4096;                            // 4 slices of 30x26 bytes a segment: 6 segments
     if (type != DType::UInt8) o.pool_segment_bytes = 8192;  // as many of 2-byte voxels
     // One segment of one-word texels (the default here), one of four-word texels (a segment
     // size given: VulkanRenderer::load_dense), and six segments.

@@ -14,14 +14,14 @@
 #include "raw_volume.h"
 #include "tool_main.h"
 
-
 int main(int argc, char** argv) {
   // Under mpirun the ranks share the build (tools/mpi_group.h); alone, this is nullptr.
   const std::unique_ptr<bt::tool::MpiGroup> world = bt::tool::mpi_world(&argc, &argv);
-  CLI::App app{"Build a Bricktree forest from a volume: NRRD (.nrrd/.nhdr), MetaImage (.mhd/.mha), NIfTI-1\n"
-               "(.nii/.nii.gz), TIFF (multi-page .tif or a folder of pages), HDF5 (FILE.h5:/dataset), or headerless\n"
-               "raw (x fastest, then y, then z) described by --dims/--type, a JSON sidecar (INPUT.json by default)\n"
-               "or a NAME_XxYxZ_TYPE.raw file name."};
+  CLI::App app{
+      "Build a Bricktree forest from a volume: NRRD (.nrrd/.nhdr), MetaImage (.mhd/.mha), NIfTI-1\n"
+      "(.nii/.nii.gz), TIFF (multi-page .tif or a folder of pages), HDF5 (FILE.h5:/dataset), or headerless\n"
+      "raw (x fastest, then y, then z) described by --dims/--type, a JSON sidecar (INPUT.json by default)\n"
+      "or a NAME_XxYxZ_TYPE.raw file name."};
   std::string input, output, sidecar, type, out_type, memory;
   std::vector<int64_t> dims;
   std::vector<double> spacing, origin;
@@ -84,9 +84,10 @@ int main(int argc, char** argv) {
       reader = bt::open_volume(input, hints);
       if (!quiet) {
         const auto& d = reader->desc();
-        std::printf("bt-build: %s: %lld x %lld x %lld %s, %s; spacing %g %g %g, origin %g %g %g\n", input.c_str(), (long long)d.dims[0],
-                    (long long)d.dims[1], (long long)d.dims[2], std::string(bt::dtype_name(d.dtype)).c_str(),
-                    reader->format().c_str(), d.spacing[0], d.spacing[1], d.spacing[2], d.origin[0], d.origin[1], d.origin[2]);
+        std::printf("bt-build: %s: %lld x %lld x %lld %s, %s; spacing %g %g %g, origin %g %g %g\n", input.c_str(),
+                    (long long)d.dims[0], (long long)d.dims[1], (long long)d.dims[2],
+                    std::string(bt::dtype_name(d.dtype)).c_str(), reader->format().c_str(), d.spacing[0], d.spacing[1],
+                    d.spacing[2], d.origin[0], d.origin[1], d.origin[2]);
       }
     }
     if (!spacing.empty()) reader->set_spacing({spacing[0], spacing[1], spacing[2]});
@@ -118,15 +119,15 @@ int main(int argc, char** argv) {
       std::printf("bt-build: %s -> %s\n", input.c_str(), output.c_str());
       std::printf("  dims %lld x %lld x %lld %s -> %s, N=%u D=%u, %d trees, %llu value bricks, %llu index bricks\n",
                   (long long)m.dims[0], (long long)m.dims[1], (long long)m.dims[2],
-                  std::string(bt::dtype_name(m.source_dtype)).c_str(), std::string(bt::dtype_name(m.dtype)).c_str(),
-                  m.brick_size, m.depth, m.num_trees(), (unsigned long long)m.num_value_bricks,
-                  (unsigned long long)m.num_index_bricks);
-      std::printf("  %.3f s, %.1f MB/s of input, tree/raw size %.4f, %d workers, peak-memory bound %.0f MiB%s\n",
-                  r.seconds, double(r.input_bytes) / 1e6 / r.seconds, double(m.tree_bytes) / double(r.input_bytes),
-                  r.workers, double(r.memory_estimate) / 1048576.0,
+                  std::string(bt::dtype_name(m.source_dtype)).c_str(), std::string(bt::dtype_name(m.dtype)).c_str(), m.brick_size,
+                  m.depth, m.num_trees(), (unsigned long long)m.num_value_bricks, (unsigned long long)m.num_index_bricks);
+      std::printf("  %.3f s, %.1f MB/s of input, tree/raw size %.4f, %d workers, peak-memory bound %.0f MiB%s\n", r.seconds,
+                  double(r.input_bytes) / 1e6 / r.seconds, double(m.tree_bytes) / double(r.input_bytes), r.workers,
+                  double(r.memory_estimate) / 1048576.0,
                   world ? (", each of " + std::to_string(world->size()) + " MPI ranks").c_str() : "");
-      if (r.clamped) std::printf("  warning: %llu voxels clamped to the range of %s\n", (unsigned long long)r.clamped,
-                                 std::string(bt::dtype_name(m.dtype)).c_str());
+      if (r.clamped)
+        std::printf("  warning: %llu voxels clamped to the range of %s\n", (unsigned long long)r.clamped,
+                    std::string(bt::dtype_name(m.dtype)).c_str());
       if (r.uniform_trees)
         std::printf("  %llu of %d trees lay in holes of the sparse input: made without reading them\n",
                     (unsigned long long)r.uniform_trees, m.num_trees());

@@ -13,8 +13,9 @@
 #include "tool_main.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"Reconstruct a forest region to a headerless raw file plus JSON sidecar.\n"
-               "At --level L each output voxel is one level-L cell (cell size N^(D-1-L) voxels)."};
+  CLI::App app{
+      "Reconstruct a forest region to a headerless raw file plus JSON sidecar.\n"
+      "At --level L each output voxel is one level-L cell (cell size N^(D-1-L) voxels)."};
   std::string dir, out;
   int level = -1;
   std::vector<int64_t> region;
@@ -34,7 +35,8 @@ int main(int argc, char** argv) {
     plan.check();
     bt::Forest f = bt::Forest::open(dir);
     const auto& m = f.meta();
-    if (level >= int(m.depth)) throw bt::Error("--level " + std::to_string(level) + ": the forest has levels 0.." + std::to_string(m.depth - 1));
+    if (level >= int(m.depth))
+      throw bt::Error("--level " + std::to_string(level) + ": the forest has levels 0.." + std::to_string(m.depth - 1));
     bt::Dims lo{0, 0, 0}, hi = m.dims;
     if (!region.empty()) {
       for (int a = 0; a < 3; ++a) {
@@ -95,8 +97,8 @@ int main(int argc, char** argv) {
       d.origin[size_t(a)] = m.origin[size_t(a)] + double(lo[a]) * m.spacing[size_t(a)];
     }
     bt::write_sidecar(sidecar, d, force);
-    std::printf("bt-extract: wrote %s (%lld x %lld x %lld %s, level %d)\n", out.c_str(), (long long)od[0],
-                (long long)od[1], (long long)od[2], std::string(bt::dtype_name(m.dtype)).c_str(), lv);
+    std::printf("bt-extract: wrote %s (%lld x %lld x %lld %s, level %d)\n", out.c_str(), (long long)od[0], (long long)od[1],
+                (long long)od[2], std::string(bt::dtype_name(m.dtype)).c_str(), lv);
     return 0;
   });
 }

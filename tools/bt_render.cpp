@@ -42,16 +42,18 @@ int main(int argc, char** argv) {
   app.add_option("input", input, "forest folder, or raw volume (.raw with .json sidecar)")->required();
   app.add_option("-o,--output", output, "image to write (.png or .exr)")->required();
   app.add_option("--scene", scene_path, "scene JSON (camera, transfer function, params)");
-  app.add_option("--tf", tf_path, "transfer function: a JSON file (ours or a ParaView preset) or a bundled preset's name (overrides the scene's)");
-  app.add_option("--size", width, "image width (with --scene: overrides the scene's, keeping its aspect unless --height is given)")
+  app.add_option("--tf", tf_path,
+                 "transfer function: a JSON file (ours or a ParaView preset) or a bundled preset's name (overrides the scene's)");
+  app.add_option("--size", width,
+                 "image width (with --scene: overrides the scene's, keeping its aspect unless --height is given)")
       ->check(CLI::Range(1, 16384));
-  app.add_option("--height", height, "image height (default: width; with --scene: overrides the scene's)")->check(CLI::Range(1, 16384));
+  app.add_option("--height", height, "image height (default: width; with --scene: overrides the scene's)")
+      ->check(CLI::Range(1, 16384));
   app.add_option("--step", step, "step in voxels (default 0.5)")->check([](const std::string& v) {
     try {
       const double x = std::stod(v);
       if (std::isfinite(x) && x > 0) return std::string();
-    } catch (const std::exception&) {
-    }
+    } catch (const std::exception&) {}
     return "--step must be a positive number, not '" + v + "'";
   });
   app.add_option("--lod-pixels", lod, "level of detail: stop at bricks smaller than this on screen (0: off)")
@@ -59,8 +61,7 @@ int main(int argc, char** argv) {
         try {
           const double x = std::stod(v);
           if (std::isfinite(x) && x >= 0) return std::string();
-        } catch (const std::exception&) {
-        }
+        } catch (const std::exception&) {}
         return "--lod-pixels must be a number >= 0, not '" + v + "'";
       });
   bool level_step = false;
@@ -86,7 +87,8 @@ int main(int argc, char** argv) {
   app.add_option("--mode", mode, "dvr (direct volume rendering), mip (maximum intensity) or iso (isosurface)")
       ->check(CLI::IsMember({"dvr", "mip", "iso"}));
   double nan_value = 0;
-  auto* nan_opt = app.add_option("--nan-value", nan_value, "raw input: replace NaN/Inf voxels by this value (default: refuse them, as bt-build does)");
+  auto* nan_opt = app.add_option("--nan-value", nan_value,
+                                 "raw input: replace NaN/Inf voxels by this value (default: refuse them, as bt-build does)");
   app.add_option("--iso", iso, "isosurface value (default: the middle of the data's range)");
   std::vector<double> crop, crop_world;
   bool crop_invert = false;
@@ -106,12 +108,16 @@ int main(int argc, char** argv) {
   int frames = 0;
   double time_budget = 0;
   bool stats = false, preload = false;
-  app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most one texel view of values (1 GiB on lavapipe) and the forest)");
+  app.add_option("--budget", budget_s,
+                 "brick pool budget, e.g. 512M (default: a quarter of RAM, at most one texel view of values (1 GiB on lavapipe) "
+                 "and the forest)");
   app.add_option("--strategy", strategy_s, "streaming order: level (coarse to fine), brick (request order), tree")
       ->check(CLI::IsMember({"level", "brick", "tree"}));
-  auto* frames_opt = app.add_option("--frames", frames, "stop after this many frames (default: when converged)")->check(CLI::Range(1, 1000000));
+  auto* frames_opt =
+      app.add_option("--frames", frames, "stop after this many frames (default: when converged)")->check(CLI::Range(1, 1000000));
   bool until_converged = false;
-  app.add_flag("--until-converged", until_converged, "stream until nothing is pending (the default; says so in scripts)")->excludes(frames_opt);
+  app.add_flag("--until-converged", until_converged, "stream until nothing is pending (the default; says so in scripts)")
+      ->excludes(frames_opt);
   app.add_option("--time-budget", time_budget, "stop streaming after this many seconds")->check(CLI::PositiveNumber);
   std::string stats_csv;
   app.add_option("--stats", stats_csv,
@@ -119,7 +125,8 @@ int main(int argc, char** argv) {
       ->expected(0, 1);
   app.add_flag("--preload", preload, "load every brick before the first frame instead of streaming");
   std::string save_frames;
-  app.add_option("--save-frames", save_frames, "also write every streamed frame to this folder, with frames.csv (frame, seconds)");
+  app.add_option("--save-frames", save_frames,
+                 "also write every streamed frame to this folder, with frames.csv (frame, seconds)");
   int accumulate = 0;
   int orbit = 0;
   int repeat = 0;
@@ -127,13 +134,16 @@ int main(int argc, char** argv) {
                  "benchmarks: render the finished frame this many times more (not streamed: --preload, a raw input or --cpu) and "
                  "print their frame times, which leave out what only the first frame pays (shader compilation)")
       ->check(CLI::Range(1, 100000));
-  app.add_option("--orbit", orbit, "turntable: K views in equal steps around the volume, written as OUTPUT_0001.png ... (streaming carries on between views)")
+  app.add_option("--orbit", orbit,
+                 "turntable: K views in equal steps around the volume, written as OUTPUT_0001.png ... (streaming carries on "
+                 "between views)")
       ->check(CLI::Range(1, 100000));
   app.add_option("--accumulate", accumulate, "average this many jittered frames once streaming has settled")
       ->check(CLI::Range(1, 100000));
-  app.footer(bt::tool::have_mpi() ? "MPI: yes. Under `mpirun -n K` each rank streams and renders one slab of the forest's trees and rank 0\n"
-                                    "composites the partial images front to back and writes the image (DVR only)."
-                                  : "MPI: no (built without it).");
+  app.footer(bt::tool::have_mpi()
+                 ? "MPI: yes. Under `mpirun -n K` each rank streams and renders one slab of the forest's trees and rank 0\n"
+                   "composites the partial images front to back and writes the image (DVR only)."
+                 : "MPI: no (built without it).");
   const std::function<int()> body = [&]() -> int {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
@@ -153,7 +163,8 @@ int main(int argc, char** argv) {
     // Everything this run writes, checked against what it reads before any work is done.
     const std::string kFramesHeader = "frame,seconds,resident,pending,image\n";
     const std::string kStatsHeader =
-        "view,frame,seconds,render_ms,resident,resident_MiB,pool_MiB,requested,pending,loaded,evicted,failed,load_MBps,accumulated,"
+        "view,frame,seconds,render_ms,resident,resident_MiB,pool_MiB,requested,pending,loaded,evicted,failed,load_MBps,"
+        "accumulated,"
         "budget_limited,converged,pipeline_ms\n";
     {
       bt::OutputPlan plan;
@@ -207,7 +218,8 @@ int main(int argc, char** argv) {
       frame.origin = {float(d.origin[0]), float(d.origin[1]), float(d.origin[2])};
       // The Vulkan dense baseline holds integer voxels as stored, read straight into its
       // buffers; floats (and the CPU reference) as float.
-      dense_packed = !cpu && !gold && (d.dtype == bt::DType::UInt8 || d.dtype == bt::DType::UInt16 || d.dtype == bt::DType::Int16);
+      dense_packed =
+          !cpu && !gold && (d.dtype == bt::DType::UInt8 || d.dtype == bt::DType::UInt16 || d.dtype == bt::DType::Int16);
       if (dense_packed) {
         make_vulkan();
         vr->load_dense(*reader, frame);
@@ -308,8 +320,8 @@ int main(int argc, char** argv) {
     if (gold) scene = bt::ref::gold_scene(scene);
     const double threshold = is_forest ? forest->meta().threshold : 0.0;
     if (!scene_path.empty() && !scene.source.path.empty() && scene.source.threshold != threshold)
-      std::fprintf(stderr, "bt-render: warning: %s was saved for collapse threshold %g, this input has %g\n",
-                   scene_path.c_str(), scene.source.threshold, threshold);
+      std::fprintf(stderr, "bt-render: warning: %s was saved for collapse threshold %g, this input has %g\n", scene_path.c_str(),
+                   scene.source.threshold, threshold);
     scene.source.path = input;
     scene.source.threshold = threshold;
     if (!save_scene.empty() && (!world || world->rank() == 0)) bt::save_scene(save_scene, scene);
@@ -320,7 +332,8 @@ int main(int argc, char** argv) {
     std::optional<bt::SlabSplit> split;
     const glm::vec3 final_background = scene.params.background;
     if (sort_last) {
-      if (!is_forest || cpu || gold) throw bt::Error("under mpirun, bt-render renders a forest with the Vulkan renderer (not a raw volume, --cpu or --gold)");
+      if (!is_forest || cpu || gold)
+        throw bt::Error("under mpirun, bt-render renders a forest with the Vulkan renderer (not a raw volume, --cpu or --gold)");
       if (scene.params.mode != bt::RenderMode::Dvr)
         throw bt::Error("under mpirun, only --mode dvr: maximum intensity and isosurfaces do not blend slab by slab");
       if (orbit > 0 || accumulate > 0 || !save_frames.empty())
@@ -360,7 +373,9 @@ int main(int argc, char** argv) {
     std::string stats_rows = kStatsHeader;
     if (!save_frames.empty()) std::filesystem::create_directories(save_frames);
     const auto render_view = [&](const bt::Scene& view, int view_no) -> bt::Image {
-      if (!vr) return (is_forest && !gold) ? bt::ref::render_forest(fd, view, nullptr, &st) : bt::ref::render_dense(dense, frame, view, &st);
+      if (!vr)
+        return (is_forest && !gold) ? bt::ref::render_forest(fd, view, nullptr, &st)
+                                    : bt::ref::render_dense(dense, frame, view, &st);
       if (!streamer) return vr->render(view);
       bt::Image img;
       bt::vk::FrameStats fs;
@@ -384,17 +399,18 @@ int main(int argc, char** argv) {
                         std::to_string(fs.pending) + "," + name + "\n";
         }
         if (stats)
-          std::printf("frame %u  %.1f ms  resident %zu (%.1f MiB of a %.1f MiB pool)  requested %zu  pending %zu  "
-                      "loaded %zu  evicted %zu  failed %zu  %.1f MB/s  accumulated %d%s%s\n",
-                      fs.frame, fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0, double(fs.pool_bytes) / 1048576.0,
-                      fs.requested, fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s, fs.accumulated,
-                      fs.budget_limited ? "  budget-limited" : "", fs.converged ? "  converged" : "");
+          std::printf(
+              "frame %u  %.1f ms  resident %zu (%.1f MiB of a %.1f MiB pool)  requested %zu  pending %zu  "
+              "loaded %zu  evicted %zu  failed %zu  %.1f MB/s  accumulated %d%s%s\n",
+              fs.frame, fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0, double(fs.pool_bytes) / 1048576.0,
+              fs.requested, fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s, fs.accumulated,
+              fs.budget_limited ? "  budget-limited" : "", fs.converged ? "  converged" : "");
         if (!stats_csv.empty()) {
           char row[320];
-          std::snprintf(row, sizeof row, "%d,%u,%.4f,%.2f,%zu,%.3f,%.3f,%zu,%zu,%zu,%zu,%zu,%.2f,%d,%d,%d,%.2f\n", view_no + 1, fs.frame, secs,
-                        fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0, double(fs.pool_bytes) / 1048576.0, fs.requested,
-                        fs.pending, fs.committed, fs.evicted, fs.failed, fs.load_mb_s, fs.accumulated, fs.budget_limited ? 1 : 0,
-                        fs.converged ? 1 : 0, fs.pipeline_ms);
+          std::snprintf(row, sizeof row, "%d,%u,%.4f,%.2f,%zu,%.3f,%.3f,%zu,%zu,%zu,%zu,%zu,%.2f,%d,%d,%d,%.2f\n", view_no + 1,
+                        fs.frame, secs, fs.render_ms, fs.resident, double(fs.resident_bytes) / 1048576.0,
+                        double(fs.pool_bytes) / 1048576.0, fs.requested, fs.pending, fs.committed, fs.evicted, fs.failed,
+                        fs.load_mb_s, fs.accumulated, fs.budget_limited ? 1 : 0, fs.converged ? 1 : 0, fs.pipeline_ms);
           stats_rows += row;
         }
         const bool done = (fs.converged || fs.settled) && fs.accumulated >= accumulate;
@@ -432,7 +448,9 @@ int main(int argc, char** argv) {
         world->gather(img.rgba.data(), n, speaks ? all.data() : nullptr);
         if (!speaks) continue;
         std::vector<bt::Image> partials(size_t(world->size()), bt::Image(img.width, img.height));
-        for (int r = 0; r < world->size(); ++r) std::copy(all.begin() + ptrdiff_t(size_t(r) * n), all.begin() + ptrdiff_t(size_t(r + 1) * n), partials[size_t(r)].rgba.begin());
+        for (int r = 0; r < world->size(); ++r)
+          std::copy(all.begin() + ptrdiff_t(size_t(r) * n), all.begin() + ptrdiff_t(size_t(r + 1) * n),
+                    partials[size_t(r)].rgba.begin());
         img = bt::composite_slabs(partials, *split, view.camera, frame, final_background, view.params.termination);
       }
       const auto t_w = clock::now();
@@ -445,15 +463,17 @@ int main(int argc, char** argv) {
       bt::write_text_output(save_frames + "/frames.csv", frames_csv, {bt::OutputKind::Csv, false, kFramesHeader});
     if (!stats_csv.empty()) bt::write_text_output(stats_csv, stats_rows, {bt::OutputKind::Csv, false, kStatsHeader});
     if (streamer)
-      for (const auto& e : streamer->errors()) std::fprintf(stderr, "bt-render: warning: %s (those bricks stay coarse)\n", e.c_str());
+      for (const auto& e : streamer->errors())
+        std::fprintf(stderr, "bt-render: warning: %s (those bricks stay coarse)\n", e.c_str());
     streamer.reset();
     if (vr && vr->context().validation_messages() > 0)
       throw bt::Error(std::to_string(vr->context().validation_messages()) + " Vulkan validation messages");
     const auto t_end = clock::now();
     if (!speaks) return 0;
     auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
-    std::printf("bt-render: %s -> %s (%dx%d, %s, %s)\n", input.c_str(), orbit ? (view_output(0) + " ...").c_str() : output.c_str(),
-                img.width, img.height, backend.c_str(), (is_forest && !gold) ? "bricktree" : "dense");
+    std::printf("bt-render: %s -> %s (%dx%d, %s, %s)\n", input.c_str(),
+                orbit ? (view_output(0) + " ...").c_str() : output.c_str(), img.width, img.height, backend.c_str(),
+                (is_forest && !gold) ? "bricktree" : "dense");
     std::printf("  load %.1f ms, render %.1f ms, write %.1f ms", ms(t0, t_load), ms(t_load, t_end) - write_ms, write_ms);
     if (cpu || gold)
       std::printf("; %llu samples, %llu skipped by culling", (unsigned long long)st.samples, (unsigned long long)st.skipped);
@@ -468,7 +488,8 @@ int main(int argc, char** argv) {
     }
     if (frames_done > 0)
       std::printf("  streamed %d frames (%s), first frame %.1f ms after opening; %s%s%s\n", frames_done, strategy_s.c_str(),
-                  first_frame_ms, converged ? "converged" : "not converged", limited ? ", quality limited by the pool budget" : "",
+                  first_frame_ms, converged ? "converged" : "not converged",
+                  limited ? ", quality limited by the pool budget" : "",
                   sort_last ? (" (rank 0 of " + std::to_string(world->size()) + ", sort-last)").c_str() : "");
     return 0;
   };

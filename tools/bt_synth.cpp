@@ -23,7 +23,8 @@ int main(int argc, char** argv) {
     auto t = bt::parse_dtype(type);
     if (!t) throw bt::Error("--type: unknown type '" + type + "'");
     bt::tool::ProgressBar bar("generating");
-    bt::write_synth_raw(out, *k, {dims[0], dims[1], dims[2]}, *t, seed, [&](uint64_t a, uint64_t b) { bar.update(a, b); }, force);
+    bt::write_synth_raw(
+        out, *k, {dims[0], dims[1], dims[2]}, *t, seed, [&](uint64_t a, uint64_t b) { bar.update(a, b); }, force);
     std::printf("bt-synth: wrote %s\n", out.c_str());
     return 0;
   });

@@ -63,7 +63,8 @@ inline CacheEntry cache_entry(const std::string& input, const std::string& cache
     }
   if (!fs::exists(file)) fail(file, "no such file or folder");
   const std::string stem = fs::path(file).filename().string();
-  e.out = (fs::path(cache_dir) / (stem + "-" + input_key(file) + (input != file ? "-" + input_key(input) : "") + ".btf")).string();
+  e.out =
+      (fs::path(cache_dir) / (stem + "-" + input_key(file) + (input != file ? "-" + input_key(input) : "") + ".btf")).string();
   std::error_code ec;
   if (fs::exists(fs::path(e.out) / "forest.json", ec)) {
     try {

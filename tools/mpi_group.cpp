@@ -58,7 +58,8 @@ class MpiWorld : public MpiGroup {
       } else {
         for (int r = 0; r < size_; ++r) {  // large images: one rank's piece at a time
           if (rank_ == 0 && r == 0) std::copy(mine + at, mine + at + n, all + at);
-          else if (rank_ == 0) check(MPI_Recv(all + size_t(r) * count + at, n, MPI_FLOAT, r, 7, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
+          else if (rank_ == 0)
+            check(MPI_Recv(all + size_t(r) * count + at, n, MPI_FLOAT, r, 7, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
           else if (rank_ == r) check(MPI_Send(mine + at, n, MPI_FLOAT, 0, 7, MPI_COMM_WORLD), "MPI_Send");
         }
       }

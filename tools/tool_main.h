@@ -77,8 +77,8 @@ class ProgressBar {
     const double mbs = secs > 0 ? double(done) / 1e6 / secs : 0;
     const double eta = frac > 0 ? secs * (1 - frac) / frac : 0;
     const int w = 30, fill = int(frac * w);
-    std::fprintf(stderr, "\r%s [%.*s%*s] %5.1f%%  %8.1f MB/s  ETA %5.0fs", label_.c_str(), fill,
-                 "##############################", w - fill, "", frac * 100, mbs, eta);
+    std::fprintf(stderr, "\r%s [%.*s%*s] %5.1f%%  %8.1f MB/s  ETA %5.0fs", label_.c_str(), fill, "##############################",
+                 w - fill, "", frac * 100, mbs, eta);
     if (done >= total) std::fputc('\n', stderr);
     std::fflush(stderr);
   }

@@ -22,8 +22,8 @@ std::string trim(std::string_view s);
 std::string lower(std::string_view s);
 std::vector<double> numbers(const std::string& file, const std::string& field, const std::string& text, size_t n);
 // The same, each a whole number in [lo, hi] (sizes, offsets), or bt::Error naming the field.
-std::vector<int64_t> integers(const std::string& file, const std::string& field, const std::string& text, size_t n,
-                              int64_t lo, int64_t hi);
+std::vector<int64_t> integers(const std::string& file, const std::string& field, const std::string& text, size_t n, int64_t lo,
+                              int64_t hi);
 // Header text for a message: at most 40 characters, control bytes shown as '?', in quotes.
 std::string header_quote(std::string_view s);
 std::string beside(const std::string& header, const std::string& name);  // a data file named relative to its header

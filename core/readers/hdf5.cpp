@@ -84,7 +84,7 @@ class Hdf5Reader final : public VolumeReader {
     std::lock_guard lk(h5_lock());
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become our one-line messages, not HDF5's stack dumps
     desc_.path = file;
-    struct stat st{};
+    struct stat st {};
     if (::stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) fail(file, "is not a regular file");
     if (H5Fis_hdf5(file.c_str()) <= 0) fail(file, "not an HDF5 file");
     file_ = Handle(H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
@@ -100,7 +100,7 @@ class Hdf5Reader final : public VolumeReader {
     for (int a = 0; a < 3; ++a)
       if (d[a] < 1 || d[a] > (hsize_t(1) << 40))
         fail(where_, "dataset dims " + std::to_string(d[2]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[0]) +
-                        ": every axis must hold 1 to 2^40 voxels");
+                         ": every axis must hold 1 to 2^40 voxels");
     desc_.dims = {int64_t(d[2]), int64_t(d[1]), int64_t(d[0])};
     Handle t(H5Dget_type(ds_.id), H5Tclose);
     type_ = h5_type(where_, t.id);

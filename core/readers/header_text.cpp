@@ -25,8 +25,8 @@ std::string lower(std::string_view s) {
 
 std::string header_quote(std::string_view s) { return quote_for_message(s); }
 
-std::vector<int64_t> integers(const std::string& file, const std::string& field, const std::string& text, size_t n,
-                              int64_t lo, int64_t hi) {
+std::vector<int64_t> integers(const std::string& file, const std::string& field, const std::string& text, size_t n, int64_t lo,
+                              int64_t hi) {
   std::vector<int64_t> out;
   for (double v : numbers(file, field, text, n)) {
     // Exactly a whole number in range: 1e30, 2.5 or nan are not sizes, and converting them is

@@ -13,9 +13,8 @@ namespace {
 
 SrcType met_type(const std::string& path, const std::string& t) {
   static const std::map<std::string, SrcType> types = {
-      {"MET_UCHAR", SrcType::U8}, {"MET_CHAR", SrcType::I8}, {"MET_USHORT", SrcType::U16},
-      {"MET_SHORT", SrcType::I16}, {"MET_UINT", SrcType::U32}, {"MET_INT", SrcType::I32},
-      {"MET_FLOAT", SrcType::F32}, {"MET_DOUBLE", SrcType::F64}};
+      {"MET_UCHAR", SrcType::U8}, {"MET_CHAR", SrcType::I8}, {"MET_USHORT", SrcType::U16}, {"MET_SHORT", SrcType::I16},
+      {"MET_UINT", SrcType::U32}, {"MET_INT", SrcType::I32}, {"MET_FLOAT", SrcType::F32},  {"MET_DOUBLE", SrcType::F64}};
   auto it = types.find(t);
   if (it == types.end()) fail(path, "MetaImage ElementType " + header_quote(t) + " is not supported (MET_UCHAR ... MET_DOUBLE)");
   return it->second;

@@ -21,7 +21,8 @@ namespace {
 
 constexpr size_t kHeader = 348;
 
-template <class T> T field(const unsigned char* h, size_t off, bool swap) {
+template <class T>
+T field(const unsigned char* h, size_t off, bool swap) {
   unsigned char b[sizeof(T)];
   std::memcpy(b, h + off, sizeof(T));
   if (swap) std::reverse(b, b + sizeof(T));
@@ -37,7 +38,8 @@ bool ends_with(const std::string& s, const std::string& e) {
 void read_header(const std::string& path, bool gz, unsigned char* h) {
   if (!gz) {
     const File f = File::open_read(path);
-    if (f.size() < kHeader) fail(path, "NIfTI file of " + std::to_string(f.size()) + " bytes is shorter than its 348-byte header");
+    if (f.size() < kHeader)
+      fail(path, "NIfTI file of " + std::to_string(f.size()) + " bytes is shorter than its 348-byte header");
     f.pread_exact(h, kHeader, 0);
     return;
   }
@@ -77,7 +79,8 @@ FileLayout nifti_layout(const std::string& path) {
   bool swap = false;
   if (sizeof_hdr != 348) {
     if (__builtin_bswap32(uint32_t(sizeof_hdr)) == 348) swap = true;
-    else if (sizeof_hdr == 540 || __builtin_bswap32(uint32_t(sizeof_hdr)) == 540) fail(path, "NIfTI-2 is not supported (NIfTI-1 only)");
+    else if (sizeof_hdr == 540 || __builtin_bswap32(uint32_t(sizeof_hdr)) == 540)
+      fail(path, "NIfTI-2 is not supported (NIfTI-1 only)");
     else fail(path, "not a NIfTI-1 file (sizeof_hdr is " + std::to_string(sizeof_hdr) + ", not 348)");
   }
   const std::string magic(reinterpret_cast<const char*>(h + 344), 3);
@@ -89,7 +92,8 @@ FileLayout nifti_layout(const std::string& path) {
   if (ndim < 2 || ndim > 7) fail(path, "NIfTI dim[0] " + std::to_string(ndim) + " is not 2..7");
   for (int a = 0; a < 3; ++a) l.dims[a] = a < ndim ? field<int16_t>(h, 42 + 2 * size_t(a), swap) : 1;
   for (int a = 3; a < ndim; ++a)
-    if (field<int16_t>(h, 42 + 2 * size_t(a), swap) > 1) fail(path, "NIfTI time series and vector images are not supported (dim[" + std::to_string(a + 1) + "] > 1)");
+    if (field<int16_t>(h, 42 + 2 * size_t(a), swap) > 1)
+      fail(path, "NIfTI time series and vector images are not supported (dim[" + std::to_string(a + 1) + "] > 1)");
   l.type = nifti_type(path, field<int16_t>(h, 70, swap));
   for (int a = 0; a < 3; ++a) {
     const float s = std::fabs(field<float>(h, 80 + 4 * size_t(a), swap));

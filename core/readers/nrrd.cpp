@@ -13,6 +13,8 @@ namespace bt::readers {
 namespace {
 
 SrcType nrrd_type(const std::string& path, const std::string& t) {
+  // Grouped by type, one type a line.
+  // clang-format off
   static const std::map<std::string, SrcType> types = {
       {"signed char", SrcType::I8}, {"int8", SrcType::I8}, {"int8_t", SrcType::I8},
       {"uchar", SrcType::U8}, {"unsigned char", SrcType::U8}, {"uint8", SrcType::U8}, {"uint8_t", SrcType::U8},
@@ -23,8 +25,10 @@ SrcType nrrd_type(const std::string& path, const std::string& t) {
       {"int", SrcType::I32}, {"signed int", SrcType::I32}, {"int32", SrcType::I32}, {"int32_t", SrcType::I32},
       {"uint", SrcType::U32}, {"unsigned int", SrcType::U32}, {"uint32", SrcType::U32}, {"uint32_t", SrcType::U32},
       {"float", SrcType::F32}, {"double", SrcType::F64}};
+  // clang-format on
   auto it = types.find(lower(t));
-  if (it == types.end()) fail(path, "NRRD type " + header_quote(t) + " is not supported (8-, 16-, 32-bit integers, float, double)");
+  if (it == types.end())
+    fail(path, "NRRD type " + header_quote(t) + " is not supported (8-, 16-, 32-bit integers, float, double)");
   return it->second;
 }
 

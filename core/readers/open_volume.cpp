@@ -33,7 +33,8 @@ std::unique_ptr<VolumeReader> open_volume(const std::string& input, const Reader
   if (!fs::exists(input, ec)) fail(input, "no such file");
   if (fs::is_directory(input, ec)) return readers::open_tiff(input);
   if (has_suffix(input, ".nrrd") || has_suffix(input, ".nhdr")) return open_layout(readers::nrrd_layout(input), hints.progress);
-  if (has_suffix(input, ".mhd") || has_suffix(input, ".mha")) return open_layout(readers::metaimage_layout(input), hints.progress);
+  if (has_suffix(input, ".mhd") || has_suffix(input, ".mha"))
+    return open_layout(readers::metaimage_layout(input), hints.progress);
   if (has_suffix(input, ".nii") || has_suffix(input, ".nii.gz") || has_suffix(input, ".hdr"))
     return open_layout(readers::nifti_layout(input), hints.progress);
   if (has_suffix(input, ".tif") || has_suffix(input, ".tiff")) return readers::open_tiff(input);

@@ -58,7 +58,7 @@ int pages_announced(const std::string& d) {
 }
 
 std::unique_ptr<OIIO::ImageInput> open_input(const std::string& path) {
-  struct stat st{};
+  struct stat st {};
   if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) fail(path, "is not a regular file");
   auto in = OIIO::ImageInput::open(path);
   if (!in) fail(path, "cannot read as TIFF (" + OIIO::geterror() + ")");
@@ -91,7 +91,8 @@ class TiffReader final : public VolumeReader {
       for (; in->seek_subimage(s, 0); ++s, ++pages) {
         const OIIO::ImageSpec& sp = in->spec();
         const std::string where = f + (files_.size() == 1 ? " page " + std::to_string(s) : std::string());
-        if (sp.nchannels != 1) fail(where, std::to_string(sp.nchannels) + " channels per pixel; only single-channel (scalar) TIFFs are volumes");
+        if (sp.nchannels != 1)
+          fail(where, std::to_string(sp.nchannels) + " channels per pixel; only single-channel (scalar) TIFFs are volumes");
         if (sp.depth > 1) fail(where, "3-D TIFF tiles are not supported");
         const SrcType t = tiff_type(where, sp.format);
         if (pages == 0) {
@@ -106,9 +107,11 @@ class TiffReader final : public VolumeReader {
       }
       // A cut file ends its page chain early; libtiff says so only through this message.
       const std::string err = in->geterror();
-      if (err.find("Failed to read directory") != std::string::npos) fail(f, "page " + std::to_string(s) + " unreadable (truncated file?): " + err);
+      if (err.find("Failed to read directory") != std::string::npos)
+        fail(f, "page " + std::to_string(s) + " unreadable (truncated file?): " + err);
       if (expected > 0 && expected != s)
-        fail(f, "its description announces " + std::to_string(expected) + " pages, the file has " + std::to_string(s) + " (truncated file?)");
+        fail(f, "its description announces " + std::to_string(expected) + " pages, the file has " + std::to_string(s) +
+                    " (truncated file?)");
     }
     if (pages == 0) fail(path, "no pages");
     desc_.dims[2] = pages;
@@ -132,8 +135,8 @@ class TiffReader final : public VolumeReader {
         open_ = file;
       }
       if (!in_->read_scanlines(sub, 0, int(y0), int(y1), 0, 0, 1, oiio_type(type_), target))
-        fail(file, "page " + std::to_string(sub) + " rows " + std::to_string(y0) + ".." + std::to_string(y1) +
-                       " unreadable (" + in_->geterror() + ")");
+        fail(file, "page " + std::to_string(sub) + " rows " + std::to_string(y0) + ".." + std::to_string(y1) + " unreadable (" +
+                       in_->geterror() + ")");
     }
     if (widen) widen_values(type_, tmp.data(), n, desc_.dtype, dst);
   }

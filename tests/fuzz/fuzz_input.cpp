@@ -53,35 +53,35 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     put(p, data, size);
     bt::RawDesc d;
     bt::read_sidecar(p, d);
-#elif BT_FUZZ_TARGET == 2  // NRRD (attached data)
+#elif BT_FUZZ_TARGET == 2   // NRRD (attached data)
     const std::string& p = scratch(".nrrd");
     put(p, data, size);
     read_volume(p);
-#elif BT_FUZZ_TARGET == 3  // MetaImage (.mha: header and data in one file)
+#elif BT_FUZZ_TARGET == 3   // MetaImage (.mha: header and data in one file)
     const std::string& p = scratch(".mha");
     put(p, data, size);
     read_volume(p);
-#elif BT_FUZZ_TARGET == 4  // NIfTI-1
+#elif BT_FUZZ_TARGET == 4   // NIfTI-1
     const std::string& p = scratch(".nii");
     put(p, data, size);
     read_volume(p);
-#elif BT_FUZZ_TARGET == 5  // TIFF (OpenImageIO, in the formats module)
+#elif BT_FUZZ_TARGET == 5   // TIFF (OpenImageIO, in the formats module)
     const std::string& p = scratch(".tif");
     put(p, data, size);
     read_volume(p);
-#elif BT_FUZZ_TARGET == 6  // HDF5 (the HDF5 library, in the formats module)
+#elif BT_FUZZ_TARGET == 6   // HDF5 (the HDF5 library, in the formats module)
     const std::string& p = scratch(".h5");
     put(p, data, size);
     bt::ReaderHints h;
     h.dataset = "/data";
     (void)bt::open_volume(p, h);
-#elif BT_FUZZ_TARGET == 7  // scene JSON
+#elif BT_FUZZ_TARGET == 7   // scene JSON
     (void)bt::scene_from_json(text, "scene.json");
-#elif BT_FUZZ_TARGET == 8  // transfer function JSON (ours or a ParaView preset)
+#elif BT_FUZZ_TARGET == 8   // transfer function JSON (ours or a ParaView preset)
     const std::string& p = scratch(".json");
     put(p, data, size);
     (void)bt::load_transfer_function(p);
-#elif BT_FUZZ_TARGET == 9  // PNG (libpng)
+#elif BT_FUZZ_TARGET == 9   // PNG (libpng)
     const std::string& p = scratch(".png");
     put(p, data, size);
     (void)bt::read_image(p);

@@ -28,7 +28,6 @@ using bt::bench::git_rev;
 using bt::bench::median;
 using bt::bench::now_s;
 
-
 // Sequential read of the whole file in 64 MiB preads: what the page cache (or disk) delivers.
 double read_bandwidth(const std::string& path) {
   bt::File f = bt::File::open_read(path);
@@ -79,7 +78,8 @@ Run run_child(const std::vector<std::string>& args) {
   Run r;
   r.seconds = now_s() - t0;
   r.maxrss_kib = ru.ru_maxrss;
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw bt::Error(args[0] + " failed (status " + std::to_string(status) + ")");
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw bt::Error(args[0] + " failed (status " + std::to_string(status) + ")");
   return r;
 }
 
@@ -95,8 +95,9 @@ struct Input {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Build benchmark: MB/s of input per brick size, beside the raw read bandwidth of the same\n"
-               "input, tree/raw size, overhead and peak memory. Prints a table and writes CSV."};
+  CLI::App app{
+      "Build benchmark: MB/s of input per brick size, beside the raw read bandwidth of the same\n"
+      "input, tree/raw size, overhead and peak memory. Prints a table and writes CSV."};
   std::string data = "out/bench-data", csv = "out/bench/build.csv", bin_dir;
   int reps = 3, dim = 512;
   bool big = false, fsync = false;
@@ -132,13 +133,17 @@ int main(int argc, char** argv) {
     const std::string rev = git_rev();
     std::ofstream out(csv);
     out << "git_rev,machine,volume,dtype,dims,raw_bytes,brick_size,depth,workers,rep,seconds,input_MBps,"
-           "read_MBps,build_over_read,write_MBps,io_bound_MBps,build_over_io,tree_bytes,tree_over_raw,overhead,maxrss_MiB,fsync\n";
-    std::printf("%-12s %3s %2s %7s %10s %9s %9s %8s %9s %9s %9s %8s\n", "volume", "N", "j", "s", "build MB/s",
-                "read MB/s", "write MB/s", "io MB/s", "build/io", "tree/raw", "overhead", "rss MiB");
+           "read_MBps,build_over_read,write_MBps,io_bound_MBps,build_over_io,tree_bytes,tree_over_raw,overhead,maxrss_MiB,"
+           "fsync\n";
+    std::printf("%-12s %3s %2s %7s %10s %9s %9s %8s %9s %9s %9s %8s\n", "volume", "N", "j", "s", "build MB/s", "read MB/s",
+                "write MB/s", "io MB/s", "build/io", "tree/raw", "overhead", "rss MiB");
     for (const auto& in : inputs) {
       read_bandwidth(in.path);  // warm the page cache
       const uint64_t raw_bytes = uint64_t(in.dims[0]) * in.dims[1] * in.dims[2] * bt::dtype_size(in.type);
-      struct Config { uint32_t n; int workers; };
+      struct Config {
+        uint32_t n;
+        int workers;
+      };
       std::vector<Config> configs;
       for (uint32_t n : in.sizes) configs.push_back({n, 2});
       configs.push_back({4, 1});  // the 1 vs 2 worker speed-up
@@ -152,9 +157,10 @@ int main(int argc, char** argv) {
           bt::throw_if_interrupted();
           const double rb = read_bandwidth(in.path);
           const auto prev = sizes.find({c.n, c.workers});
-          const double wb = write_bandwidth(data + "/write-probe.bin", prev != sizes.end() ? prev->second.tree : raw_bytes, fsync);
-          std::vector<std::string> args = {builder, in.path, "-o", forest, "-N", std::to_string(c.n),
-                                           "-j", std::to_string(c.workers), "--force", "-q"};
+          const double wb =
+              write_bandwidth(data + "/write-probe.bin", prev != sizes.end() ? prev->second.tree : raw_bytes, fsync);
+          std::vector<std::string> args = {
+              builder, in.path, "-o", forest, "-N", std::to_string(c.n), "-j", std::to_string(c.workers), "--force", "-q"};
           if (!fsync) args.push_back("--no-fsync");
           const Run run = run_child(args);
           bt::Forest f = bt::Forest::open(forest);
@@ -170,9 +176,9 @@ int main(int argc, char** argv) {
           // Input MB/s if the build did nothing but read its input and write its output.
           const double io = double(raw_bytes) / 1e6 / (double(raw_bytes) / 1e6 / rb + double(sz.tree) / 1e6 / wb);
           out << rev << ",\"" << machine << "\"," << in.name << "," << bt::dtype_name(in.type) << "," << in.dims[0] << "x"
-              << in.dims[1] << "x" << in.dims[2] << "," << raw_bytes << "," << c.n << "," << f.meta().depth << ","
-              << c.workers << "," << r << "," << run.seconds << "," << mbps << "," << rb << "," << mbps / rb << "," << wb << "," << io << "," << mbps / io << ","
-              << sz.tree << "," << sz.ratio() << "," << sz.overhead() << "," << run.maxrss_kib / 1024.0 << ","
+              << in.dims[1] << "x" << in.dims[2] << "," << raw_bytes << "," << c.n << "," << f.meta().depth << "," << c.workers
+              << "," << r << "," << run.seconds << "," << mbps << "," << rb << "," << mbps / rb << "," << wb << "," << io << ","
+              << mbps / io << "," << sz.tree << "," << sz.ratio() << "," << sz.overhead() << "," << run.maxrss_kib / 1024.0 << ","
               << (fsync ? 1 : 0) << "\n";
           out.flush();
         }
@@ -181,9 +187,8 @@ int main(int argc, char** argv) {
         const double s = median(secs[key]), rb = median(reads[key]), wb = median(writes[key]);
         const double mbps = double(raw_bytes) / 1e6 / s;
         const double io = double(raw_bytes) / 1e6 / (double(raw_bytes) / 1e6 / rb + double(sizes[key].tree) / 1e6 / wb);
-        std::printf("%-12s %3u %2d %7.3f %10.1f %9.1f %9.1f %8.1f %9.3f %9.4f %9.4f %8.0f\n", in.name.c_str(), c.n,
-                    c.workers, s, mbps, rb, wb, io, mbps / io, sizes[key].ratio(), sizes[key].overhead(),
-                    double(rss[key]) / 1024.0);
+        std::printf("%-12s %3u %2d %7.3f %10.1f %9.1f %9.1f %8.1f %9.3f %9.4f %9.4f %8.0f\n", in.name.c_str(), c.n, c.workers, s,
+                    mbps, rb, wb, io, mbps / io, sizes[key].ratio(), sizes[key].overhead(), double(rss[key]) / 1024.0);
       }
       const double s1 = median(secs[{4, 1}]), s2 = median(secs[{4, 2}]);
       std::printf("%-14s speed-up N=4, 2 workers vs 1: %.2fx\n", in.name.c_str(), s1 / s2);

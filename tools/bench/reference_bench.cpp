@@ -42,7 +42,11 @@ int main(int argc, char** argv) {
   return bt::tool::run("bt-bench-reference", app, argc, argv, [&]() -> int {
     fs::create_directories(data);
     fs::create_directories(fs::path(csv).parent_path().empty() ? "." : fs::path(csv).parent_path());
-    struct Vol { std::string name, raw; int reps; bool sample; };
+    struct Vol {
+      std::string name, raw;
+      int reps;
+      bool sample;
+    };
     std::vector<Vol> vols = {{"sample", sample, reps, true}};
     if (!skip_big) {
       const std::string raw = data + "/sparse" + std::to_string(dim) + "_float32.raw";
@@ -84,9 +88,8 @@ int main(int argc, char** argv) {
               times[{renderer, threads}].push_back(s);
               stats[{renderer, threads}] = st;
               out << rev << "," << std::thread::hardware_concurrency() << "," << v.name << "," << f.meta().dims[0] << "x"
-                  << f.meta().dims[1] << "x" << f.meta().dims[2] << "," << base.params.step << "," << renderer << "," << w
-                  << "," << h << ","
-                  << threads << "," << r << "," << s << "," << st.samples << "," << st.skipped << "\n";
+                  << f.meta().dims[1] << "x" << f.meta().dims[2] << "," << base.params.step << "," << renderer << "," << w << ","
+                  << h << "," << threads << "," << r << "," << s << "," << st.samples << "," << st.skipped << "\n";
               out.flush();
             }
         for (int threads : {1, 2})
@@ -97,8 +100,8 @@ int main(int argc, char** argv) {
           }
         const double dn = median(times[{"dense", 2}]), bk = median(times[{"bricktree", 2}]);
         const double d1 = median(times[{"dense", 1}]), b1 = median(times[{"bricktree", 1}]);
-        std::printf("%-10s %4dx%-4d bricktree/dense time %.2fx; 2 threads vs 1: dense %.2fx, bricktree %.2fx\n", v.name.c_str(), w,
-                    h, bk / dn, d1 / dn, b1 / bk);
+        std::printf("%-10s %4dx%-4d bricktree/dense time %.2fx; 2 threads vs 1: dense %.2fx, bricktree %.2fx\n", v.name.c_str(),
+                    w, h, bk / dn, d1 / dn, b1 / bk);
       }
       fs::remove_all(forest);
     }

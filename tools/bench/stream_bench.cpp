@@ -127,14 +127,14 @@ int main(int argc, char** argv) {
           read_mbs[k].push_back(bw / 1e6);
           loaded[k] = bricks;
           load_last[k] = load_s;
-          out << rev << "," << std::thread::hardware_concurrency() << "," << raw << "," << n << "," << bt::vk::strategy_name(strategy)
-              << "," << cold << "," << r << "," << bricks << "," << bytes << "," << load_s << "," << spk[k].back() << ","
-              << load_mbs[k].back() << "," << read_mbs[k].back() << "\n";
+          out << rev << "," << std::thread::hardware_concurrency() << "," << raw << "," << n << ","
+              << bt::vk::strategy_name(strategy) << "," << cold << "," << r << "," << bricks << "," << bytes << "," << load_s
+              << "," << spk[k].back() << "," << load_mbs[k].back() << "," << read_mbs[k].back() << "\n";
         }
       }
       for (int k = 0; k < 3; ++k)
-        std::printf("%-3u %-7s %9zu %12.3f %14.4f %10.1f %10.1f %6.2fx\n", n, bt::vk::strategy_name(all[k]), loaded[k], load_last[k],
-                    bt::bench::median(spk[k]), bt::bench::median(load_mbs[k]), bt::bench::median(read_mbs[k]),
+        std::printf("%-3u %-7s %9zu %12.3f %14.4f %10.1f %10.1f %6.2fx\n", n, bt::vk::strategy_name(all[k]), loaded[k],
+                    load_last[k], bt::bench::median(spk[k]), bt::bench::median(load_mbs[k]), bt::bench::median(read_mbs[k]),
                     bt::bench::median(read_mbs[k]) / std::max(1e-9, bt::bench::median(load_mbs[k])));
     }
     std::printf("CSV: %s (ratio: read bandwidth / streaming bandwidth; target <= 2)\n", csv.c_str());

@@ -41,7 +41,7 @@ struct Input {
   double x = 0, y = 0;
   float yaw = 0, pitch = 0, pan_x = 0, pan_y = 0, zoom = 1;
   std::vector<int> keys;
-  int events = 0;                       // input since the last look: the panels may need redrawing
+  int events = 0;                        // input since the last look: the panels may need redrawing
   const bt::view::Panels* ui = nullptr;  // mouse and keys over the panels are theirs
   bool ui_mouse() const { return ui && ui->wants_mouse(); }
   bool any() const { return yaw != 0 || pitch != 0 || pan_x != 0 || pan_y != 0 || zoom != 1; }
@@ -94,45 +94,56 @@ const float kLodSteps[] = {0.0f, 1.0f, 2.0f, 4.0f, 8.0f};
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Look at a Bricktree forest in a window, streaming bricks as the view asks for them. Other inputs\n"
-               "(raw, NRRD, MetaImage, NIfTI, TIFF, HDF5) are built into a lossless forest in --cache first.\n"
-               "Mouse: left drag orbits, right or middle drag pans, the wheel zooms.\n"
-               "Keys: S screenshot (+ scene for bt-render), H shading, C culling, L level of detail (0/1/2/4/8 px),\n"
-               "[ ] step size, - = opacity, T streaming strategy, P next transfer function (--tf-dir), M render mode\n"
-               "(DVR, MIP, isosurface), , . iso-value, R reset view, F1 panels on/off, Q or Esc quit."};
+  CLI::App app{
+      "Look at a Bricktree forest in a window, streaming bricks as the view asks for them. Other inputs\n"
+      "(raw, NRRD, MetaImage, NIfTI, TIFF, HDF5) are built into a lossless forest in --cache first.\n"
+      "Mouse: left drag orbits, right or middle drag pans, the wheel zooms.\n"
+      "Keys: S screenshot (+ scene for bt-render), H shading, C culling, L level of detail (0/1/2/4/8 px),\n"
+      "[ ] step size, - = opacity, T streaming strategy, P next transfer function (--tf-dir), M render mode\n"
+      "(DVR, MIP, isosurface), , . iso-value, R reset view, F1 panels on/off, Q or Esc quit."};
   std::string input, scene_path, tf_path, tf_dir, budget_s, strategy_s = "level", device, script_path, shot_path, bench_csv;
   int width = 1024, height = 768, accumulate = 16, shot_after = 0;
   double motion_ms = 80, exit_after = 0;
   float motion_step = 4.0f, motion_lod = 2.0f;
   bool validation = false, quit = false, stats = false;
-  app.add_option("input", input, "forest folder, or any volume bt-build reads (built once into --cache, then reused)")->required();
+  app.add_option("input", input, "forest folder, or any volume bt-build reads (built once into --cache, then reused)")
+      ->required();
   std::string cache_dir = bt::tool::default_cache_dir();
   uint32_t cache_n = 4;
-  app.add_option("--cache", cache_dir, "where forests built from other inputs are kept (default $BT_CACHE_DIR, else ~/.cache/bricktree)");
-  app.add_option("-N,--brick-size", cache_n, "brick size of a forest built from another input")->check(CLI::IsMember({2u, 4u, 8u, 16u}));
+  app.add_option("--cache", cache_dir,
+                 "where forests built from other inputs are kept (default $BT_CACHE_DIR, else ~/.cache/bricktree)");
+  app.add_option("-N,--brick-size", cache_n, "brick size of a forest built from another input")
+      ->check(CLI::IsMember({2u, 4u, 8u, 16u}));
   bool build_first = false;
-  app.add_flag("--build-first", build_first,
-               "build another input's forest before opening the window (default: in the background, showing each tree as it is built)");
+  app.add_flag(
+      "--build-first", build_first,
+      "build another input's forest before opening the window (default: in the background, showing each tree as it is built)");
   app.add_option("--scene", scene_path, "scene JSON to start from (camera, transfer function, params)");
   app.add_option("--tf", tf_path, "transfer function JSON (overrides the scene's)");
   app.add_option("--tf-dir", tf_dir, "folder of transfer-function JSON files that P cycles through");
   app.add_option("--size", width, "window width")->check(CLI::Range(16, 8192));
   app.add_option("--height", height, "window height")->check(CLI::Range(16, 8192));
-  app.add_option("--budget", budget_s, "brick pool budget, e.g. 512M (default: a quarter of RAM, at most one texel view of values (1 GiB on lavapipe) and the forest)");
-  app.add_option("--strategy", strategy_s, "streaming order: level, brick, tree")->check(CLI::IsMember({"level", "brick", "tree"}));
+  app.add_option("--budget", budget_s,
+                 "brick pool budget, e.g. 512M (default: a quarter of RAM, at most one texel view of values (1 GiB on lavapipe) "
+                 "and the forest)");
+  app.add_option("--strategy", strategy_s, "streaming order: level, brick, tree")
+      ->check(CLI::IsMember({"level", "brick", "tree"}));
   app.add_option("--device", device, "Vulkan device for rendering and presenting: index or name substring (default: lavapipe)");
   app.add_flag("--validation", validation, "enable the Khronos validation layer (a message makes the exit status 1)");
-  app.add_option("--accumulate", accumulate, "jittered frames averaged while the view is still (0: off)")->check(CLI::Range(0, 100000));
+  app.add_option("--accumulate", accumulate, "jittered frames averaged while the view is still (0: off)")
+      ->check(CLI::Range(0, 100000));
   app.add_option("--motion-ms", motion_ms,
                  "target render time of a frame while the camera moves (default 80: with presenting, 10 frames/s on screen)")
       ->check(CLI::Range(5.0, 10000.0));
-  app.add_option("--motion-step", motion_step, "step size multiplier while the camera moves (1: the still step)")->check(CLI::Range(1.0, 64.0));
+  app.add_option("--motion-step", motion_step, "step size multiplier while the camera moves (1: the still step)")
+      ->check(CLI::Range(1.0, 64.0));
   app.add_option("--motion-lod", motion_lod,
                  "level of detail while the camera moves, in pixels of the reduced image (0: the still view's)")
       ->check(CLI::Range(0.0, 64.0));
   app.add_option("--script", script_path, "camera script, one command per frame (tools/viewer/script.h)");
   app.add_option("--screenshot", shot_path, "screenshot file (.png); its scene is written beside it as .json");
-  app.add_option("--screenshot-after", shot_after, "take a screenshot K frames after the script has ended and streaming has settled")
+  app.add_option("--screenshot-after", shot_after,
+                 "take a screenshot K frames after the script has ended and streaming has settled")
       ->check(CLI::Range(1, 1000000));
   app.add_flag("--quit", quit, "quit after the --screenshot-after screenshot");
   app.add_option("--exit-after", exit_after, "close after this many seconds (benchmarks, demos)")->check(CLI::PositiveNumber);
@@ -141,13 +152,16 @@ int main(int argc, char** argv) {
   bool no_ui = false;
   std::string ui_shot_path;
   app.add_flag("--no-ui", no_ui, "start with the panels hidden (F1 shows them)");
-  app.add_option("--ui-screenshot", ui_shot_path, "with --screenshot-after: also save the window as shown, panels included (.png)");
+  app.add_option("--ui-screenshot", ui_shot_path,
+                 "with --screenshot-after: also save the window as shown, panels included (.png)");
   return bt::tool::run("bt-view", app, argc, argv, [&]() -> int {
     using clock = std::chrono::steady_clock;
     const auto t_open = clock::now();
     if (quit && !shot_after) throw bt::Error("--quit needs --screenshot-after");
-    if (!shot_path.empty() && std::filesystem::path(shot_path).extension() != ".png") throw bt::Error(shot_path + ": screenshots are .png");
-    const std::vector<bt::view::ScriptStep> script = script_path.empty() ? std::vector<bt::view::ScriptStep>{} : bt::view::load_script(script_path);
+    if (!shot_path.empty() && std::filesystem::path(shot_path).extension() != ".png")
+      throw bt::Error(shot_path + ": screenshots are .png");
+    const std::vector<bt::view::ScriptStep> script =
+        script_path.empty() ? std::vector<bt::view::ScriptStep>{} : bt::view::load_script(script_path);
     std::vector<std::string> tf_files;
     if (!tf_dir.empty()) {
       if (!std::filesystem::is_directory(tf_dir)) throw bt::Error(tf_dir + ": not a folder");
@@ -168,7 +182,8 @@ int main(int argc, char** argv) {
         say("using the forest built earlier: " + e.out);
       } else {
         auto reader = bt::tool::open_for_cache(e);
-        say("building a lossless forest of " + bt::tool::describe_input(e, *reader) + " into " + e.out + ", showing it meanwhile");
+        say("building a lossless forest of " + bt::tool::describe_input(e, *reader) + " into " + e.out +
+            ", showing it meanwhile");
         bt::BuildOptions bo;
         bo.brick_size = cache_n;
         live = std::make_unique<bt::view::LiveBuild>(std::move(reader), e.out, bo);
@@ -193,7 +208,8 @@ int main(int argc, char** argv) {
     float opacity = 1.0f;
 
     glfwSetErrorCallback([](int, const char* msg) { glfw_error = msg; });
-    if (!glfwInit()) throw bt::Error("cannot open a window (" + glfw_error + "); is DISPLAY set? Headless: use bt-render, or run under Xvfb");
+    if (!glfwInit())
+      throw bt::Error("cannot open a window (" + glfw_error + "); is DISPLAY set? Headless: use bt-render, or run under Xvfb");
     struct GlfwGuard {
       ~GlfwGuard() { glfwTerminate(); }
     } glfw_guard;
@@ -224,7 +240,8 @@ int main(int argc, char** argv) {
     if (!bench_csv.empty()) {
       bench = std::fopen((bench_csv + ".partial").c_str(), "w");
       if (!bench) throw bt::Error(bench_csv + ": cannot write");
-      std::fprintf(bench, "seconds,frame,frame_ms,width,height,scale,moving,resident,pending,settled,converged,accumulated,trees_built\n");
+      std::fprintf(
+          bench, "seconds,frame,frame_ms,width,height,scale,moving,resident,pending,settled,converged,accumulated,trees_built\n");
     }
     size_t step_at = 0;
     int still_left = 0;
@@ -232,7 +249,7 @@ int main(int argc, char** argv) {
     auto last_input = clock::now() - std::chrono::hours(1);
     int settled_frames = 0, shots = 0;
     bool want_shot = false, done = false, shown_first = false;
-    bool script_waits = false;  // a script command was applied: the next one waits for a frame
+    bool script_waits = false;   // a script command was applied: the next one waits for a frame
     bool script_moving = false;  // a scripted move whose frame has not arrived yet
     const auto save_shot = [&](const std::vector<unsigned char>& px, int w, int h, const bt::Scene& rendered) {
       std::string path = shot_path;
@@ -341,9 +358,9 @@ int main(int argc, char** argv) {
             break;
           }
           case GLFW_KEY_T:
-            so.strategy = so.strategy == bt::vk::Strategy::Level ? bt::vk::Strategy::Brick
+            so.strategy = so.strategy == bt::vk::Strategy::Level   ? bt::vk::Strategy::Brick
                           : so.strategy == bt::vk::Strategy::Brick ? bt::vk::Strategy::Tree
-                                                                    : bt::vk::Strategy::Level;
+                                                                   : bt::vk::Strategy::Level;
             loop.set_strategy(so.strategy);
             break;
           case GLFW_KEY_P:
@@ -419,7 +436,8 @@ int main(int argc, char** argv) {
         // Nothing new. A pending screenshot of a settled view that can no longer change is taken
         // from the frame on screen.
         if (last && shot_after && script_done && !script_waits && last->version == want_version && loop.idle() &&
-            last->stats.settled && last->stats.stand_ins == 0 && last->image.width == fw && last->image.height == fh && settled_frames < shot_after) {
+            last->stats.settled && last->stats.stand_ins == 0 && last->image.width == fw && last->image.height == fh &&
+            settled_frames < shot_after) {
           settled_frames = shot_after;
           f = std::move(last);
         } else {
@@ -433,9 +451,12 @@ int main(int argc, char** argv) {
       } else {
         script_waits = false;
         if (f->version == want_version) script_moving = false;
-        if (f->moving) scale = std::clamp(float(f->scene.camera.width) / float(std::max(fw, 1)) * float(std::sqrt(motion_ms / std::max(f->ms, 1.0))),
-                                          1.0f / 16.0f, 1.0f);
-        if (!f->moving && script_done && f->version == want_version && f->stats.settled && f->stats.stand_ins == 0) ++settled_frames;
+        if (f->moving)
+          scale = std::clamp(
+              float(f->scene.camera.width) / float(std::max(fw, 1)) * float(std::sqrt(motion_ms / std::max(f->ms, 1.0))),
+              1.0f / 16.0f, 1.0f);
+        if (!f->moving && script_done && f->version == want_version && f->stats.settled && f->stats.stand_ins == 0)
+          ++settled_frames;
       }
       const bt::vk::FrameStats& fs = f->stats;
       // Corrupt or unreadable bricks: said once each on stderr and kept in the panel, while the
@@ -451,17 +472,20 @@ int main(int argc, char** argv) {
       const bool shown = show(px, f->image.width, f->image.height, capture, capture && auto_shot && !ui_shot_path.empty());
       if (shown && !shown_first) {
         shown_first = true;
-        std::printf("bt-view: first image %.0f ms after opening\n", std::chrono::duration<double, std::milli>(clock::now() - t_open).count());
-
+        std::printf("bt-view: first image %.0f ms after opening\n",
+                    std::chrono::duration<double, std::milli>(clock::now() - t_open).count());
       }
       if (capture && shown) {
         int cw = 0, ch = 0;
         const auto& cap = presenter.last_capture(cw, ch);
         if (!cap.empty() && cw == fw && ch == fh) save_shot(cap, cw, ch, f->scene);
-        else save_shot(px, f->image.width, f->image.height, f->scene);  // the swapchain cannot be read back: the bytes it was given
+        else
+          save_shot(px, f->image.width, f->image.height, f->scene);  // the swapchain cannot be read back: the bytes it was given
         if (auto_shot && !ui_shot_path.empty()) {
           const auto& ui_cap = presenter.last_overlay_capture(cw, ch);
-          if (ui_cap.empty()) throw bt::Error(ui_shot_path + ": the window with its panels could not be read back (--no-ui, or a swapchain without copies)");
+          if (ui_cap.empty())
+            throw bt::Error(ui_shot_path +
+                            ": the window with its panels could not be read back (--no-ui, or a swapchain without copies)");
           bt::write_png8(ui_shot_path, cw, ch, ui_cap);
           std::printf("bt-view: screenshot with panels %s (%dx%d)\n", ui_shot_path.c_str(), cw, ch);
         }
@@ -471,20 +495,23 @@ int main(int argc, char** argv) {
       const double sc = double(f->image.width) / double(std::max(fw, 1));
       char title[256];
       char building[64] = "";
-      if (!built) std::snprintf(building, sizeof building, "  building %.0f%% (%d of %d trees)", 100.0 * live->progress(), live->trees_built(), forest.num_trees());
+      if (!built)
+        std::snprintf(building, sizeof building, "  building %.0f%% (%d of %d trees)", 100.0 * live->progress(),
+                      live->trees_built(), forest.num_trees());
       std::snprintf(title, sizeof title, "bt-view  %s  %.0f ms  %dx%d (x%.2f)  resident %zu  pending %zu  %.1f MB/s%s%s%s",
-                    scene.params.mode == bt::RenderMode::Iso ? ("iso " + std::to_string(scene.params.iso_value)).c_str() : bt::mode_name(scene.params.mode),
-                    f->ms, f->image.width,
-                    f->image.height, sc, fs.resident, fs.pending, fs.load_mb_s, fs.converged && built ? "  converged" : "",
+                    scene.params.mode == bt::RenderMode::Iso ? ("iso " + std::to_string(scene.params.iso_value)).c_str()
+                                                             : bt::mode_name(scene.params.mode),
+                    f->ms, f->image.width, f->image.height, sc, fs.resident, fs.pending, fs.load_mb_s,
+                    fs.converged && built ? "  converged" : "",
                     fs.accumulated > 1 ? ("  avg " + std::to_string(fs.accumulated)).c_str() : "", building);
       glfwSetWindowTitle(window, title);
       ps.hud = title + 9;
       const double secs = std::chrono::duration<double>(clock::now() - t_open).count();
       if (stats) std::printf("%s\n", title + 9);
       if (bench)
-        std::fprintf(bench, "%.3f,%u,%.2f,%d,%d,%.3f,%d,%zu,%zu,%d,%d,%d,%d\n", secs, fs.frame, f->ms, f->image.width, f->image.height, sc,
-                     f->moving ? 1 : 0, fs.resident, fs.pending, fs.settled ? 1 : 0, fs.converged ? 1 : 0, fs.accumulated,
-                     built ? forest.num_trees() : live->trees_built());
+        std::fprintf(bench, "%.3f,%u,%.2f,%d,%d,%.3f,%d,%zu,%zu,%d,%d,%d,%d\n", secs, fs.frame, f->ms, f->image.width,
+                     f->image.height, sc, f->moving ? 1 : 0, fs.resident, fs.pending, fs.settled ? 1 : 0, fs.converged ? 1 : 0,
+                     fs.accumulated, built ? forest.num_trees() : live->trees_built());
       if (exit_after > 0 && secs >= exit_after) done = true;
       last = std::move(f);
       last_px = std::move(px);

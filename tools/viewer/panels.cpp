@@ -180,8 +180,8 @@ void Panels::tf_editor(PanelState& s) {
     dl->AddRectFilled(ImVec2(at.x + w * float(i) / 64.0f, at.y), ImVec2(at.x + w * float(i + 1) / 64.0f, at.y + h / 2),
                       ImGui::ColorConvertFloat4ToU32(ImVec4(c.r, c.g, c.b, 1)));
     const float a0 = table_at(t, float(i) / 64.0f).a, a1 = table_at(t, float(i + 1) / 64.0f).a;
-    dl->AddLine(ImVec2(at.x + w * float(i) / 64.0f, at.y + h - a0 * h / 2), ImVec2(at.x + w * float(i + 1) / 64.0f, at.y + h - a1 * h / 2),
-                IM_COL32(255, 255, 255, 255));
+    dl->AddLine(ImVec2(at.x + w * float(i) / 64.0f, at.y + h - a0 * h / 2),
+                ImVec2(at.x + w * float(i + 1) / 64.0f, at.y + h - a1 * h / 2), IM_COL32(255, 255, 255, 255));
   }
   ImGui::Dummy(ImVec2(w, h));
   bool changed = false;

@@ -23,11 +23,11 @@ struct PanelState {
   TransferFunction* base_tf = nullptr;  // the TF before the opacity scale
   float* opacity = nullptr;
   vk::Strategy* strategy = nullptr;
-  std::vector<std::string> tf_choices;  // preset names and --tf-dir files
-  ForestMeta meta;                      // windows of presets, the crop box's range
-  std::string hud;                      // frame time, resolution, bricks, MB/s
-  std::vector<std::string> errors;      // unreadable or corrupt bricks (their parents' values shown)
-  float build_progress = -1;            // 0..1 while a background build runs
+  std::vector<std::string> tf_choices;                // preset names and --tf-dir files
+  ForestMeta meta;                                    // windows of presets, the crop box's range
+  std::string hud;                                    // frame time, resolution, bricks, MB/s
+  std::vector<std::string> errors;                    // unreadable or corrupt bricks (their parents' values shown)
+  float build_progress = -1;                          // 0..1 while a background build runs
   bool tf_changed = false, strategy_changed = false;  // set by build()
 };
 

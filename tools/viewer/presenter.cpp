@@ -64,7 +64,8 @@ Presenter::Presenter(GLFWwindow* window, const std::string& device, bool validat
   BT_VK(vkCreateInstance(&ci, nullptr, &instance_));
   try {
     if (validation) {
-      auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
+      auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+          vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
       if (!create) throw Error("Vulkan: vkCreateDebugUtilsMessengerEXT is missing");
       VkDebugUtilsMessengerCreateInfoEXT mi{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
       mi.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
@@ -87,8 +88,9 @@ Presenter::Presenter(GLFWwindow* window, const std::string& device, bool validat
       VkPhysicalDeviceProperties p;
       vkGetPhysicalDeviceProperties(devs[i], &p);
       names += (i ? ", " : "") + std::to_string(i) + ": " + p.deviceName;
-      const bool named = device.empty() || (device.find_first_not_of("0123456789") == std::string::npos ? std::to_string(i) == device
-                                                                                                     : std::string(p.deviceName).find(device) != std::string::npos);
+      const bool named = device.empty() || (device.find_first_not_of("0123456789") == std::string::npos
+                                                ? std::to_string(i) == device
+                                                : std::string(p.deviceName).find(device) != std::string::npos);
       if (!named) continue;
       uint32_t nq = 0;
       vkGetPhysicalDeviceQueueFamilyProperties(devs[i], &nq, nullptr);
@@ -186,7 +188,8 @@ Presenter::~Presenter() {
   if (surface_) vkDestroySurfaceKHR(instance_, surface_, nullptr);
   surface_ = VK_NULL_HANDLE;
   if (messenger_) {
-    auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
+    auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
     if (destroy) destroy(instance_, messenger_, nullptr);
     messenger_ = VK_NULL_HANDLE;
   }
@@ -215,14 +218,16 @@ void Presenter::choose_format() {
   std::vector<VkSurfaceFormatKHR> formats(nf);
   BT_VK(vkGetPhysicalDeviceSurfaceFormatsKHR(physical_, surface_, &nf, formats.data()));
   // The bytes are already sRGB-encoded: a UNORM image passes them through untouched.
-  VkSurfaceFormatKHR chosen = formats.empty() ? VkSurfaceFormatKHR{VK_FORMAT_B8G8R8A8_UNORM, VK_COLOR_SPACE_SRGB_NONLINEAR_KHR} : formats[0];
+  VkSurfaceFormatKHR chosen =
+      formats.empty() ? VkSurfaceFormatKHR{VK_FORMAT_B8G8R8A8_UNORM, VK_COLOR_SPACE_SRGB_NONLINEAR_KHR} : formats[0];
   for (const auto& f : formats)
-    if ((f.format == VK_FORMAT_B8G8R8A8_UNORM || f.format == VK_FORMAT_R8G8B8A8_UNORM) && f.colorSpace == VK_COLOR_SPACE_SRGB_NONLINEAR_KHR) {
+    if ((f.format == VK_FORMAT_B8G8R8A8_UNORM || f.format == VK_FORMAT_R8G8B8A8_UNORM) &&
+        f.colorSpace == VK_COLOR_SPACE_SRGB_NONLINEAR_KHR) {
       chosen = f;
       break;
     }
-  if (chosen.format != VK_FORMAT_B8G8R8A8_UNORM && chosen.format != VK_FORMAT_R8G8B8A8_UNORM && chosen.format != VK_FORMAT_B8G8R8A8_SRGB &&
-      chosen.format != VK_FORMAT_R8G8B8A8_SRGB)
+  if (chosen.format != VK_FORMAT_B8G8R8A8_UNORM && chosen.format != VK_FORMAT_R8G8B8A8_UNORM &&
+      chosen.format != VK_FORMAT_B8G8R8A8_SRGB && chosen.format != VK_FORMAT_R8G8B8A8_SRGB)
     throw Error("bt-view: the window offers no 8-bit RGBA swapchain format");
   format_ = chosen.format;
   color_space_ = chosen.colorSpace;
@@ -266,8 +271,9 @@ void Presenter::create_swapchain() {
   can_overlay_ = (caps.supportedUsageFlags & VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT) != 0;
   si.imageSharingMode = VK_SHARING_MODE_EXCLUSIVE;
   si.preTransform = caps.currentTransform;
-  si.compositeAlpha = (caps.supportedCompositeAlpha & VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR) ? VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR
-                                                                                       : VkCompositeAlphaFlagBitsKHR(caps.supportedCompositeAlpha & -caps.supportedCompositeAlpha);
+  si.compositeAlpha = (caps.supportedCompositeAlpha & VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR)
+                          ? VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR
+                          : VkCompositeAlphaFlagBitsKHR(caps.supportedCompositeAlpha & -caps.supportedCompositeAlpha);
   si.presentMode = mode;
   si.clipped = VK_TRUE;
   BT_VK(vkCreateSwapchainKHR(device_, &si, nullptr, &swapchain_));
@@ -359,7 +365,8 @@ Presenter::Handles Presenter::overlay_handles() {
       rp.pSubpasses = &sub;
       rp.dependencyCount = 1;
       rp.pDependencies = &dep;
-      BT_VK(vkCreateRenderPass(device_, &rp, nullptr, final_layout == VK_IMAGE_LAYOUT_PRESENT_SRC_KHR ? &overlay_pass_ : &overlay_capture_pass_));
+      BT_VK(vkCreateRenderPass(device_, &rp, nullptr,
+                               final_layout == VK_IMAGE_LAYOUT_PRESENT_SRC_KHR ? &overlay_pass_ : &overlay_capture_pass_));
     }
     VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 8}};
     VkDescriptorPoolCreateInfo dp{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
@@ -369,7 +376,8 @@ Presenter::Handles Presenter::overlay_handles() {
     dp.pPoolSizes = sizes;
     BT_VK(vkCreateDescriptorPool(device_, &dp, nullptr, &descriptors_));
   }
-  return {instance_, physical_, device_, family_, queue_, overlay_pass_, descriptors_, uint32_t(std::max<size_t>(images_.size(), 3))};
+  return {instance_, physical_,     device_,      family_,
+          queue_,    overlay_pass_, descriptors_, uint32_t(std::max<size_t>(images_.size(), 3))};
 }
 
 VkFramebuffer Presenter::framebuffer(uint32_t index) {
@@ -501,10 +509,11 @@ bool Presenter::present(const uint8_t* rgba, int w, int h, bool capture, const O
     vkCmdEndRenderPass(cb_);
     if (capture_overlay) {
       if (!readback_ui_ || capture_ui_.size() != size_t(extent_.width) * extent_.height * 4)
-        make_host_buffer(VkDeviceSize(extent_.width) * extent_.height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, readback_ui_, readback_ui_mem_,
-                         readback_ui_map_);
-      barrier(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT,
-              VK_ACCESS_TRANSFER_READ_BIT, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT);
+        make_host_buffer(VkDeviceSize(extent_.width) * extent_.height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, readback_ui_,
+                         readback_ui_mem_, readback_ui_map_);
+      barrier(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+              VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, VK_ACCESS_TRANSFER_READ_BIT, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
+              VK_PIPELINE_STAGE_TRANSFER_BIT);
       vkCmdCopyImageToBuffer(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback_ui_, 1, &back);
       barrier(cb_, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_ACCESS_TRANSFER_READ_BIT, 0);
     }

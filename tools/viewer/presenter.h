@@ -93,7 +93,7 @@ class Presenter {
   bool can_capture_ = false;
   VkExtent2D extent_{0, 0};
   std::vector<VkImage> images_;
-  std::vector<VkImageView> views_;         // for the overlay's framebuffers, made on first use
+  std::vector<VkImageView> views_;  // for the overlay's framebuffers, made on first use
   std::vector<VkFramebuffer> framebuffers_;
   VkRenderPass overlay_pass_ = VK_NULL_HANDLE, overlay_capture_pass_ = VK_NULL_HANDLE;
   VkDescriptorPool descriptors_ = VK_NULL_HANDLE;

@@ -26,10 +26,10 @@ namespace bt::view {
 struct Frame {
   Image image;
   vk::FrameStats stats;
-  Scene scene;          // what was rendered
-  double ms = 0;        // the frame's wall time
-  bool moving = false;  // requested as a motion frame
-  uint64_t version = 0; // of the request it answers
+  Scene scene;                      // what was rendered
+  double ms = 0;                    // the frame's wall time
+  bool moving = false;              // requested as a motion frame
+  uint64_t version = 0;             // of the request it answers
   std::vector<std::string> errors;  // bricks that could not be read (corrupt, truncated): they stay coarse
 };
 

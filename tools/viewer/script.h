@@ -38,7 +38,8 @@ inline std::vector<ScriptStep> load_script(const std::string& path) {
     } else if (s.op == "zoom") {
       if (!(ss >> s.a) || !(s.a > 0)) bad("zoom needs a positive factor");
     } else if (s.op == "resize") {
-      if (!(ss >> s.a >> s.b) || s.a < 16 || s.b < 16 || s.a > 8192 || s.b > 8192) bad("resize needs a width and a height in [16, 8192]");
+      if (!(ss >> s.a >> s.b) || s.a < 16 || s.b < 16 || s.a > 8192 || s.b > 8192)
+        bad("resize needs a width and a height in [16, 8192]");
     } else if (s.op == "still") {
       if (!(ss >> s.n) || s.n < 1) bad("still needs a frame count >= 1");
     } else {
