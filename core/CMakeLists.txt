@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 add_library(bt_core STATIC
   brick_reader.cpp builder.cpp checksum.cpp dtype.cpp file_io.cpp forest.cpp interrupt.cpp metadata.cpp page_populate.cpp mapped_copy.cpp
-  output_guard.cpp raw_volume.cpp src_type.cpp standin.cpp volume_reader.cpp volume_scan.cpp scene.cpp image_compare.cpp synth.cpp sort_last.cpp tf_culling.cpp trace.cpp tree_builder.cpp validate.cpp)
+  output_guard.cpp raw_volume.cpp src_type.cpp standin.cpp volume_reader.cpp volume_scan.cpp scene.cpp image_compare.cpp synth.cpp sort_last.cpp step_class.cpp tf_culling.cpp trace.cpp tree_builder.cpp validate.cpp)
 target_include_directories(bt_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bt_core PUBLIC TBB::tbb glm::glm PRIVATE nlohmann_json::nlohmann_json PkgConfig::XXHASH ZLIB::ZLIB)
 

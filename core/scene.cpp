@@ -316,6 +316,9 @@ Scene scene_from_json(const std::string& text, const std::string& path) {
       s.params.culling = p.value("culling", s.params.culling);
       s.params.neighbour_reuse = p.value("neighbour_reuse", s.params.neighbour_reuse);
       s.params.level_step = p.value("level_step", s.params.level_step);
+      s.params.adaptive = p.value("adaptive", s.params.adaptive);
+      if (!(s.params.adaptive >= 0.0f && s.params.adaptive < 1.0f))
+        fail(path, "params.adaptive must be a tolerance in [0, 1), not " + std::to_string(s.params.adaptive));
       s.params.termination = p.value("termination", s.params.termination);
       if (p.contains("shading")) {
         const auto& h = p["shading"];
@@ -384,6 +387,7 @@ std::string scene_to_json(const Scene& s) {
                  {"culling", p.culling},
                  {"neighbour_reuse", p.neighbour_reuse},
                  {"level_step", p.level_step},
+                 {"adaptive", p.adaptive},
                  {"termination", p.termination},
                  {"shading",
                   {{"enabled", p.shading.enabled},

@@ -78,6 +78,11 @@ struct RenderParams {
   // parent's cell for a brick not resident, or a LOD cut's cell) of 2^l voxels, only every 2^l-th
   // sample index is taken, its opacity corrected for 2^l steps. DVR and MIP; an option, off.
   bool level_step = false;
+  // Adaptive step (SEMANTICS.md): where the TF's opacity over the range of the brick a sample's
+  // first corner comes from is low, only every 2^m-th sample is taken (m <= 3, from
+  // step_class()), standing for 2^m steps whose joint opacity cannot exceed this tolerance.
+  // DVR on a forest; 0 (the default): off, the fixed step.
+  float adaptive = 0;
   float termination = 0.99f;  // early ray termination at this accumulated alpha
   // Progressive accumulation: frame k >= 1 jitters each pixel's samples by rm::jitter(x, y, k)
   // steps; 0 = no jitter. Per frame, not part of a saved scene.

@@ -126,6 +126,16 @@ int64_t ForestSampler::level_cells(glm::vec3 p) const {
   return cells;
 }
 
+int64_t ForestSampler::spacing(glm::vec3 p, bool level) const {
+  const rm::Corners k = rm::corners_of(p, dims());
+  int64_t cells = 1;
+  Cursor c;
+  fetch(k.i0[0], k.i0[1], k.i0[2], &c, &cells);
+  if (!level) cells = 1;
+  if (classes_) cells = std::max(cells, int64_t(1) << (*classes_)[size_t(c.tree)][c.brick]);
+  return cells;
+}
+
 float ForestSampler::sample(glm::vec3 p, float c[8]) const {
   const rm::Corners k = rm::corners_of(p, dims());
   Cursor cur;

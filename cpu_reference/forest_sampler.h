@@ -77,6 +77,11 @@ class ForestSampler {
   // The level step's sample spacing at p (RENDERING.md "Level step"): stand_cells of p's first
   // corner, floor(p) clamped to the volume.
   int64_t level_cells(glm::vec3 p) const;
+  // The adaptive step's classes (step_class.h), per tree and brick; null: the option off.
+  void set_step_classes(const std::vector<std::vector<uint8_t>>* classes) { classes_ = classes; }
+  // Sample p's spacing in steps (SEMANTICS.md "Adaptive step"): the larger of the level step's
+  // (with `level`) and 2^(class of the brick where the walk of p's first corner ends).
+  int64_t spacing(glm::vec3 p, bool level) const;
   float sample(glm::vec3 p) const {
     float c[8];
     return sample(p, c);
@@ -99,6 +104,7 @@ class ForestSampler {
   uint32_t n_;
   int nlog_;  // log2(N)
   int64_t root_cs_;
+  const std::vector<std::vector<uint8_t>>* classes_ = nullptr;
 };
 
 }  // namespace bt::ref

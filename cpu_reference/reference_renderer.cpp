@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "render_math.h"
+#include "step_class.h"
 
 namespace bt::ref {
 namespace {
@@ -26,7 +27,8 @@ class DenseSampler {
                            [&](int64_t x, int64_t y, int64_t z) { return v_.at(x, y, z); });
   }
   bool skip_box(glm::vec3, const SkipRule&, SkipBox&) const { return false; }
-  int64_t level_cells(glm::vec3) const { return 1; }  // no stand-ins
+  int64_t level_cells(glm::vec3) const { return 1; }    // no stand-ins
+  int64_t spacing(glm::vec3, bool) const { return 1; }  // nor bricks
 
  private:
   const DenseVolume& v_;
@@ -99,9 +101,9 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipRul
       k = last;
       continue;
     }
-    // Level step: in a stand-in of c voxels per axis only every c-th sample is taken, and it
-    // stands for c steps.
-    const int64_t cells = prm.level_step ? s.level_cells(p) : 1;
+    // Level and adaptive step: only every c-th sample is taken, and it stands for c steps (c: a
+    // stand-in's voxels per axis, or 2^class of the brick of the first corner).
+    const int64_t cells = prm.level_step || prm.adaptive > 0 ? s.spacing(p, prm.level_step) : 1;
     if (k % cells != 0) continue;
     ++st.samples;
     float corner[8];
@@ -270,6 +272,17 @@ Image render_forest(const ForestData& fd, const Scene& scene, const Residency* r
   lod.camera = scene.camera;
   lod.frame = frame;
   ForestSampler s(fd, residency, lod, scene.params.neighbour_reuse);
+  std::vector<std::vector<uint8_t>> classes;
+  if (scene.params.adaptive > 0 && scene.params.mode == RenderMode::Dvr) {
+    const TfOpacityBound bound(scene.tf);
+    for (const TreeData& t : fd.trees) {
+      classes.emplace_back(t.num_value_bricks());
+      for (size_t b = 0; b < classes.back().size(); ++b)
+        classes.back()[b] = uint8_t(
+            step_class(bound.max_opacity(t.ranges[2 * b], t.ranges[2 * b + 1]), scene.params.step, scene.params.adaptive));
+    }
+    s.set_step_classes(&classes);
+  }
   return render(s, frame, scene, scene.params.culling, stats);
 }
 
@@ -277,6 +290,7 @@ Scene gold_scene(Scene s) {
   s.params.step *= 0.25f;
   s.params.lod_pixels = 0;
   s.params.level_step = false;
+  s.params.adaptive = 0;
   s.params.shading.gradient = Gradient::Central;  // the accuracy options are what gold is there to measure
   return s;
 }

@@ -50,7 +50,7 @@ struct SlotCosts {
   double per_value, per_index, index_share;
   explicit SlotCosts(const ForestMeta& m) {
     const double cells = double(m.brick_size) * m.brick_size * m.brick_size;
-    per_value = cells * double(dtype_size(m.dtype)) + 8.0 + 2.0 / 8.0 + kHostBytesPerValueSlot;
+    per_value = cells * double(dtype_size(m.dtype)) + 9.0 + 2.0 / 8.0 + kHostBytesPerValueSlot;
     per_index = cells * (8.0 + 1.0 / 8.0) + kHostBytesPerIndexSlot;
     index_share = std::min(1.0, 4.0 * double(m.num_index_bricks) / double(std::max<size_t>(m.num_value_bricks, 1)));
   }
@@ -191,14 +191,15 @@ BrickPool::BrickPool(Context& ctx, const Forest& f, size_t budget, size_t segmen
     children_.push_back(make_buffer(ctx, round16(std::min(child_seg_entries, entries - at) * 8), -1, Buffer::Usage::Texel));
   cull_ = make_buffer(ctx, (2 * sv + 31) / 32 * 4, 0);  // two bits a slot (set_cull_bit)
   mip_bound_ = make_buffer(ctx, sv * 4, -1, Buffer::Usage::Texel);
+  steps_ = make_buffer(ctx, (sv + 3) / 4 * 4, 0, Buffer::Usage::Texel);
   used_ = make_buffer(ctx, sv * 4, -1);
   requests_ = make_buffer(ctx, (si * cells_ + 31) / 32 * 4, 0);
   block_table_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
   block_quads_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
   skip_blocks_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
   coarse_table_ = make_buffer(ctx, 16, 0, Buffer::Usage::Texel);
-  bytes_ = round16(vals) + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + used_.size() +
-           requests_.size() + host_bytes(sv, si);
+  bytes_ = round16(vals) + (staging ? ring_.size() : 0) + trees_.size() + cull_.size() + mip_bound_.size() + steps_.size() +
+           used_.size() + requests_.size() + host_bytes(sv, si);
   for (const Buffer& b : children_) bytes_ += b.size();
   index_owner_.assign(si, kFreeSlot);
   free_values_.slots = sv;
@@ -329,6 +330,25 @@ void BrickPool::set_cull_bit(int32_t slot, const float range[2]) {
   w &= ~(skip | sealed);
   if (cull_set_ && cull_test_.mode != RenderMode::Mip) w |= cull_test_.skip(range[0], range[1]) ? skip : sealed;
   static_cast<float*>(mip_bound_.data())[slot] = range[1] + SkipTest::widen(range[0], range[1]);
+  if (steps_bound_) set_step_class(slot, range);
+}
+
+void BrickPool::set_step_class(int32_t slot, const float range[2]) {
+  static_cast<uint8_t*>(steps_.data())[slot] =
+      uint8_t(step_class(steps_bound_->max_opacity(range[0], range[1]), steps_h_, steps_tolerance_));
+}
+
+void BrickPool::update_steps(const TransferFunction& tf, float tolerance, float step) {
+  const bool same_tf = steps_tf_ && steps_tf_->table == tf.table && steps_tf_->lo == tf.lo && steps_tf_->hi == tf.hi;
+  if (steps_bound_ && same_tf && steps_tolerance_ == tolerance && steps_h_ == step) return;
+  if (!same_tf) {
+    steps_tf_ = tf;
+    steps_bound_ = std::make_unique<TfOpacityBound>(*steps_tf_);
+  }
+  steps_tolerance_ = tolerance;
+  steps_h_ = step;
+  for (size_t v = 0; v < slots_.size(); ++v)
+    if (slots_[v].key != kNoKey) set_step_class(int32_t(v), slots_[v].range);
 }
 
 bool BrickPool::sealed(int32_t slot) const {

@@ -18,6 +18,7 @@
 #include "gpu_layout.h"
 #include "pool_prefault.h"
 #include "scene.h"
+#include "step_class.h"
 #include "tf_culling.h"
 #include "vk_buffer.h"
 #include "vk_context.h"
@@ -185,6 +186,12 @@ class BrickPool {
   // The skip table for this scene's mode: bits (DVR: transparent under the TF; isosurface: on
   // one side of the iso-value), or for MIP each slot's bound (SkipTest::skip's hi + widen).
   void update_culling(const TransferFunction& tf, RenderMode mode = RenderMode::Dvr, float iso = 0);
+  // The adaptive step's class of each value slot (step_class.h; bricktree.comp step_log), a
+  // byte each: recomputed when the TF, the tolerance or the step change, and set for each brick
+  // as it arrives. Only frames with the option read it.
+  void update_steps(const TransferFunction& tf, float tolerance, float step);
+  const Buffer& steps() const { return steps_; }
+  uint8_t step_class_of(int32_t slot) const { return static_cast<const uint8_t*>(steps_.data())[slot]; }
   // The skip table's two bits of a value slot (DVR and isosurface; brick_pool.cpp set_cull_bit).
   bool skippable(int32_t slot) const;
   bool sealed(int32_t slot) const;
@@ -293,6 +300,11 @@ class BrickPool {
   std::unordered_map<uint64_t, int32_t> slot_of_;  // packed key -> value slot, resident nodes
   std::optional<TransferFunction> cull_tf_;
   std::unique_ptr<TfCulling> cull_tf_test_;  // on cull_tf_
+  Buffer steps_;
+  std::optional<TransferFunction> steps_tf_;
+  std::unique_ptr<TfOpacityBound> steps_bound_;  // on steps_tf_; null until update_steps
+  float steps_tolerance_ = 0, steps_h_ = 0;
+  void set_step_class(int32_t slot, const float range[2]);
   SkipTest cull_test_;
   RenderMode cull_mode_ = RenderMode::Dvr;
   float cull_iso_ = 0;

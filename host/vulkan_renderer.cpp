@@ -177,6 +177,7 @@ struct VulkanRenderer::Impl {
         texel[BT_BINDING_CULL] = u32;
         texel[BT_BINDING_BLOCKS] = quads || coarse ? VK_FORMAT_R32G32B32A32_SINT : VK_FORMAT_R32_SINT;
         texel[BT_BINDING_SKIP_BLOCKS] = u32;
+        texel[BT_BINDING_STEPS] = u32;
         p = std::make_unique<ComputePipeline>(ctx, code.words, code.bytes, BT_BINDING_COUNT, cache_file(name), values,
                                               std::vector<uint32_t>{1, 1, 1, 1, BT_POOL_SEGMENTS, BT_CHILD_SEGMENTS}, texel);
       } else {
@@ -416,8 +417,9 @@ Image VulkanRenderer::render(const Scene& s) {
   const Dims& d = m.meta.dims;
   fp.dims = glm::ivec4(int(d[0]), int(d[1]), int(d[2]), c.orthographic ? 1 : 0);
   const bool level_step = m.is_forest && p.level_step && p.mode != RenderMode::Iso;
+  const bool adaptive = m.is_forest && p.adaptive > 0 && p.mode == RenderMode::Dvr;
   int flags = (p.shading.enabled ? BT_FLAG_SHADING : 0) | (p.culling ? BT_FLAG_CULLING : 0) |
-              (p.neighbour_reuse ? BT_FLAG_REUSE : 0) | (level_step ? BT_FLAG_LEVEL_STEP : 0);
+              (p.neighbour_reuse ? BT_FLAG_REUSE : 0) | (level_step ? BT_FLAG_LEVEL_STEP : 0) | (adaptive ? BT_FLAG_ADAPTIVE : 0);
   fp.image = glm::ivec4(c.width, c.height, int(s.tf.table.size()), flags);
   fp.march = glm::vec4(p.step, p.termination, m.is_forest ? p.lod_pixels : 0.0f, c.ortho_height);
   fp.shading = glm::vec4(p.shading.ambient, p.shading.diffuse, p.shading.specular, p.shading.shininess);
@@ -557,7 +559,7 @@ Image VulkanRenderer::render(const Scene& s) {
                                     : " walks") +
                              (runs ? " runs" : "") + (requests ? " requests" : "") +
                              (voxel_cells || table ? "" : " coarse blocks") + (lod ? " lod" : "") +
-                             (level_step ? " level-step" : "") + (skip_table ? " skips" : "") +
+                             (level_step ? " level-step" : "") + (adaptive ? " adaptive" : "") + (skip_table ? " skips" : "") +
                              (m.pool->marking() ? " marking" : "");
     bt::trace(path.c_str());
   }
@@ -583,6 +585,8 @@ Image VulkanRenderer::render(const Scene& s) {
     if (skip_table && p.culling) pool.update_skip_blocks();
     pl.bind(BT_BINDING_SKIP_BLOCKS, pool.skip_blocks());
     pl.bind(BT_BINDING_CULL, pool.cull());
+    if (adaptive) pool.update_steps(s.tf, p.adaptive, p.step);
+    pl.bind(BT_BINDING_STEPS, pool.steps());
     pl.bind(BT_BINDING_USED, pool.used());
     pool.clear_requests();
     pl.bind(BT_BINDING_REQUESTS, pool.requests_buffer());
@@ -592,7 +596,7 @@ Image VulkanRenderer::render(const Scene& s) {
   if (!m.is_forest) {
     for (uint32_t i = 0; i < BT_POOL_SEGMENTS; ++i)  // unused elements repeat segment 0: never read
       pl.bind(BT_BINDING_DENSE, m.voxels[i < m.voxels.size() ? i : 0], i);
-    // The reference's own test (core/tf_culling.h) per macrocell, as the pool does per brick.
+    // The host's culling test (core/tf_culling.h) per macrocell, as the pool does per brick.
     const size_t cells = m.macro_range.size() / 2;
     std::vector<uint32_t> bits;
     if (p.mode == RenderMode::Mip) {  // bounds the ray's maximum must reach (SkipTest::skip)

@@ -87,8 +87,8 @@ layout(std430, binding = BT_BINDING_USED) restrict writeonly buffer Used { uint 
 layout(std430, binding = BT_BINDING_REQUESTS) restrict buffer Requests { uint requests[]; };
 layout(constant_id = BT_SPEC_MARK_USED) const bool kMarkUsed = false;
 layout(constant_id = BT_SPEC_REQUESTS) const bool kRequests = true;
-// Which bricks a ray may skip: the host evaluates the reference's own test (core/tf_culling.h,
-// SkipTest) per brick, so both renderers skip the same bricks, at one load here: a bit per
+// Which bricks a ray may skip: the host evaluates its test (core/tf_culling.h, SkipTest, which
+// tests/skip_rule_test.cpp checks against the reference's) per brick, at one load here: a bit per
 // slot, or for MIP the bound per slot that the ray's maximum must reach. DVR and isosurfaces
 // also have a second bit per slot, "sealed": no brick at or below it can be skipped
 // (BrickPool::set_cull_bit), so a skip walk stops there.
@@ -652,6 +652,44 @@ bool g_stand = false;  // that cell stands in for a child brick
 // per axis of the last sample's first-corner cell where it stands in for a child, else 0.
 int level_log() { return (P.image.w & BT_FLAG_LEVEL_STEP) != 0 && g_stand ? g_cell_log : 0; }
 
+// The adaptive step (SEMANTICS.md): per value slot, the class of its brick under this frame's TF,
+// tolerance and step (BrickPool::update_steps), a byte each; g_slot0 is the slot that the last
+// sample's first corner came from.
+layout(binding = BT_BINDING_STEPS) uniform usamplerBuffer step_classes;
+int g_slot0 = 0;
+ivec3 g_step_lo = ivec3(0);
+int g_step_box = 0;
+// The last DVR sample's spacing, log2: the larger of the level step's and the adaptive step's.
+// In g_step_lo/g_step_box (log2 of its edge) the aligned box of first corners that share it, for
+// level_next(): its cell, or for a brick of voxel cells, the brick's N-block (every voxel of a
+// cell, or of such a brick, ends its walk in the same brick).
+int step_log() {
+  int l = level_log();
+  g_step_lo = g_cell_lo;
+  g_step_box = g_cell_log;
+  if ((P.image.w & BT_FLAG_ADAPTIVE) != 0) {
+    int a = int((texelFetch(step_classes, g_slot0 >> 2).x >> (8 * (g_slot0 & 3))) & 0xffu);
+    if (a > l) {
+      l = a;
+      if (g_cell_log == 0) {
+        int nlog = P.forest.y;
+        g_step_lo = (g_cell_lo >> nlog) << nlog;
+        g_step_box = nlog;
+      }
+    }
+  }
+  return l;
+}
+
+#if BT_VARIANT_BLOCKS
+// The value slot of corner i0's value, from its block's record: the brick the adaptive step asks.
+int corner_slot(ivec3 i0) {
+  int b = (i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0);
+  int nlog = P.forest.y;
+  return (block_base(b) + ((i0.x + (i0.y << nlog) + (i0.z << (2 * nlog))) & -((g_blk_lin >> b) & 1))) >> (3 * nlog);
+}
+#endif
+
 float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;
   corners(p, i0, i1);
@@ -664,7 +702,7 @@ float sample_at(vec3 p, out float v[8]) {
   }
   g_cell_log = 0;
   g_stand = false;
-  if (kRuns || (P.image.w & BT_FLAG_LEVEL_STEP) != 0) {
+  if (kRuns || (P.image.w & (BT_FLAG_LEVEL_STEP | BT_FLAG_ADAPTIVE)) != 0) {
 #if BT_VARIANT_BLOCKS == 3
     int cb = table_cell_byte(i0);
     g_cell_log = cb & 0x7f;
@@ -677,6 +715,7 @@ float sample_at(vec3 p, out float v[8]) {
 #endif
   }
   g_cell_lo = (i0 >> g_cell_log) << g_cell_log;  // cells are aligned to their size in the volume
+  if ((P.image.w & BT_FLAG_ADAPTIVE) != 0) g_slot0 = corner_slot(i0);
   for (int i = 0; i < 8; ++i)  // constant bound: unrolled
     v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
@@ -688,11 +727,13 @@ float sample_at(vec3 p, out float v[8]) {
   g_cell_lo = cell.xyz;
   g_cell_log = cell.w;
   g_stand = ((g_stand_mask >> b) & 1) != 0;
+  if ((P.image.w & BT_FLAG_ADAPTIVE) != 0) g_slot0 = corner_slot(i0);
   for (int i = 0; i < 8; ++i)  // constant bound: unrolled
     v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
 #else
   v[0] = voxel_at(i0);
+  g_slot0 = g_id.y;
   g_stand = g_walk_stand;
   g_cell_log = g_id.z;
   g_cell_lo = g_org.xyz + (((i0 - g_org.xyz) >> g_id.z) << g_id.z);

@@ -130,14 +130,15 @@ int last_in_tree(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, iv
 #endif
 
 #ifdef BT_LEVEL_STEP
-// The level step (RENDERING.md "Level step"): after sample k, whose first corner lies in a
-// stand-in of 2^l voxels at [lo, lo + 2^l), the next sample that can be taken - the next multiple
-// of 2^l, unless the first corner leaves the stand-in before it (the samples between have its
-// spacing and are not taken). Straight-line code, so that it stays in the sample loop: the exit
+// The level and adaptive step (RENDERING.md "Level step"): after sample k of spacing 2^l, whose
+// first corner lies in a box [lo, lo + 2^box_log) where every first corner has that spacing (a
+// stand-in, a cell, a brick of voxel cells), the next sample that can be taken - the next
+// multiple of 2^l, unless the first corner leaves the box before it (the samples between have
+// its spacing and are not taken). Straight-line code, so that it stays in the sample loop: the exit
 // is the slab test's guess, checked on the samples themselves (floor(p) in the box, a convex
 // set: two samples in it hold every one between); a guess the check cannot confirm gives k + 1.
-int level_next(vec3 o, vec3 d, float t0, float j, float h, int k, int lstep, ivec3 lo) {
-  ivec3 hi = lo + (1 << lstep);
+int level_next(vec3 o, vec3 d, float t0, float j, float h, int k, int lstep, ivec3 lo, int box_log) {
+  ivec3 hi = lo + (1 << box_log);
   float c0, c1;
   int e = k;
   if (clip_box(o, d, vec3(lo), vec3(hi), c0, c1)) {
@@ -270,6 +271,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
     float cell_v = 0.0;
     vec3 run_rgb = vec3(0.0);
     float run_a = 0.0;
+    int run_log = 0;  // the run's samples are taken every 2^run_log (level and adaptive step)
     for (;; ++k) {
       float t = t0 + (float(k) + j) * h;
       if (t > t1) {
@@ -302,7 +304,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
 #ifdef BT_LEVEL_STEP
           // In a stand-in of 2^l voxels only every 2^l-th sample is taken, standing for 2^l
           // steps; level_next() below jumps over the others.
-          lstep = level_log();
+          lstep = step_log();
           if ((k & ((1 << lstep) - 1)) != 0) tf.a = 0.0;
           hs = h * float(1 << lstep);
 #endif
@@ -324,14 +326,16 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
           // its unconditional copies keeping more values live (session 19).
           ivec3 clo, chi;
           if (sample_cell(clo, chi)) {
-            cell = lstep == 0;
+            cell = true;
+            run_log = lstep;
             cell_v = cv[0];
             blo = clo;
             bhi = chi;
           }
 #endif
 #ifdef BT_LEVEL_STEP
-          if (lstep > 0) k = level_next(o, d, t0, j, h, k, lstep, g_cell_lo) - 1;  // the loop's ++k takes it
+          // (A run composites its taken samples itself.)
+          if (lstep > 0 && !cell) k = level_next(o, d, t0, j, h, k, lstep, g_step_lo, g_step_box) - 1;  // the loop's ++k takes it
 #endif
         }
       }
@@ -341,9 +345,11 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
 #ifdef BT_RUNS
     // A run: the next samples whose corners all lie in the final cell that this sample's first
     // corner came from have that cell's value (cv[0]); shaded, with their gradient's taps in
-    // the cell too (taps_lo/taps_hi: a voxel further on the sides they reach), zero gradient. Transparent, they are jumped over; otherwise
-    // composited one step at a time as the full path would (bit for bit), up to the last kept
-    // sample. Where the run ends is searched before its loop, so that the loop only composites.
+    // the cell too (taps_lo/taps_hi: a voxel further on the sides they reach), zero gradient.
+    // Transparent, they are jumped over; otherwise the taken ones (every 2^run_log-th, which the
+    // level and adaptive step keep constant inside a cell) are composited one at a time as the
+    // full path would (bit for bit), up to the last kept sample. Where the run ends is searched
+    // before its loop, so that the loop only composites.
     if (cell) {
       vec4 tc = tf_lookup(cell_v);
       run = tc.a > 0.0;
@@ -353,7 +359,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
         bhi -= 1;
       }
       run_rgb = tc.rgb;
-      run_a = correct_opacity(tc.a, h);
+      run_a = correct_opacity(tc.a, h * float(1 << run_log));
     }
 #endif
     if (jump || run) {
@@ -362,8 +368,10 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
         k = k_end;
       } else {
         if (P.passes.y > 0) k_end = min(k_end, k + P.passes.z);
-        while (k < k_end) {
-          ++k;
+        // The run's samples after k that are taken: the multiples of 2^run_log up to k_end.
+        int kt = ((k >> run_log) + 1) << run_log;
+        k = k_end;
+        for (; kt <= k_end; kt += 1 << run_log) {
           float w = (1.0 - acc) * run_a;
           c += w * run_rgb;
           acc += w;
@@ -442,7 +450,7 @@ vec4 march_mip(vec3 o, vec3 d, float j, int idx) {
           }
 #endif
 #ifdef BT_LEVEL_STEP
-          if (lstep > 0) k = level_next(o, d, t0, j, h, k, lstep, g_cell_lo) - 1;  // as in DVR
+          if (lstep > 0) k = level_next(o, d, t0, j, h, k, lstep, g_cell_lo, lstep) - 1;  // as in DVR (the level step only)
 #endif
         }
       }

@@ -91,4 +91,15 @@ check "a saved scene keeps the gradient" 'grep -q "\"gradient\": \"analytic\"" "
 check "unknown gradient" 'one_line_error 2 "gradient" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --gradient sobel'
 sed 's/"analytic"/"sobel"/' "$tmp/ga.json" >"$tmp/gbad.json"
 check "a scene with an unknown gradient names the file" 'one_line_error 1 "gbad.json.*gradient .sobel. is not central" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --scene "$tmp/gbad.json"'
+# --adaptive reaches both renderers and a saved scene, and changes the image.
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/ad.exr" --size 40 --adaptive 0.3 --preload --save-scene "$tmp/ad.json" >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/adc.exr" --size 40 --adaptive 0.3 --cpu >/dev/null
+check "--adaptive: shader equals the CPU reference" '"$bin/bt-compare" "$tmp/ad.exr" "$tmp/adc.exr" -t 2e-3 >/dev/null'
+check "--adaptive 0.3 differs from the fixed step" '! "$bin/bt-compare" "$tmp/ad.exr" "$tmp/gc.exr" -t 2e-3 >/dev/null'
+check "a saved scene keeps the tolerance" 'grep -q "\"adaptive\": 0.3" "$tmp/ad.json"'
+for bad in -0.1 1 nan abc; do
+  check "--adaptive $bad is a usage error" 'one_line_error 2 "adaptive" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --adaptive '"$bad"
+done
+sed 's/"adaptive": 0.3[0-9]*/"adaptive": 2.5/' "$tmp/ad.json" >"$tmp/adbad.json"
+check "a scene with a tolerance out of range names the file" 'one_line_error 1 "adbad.json.*adaptive must be a tolerance" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --scene "$tmp/adbad.json"'
 finish

@@ -67,6 +67,17 @@ int main(int argc, char** argv) {
   bool level_step = false;
   app.add_flag("--level-step", level_step,
                "where a sample reads a coarse stand-in (a brick not yet streamed, a LOD cut), step at that level's cell size");
+  float adaptive = -1;
+  app.add_option("--adaptive", adaptive,
+                 "adaptive step tolerance in [0, 1): in bricks whose values the TF keeps faint, take every 2nd to 8th "
+                 "sample, as long as the samples left out could not add more opacity than this (DVR; 0: off)")
+      ->check([](const std::string& v) {
+        try {
+          const double x = std::stod(v);
+          if (std::isfinite(x) && x >= 0 && x < 1) return std::string();
+        } catch (const std::exception&) {}
+        return "--adaptive must be a tolerance in [0, 1), not '" + v + "'";
+      });
   app.add_flag("--orthographic", ortho, "orthographic default camera");
   std::vector<float> eye, center, up, background;
   float fov = 0;
@@ -280,6 +291,7 @@ int main(int argc, char** argv) {
     if (step > 0) scene.params.step = step;
     if (lod >= 0) scene.params.lod_pixels = lod;
     if (level_step) scene.params.level_step = true;
+    if (adaptive >= 0) scene.params.adaptive = adaptive;
     if (no_shading) scene.params.shading.enabled = false;
     if (!gradient.empty()) bt::parse_gradient(gradient, scene.params.shading.gradient);
     if (no_culling) scene.params.culling = false;
