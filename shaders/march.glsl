@@ -326,7 +326,9 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
           // its unconditional copies keeping more values live (session 19).
           ivec3 clo, chi;
           if (sample_cell(clo, chi)) {
-            cell = true;
+            // Not through a level step's stand-in: there level_next() below jumps in this loop
+            // (leaving it at every coarse sample for a run cost the roots-only frame 2.5x).
+            cell = level_log() == 0;
             run_log = lstep;
             cell_v = cv[0];
             blo = clo;

@@ -302,6 +302,11 @@ def main():
         lambda r: [r["volume"], r["renderer"], r["gradient"], r["ms"], r["ratio_to_central"], r["psnr_vs_gold"]],
         "tools/bench/gradients.py: frame time of each gradient (SEMANTICS.md) against central differences, alternated, "
         "and its error against the gold"))
+    parts.append("## Adaptive step\n\n" + section_simple(
+        a.bench, "adaptive.csv", ["volume", "shading", "sampling", "ms", "/ step 0.5", "PSNR vs gold dB"],
+        lambda r: [r["volume"], r["shading"], r["sampling"], r["ms"], r["ratio_to_fixed"], r["psnr_vs_gold"]],
+        "tools/bench/adaptive.py: frame time of the adaptive step (SEMANTICS.md) and of longer fixed steps against the "
+        "fixed step 0.5, alternated, and their error against the gold"))
     accuracy = []
     for f in sorted(os.listdir(a.bench)):
         if f.startswith("speed_accuracy") and f.endswith(".csv"):

@@ -5,7 +5,8 @@ dataset, the Pareto front marked and the default settings highlighted.
 
 Knobs, one at a time from the defaults (N 4, lossless, LOD off, step 0.5, every brick loaded):
 collapse threshold (fractions of the value range), lod_pixels, step, brick size N, the gradient
-(forward differences and the analytic gradient, at step 0.5 and 1.0), and seconds of
+(forward differences and the analytic gradient, at step 0.5 and 1.0), the adaptive step's
+tolerance (at step 0.5 and 1.0), and seconds of
 progressive streaming from the roots (`--time-budget`); lod_pixels and streaming also with the
 level step (docs/RENDERING.md "Level step"). Time is bt-render's own render time of a
 preloaded frame (Vulkan, this machine's device), or for streaming the seconds granted. Error is
@@ -67,6 +68,7 @@ def main():
     steps = [0.5, 2.0] if a.quick else [0.25, 0.5, 1.0, 2.0]
     sizes = [4, 16] if a.quick else [4, 8, 16]
     budgets = [0.5] if a.quick else [0.5, 1.0, 2.0, 4.0]
+    tolerances = [0.1] if a.quick else [0.03, 0.1, 0.3]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         def forest(n, t_frac):
@@ -115,6 +117,9 @@ def main():
         for g in ["forward", "analytic"]:
             point("gradient", g, forest(4, 0.0), ["--preload", "--gradient", g])
             point("gradient, step 1", g, forest(4, 0.0), ["--preload", "--gradient", g, "--step", "1.0"])
+        for t in tolerances:
+            point("adaptive", t, forest(4, 0.0), ["--preload", "--adaptive", str(t)])
+            point("adaptive, step 1", t, forest(4, 0.0), ["--preload", "--adaptive", str(t), "--step", "1.0"])
         for n in sizes:
             if n != 4:
                 point("brick size", n, forest(n, 0.0), ["--preload"])
@@ -130,7 +135,7 @@ def main():
         print("speed_accuracy.py: matplotlib missing: no chart (scripts/chart-deps.sh installs it)")
         return 0
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    markers = {"gradient": "P", "gradient, step 1": "X", "threshold": "s", "lod_pixels": "^", "lod + level step": ">", "step": "o", "brick size": "D", "streaming s": "v",
+    markers = {"gradient": "P", "gradient, step 1": "X", "adaptive": "*", "adaptive, step 1": "h", "threshold": "s", "lod_pixels": "^", "lod + level step": ">", "step": "o", "brick size": "D", "streaming s": "v",
                "streaming + level step": "<"}
     pts = [(float(r["seconds"]), float(r["psnr"])) for r in rows]
     for knob, m in markers.items():

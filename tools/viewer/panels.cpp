@@ -136,6 +136,8 @@ void Panels::build(PanelState& s) {
     int gradient = int(p.shading.gradient);
     const char* gradients[] = {"central differences", "forward differences", "analytic (no fetches)"};
     if (ImGui::Combo("gradient", &gradient, gradients, 3)) p.shading.gradient = Gradient(gradient);
+    // The adaptive step's tolerance (SEMANTICS.md): 0 is the fixed step.
+    ImGui::SliderFloat("adaptive step", &p.adaptive, 0.0f, 0.5f, p.adaptive > 0 ? "%.3f" : "off");
     const vk::Strategy order[] = {vk::Strategy::Level, vk::Strategy::Brick, vk::Strategy::Tree};
     int strat = int(std::find(std::begin(order), std::end(order), *s.strategy) - std::begin(order));
     const char* strategies[] = {"by level", "by brick", "by tree"};
