@@ -35,20 +35,17 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
   test::TempDir dir;
   const Forest f = test::synth_forest(dir, kind, dims, DType::Float32, 31, test::quiet_options(n, 0, threshold));
   const ref::ForestData fd = ref::ForestData::load(f);
-  vk::RendererOptions walks = test::vulkan_options(), coarse = test::vulkan_options();
-  walks.block_table = false;
-  coarse.force_coarse_table = true;
-  vk::VulkanRenderer r(test::vulkan_options()), walked(walks), rc(coarse);
-  for (vk::VulkanRenderer* x : {&r, &walked, &rc}) x->load_forest(f);
+  test::FetchPaths paths;
+  vk::VulkanRenderer &r = paths.table, &walked = paths.walks, &rc = paths.coarse;
+  for (vk::VulkanRenderer* x : paths.all()) x->load_forest(f);
   ref::Residency res(fd, true);
   int differs = 0, tables = 0, coarse_tables = 0, fewer = 0, frames = 0;
   for (int pattern : {0, 1, 3}) {  // roots only, half, all resident
     if (pattern == 3) {
-      for (vk::VulkanRenderer* x : {&r, &walked, &rc}) x->load_forest(f);
+      for (vk::VulkanRenderer* x : paths.all()) x->load_forest(f);
       res = ref::Residency(fd, true);
     } else {
-      for (vk::VulkanRenderer* x : {&r, &walked, &rc})
-        test::set_random_residency(fd, res, *x, pattern, 100 * n + uint32_t(pattern));
+      for (vk::VulkanRenderer* x : paths.all()) test::set_random_residency(fd, res, *x, pattern, 100 * n + uint32_t(pattern));
     }
     for (bool shaded : {false, true})
       for (float lod : {0.0f, 4.0f})
@@ -94,7 +91,7 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
       "adaptive step, N %u: %d of %d frames differ from the fixed step, %d took fewer samples; %d block-table, %d coarse-table "
       "frames\n",
       n, differs, frames, fewer, tables, coarse_tables);
-  for (vk::VulkanRenderer* x : {&r, &walked, &rc}) EXPECT_EQ(x->context().validation_messages(), 0);
+  for (vk::VulkanRenderer* x : paths.all()) EXPECT_EQ(x->context().validation_messages(), 0);
 }
 
 }  // namespace

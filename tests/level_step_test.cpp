@@ -39,11 +39,9 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
   const ref::ForestData fd = ref::ForestData::load(f);
   // The block table's and the coarse table's records (with a stand-in bit, or the missing
   // child) against the walks', bit for bit; the walks against the reference.
-  vk::RendererOptions walks = test::vulkan_options(), coarse = test::vulkan_options();
-  walks.block_table = false;
-  coarse.force_coarse_table = true;
-  vk::VulkanRenderer r(test::vulkan_options()), walked(walks), rc(coarse);
-  for (vk::VulkanRenderer* x : {&r, &walked, &rc}) x->load_forest(f);
+  test::FetchPaths paths;
+  vk::VulkanRenderer &r = paths.table, &walked = paths.walks, &rc = paths.coarse;
+  for (vk::VulkanRenderer* x : paths.all()) x->load_forest(f);
   ref::Residency res(fd, true);
   int differs = 0, tables = 0, coarse_tables = 0, cuts = 0;
   for (int pattern : {0, 1, 2}) {
@@ -85,7 +83,7 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
   EXPECT_GT(coarse_tables, 0) << "no frame read the coarse table";
   std::printf("level step, N %u: %d block-table frames, %d coarse-table frames, %d of them LOD cuts\n", n, tables, coarse_tables,
               cuts);
-  for (vk::VulkanRenderer* x : {&r, &walked, &rc}) EXPECT_EQ(x->context().validation_messages(), 0);
+  for (vk::VulkanRenderer* x : paths.all()) EXPECT_EQ(x->context().validation_messages(), 0);
 }
 
 }  // namespace

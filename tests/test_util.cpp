@@ -132,6 +132,21 @@ bt::vk::RendererOptions bt::test::vulkan_options() {
   return o;
 }
 
+namespace {
+bt::vk::RendererOptions walks_only() {
+  bt::vk::RendererOptions o = bt::test::vulkan_options();
+  o.block_table = false;
+  return o;
+}
+bt::vk::RendererOptions coarse_forced() {
+  bt::vk::RendererOptions o = bt::test::vulkan_options();
+  o.force_coarse_table = true;
+  return o;
+}
+}  // namespace
+
+bt::test::FetchPaths::FetchPaths() : table(vulkan_options()), walks(walks_only()), coarse(coarse_forced()) {}
+
 bt::Forest bt::test::synth_forest(TempDir& dir, SynthKind k, const Dims& dims, DType t, uint64_t seed, BuildOptions o) {
   const Volume v = synth_volume(dir, k, dims, t, seed);
   o.force = true;

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
+#include <array>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,14 @@ void open_half_resident(vk::VulkanRenderer& r, const Forest& f, uint32_t seed);
 void set_random_residency(const ref::ForestData& fd, ref::Residency& res, vk::VulkanRenderer& r, int pattern, uint32_t seed);
 // The bricks the reference asked for since res.clear_requests(), in VulkanRenderer::requested()'s order.
 std::vector<std::pair<int, uint32_t>> reference_requests(const ref::ForestData& fd, const ref::Residency& res);
+// One forest in three renderers that fetch it differently: `table` as the renderer chooses (the
+// block table where it applies), `walks` without the block table, `coarse` with the coarse
+// table forced. Their frames must be the same bit for bit, with the same requests.
+struct FetchPaths {
+  FetchPaths();
+  vk::VulkanRenderer table, walks, coarse;
+  std::array<vk::VulkanRenderer*, 3> all() { return {&table, &walks, &coarse}; }
+};
 // Same size and the same bits in every channel of every pixel.
 bool identical(const Image& a, const Image& b);
 

@@ -22,8 +22,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import benchlib  # noqa: E402
 from integrity_cost import cpu_model  # noqa: E402
 
-REAL = ["ct_head_invesalius", "md_water_density_nachr", "nuclei_fluorescence_cells3d", "nucleon_sim_voreen", "walnut_ct_voreen"]
-
 
 def median_ms(cmd):
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
@@ -46,16 +44,9 @@ def streaming_ms(cmd, stats):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--bin", default="build/bin")
+    benchlib.add_matrix_args(ap)
     ap.add_argument("--base-bin", help="bin folder of an older build, measured beside --bin")
-    ap.add_argument("--data", default="../shared/data")
-    ap.add_argument("--reps", type=int, default=3)
-    ap.add_argument("--repeat", type=int, default=2, help="frames per process (bt-render --repeat)")
-    ap.add_argument("--width", type=int, default=1024)
-    ap.add_argument("--height", type=int, default=768)
-    ap.add_argument("--edge", type=int, default=256)
     ap.add_argument("--big", action="store_true", help="also a 1024^3 float32 volume (4 GiB raw)")
-    ap.add_argument("--only", default="", help="comma-separated volume names to keep")
     ap.add_argument("--states", default="resident,streaming,lod 1 px", help="comma-separated pool states to measure")
     ap.add_argument("--csv", default="out/bench/fast_path.csv")
     a = ap.parse_args()
@@ -67,22 +58,7 @@ def main():
     level_step = {b: "--level-step" in subprocess.run([f"{d}/bt-render", "--help"], capture_output=True, text=True).stdout for b, d in bins.items()}
     rows, worst = [], None
     with tempfile.TemporaryDirectory() as tmp:
-        raws = {}
-        for name in REAL:
-            p = os.path.join(a.data, name, name + ".raw")
-            if os.path.exists(p):
-                raws[name] = p
-        edges = [a.edge] + ([1024] if a.big else [])
-        for edge in edges:
-            for kind in ("sparse", "turbulence"):
-                name = f"{kind}{edge}_float32"
-                raws[name] = os.path.join(tmp, name + ".raw")
-                e = str(edge)
-                subprocess.run([f"{a.bin}/bt-synth", "-o", raws[name], "--dims", e, e, e, "--kind", kind, "--type", "float32"],
-                               check=True, capture_output=True)
-        if a.only:
-            keep = set(a.only.split(","))
-            raws = {k: v for k, v in raws.items() if k in keep}
+        raws = benchlib.matrix_raws(a.bin, a.data, tmp, [a.edge] + ([1024] if a.big else []), a.only)
         size = ["--size", str(a.width), "--height", str(a.height)]
         out = os.path.join(tmp, "x.png")
         for name, raw in raws.items():

@@ -19,7 +19,7 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import benchlib  # noqa: E402
-from fast_path import REAL, median_ms  # noqa: E402
+from fast_path import median_ms  # noqa: E402
 from integrity_cost import cpu_model  # noqa: E402
 
 KINDS = {"unshaded": ["--no-shading"], "central": [], "forward": ["--gradient", "forward"], "analytic": ["--gradient", "analytic"]}
@@ -33,14 +33,7 @@ def psnr(bin_dir, gold, img):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--bin", default="build/bin")
-    ap.add_argument("--data", default="../shared/data")
-    ap.add_argument("--reps", type=int, default=3)
-    ap.add_argument("--repeat", type=int, default=2, help="frames per process (bt-render --repeat)")
-    ap.add_argument("--width", type=int, default=1024)
-    ap.add_argument("--height", type=int, default=768)
-    ap.add_argument("--edge", type=int, default=256)
-    ap.add_argument("--only", default="", help="comma-separated volume names to keep")
+    benchlib.add_matrix_args(ap)
     ap.add_argument("--no-gold", action="store_true", help="times only")
     ap.add_argument("--csv", default="out/bench/gradients.csv")
     a = ap.parse_args()
@@ -49,16 +42,7 @@ def main():
     rows = []
     worst = {}
     with tempfile.TemporaryDirectory() as tmp:
-        raws = {name: os.path.join(a.data, name, name + ".raw") for name in REAL}
-        raws = {k: v for k, v in raws.items() if os.path.exists(v)}
-        for kind in ("sparse", "turbulence"):
-            name = f"{kind}{a.edge}_float32"
-            raws[name] = os.path.join(tmp, name + ".raw")
-            e = str(a.edge)
-            subprocess.run([f"{a.bin}/bt-synth", "-o", raws[name], "--dims", e, e, e, "--kind", kind, "--type", "float32"],
-                           check=True, capture_output=True)
-        if a.only:
-            raws = {k: v for k, v in raws.items() if k in set(a.only.split(","))}
+        raws = benchlib.matrix_raws(a.bin, a.data, tmp, [a.edge], a.only)
         size = ["--size", str(a.width), "--height", str(a.height)]
         print(f"CPU: {model}; {a.width}x{a.height}, step 0.5, fully resident, DVR; medians of {a.reps} alternated rounds")
         print(f"{'volume':<30} {'renderer':<9} {'gradient':<9} {'ms':>8} {'/central':>9} {'PSNR dB':>8}")
