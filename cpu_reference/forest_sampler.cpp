@@ -126,14 +126,26 @@ int64_t ForestSampler::level_cells(glm::vec3 p) const {
   return cells;
 }
 
-int64_t ForestSampler::spacing(glm::vec3 p, bool level) const {
+ForestSampler::Spacing ForestSampler::spacing(glm::vec3 p, bool level) const {
   const rm::Corners k = rm::corners_of(p, dims());
-  int64_t cells = 1;
+  Spacing s;
   Cursor c;
-  fetch(k.i0[0], k.i0[1], k.i0[2], &c, &cells);
-  if (!level) cells = 1;
-  if (classes_) cells = std::max(cells, int64_t(1) << (*classes_)[size_t(c.tree)][c.brick]);
-  return cells;
+  fetch(k.i0[0], k.i0[1], k.i0[2], &c, &s.cells);
+  if (!level) s.cells = 1;
+  if (classes_) s.cells = std::max(s.cells, int64_t(1) << (*classes_)[size_t(c.tree)][c.brick]);
+  for (int a = 0; a < 3; ++a) {
+    // Every voxel of a cell, and of a brick of voxel cells, ends its walk in the same brick.
+    s.lo[a] = c.cs == 1 ? c.org[a] : c.org[a] + (((k.i0[a] - c.org[a]) >> c.shift) << c.shift);
+    s.hi[a] = s.lo[a] + (c.cs == 1 ? int64_t(n_) : c.cs);
+  }
+  return s;
+}
+
+bool ForestSampler::Spacing::holds(glm::vec3 q, const Dims& d) const {
+  const rm::Corners k = rm::corners_of(q, d);
+  for (int a = 0; a < 3; ++a)
+    if (k.i0[a] < lo[a] || k.i0[a] >= hi[a]) return false;
+  return true;
 }
 
 float ForestSampler::sample(glm::vec3 p, float c[8]) const {

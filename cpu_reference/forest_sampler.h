@@ -80,8 +80,14 @@ class ForestSampler {
   // The adaptive step's classes (step_class.h), per tree and brick; null: the option off.
   void set_step_classes(const std::vector<std::vector<uint8_t>>* classes) { classes_ = classes; }
   // Sample p's spacing in steps (SEMANTICS.md "Adaptive step"): the larger of the level step's
-  // (with `level`) and 2^(class of the brick where the walk of p's first corner ends).
-  int64_t spacing(glm::vec3 p, bool level) const;
+  // (with `level`) and 2^(class of the brick where the walk of p's first corner ends); and the
+  // box of first corners that share it (the cell the walk ends in, or a brick of voxel cells).
+  struct Spacing {
+    int64_t cells = 1;
+    Dims lo{}, hi{};
+    bool holds(glm::vec3 q, const Dims& d) const;  // q's first corner (floor(q), clamped) in the box
+  };
+  Spacing spacing(glm::vec3 p, bool level) const;
   float sample(glm::vec3 p) const {
     float c[8];
     return sample(p, c);

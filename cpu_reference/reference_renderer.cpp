@@ -27,8 +27,8 @@ class DenseSampler {
                            [&](int64_t x, int64_t y, int64_t z) { return v_.at(x, y, z); });
   }
   bool skip_box(glm::vec3, const SkipRule&, SkipBox&) const { return false; }
-  int64_t level_cells(glm::vec3) const { return 1; }    // no stand-ins
-  int64_t spacing(glm::vec3, bool) const { return 1; }  // nor bricks
+  int64_t level_cells(glm::vec3) const { return 1; }                    // no stand-ins
+  ForestSampler::Spacing spacing(glm::vec3, bool) const { return {}; }  // nor bricks
 
  private:
   const DenseVolume& v_;
@@ -101,10 +101,22 @@ glm::vec4 march_dvr(const S& s, const rm::Ray& r, const Scene& sc, const SkipRul
       k = last;
       continue;
     }
-    // Level and adaptive step: only every c-th sample is taken, and it stands for c steps (c: a
-    // stand-in's voxels per axis, or 2^class of the brick of the first corner).
-    const int64_t cells = prm.level_step || prm.adaptive > 0 ? s.spacing(p, prm.level_step) : 1;
-    if (k % cells != 0) continue;
+    // Level and adaptive step: at spacing c (a stand-in's voxels per axis, or 2^class of the
+    // first corner's brick), a sample is taken at the multiples of c and where its first corner
+    // enters the box that shares the spacing, and stands for the steps up to the next taken one.
+    int64_t cells = 1;
+    if (prm.level_step || prm.adaptive > 0) {
+      const auto sp = s.spacing(p, prm.level_step);
+      if (sp.cells > 1) {
+        if (k % sp.cells != 0 && sp.holds(point_at(r, t_at(k - 1)), d)) continue;
+        // Up to the next multiple, the first sample whose first corner leaves the box, or the
+        // first past the ray's end, whichever comes first.
+        int64_t next = (k / sp.cells + 1) * sp.cells;
+        for (int64_t m = k + 1; m < next; ++m)
+          if (t_at(m) > t1 || !sp.holds(point_at(r, t_at(m)), d)) next = m;
+        cells = next - k;
+      }
+    }
     ++st.samples;
     float corner[8];
     const float v = s.sample(p, corner);

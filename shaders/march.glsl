@@ -134,9 +134,9 @@ int last_in_tree(vec3 o, vec3 d, float t0, float t1, float j, float h, int k, iv
 // first corner lies in a box [lo, lo + 2^box_log) where every first corner has that spacing (a
 // stand-in, a cell, a brick of voxel cells), the next sample that can be taken - the next
 // multiple of 2^l, unless the first corner leaves the box before it (the samples between have
-// its spacing and are not taken). Straight-line code, so that it stays in the sample loop: the exit
-// is the slab test's guess, checked on the samples themselves (floor(p) in the box, a convex
-// set: two samples in it hold every one between); a guess the check cannot confirm gives k + 1.
+// its spacing and are not taken); DVR weighs sample k by the steps up to it. Straight-line code,
+// so that it stays in the sample loop: the exit is the slab test's guess, checked on the samples
+// themselves (floor(p) in the box, a convex set: two samples in it hold every one between).
 int level_next(vec3 o, vec3 d, float t0, float j, float h, int k, int lstep, ivec3 lo, int box_log) {
   ivec3 hi = lo + (1 << box_log);
   float c0, c1;
@@ -145,15 +145,17 @@ int level_next(vec3 o, vec3 d, float t0, float j, float h, int k, int lstep, ive
     float ke = floor((c1 - t0) / h - j);
     e = ke > float(k) ? int(min(ke, float(k + (1 << 24)))) : k;
   }
-  if (e > k) {
-    if (!in_tree_box(point_at(o, d, t0 + (float(e) + j) * h), lo, hi)) {
-      --e;
-      if (e > k && !in_tree_box(point_at(o, d, t0 + (float(e) + j) * h), lo, hi)) e = k;
-    } else if (in_tree_box(point_at(o, d, t0 + (float(e + 1) + j) * h), lo, hi)) {
-      ++e;
-    }
+  int m = ((k >> lstep) + 1) << lstep;
+  e = min(e, m - 1);
+  if (e > k && !in_tree_box(point_at(o, d, t0 + (float(e) + j) * h), lo, hi)) {
+    --e;
+    if (e > k && !in_tree_box(point_at(o, d, t0 + (float(e) + j) * h), lo, hi)) e = k;
   }
-  return min(((k >> lstep) + 1) << lstep, e + 1);
+  // Then on while the next sample is still in the box: the guess is short by one at most but
+  // where float rounding puts a sample on the box's face (constant bound: unrolled).
+  for (int i = 0; i < 2; ++i)
+    if (e + 1 < m && in_tree_box(point_at(o, d, t0 + (float(e + 1) + j) * h), lo, hi)) ++e;
+  return min(m, e + 1);
 }
 #endif
 
@@ -256,6 +258,15 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
 #endif
   int it = 0;  // iterations of the sample loop in this pass
   int k = k_first;
+#ifdef BT_LEVEL_STEP
+  // The first sample past the ray's end in the volume (crop aside): no sample stands for steps
+  // beyond it (SEMANTICS.md "Level step").
+  float te0, te1;
+  clip_box(o, d, vec3(0.0), vec3(P.dims.xyz - 1), te0, te1);
+  int k_stop = int(floor((te1 - t0) / h - j)) + 1;
+  if (t0 + (float(k_stop - 1) + j) * h > te1) --k_stop;
+  else if (t0 + (float(k_stop) + j) * h <= te1) ++k_stop;
+#endif
   bool paused = false;  // this pass's iterations spent: the next pass goes on from k
   // Two loops: the inner one takes the samples one by one; a skip or a run (a final cell's
   // samples) leaves it, for the outer one's search of how far it goes and the run's compositing.
@@ -272,6 +283,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
     vec3 run_rgb = vec3(0.0);
     float run_a = 0.0;
     int run_log = 0;  // the run's samples are taken every 2^run_log (level and adaptive step)
+    int run_from = 0;  // ... from this one on
     for (;; ++k) {
       float t = t0 + (float(k) + j) * h;
       if (t > t1) {
@@ -300,13 +312,20 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
           float v = sample_at(p, cv);
           vec4 tf = tf_lookup(v);
           float hs = h;
-          int lstep = 0;
+          int lstep = 0, k_next = k + 1;
 #ifdef BT_LEVEL_STEP
-          // In a stand-in of 2^l voxels only every 2^l-th sample is taken, standing for 2^l
-          // steps; level_next() below jumps over the others.
+          // Spacing 2^l (SEMANTICS.md "Level step", "Adaptive step"): a sample is taken at the
+          // multiples of 2^l and where its first corner enters the box that shares the spacing,
+          // and stands for the steps up to the next taken one (level_next), which the loop
+          // jumps to.
           lstep = step_log();
-          if ((k & ((1 << lstep) - 1)) != 0) tf.a = 0.0;
-          hs = h * float(1 << lstep);
+          if (lstep > 0) {
+            bool taken = (k & ((1 << lstep) - 1)) == 0 ||
+                         !in_tree_box(point_at(o, d, t0 + (float(k - 1) + j) * h), g_step_lo, g_step_lo + (1 << g_step_box));
+            k_next = min(level_next(o, d, t0, j, h, k, lstep, g_step_lo, g_step_box), k_stop);
+            if (!taken) tf.a = 0.0;
+            hs = h * float(k_next - k);
+          }
 #endif
           if (tf.a > 0.0) {
             float a = correct_opacity(tf.a, hs);
@@ -330,6 +349,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
             // (leaving it at every coarse sample for a run cost the roots-only frame 2.5x).
             cell = level_log() == 0;
             run_log = lstep;
+            run_from = k_next;
             cell_v = cv[0];
             blo = clo;
             bhi = chi;
@@ -337,7 +357,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
 #endif
 #ifdef BT_LEVEL_STEP
           // (A run composites its taken samples itself.)
-          if (lstep > 0 && !cell) k = level_next(o, d, t0, j, h, k, lstep, g_step_lo, g_step_box) - 1;  // the loop's ++k takes it
+          if (lstep > 0 && !cell) k = k_next - 1;  // the loop's ++k takes it
 #endif
         }
       }
@@ -370,16 +390,17 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
         k = k_end;
       } else {
         if (P.passes.y > 0) k_end = min(k_end, k + P.passes.z);
-        // The run's samples after k that are taken: the multiples of 2^run_log up to k_end.
-        int kt = ((k >> run_log) + 1) << run_log;
-        k = k_end;
-        for (; kt <= k_end; kt += 1 << run_log) {
+        // The run's taken samples after k: every 2^run_log-th from run_from, each standing for
+        // 2^run_log steps, as long as all of them lie in the run; the loop goes on after them.
+        int kt = run_from, cs = 1 << run_log;
+        for (; kt + cs - 1 <= k_end; kt += cs) {
           float w = (1.0 - acc) * run_a;
           c += w * run_rgb;
           acc += w;
           if (acc >= P.march.y) break;
         }
         if (acc >= P.march.y) break;
+        k = kt - 1;
       }
       ++k;
     }
