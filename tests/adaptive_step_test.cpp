@@ -64,7 +64,9 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
             EXPECT_EQ(d.over_tolerance, 0u) << w << ": max abs " << d.max_abs[0] << " " << d.max_abs[1] << " " << d.max_abs[2]
                                             << " " << d.max_abs[3] << " at " << d.worst_x << "," << d.worst_y;
             EXPECT_FALSE(walked.read_block_table()) << w;
-            if (pattern == 0) EXPECT_EQ(walked.requested(), want_req) << w << ": the walks ask for what the reference fetches";
+            if (pattern == 0) {
+              EXPECT_EQ(walked.requested(), want_req) << w << ": the walks ask for what the reference fetches";
+            }
             EXPECT_TRUE(test::identical(r.render(s), got)) << w << " block table";
             EXPECT_EQ(r.requested(), walked.requested()) << w << " block table";
             EXPECT_TRUE(test::identical(rc.render(s), got)) << w << " coarse table";
@@ -175,7 +177,11 @@ TEST(AdaptiveStep, StepClassIsTheLargestWithinTheTolerance) {
   for (float a : {0.001f, 0.01f, 0.05f, 0.2f})
     for (float tol : {0.003f, 0.01f, 0.05f, 0.3f}) {
       const int m = step_class(a, 0.5f, tol);
-      if (m > 0) EXPECT_LE(rm::correct_opacity(a, 0.5f * float(1 << m)), tol) << a << " " << tol;
-      if (m < kMaxStepClass) EXPECT_GT(rm::correct_opacity(a, 0.5f * float(2 << m)), tol) << a << " " << tol;
+      if (m > 0) {
+        EXPECT_LE(rm::correct_opacity(a, 0.5f * float(1 << m)), tol) << a << " " << tol;
+      }
+      if (m < kMaxStepClass) {
+        EXPECT_GT(rm::correct_opacity(a, 0.5f * float(2 << m)), tol) << a << " " << tol;
+      }
     }
 }
