@@ -133,9 +133,10 @@ class BrickPool {
   // and index slots where the walks reach it, else the one cell they all end in (value index,
   // log2 of its size, the child entry they find missing); the shader finds a block's record
   // from its brick's child table. Within the same share of the budget as the block table, a
-  // 16th of its entries at N 4 (a 256th at N 8); needs depth >= 2.
+  // 16th of its entries at N 4 (a 256th at N 8); needs depth >= 2. With a LOD cut it also holds
+  // a mask of the cells the cut stops per brick it names (`cut`: room for those).
   size_t coarse_table_entries() const;
-  bool coarse_table_fits() const;
+  bool coarse_table_fits(bool cut = false) const;
   void update_coarse_table();  // if the pool changed since; throws where !coarse_table_fits()
   const Buffer& coarse_table() const { return coarse_table_; }
   // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
@@ -266,7 +267,7 @@ class BrickPool {
   std::unique_ptr<PoolPrefault> prefault_;  // on segments_: declared after them, stopped first
   Buffer trees_, cull_, mip_bound_, used_, requests_;
   Buffer block_table_, block_quads_, skip_blocks_, coarse_table_;
-  uint64_t coarse_table_generation_ = ~uint64_t(0);
+  uint64_t coarse_table_generation_ = ~uint64_t(0), coarse_table_cut_ = 0;
   uint64_t block_table_generation_ = ~uint64_t(0), skip_blocks_generation_ = ~uint64_t(0);
   uint64_t cull_version_ = 0, skip_blocks_cull_version_ = ~uint64_t(0);  // update_culling's recomputations
   // The LOD cut (lod_cut.cpp): per value slot whether the walks stop before it; while active,

@@ -483,12 +483,16 @@ Image VulkanRenderer::render(const Scene& s) {
   const bool table_cells =
       voxel_cells ||
       (m.is_forest && (m.meta.tree_size >> (log2i(m.meta.brick_size) * (m.pool->finest_level() + 1))) <= m.meta.brick_size);
+  // Where the block table does not fit its share of the budget, the coarse table (a record per
+  // N^2 block, the rest from the child table) holds the same records, the cut's among them.
+  const bool flat = m.is_forest && m.pool->block_table_fits() && !m.force_coarse;
+  const bool coarse = m.is_forest && !flat && m.pool->coarse_table_fits();
   bool lod = m.is_forest && p.lod_pixels > 0, cut = false;
   if (m.is_forest) {
-    const bool flat_usable = block_records && m.block_table && !m.force_coarse && !probe && !m.pool->marking() &&
-                             m.pool->block_table_fits() && table_cells;
+    const bool table_usable = block_records && m.block_table && !probe && !m.pool->marking() && table_cells &&
+                              (flat || (coarse && m.pool->coarse_table_fits(true)));
     const BrickPool::LodCut lc = lod && m.lod_check && !probe ? m.pool->set_lod(&fp) : m.pool->set_lod(nullptr);
-    if (lod && m.lod_check && !probe && (lc == BrickPool::LodCut::None || (lc == BrickPool::LodCut::Cut && flat_usable))) {
+    if (lod && m.lod_check && !probe && (lc == BrickPool::LodCut::None || (lc == BrickPool::LodCut::Cut && table_usable))) {
       cut = lc == BrickPool::LodCut::Cut;
       lod = false;
     } else if (lc == BrickPool::LodCut::Cut) {
@@ -517,10 +521,7 @@ Image VulkanRenderer::render(const Scene& s) {
   // run's cell from the log2 of its size kept per block, and what a walk would ask for from the
   // child entry kept per block that its walks find missing. Not while the pool stamps the bricks
   // walks end in (it is full and evicting): the table has no stamps. The shader's result and
-  // its requests are the same. Where the block table does not fit its share of the budget, the
-  // coarse table (a record per N^2 block, the rest from the child table) holds the same records.
-  const bool flat = m.is_forest && m.pool->block_table_fits() && !m.force_coarse;
-  const bool coarse = m.is_forest && !flat && m.pool->coarse_table_fits();
+  // its requests are the same.
   const bool table =
       m.is_forest && m.block_table && block_records && table_cells && !lod && !probe && !m.pool->marking() && (flat || coarse);
   if (table) coarse ? m.pool->update_coarse_table() : m.pool->update_block_table();

@@ -507,7 +507,9 @@ void table_needs(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
 // The coarse table (BrickPool::update_coarse_table): per N^2-aligned block, the one cell every
 // walk into it ends in, or the brick one level above the voxel bricks that they all reach, whose
 // child entry for the N-block's cell says the rest - a brick of voxel cells (its slot), or that
-// cell itself (collapsed, or its child missing: asked for as the walk would).
+// cell itself (collapsed, or its child missing: asked for as the walk would). With a LOD cut, a
+// brick whose children the cut stops has a mask of those cells after the records (w: 1 + its
+// first texel there), and a cell that stands in for a child the cut stops has missing entry -2.
 void table_blocks(ivec3 lo) {
   int nlog = P.forest.y, n = 1 << nlog;
   ivec3 grid = (P.dims.xyz + n - 1) >> nlog;
@@ -530,6 +532,13 @@ void table_blocks(ivec3 lo) {
       miss = t.z;
     } else if (t.y >= 0) {
       ivec2 ch = child_entry((t.y << (3 * nlog)) | cell);
+      if (ch.x >= 0 && t.w > 0) {  // stopped by the cut: the brick's own cell stands in
+        ivec4 m = texelFetch(block_table, cgrid.x * cgrid.y * cgrid.z + t.w - 1 + (cell >> 7));
+        if (((m[(cell >> 5) & 3] >> (cell & 31)) & 1) != 0) {
+          ch.x = BT_CHILD_COLLAPSED;
+          miss = -2;
+        }
+      }
       if (ch.x >= 0) {  // a brick of voxel cells: its first value, less the block origin's offset
         base = (ch.x << (3 * nlog)) - ((bb.x << nlog) + (bb.y << (2 * nlog)) + (bb.z << (3 * nlog)));
         lin = true;
@@ -708,10 +717,10 @@ float sample_at(vec3 p, out float v[8]) {
     g_cell_log = cb & 0x7f;
     g_stand = (cb & 0x80) != 0;
 #else
-    // The coarse table has no LOD cut: a cell stands in where its walks find the child missing.
+    // A cell stands in where its walks find the child missing (entry >= 0) or the cut stops them (-2).
     int b0 = (i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0);
     g_cell_log = block_cell(b0).w;
-    g_stand = block_miss(b0) >= 0;
+    g_stand = block_miss(b0) != -1;
 #endif
   }
   g_cell_lo = (i0 >> g_cell_log) << g_cell_log;  // cells are aligned to their size in the volume

@@ -43,7 +43,7 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
   vk::VulkanRenderer &r = paths.table, &walked = paths.walks, &rc = paths.coarse;
   for (vk::VulkanRenderer* x : paths.all()) x->load_forest(f);
   ref::Residency res(fd, true);
-  int differs = 0, tables = 0, coarse_tables = 0, cuts = 0;
+  int differs = 0, tables = 0, coarse_tables = 0, cuts = 0, coarse_cuts = 0;
   for (int pattern : {0, 1, 2}) {
     test::set_random_residency(fd, res, r, pattern, 100 * n + uint32_t(pattern));
     test::set_random_residency(fd, res, walked, pattern, 100 * n + uint32_t(pattern));
@@ -67,6 +67,7 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
           tables += r.read_block_table() && !r.read_coarse_table();
           coarse_tables += rc.read_coarse_table();
           cuts += r.lod_state() == vk::LodState::Cut;
+          coarse_cuts += rc.read_coarse_table() && rc.lod_state() == vk::LodState::Cut;
           // Culling skips exactly the samples it would without (transparent, taken or not).
           Scene nc = s;
           nc.params.culling = false;
@@ -81,8 +82,8 @@ void expect_matches_reference(SynthKind kind, const Dims& dims, uint32_t n, doub
   EXPECT_GT(differs, 0) << "the level step changed no image: the test checks nothing";
   EXPECT_GT(tables, 0) << "no frame read the block table";
   EXPECT_GT(coarse_tables, 0) << "no frame read the coarse table";
-  std::printf("level step, N %u: %d block-table frames, %d coarse-table frames, %d of them LOD cuts\n", n, tables, coarse_tables,
-              cuts);
+  std::printf("level step, N %u: %d block-table frames (%d LOD cuts), %d coarse-table frames (%d LOD cuts)\n", n, tables, cuts,
+              coarse_tables, coarse_cuts);
   for (vk::VulkanRenderer* x : paths.all()) EXPECT_EQ(x->context().validation_messages(), 0);
 }
 

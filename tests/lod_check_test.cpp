@@ -3,7 +3,8 @@
 // where no walk stops render without LOD, frames with a sure cut read the block table and skip
 // blocks written with it; bit for bit the image and the requests of LOD's walks, every mode,
 // culling on and off, over a sweep of lod_pixels that crosses the projected sizes of the
-// forest's bricks, in complete and half-resident pools.
+// forest's bricks, in complete and half-resident pools; with the coarse table forced, the same
+// from the coarse table written with the cut (its stand-in records and cut masks).
 #include <gtest/gtest.h>
 
 #include <random>
@@ -22,12 +23,14 @@ struct LodCase {
   uint32_t n;
   double threshold;
   DType type;
+  bool coarse = false;  // the coarse table forced (RendererOptions::force_coarse_table)
 };
 
 void expect_lod_check_unchanged(const LodCase& c) {
   test::TempDir dir;
   vk::RendererOptions checked = test::vulkan_options(), walked = test::vulkan_options();
   walked.lod_check = false;
+  checked.force_coarse_table = c.coarse;
   vk::VulkanRenderer on(checked), off(walked);
   auto o = test::quiet_options(c.n, 0, c.threshold);
   o.force = true;
@@ -53,6 +56,7 @@ void expect_lod_check_unchanged(const LodCase& c) {
           cuts += st == vk::LodState::Cut;
           if (st != vk::LodState::Walked) {
             EXPECT_TRUE(on.read_block_table()) << what;
+            EXPECT_EQ(on.read_coarse_table(), c.coarse) << what;
           }
         }
   };
@@ -78,4 +82,16 @@ TEST(LodCheck, NoStopChangesNothingSparseUint8) {
 
 TEST(LodCheck, NoStopChangesNothingLossyN8) {
   expect_lod_check_unchanged({SynthKind::Turbulence, {70, 66, 50}, 8, 0.15, DType::Float32});
+}
+
+TEST(LodCheck, CoarseTableCutLossless) {
+  expect_lod_check_unchanged({SynthKind::Turbulence, {60, 52, 47}, 4, 0.0, DType::Float32, true});
+}
+
+TEST(LodCheck, CoarseTableCutSparseUint8) {
+  expect_lod_check_unchanged({SynthKind::Sparse, {50, 44, 40}, 4, 0.0, DType::UInt8, true});
+}
+
+TEST(LodCheck, CoarseTableCutLossyN8) {
+  expect_lod_check_unchanged({SynthKind::Turbulence, {70, 66, 50}, 8, 0.15, DType::Float32, true});
 }
