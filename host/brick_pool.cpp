@@ -232,6 +232,14 @@ bool BrickPool::reserve(bool inner, int32_t& value_slot, int32_t& index_slot) {
   return true;
 }
 
+bool BrickPool::reserve_index(int32_t& index_slot) {
+  index_slot = -1;
+  if (free_index_.empty()) return false;
+  index_slot = free_index_.take();
+  index_owner_[size_t(index_slot)] = kReservedSlot;
+  return true;
+}
+
 void BrickPool::release(int32_t value_slot, int32_t index_slot) {
   if (auto r = ring_of_.find(value_slot); value_slot >= 0 && r != ring_of_.end()) {
     free_ring_.push_back(r->second);

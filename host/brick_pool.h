@@ -141,7 +141,9 @@ class BrickPool {
   const Buffer& coarse_table() const { return coarse_table_; }
   // Slots for a node about to be loaded: a value slot, and an index slot if `inner`. False when
   // none is free; evict first. The slot is not visible to the shader until commit().
+  // reserve_index: an index slot alone, for a node reserved without one; false if none is free.
   bool reserve(bool inner, int32_t& value_slot, int32_t& index_slot);
+  bool reserve_index(int32_t& index_slot);
   void release(int32_t value_slot, int32_t index_slot);  // a reservation that will not commit
   // Where a loader writes a reserved slot's values: the slot itself, or its staging ring slot.
   std::byte* value_ptr(int32_t value_slot);

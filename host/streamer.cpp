@@ -147,9 +147,9 @@ void Streamer::commit_finished(FrameStats& st) {
       pool_.release(-1, it.index_slot);
       it.index_slot = -1;
     }
-    if (it.index_slot < 0 && !it.data.children.empty()) {  // cannot happen: inner levels get one
-      pool_.release(it.value_slot, -1);
-      failed_.insert(it.key.packed());
+    if (it.index_slot < 0 && !it.data.children.empty() && !pool_.reserve_index(it.index_slot)) {
+      pool_.release(it.value_slot, -1);  // loaded without an index slot, none free now: asked for again as inner
+      needs_index_.insert(it.key.packed());
       continue;
     }
     const BrickPool::Link link{it.parent, it.cell};
@@ -279,9 +279,19 @@ void Streamer::schedule(const Scene& s, FrameStats& st, bool load) {
   std::vector<Item> items;
   for (const auto& q : want) {
     if (!pool_.can_stage()) break;  // the staging ring is busy: the rest waits a frame
-    const bool inner = pool_.level(q) < last_level;
+    // Above the finest level a brick may have an Indexbrick or not (a coarse leaf), which its
+    // file says only once it is read: an index slot is reserved in case, released at commit
+    // if unused. Where every index slot is taken, one without goes on with a value slot only
+    // (else a coarse leaf asked for after the inner bricks took every index slot would never
+    // load: a stream of a sparse forest stopped short of converging, "limited by the budget"
+    // with the whole forest fitting), and one that comes back inner gets a slot at commit, or
+    // is asked for again as inner (needs_index_), which evicts for one.
+    const bool may_be_inner = pool_.level(q)<last_level, inner = needs_index_.count(q.key.packed())> 0;
     int32_t vs, is;
-    bool ok = pool_.reserve(inner, vs, is);
+    const auto reserve = [&] {
+      return pool_.reserve(may_be_inner, vs, is) || (may_be_inner && !inner && pool_.reserve(false, vs, is));
+    };
+    bool ok = reserve();
     while (!ok) {
       if (pool_.last_marked_frame() != pool_.frame()) {
         // No stamps from the frame just rendered: stamp the next one, and evict after it.
@@ -301,7 +311,7 @@ void Streamer::schedule(const Scene& s, FrameStats& st, bool load) {
       if (next_victim >= victims.size()) break;
       pool_.evict(victims[next_victim++]);
       ++st.evicted;
-      ok = pool_.reserve(inner, vs, is);
+      ok = reserve();
     }
     if (!ok) {
       st.budget_limited = !st.waiting_for_stamps;

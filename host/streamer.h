@@ -110,6 +110,9 @@ class Streamer {
   BrickPool& pool_;
   StreamOptions o_;
   std::set<uint64_t> pending_, failed_;
+  // Bricks above the finest level that came back with an Indexbrick while no index slot was
+  // free (loaded with a value slot only): from then on scheduled as inner, which evicts for one.
+  std::set<uint64_t> needs_index_;
   std::map<uint64_t, int> pending_parents_;  // parent -> children in flight: not evictable
   std::map<uint64_t, int> load_counts_;
   std::set<std::string> error_files_;

@@ -94,6 +94,32 @@ TEST(Streaming, ConvergedImageEqualsThePreloadedOneForEveryStrategy) {
   }
 }
 
+// A brick above the finest level may have no Indexbrick (a coarse leaf: every child collapsed),
+// which the streamer learns only once it is read. With the whole forest's index slots and no
+// more, a leaf scheduled after the inner bricks of its level took them all must still load:
+// it did not, and the stream stopped short of convergence, "limited by the budget".
+TEST(Streaming, CoarseLeavesLoadWhenTheInnerBricksHoldEveryIndexSlot) {
+  test::TempDir dir;
+  const Forest f = test::synth_forest(dir, SynthKind::Sparse, {24, 24, 24}, DType::Float32, 7, test::quiet_options(4));
+  const ForestMeta& m = f.meta();
+  ASSERT_EQ(m.depth, 3u);
+  ASSERT_LT(m.num_index_bricks, m.num_value_bricks - f.tree(0).levels.back().num_value_bricks)
+      << "no coarse leaf above the finest level: the case is not made";
+  const Scene s = test::test_scene(m, 32, 32);
+  vk::VulkanRenderer pre(options());
+  pre.load_forest(f);
+  for (auto strategy : {vk::Strategy::Level, vk::Strategy::Brick}) {
+    vk::VulkanRenderer r(options());
+    r.open_forest(f, 0);  // every brick's slots, no more
+    vk::StreamOptions so;
+    so.strategy = strategy;
+    vk::Streamer st(r, so);
+    converge(st, s, 12);
+    EXPECT_TRUE(test::identical(r.render(s), pre.render(s))) << vk::strategy_name(strategy);
+    EXPECT_TRUE(st.errors().empty());
+  }
+}
+
 TEST(Streaming, LoadsExactlyTheBricksTheRaysReach) {
   test::TempDir dir;
   const Forest f = small_forest(dir);
