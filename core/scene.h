@@ -76,8 +76,10 @@ struct RenderParams {
   bool neighbour_reuse = true;  // reuse a corner's traversal for the others (exact)
   // Level step (RENDERING.md "Level step"): where a sample's first corner reads a stand-in (a
   // parent's cell for a brick not resident, or a LOD cut's cell) of 2^l voxels, only every 2^l-th
-  // sample index is taken, its opacity corrected for 2^l steps. DVR and MIP; an option, off.
-  bool level_step = false;
+  // sample index is taken, its opacity corrected for 2^l steps. DVR and MIP. On by default:
+  // it changes only stand-in samples (a complete pool without LOD is the fixed-step image bit
+  // for bit), and on every volume of the benchmark matrix a stream reaches each image sooner.
+  bool level_step = true;
   // Adaptive step (SEMANTICS.md): where the TF's opacity over the range of the brick a sample's
   // first corner comes from is low, only every 2^m-th sample is taken (m <= 3, from
   // step_class()), standing for 2^m steps whose joint opacity cannot exceed this tolerance.

@@ -489,7 +489,11 @@ Image VulkanRenderer::render(const Scene& s) {
   const bool coarse = m.is_forest && !flat && m.pool->coarse_table_fits();
   bool lod = m.is_forest && p.lod_pixels > 0, cut = false;
   if (m.is_forest) {
-    const bool table_usable = block_records && m.block_table && !probe && !m.pool->marking() && table_cells &&
+    // Skips stay exact only from the skip blocks, which are written with the cut: the shader's
+    // skip walk knows no cut (it would skip by the bounds of bricks below it, whose samples read
+    // the cut's means), and MIP has no skip blocks.
+    const bool cut_skips = !p.culling || (p.mode != RenderMode::Mip && m.skip_table && m.pool->skip_blocks_fit());
+    const bool table_usable = block_records && m.block_table && !probe && !m.pool->marking() && table_cells && cut_skips &&
                               (flat || (coarse && m.pool->coarse_table_fits(true)));
     const BrickPool::LodCut lc = lod && m.lod_check && !probe ? m.pool->set_lod(&fp) : m.pool->set_lod(nullptr);
     if (lod && m.lod_check && !probe && (lc == BrickPool::LodCut::None || (lc == BrickPool::LodCut::Cut && table_usable))) {

@@ -220,9 +220,14 @@ void walk_to(ivec3 v) {
   if (kMarkUsed && g_id.y != start) used[g_id.y] = uint(P.stream.x);
 }
 
+// Without block records: the child entries that the walks of the last sample's corners 1-7
+// found missing, held until sample_done() knows whether the sample was taken.
+bool g_holding = false, g_held = false;
+ivec4 g_hold_a = ivec4(-1), g_hold_b = ivec4(-1);
+
 float fetch(ivec3 v) {
   walk_to(v);
-  request_entry(g_missing);
+  if (!g_holding) request_entry(g_missing);
   int nlog = P.forest.y;
   ivec3 cc = (v - g_org.xyz) >> g_id.z;
   return pool_value((g_id.y << (3 * nlog)) | (cc.z << (2 * nlog)) | (cc.y << nlog) | cc.x);
@@ -308,6 +313,7 @@ int g_blk_lin = 0;  // bit b: block b's cells are voxels (lin 1); a mask, not an
 int g_stand_mask = 0;  // bit b: block b's cell stands in for a child (the level step's test)
 int g_miss_mask = 0;          // bit b: block b's walk found a brick missing, not yet asked for
 int g_cneed = 0, g_gneed = 0;  // the blocks the last sample's corners / gradient taps touch
+int g_c0 = 0;                  // ... and the one its first corner lies in (a bit)
 ivec3 g_split = ivec3(0);  // per axis, the first voxel of the upper block
 ivec3 g_key_lo = ivec3(-1), g_key_hi = ivec3(-1);  // the blocks the records hold
 int g_walked = 0;  // bit b: block b's record is set up
@@ -424,13 +430,27 @@ void blocks_for(ivec3 i0, ivec3 i1, ivec3 lo, ivec3 hi, bool gradient) {
 #if BT_TABLE
 void table_requests(int need);
 #endif
-void sample_done(bool gradient) {
+// A sample the level or adaptive step does not take (one the march lands on after a skip or a
+// crop: the jumps step over the others) asks only for its first corner's brick, which its walk
+// needed to find that out (SEMANTICS.md "Progress and equality"): so whichever skip boxes a path
+// has, the requests are the same.
+void sample_done(bool gradient, bool taken) {
+  int need = taken ? g_cneed | (gradient ? g_gneed : 0) : g_c0;
 #if BT_TABLE
-  if (kDefer && kRequests) table_requests(g_cneed | (gradient ? g_gneed : 0));
+  if (kDefer && kRequests) table_requests(need);
   return;
 #endif
+#if !BT_VARIANT_BLOCKS
+  if (g_held) {  // sample_at() held the requests of corners 1-7
+    g_held = false;
+    if (taken) {
+      for (int i = 0; i < 4; ++i) request_entry(g_hold_a[i]);  // constant bounds: unrolled
+      for (int i = 0; i < 3; ++i) request_entry(g_hold_b[i]);
+    }
+  }
+#endif
   if (!kBlocks || !kDefer || !kRequests) return;
-  int req = (g_cneed | (gradient ? g_gneed : 0)) & g_miss_mask;
+  int req = need & g_miss_mask;
   g_miss_mask &= ~req;
   // One iteration per distinct missing child, not per block: the blocks of one coarse cell all
   // find the same child missing (a roots-only frame is made of such cells), and a SIMD group
@@ -707,6 +727,7 @@ float sample_at(vec3 p, out float v[8]) {
   table_blocks(kShading && kTaps ? lo : i0);
   if (kRequests) {  // DVR asks in sample_done(), once it knows whether it took the gradient
     table_needs(i0, i1, lo, taps_hi(p), kShading && kTaps && kDefer);
+    g_c0 = 1 << ((i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0));
     if (!kDefer) table_requests(g_cneed);
   }
   g_cell_log = 0;
@@ -732,6 +753,7 @@ float sample_at(vec3 p, out float v[8]) {
   if (kShading && kTaps) blocks_for(i0, i1, taps_lo(p), taps_hi(p), kDefer);
   else blocks_for(i0, i1, i0, i1, false);
   int b = (i0.x >= g_split.x ? 1 : 0) | (i0.y >= g_split.y ? 2 : 0) | (i0.z >= g_split.z ? 4 : 0);
+  g_c0 = 1 << b;
   ivec4 cell = block_cell(b);
   g_cell_lo = cell.xyz;
   g_cell_log = cell.w;
@@ -746,9 +768,17 @@ float sample_at(vec3 p, out float v[8]) {
   g_stand = g_walk_stand;
   g_cell_log = g_id.z;
   g_cell_lo = g_org.xyz + (((i0 - g_org.xyz) >> g_id.z) << g_id.z);
+  // Whether the level or adaptive step takes the sample is known after it (sample_done): until
+  // then the other corners' requests are held.
+  g_holding = kDefer && kRequests && (P.image.w & (BT_FLAG_LEVEL_STEP | BT_FLAG_ADAPTIVE)) != 0;
+  g_held = g_holding;
   // A constant bound: unrolled, so that it adds nothing to lavapipe's loop-iteration budget.
-  for (int i = 1; i < 8; ++i)
+  for (int i = 1; i < 8; ++i) {
     v[i] = voxel_at(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
+    if (i < 5) g_hold_a[i - 1] = g_missing;
+    else g_hold_b[i - 5] = g_missing;
+  }
+  g_holding = false;
   return trilinear(v, p - floor(p));
 #endif
 }

@@ -70,7 +70,7 @@ float voxel(int x, int y, int z) {
 
 float voxel_at(ivec3 v) { return voxel(v.x, v.y, v.z); }
 void gradient_taps(vec3 p) {}
-void sample_done(bool gradient) {}
+void sample_done(bool gradient, bool taken) {}
 
 float sample_at(vec3 p, out float v[8]) {
   ivec3 i0, i1;

@@ -313,6 +313,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
           vec4 tf = tf_lookup(v);
           float hs = h;
           int lstep = 0, k_next = k + 1;
+          bool taken = true;
 #ifdef BT_LEVEL_STEP
           // Spacing 2^l (SEMANTICS.md "Level step", "Adaptive step"): a sample is taken at the
           // multiples of 2^l and where its first corner enters the box that shares the spacing,
@@ -320,7 +321,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
           // jumps to.
           lstep = step_log();
           if (lstep > 0) {
-            bool taken = (k & ((1 << lstep) - 1)) == 0 ||
+            taken = (k & ((1 << lstep) - 1)) == 0 ||
                          !in_tree_box(point_at(o, d, t0 + (float(k - 1) + j) * h), g_step_lo, g_step_lo + (1 << g_step_box));
             k_next = min(level_next(o, d, t0, j, h, k, lstep, g_step_lo, g_step_box), k_stop);
             if (!taken) tf.a = 0.0;
@@ -335,7 +336,7 @@ vec4 march_dvr(vec3 o, vec3 d, float j, int idx) {
             c += w * rgb;
             acc += w;
           }
-          sample_done(kShading && kTaps && tf.a > 0.0);
+          sample_done(kShading && kTaps && tf.a > 0.0, taken);
           if (acc >= P.march.y) {
             done = true;
             break;

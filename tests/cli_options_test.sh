@@ -102,4 +102,14 @@ for bad in -0.1 1 nan abc; do
 done
 sed 's/"adaptive": 0.3[0-9]*/"adaptive": 2.5/' "$tmp/ad.json" >"$tmp/adbad.json"
 check "a scene with a tolerance out of range names the file" 'one_line_error 1 "adbad.json.*adaptive must be a tolerance" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --scene "$tmp/adbad.json"'
+# The level step is on by default: the roots-only first frame differs from --fixed-step's, and a
+# stream converges to the same image either way (a complete pool has no stand-ins).
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/ls1.exr" --size 40 --frames 1 >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/fs1.exr" --size 40 --frames 1 --fixed-step --save-scene "$tmp/fs.json" >/dev/null
+check "the first frame steps its stand-ins at their own size by default" '! "$bin/bt-compare" "$tmp/ls1.exr" "$tmp/fs1.exr" -t 2e-3 >/dev/null'
+check "a saved scene keeps --fixed-step" 'grep -q "\"level_step\": false" "$tmp/fs.json"'
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/lsc.exr" --size 40 --until-converged >/dev/null
+"$bin/bt-render" "$tmp/f.btf" -o "$tmp/fsc.exr" --size 40 --until-converged --fixed-step >/dev/null
+check "with and without the level step a stream converges to the same image" '"$bin/bt-compare" "$tmp/lsc.exr" "$tmp/fsc.exr" -t 0 >/dev/null'
+check "--fixed-step and --level-step together are a usage error" 'one_line_error 2 "fixed-step" "$bin/bt-render" "$tmp/f.btf" -o "$tmp/x.png" --fixed-step --level-step'
 finish

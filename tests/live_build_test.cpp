@@ -96,7 +96,11 @@ TEST(LiveBuild, FirstFrameOfStandInsIsTheBuiltForestsRootsFrame) {
   const Forest built = Forest::open(dir / "f.btf");
   layout.value_min = si.value_min, layout.value_max = si.value_max, layout.histogram = si.histogram;
   const Forest live = Forest::live(layout, dir / "live.btf", std::move(si.roots));
-  const Scene s = test::test_scene(built.meta(), 40, 36);
+  Scene s = test::test_scene(built.meta(), 40, 36);
+  // The built roots' cells stand in for children, which the level step samples at the cells'
+  // spacing; a stand-in tree has no children, so its cells are final. At the fixed step both
+  // are the same samples of the same values.
+  s.params.level_step = false;
   vk::VulkanRenderer a(test::vulkan_options()), b(test::vulkan_options());
   a.open_forest(live, 0);
   b.open_forest(built, 0);

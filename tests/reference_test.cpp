@@ -326,6 +326,9 @@ TEST(ReferenceProgressive, RootsOnlyEqualsVolumeOfRootAverages) {
   for (bool cull : {false, true}) {
     Scene s = test_scene(f.meta(), 40);
     s.params.culling = cull;
+    // The dense volume of averages has no stand-ins: the level step would sample the roots'
+    // cells at their own spacing, and only the fixed step's samples are the dense volume's.
+    s.params.level_step = false;
     const Image progressive = ref::render_forest(fd, s, &roots);
     const Image coarse = ref::render_dense(ref::dense_from_forest(f, 0), frame_of(f.meta()), s);
     EXPECT_TRUE(test::identical(progressive, coarse)) << "culling " << cull;

@@ -64,9 +64,12 @@ int main(int argc, char** argv) {
         } catch (const std::exception&) {}
         return "--lod-pixels must be a number >= 0, not '" + v + "'";
       });
-  bool level_step = false;
+  bool level_step = false, fixed_step = false;
   app.add_flag("--level-step", level_step,
-               "where a sample reads a coarse stand-in (a brick not yet streamed, a LOD cut), step at that level's cell size");
+               "where a sample reads a coarse stand-in (a brick not yet streamed, a LOD cut), step at that level's cell size "
+               "(the default; overrides a scene's \"level_step\": false)");
+  app.add_flag("--fixed-step", fixed_step, "the fixed step everywhere, also in stand-ins (no level step)")
+      ->excludes("--level-step");
   float adaptive = -1;
   app.add_option("--adaptive", adaptive,
                  "adaptive step tolerance in [0, 1): in bricks whose values the TF keeps faint, take every 2nd to 8th "
@@ -290,7 +293,7 @@ int main(int argc, char** argv) {
     }
     if (step > 0) scene.params.step = step;
     if (lod >= 0) scene.params.lod_pixels = lod;
-    if (level_step) scene.params.level_step = true;
+    if (level_step || fixed_step) scene.params.level_step = level_step;
     if (adaptive >= 0) scene.params.adaptive = adaptive;
     if (no_shading) scene.params.shading.enabled = false;
     if (!gradient.empty()) bt::parse_gradient(gradient, scene.params.shading.gradient);

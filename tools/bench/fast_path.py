@@ -4,8 +4,8 @@
 path"): the real volumes of ../shared/data where present, a sparse and a dense synthetic volume
 (EDGE^3 float32), with --big a 1024^3 float32 one; each unshaded and shaded, fully resident; plus
 streaming frames (the frames of a streamed render before it converges, pools partly resident)
-and LOD frames (--lod-pixels 1, resident); streaming and LOD frames also with --level-step
-(pass --states to choose). Per row the frame time of the bricktree shader over
+and LOD frames (--lod-pixels 1, resident); streaming and LOD frames also with --fixed-step
+(the level step is the default since session 27; pass --states to choose). Per row the frame time of the bricktree shader over
 the dense shader's on the same raw volume and scene: medians of --reps alternated rounds of
 `bt-render --repeat` (streaming: the median render_ms of the frames before convergence, from
 --stats, less the pipeline creation a frame holds where the build reports it). With --base-bin, the same rows for an older build too, side by side. Prints every
@@ -54,8 +54,8 @@ def main():
     bins = {"new": a.bin}
     if a.base_bin:
         bins["base"] = a.base_bin
-    # Builds before session 23 lack --level-step: their level-step rows are left out.
-    level_step = {b: "--level-step" in subprocess.run([f"{d}/bt-render", "--help"], capture_output=True, text=True).stdout for b, d in bins.items()}
+    # Builds before session 27 lack --fixed-step (their default was the fixed step): those rows are left out.
+    level_step = {b: "--fixed-step" in subprocess.run([f"{d}/bt-render", "--help"], capture_output=True, text=True).stdout for b, d in bins.items()}
     rows, worst = [], None
     with tempfile.TemporaryDirectory() as tmp:
         raws = benchlib.matrix_raws(a.bin, a.data, tmp, [a.edge] + ([1024] if a.big else []), a.only)
@@ -70,14 +70,14 @@ def main():
                     "resident": ([forest, "--preload"], "repeat"),
                     "streaming": ([forest], "stream"),
                     "lod 1 px": ([forest, "--preload", "--lod-pixels", "1"], "repeat"),
-                    "streaming + level step": ([forest, "--level-step"], "stream"),
-                    "lod 1 px + level step": ([forest, "--preload", "--lod-pixels", "1", "--level-step"], "repeat"),
+                    "streaming, fixed step": ([forest, "--fixed-step"], "stream"),
+                    "lod 1 px, fixed step": ([forest, "--preload", "--lod-pixels", "1", "--fixed-step"], "repeat"),
                 }
                 dense_cmd = {b: [f"{d}/bt-render", raw, "-o", out, "--repeat", str(a.repeat)] + size + shade for b, d in bins.items()}
                 for state, (args, how) in scenes.items():
                     if state not in a.states.split(","):
                         continue
-                    state_bins = {b: d for b, d in bins.items() if b == "new" or "level step" not in state or level_step[b]}
+                    state_bins = {b: d for b, d in bins.items() if b == "new" or "fixed step" not in state or level_step[b]}
                     t = {b: {"tree": [], "dense": []} for b in state_bins}
                     for r in range(a.reps):
                         for b, d in state_bins.items():

@@ -14,8 +14,9 @@ the CPU reference's dense renderer where it fits in memory as float; beyond that
 measured: the time to read the raw file once (no renderer can show the volume sooner). The floor
 is reported beside the baseline in every row.
 
-With --level-step, a second bricktree configuration renders the same first frame with the level
-step (docs/RENDERING.md "Level step": samples in the roots' stand-in cells at the cells' spacing),
+The bricktree renders with its defaults, the level step among them (docs/SEMANTICS.md: samples in
+the roots' stand-in cells at the cells' spacing). With --fixed-step, a second bricktree
+configuration renders the same first frame at the fixed step everywhere (bt-render --fixed-step),
 and the table gives both, each against the dense baseline."""
 import argparse
 import csv
@@ -66,7 +67,7 @@ def main():
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--size", type=int, default=256, help="image width (and height, unless --height)")
     ap.add_argument("--height", type=int, default=0, help="image height (default: --size)")
-    ap.add_argument("--level-step", action="store_true", help="also the bricktree's first frame with --level-step")
+    ap.add_argument("--fixed-step", action="store_true", help="also the bricktree's first frame with --fixed-step")
     ap.add_argument("--only", nargs="+", metavar="VOLUME", help="only these volumes (e.g. 2048c_uint8)")
     ap.add_argument("--csv", default="out/bench/first_frame.csv")
     a = ap.parse_args()
@@ -96,8 +97,8 @@ def main():
         raw_bytes = n ** 3 * TYPE_BYTES[dtype]
         common = ["-o", img, "--size", str(a.size), "--height", str(height)]
         configs = {"bricktree, first frame": [f"{a.bin}/bt-render", forest, "--frames", "1"] + common}
-        if a.level_step:
-            configs["bricktree, first frame, level step"] = [f"{a.bin}/bt-render", forest, "--frames", "1", "--level-step"] + common
+        if a.fixed_step:
+            configs["bricktree, first frame, fixed step"] = [f"{a.bin}/bt-render", forest, "--frames", "1", "--fixed-step"] + common
         # Eight texel-buffer segments on lavapipe: of 512 MiB of floats (the volume held twice as
         # float, host and device), or of 2 GiB of integer voxels as stored (held once).
         if dtype != "float32" and n ** 3 * TYPE_BYTES[dtype] <= min(8 * (2 << 30), mem // 2):
@@ -128,10 +129,10 @@ def main():
         med = {k: statistics.median(v) for k, v in times.items()}
         bt = med["bricktree, first frame"]
         dense_k = next((k for k in med if k.startswith("dense baseline")), "dense floor: read the raw file")
-        ls = med.get("bricktree, first frame, level step")
+        ls = med.get("bricktree, first frame, fixed step")
         table.append((name, raw_bytes, bt, ls, dense_k, med[dense_k], med["dense floor: read the raw file"]))
     print(f"time to first frame ({'cold' if a.cold else 'warm'} page cache, {a.size}x{height}, median of {a.reps}, rev {rev}, {machine})")
-    print(f"{'volume':16s} {'raw GiB':>8s} {'bricktree s':>12s} {'level step s':>13s} {'dense s':>9s} {'ratio':>7s} {'ratio ls':>9s} {'read-floor s':>13s} {'ratio':>7s}  dense is")
+    print(f"{'volume':16s} {'raw GiB':>8s} {'bricktree s':>12s} {'fixed step s':>13s} {'dense s':>9s} {'ratio':>7s} {'ratio fs':>9s} {'read-floor s':>13s} {'ratio':>7s}  dense is")
     for name, b, bt, ls, dk, d, fl in table:
         lss, lsr = (f"{ls:13.3f}", f"{d / ls:8.1f}x") if ls else (f"{'-':>13s}", f"{'-':>9s}")
         print(f"{name:16s} {b / 2**30:8.3f} {bt:12.3f} {lss} {d:9.3f} {d / bt:6.1f}x {lsr} {fl:13.3f} {fl / bt:6.1f}x  {dk}")

@@ -307,6 +307,11 @@ def main():
         lambda r: [r["volume"], r["shading"], r["sampling"], r["ms"], r["ratio_to_fixed"], r["psnr_vs_gold"]],
         "tools/bench/adaptive.py: frame time of the adaptive step (SEMANTICS.md) and of longer fixed steps against the "
         "fixed step 0.5, alternated, and their error against the gold"))
+    parts.append("## Level step by default\n\n" + section_simple(
+        a.bench, "refine.csv", ["volume", "config", "first frame s", "first dB", "converged s", "mean dB", "frames"],
+        lambda r: [r["volume"], r["config"], r["first_s"], r["first_db"], r["converged_s"], r["mean_db"], r["frames"]],
+        "tools/bench/refine.py: streamed from the roots, the fixed step against the level step (the default), alternated; "
+        "PSNR against the gold per frame, its mean over the stream (each frame held until the next)"))
     accuracy = []
     for f in sorted(os.listdir(a.bench)):
         if f.startswith("speed_accuracy") and f.endswith(".csv"):

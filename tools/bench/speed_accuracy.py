@@ -7,8 +7,8 @@ Knobs, one at a time from the defaults (N 4, lossless, LOD off, step 0.5, every 
 collapse threshold (fractions of the value range), lod_pixels, step, brick size N, the gradient
 (forward differences and the analytic gradient, at step 0.5 and 1.0), the adaptive step's
 tolerance (at step 0.5 and 1.0), and seconds of
-progressive streaming from the roots (`--time-budget`); lod_pixels and streaming also with the
-level step (docs/RENDERING.md "Level step"). Time is bt-render's own render time of a
+progressive streaming from the roots (`--time-budget`); lod_pixels and streaming with the level
+step (the default, docs/SEMANTICS.md) and with `--fixed-step`. Time is bt-render's own render time of a
 preloaded frame (Vulkan, this machine's device), or for streaming the seconds granted. Error is
 against gold (the CPU reference on the dense volume, lossless, no LOD, step / 4): RMSE and PSNR
 in linear RGB and mean FLIP, from tools/charts/image_error.py. Run with the chart tooling's
@@ -110,7 +110,7 @@ def main():
             point("threshold", t, forest(4, t), ["--preload"])
         for lod in lods[1:]:
             point("lod_pixels", lod, forest(4, 0.0), ["--preload", "--lod-pixels", str(lod)])
-            point("lod + level step", lod, forest(4, 0.0), ["--preload", "--lod-pixels", str(lod), "--level-step"])
+            point("lod, fixed step", lod, forest(4, 0.0), ["--preload", "--lod-pixels", str(lod), "--fixed-step"])
         for st in steps:
             if st != 0.5:
                 point("step", st, forest(4, 0.0), ["--preload", "--step", str(st)])
@@ -125,7 +125,7 @@ def main():
                 point("brick size", n, forest(n, 0.0), ["--preload"])
         for b in budgets:
             point("streaming s", b, forest(4, 0.0), ["--time-budget", str(b)], seconds=b)
-            point("streaming + level step", b, forest(4, 0.0), ["--time-budget", str(b), "--level-step"], seconds=b)
+            point("streaming, fixed step", b, forest(4, 0.0), ["--time-budget", str(b), "--fixed-step"], seconds=b)
     benchlib.write_csv(a.csv, rows)
     try:
         import matplotlib
@@ -135,8 +135,8 @@ def main():
         print("speed_accuracy.py: matplotlib missing: no chart (scripts/chart-deps.sh installs it)")
         return 0
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    markers = {"gradient": "P", "gradient, step 1": "X", "adaptive": "*", "adaptive, step 1": "h", "threshold": "s", "lod_pixels": "^", "lod + level step": ">", "step": "o", "brick size": "D", "streaming s": "v",
-               "streaming + level step": "<"}
+    markers = {"gradient": "P", "gradient, step 1": "X", "adaptive": "*", "adaptive, step 1": "h", "threshold": "s", "lod_pixels": "^", "lod, fixed step": ">", "step": "o", "brick size": "D", "streaming s": "v",
+               "streaming, fixed step": "<"}
     pts = [(float(r["seconds"]), float(r["psnr"])) for r in rows]
     for knob, m in markers.items():
         sel = [r for r in rows if r["knob"] == knob]
