@@ -34,6 +34,9 @@ void write_png_rgb8(const std::string& path, int width, int height, const unsign
   img.width = png_uint_32(width);
   img.height = png_uint_32(height);
   img.format = PNG_FORMAT_RGB;
+  // Speed over size: libpng's default filters and zlib level took 85 ms of a 1024x768 first
+  // frame's 0.8 s (the image is the product a user waits for, not an archive).
+  img.flags |= PNG_IMAGE_FLAG_FAST;
   if (!png_image_write_to_file(&img, path.c_str(), 0, rgb, 0, nullptr)) {
     const std::string why = img.message;
     png_image_free(&img);

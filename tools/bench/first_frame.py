@@ -68,6 +68,8 @@ def main():
     ap.add_argument("--size", type=int, default=256, help="image width (and height, unless --height)")
     ap.add_argument("--height", type=int, default=0, help="image height (default: --size)")
     ap.add_argument("--fixed-step", action="store_true", help="also the bricktree's first frame with --fixed-step")
+    ap.add_argument("--floor-only", action="store_true",
+                    help="leave the dense renderer out, keep its floor (minutes a run for the big volumes; the floor bounds it below)")
     ap.add_argument("--only", nargs="+", metavar="VOLUME", help="only these volumes (e.g. 2048c_uint8)")
     ap.add_argument("--csv", default="out/bench/first_frame.csv")
     a = ap.parse_args()
@@ -101,7 +103,9 @@ def main():
             configs["bricktree, first frame, fixed step"] = [f"{a.bin}/bt-render", forest, "--frames", "1", "--fixed-step"] + common
         # Eight texel-buffer segments on lavapipe: of 512 MiB of floats (the volume held twice as
         # float, host and device), or of 2 GiB of integer voxels as stored (held once).
-        if dtype != "float32" and n ** 3 * TYPE_BYTES[dtype] <= min(8 * (2 << 30), mem // 2):
+        if a.floor_only:
+            pass
+        elif dtype != "float32" and n ** 3 * TYPE_BYTES[dtype] <= min(8 * (2 << 30), mem // 2):
             configs["dense baseline (vulkan)"] = [f"{a.bin}/bt-render", raw] + common
         elif n ** 3 * 4 <= 8 * (512 << 20) and 2 * n ** 3 * 4 <= mem // 2:
             configs["dense baseline (vulkan)"] = [f"{a.bin}/bt-render", raw] + common

@@ -14,6 +14,9 @@ import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from integrity_cost import cpu_model  # noqa: E402
+
 
 def start_xvfb():
     # Xvfb picks a free display and writes its number to the pipe once it accepts connections.
@@ -102,7 +105,7 @@ def main():
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() or "unknown"
     for r in rows:
         r["rev"] = rev
-        r["machine"] = f"{os.uname().nodename} {os.cpu_count()} cores"
+        r["machine"] = f"{cpu_model()}, {os.cpu_count()} cores"
     with open(a.csv + ".partial", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()
@@ -114,7 +117,7 @@ def main():
               f"{r['motion_render_fps']:.1f} fps) at scale {r['motion_scale']:.2f}; "
               f"full-resolution frame {r['still_full_frame_ms']:.0f} ms ({r['still_over_motion']:.1f}x a motion frame); "
               f"converged {conv} after the motion stopped")
-    print(f"csv: {a.csv}")
+    print(f"CPU: {cpu_model()}, {os.cpu_count()} cores; rev {rev}; csv: {a.csv}")
 
 
 if __name__ == "__main__":
