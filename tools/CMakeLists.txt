@@ -11,7 +11,7 @@ foreach(tool bt-build bt-info bt-extract bt-synth)
 endforeach()
 target_link_libraries(bt-build PRIVATE bt_readers)
 
-add_executable(bt-render bt_render.cpp)
+add_executable(bt-render bt_render.cpp render_cli.cpp render_input.cpp render_output.cpp)
 target_link_libraries(bt-render PRIVATE bt_tool_common bt_reference bt_image bt_vulkan bt_readers)
 # MPI (OpenMPI from Debian) is optional: with it, `mpirun -n K bt-build` shares a build's trees
 # among K processes and `mpirun -n K bt-render` renders slabs of trees sort-last
