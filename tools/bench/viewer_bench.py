@@ -21,7 +21,8 @@ from integrity_cost import cpu_model  # noqa: E402
 def start_xvfb():
     # Xvfb picks a free display and writes its number to the pipe once it accepts connections.
     r, w = os.pipe()
-    p = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", "1920x1200x24", "-nolisten", "tcp"], pass_fds=(w,),
+    # -noreset: a bt-view that connects while the server resets after the last client left fails.
+    p = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", "1920x1200x24", "-nolisten", "tcp", "-noreset"], pass_fds=(w,),
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(w)
     with os.fdopen(r) as f:
