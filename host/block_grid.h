@@ -8,11 +8,14 @@
 
 namespace bt::vk {
 
-// At most this share of the pool's budget, on top of it (or 1 MiB, for small pools of
-// heavily collapsed forests): at N 4 a block is 64 voxels, so the block table is a 64th of
-// float32 values and a 16th of uint8 ones (and its skip companion a byte per block).
+// At most this share of the pool's budget, on top of it, or 16 MiB whatever the pool: at N 4 a
+// block is 64 voxels, so the block table is a 64th of float32 values and a 16th of uint8 ones
+// (and its skip companion a byte per block). The floor is for small pools of heavily collapsed
+// forests, whose frames need the block table's skip boxes most: a sparse 256^3 float32 forest
+// of 3.6 MB needs 2.5 MB of tables, and its frames took 2.3x as long with the coarse table
+// (session 28). A constant, so it does not grow with the volume.
 constexpr size_t kBlockTableShare = 8;
-constexpr size_t kBlockTableFloor = size_t(1) << 20;
+constexpr size_t kBlockTableFloor = size_t(16) << 20;
 
 inline int64_t blocks_per_axis(uint64_t voxels, uint64_t width) { return int64_t((voxels + width - 1) / width); }
 

@@ -93,9 +93,12 @@ class BrickPool {
   // the volume, where every walk into it ends without LOD, so that the shader reads that instead
   // of walking; in a pool that can miss, also per block the child entry its walks find missing
   // (what they would ask for). Allowed an eighth of the budget on top of it (a 64th of float32
-  // values at N 4; at least 1 MiB) and one texel view.
+  // values at N 4; at least kBlockTableFloor, 16 MiB) and one texel view.
   size_t block_table_entries() const;
   bool block_table_fits() const;
+  // The bytes the tables may take together (table_share); the floor 0 restores kBlockTableFloor.
+  size_t table_share() const;
+  void set_table_floor(size_t bytes) { table_floor_ = bytes; }
   // Rewrites the table if the pool changed since (between frames); throws where !fits.
   void update_block_table();
   // The table, or 16 bytes before the first update (every pipeline binds it).
@@ -112,8 +115,8 @@ class BrickPool {
   // skip_box's walk finds without LOD: a skip box is that brick's box). Any pool state; within
   // skip_blocks_fit(): a byte a block, in the block table's bytes or beside the coarse table in
   // the same share. Where the block table is current, also one-block boxes for the other
-  // blocks whose own values and far neighbours' pass the test (skip_block_boxes; not from the
-  // coarse table: on a sparse 256^3 volume they made its frames 1.5x slower, unexplained).
+  // blocks whose own values and far neighbours' pass the test, merged into boxes of N^3 blocks
+  // and coarser where whole groups pass (skip_block_boxes; not from the coarse table).
   bool skip_blocks_fit() const;
   // The LOD cut (host/lod_cut.cpp, RENDERING.md "LOD cut"): where the walks of a frame with
   // these parameters stop for LOD, decided per resident brick. None: no walk stops (the frame
@@ -257,7 +260,7 @@ class BrickPool {
   std::unordered_map<int32_t, int32_t> ring_of_;     // value slot -> ring slot, until flushed
   std::vector<std::pair<int32_t, int32_t>> copies_;  // (ring slot, value slot) committed
   uint32_t cells_ = 0;
-  size_t vbytes_ = 0, bytes_ = 0;
+  size_t vbytes_ = 0, bytes_ = 0, table_floor_ = 0;
   int segment_shift_ = 0;
   uint32_t texel_words_ = 4;
   size_t missing_ = 0;  // child entries of resident nodes that are missing

@@ -44,8 +44,8 @@ size_t BrickPool::coarse_table_entries() const {
 // bricks per N^2 block.
 bool BrickPool::coarse_table_fits(bool cut) const {
   const size_t entries = coarse_table_entries(), bytes = entries * sizeof(CoarseRecord) * (1 + (cut ? mask_texels(cells_) : 0));
-  return meta_.depth >= 2 && bytes <= std::max(bytes_ / kBlockTableShare, kBlockTableFloor) &&
-         bytes <= ctx_.max_texel_view_bytes(sizeof(CoarseRecord)) && entries < (size_t(1) << 31);
+  return meta_.depth >= 2 && bytes <= table_share() && bytes <= ctx_.max_texel_view_bytes(sizeof(CoarseRecord)) &&
+         entries < (size_t(1) << 31);
 }
 
 void BrickPool::update_coarse_table() {

@@ -96,6 +96,7 @@ struct VulkanRenderer::Impl {
   uint64_t runs_generation = ~uint64_t(0);  // the pool generation runs_pay was found for
   bool runs_pay = true;
   bool blocks = true, block_table = true, block_quads = true, force_coarse = false, skip_table = true, lod_check = true;
+  size_t table_floor = 0;
   bool read_table = false;   // the last frame's blocks came from the block table
   bool read_quads = false;   // ... four records to a texel
   bool read_coarse = false;  // ... from the coarse table
@@ -126,6 +127,7 @@ struct VulkanRenderer::Impl {
         force_coarse(o.force_coarse_table),
         skip_table(o.skip_table),
         lod_check(o.lod_check),
+        table_floor(o.table_floor),
         cull_everything(o.debug_cull_everything),
         pass_iterations(o.debug_pass_iterations),
         run_steps(o.debug_run_steps),
@@ -217,6 +219,7 @@ void VulkanRenderer::open_forest(const Forest& f, size_t budget_bytes) {
   m.reader = std::make_unique<BrickReader>(*m.forest);
   m.pool = std::make_unique<BrickPool>(m.ctx, *m.forest, budget_bytes, m.segment_bytes_opt, m.staging, m.child_segment_bytes_opt,
                                        m.texel_words);
+  m.pool->set_table_floor(m.table_floor);
   m.runs_generation = ~uint64_t(0);  // a new pool counts its generations from 0 again
   bt::trace("pool allocated");
   m.is_forest = true;

@@ -47,6 +47,9 @@ struct RendererOptions {
   bool block_quads = true;
   // Tests: the coarse table (BrickPool::coarse_table) even where the block table fits.
   bool force_coarse_table = false;
+  // Tests: the tables' floor (BrickPool::set_table_floor; 0: kBlockTableFloor), so that small
+  // forests test the coarse table and the quads' fit.
+  size_t table_floor = 0;
   // LOD decided per brick before the frame (BrickPool::set_lod): a frame where no walk stops is
   // rendered without LOD, one whose stops are all sure reads the tables written with the cut;
   // off only to test that this changes nothing (every LOD frame walks).

@@ -5,7 +5,7 @@ include(GoogleTest)
 add_executable(bt_tests
   test_util.cpp
   format_test.cpp roundtrip_test.cpp semantics_test.cpp lossy_test.cpp
-  corruption_test.cpp builder_options_test.cpp live_build_test.cpp reference_test.cpp vulkan_test.cpp streaming_test.cpp modes_test.cpp sort_last_test.cpp large_volume_test.cpp stability_test.cpp pool_prefault_test.cpp mapped_read_test.cpp output_guard_test.cpp lod_check_test.cpp level_step_test.cpp gradient_test.cpp skip_rule_test.cpp adaptive_step_test.cpp)
+  corruption_test.cpp builder_options_test.cpp live_build_test.cpp reference_test.cpp vulkan_test.cpp streaming_test.cpp modes_test.cpp sort_last_test.cpp large_volume_test.cpp stability_test.cpp pool_prefault_test.cpp mapped_read_test.cpp output_guard_test.cpp lod_check_test.cpp level_step_test.cpp gradient_test.cpp skip_rule_test.cpp adaptive_step_test.cpp skip_boxes_test.cpp)
 target_link_libraries(bt_tests PRIVATE bt_core bt_reference bt_image bt_vulkan GTest::gtest_main)
 target_compile_definitions(bt_tests PRIVATE
   BT_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets"

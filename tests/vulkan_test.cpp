@@ -779,11 +779,13 @@ TEST(VulkanExactness, CoarseTableChangesNothingUint8Partial) {
 }
 
 // Where the block table does not fit its share (a sparse 224^3 uint8 forest: few value bricks
-// for 175616 blocks), the renderer reads the coarse table by itself, and skips from the skip
+// for 175616 blocks, with the floor at 1 MiB, as before session 28: at 16 MiB the forest would
+// have to be 480^3), the renderer reads the coarse table by itself, and skips from the skip
 // blocks beside it, with the images of walks that skip by walking too.
 TEST(VulkanExactness, CoarseTableWhereTheBlockTableDoesNotFit) {
   test::TempDir dir;
   vk::RendererOptions table = test_options(), walked = test_options();
+  table.table_floor = size_t(1) << 20;
   walked.block_table = false;
   walked.skip_table = false;
   vk::VulkanRenderer on(table), off(walked);
@@ -822,6 +824,7 @@ TEST(VulkanExactness, BlockQuadsChangeNothing) {
   vk::RendererOptions quads = test_options(), single = test_options();
   quads.runs = single.runs = false;
   single.block_quads = false;
+  quads.table_floor = single.table_floor = size_t(1) << 20;  // so that the quads of the 160^3 forest do not fit
   vk::VulkanRenderer on(quads), off(single);
   struct Case {
     SynthKind kind;

@@ -1,0 +1,93 @@
+// SPDX-License-Identifier: Apache-2.0
+// The skip blocks' boxes (BrickPool::update_skip_blocks, RENDERING.md "Block table") against the
+// voxels themselves: in a complete lossless pool every box a block's byte names holds only
+// values the TF makes transparent, one voxel past its far faces included (what the shader skips
+// with BT_FLAG_APRON_SKIP), and every aligned box that holds only such values up to a block past
+// its far faces is skipped whole, not block by block (the host bounds a block's far neighbours
+// by all their values, not their first layer). The images these boxes give are checked against
+// walks in vulkan_test.cpp.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <bit>
+#include <map>
+#include <tuple>
+
+#include "block_grid.h"
+#include "brick_pool.h"
+#include "test_util.h"
+#include "tf_culling.h"
+
+namespace bt {
+namespace {
+
+struct Case {
+  SynthKind kind;
+  Dims dims;
+  uint32_t n;
+};
+
+void expect_boxes_exact(const Case& c) {
+  test::TempDir dir;
+  const test::Volume v = test::synth_volume(dir, c.kind, c.dims, DType::Float32, 23);
+  auto o = test::quiet_options(c.n, 0);
+  o.force = true;
+  const Forest f = test::synth_forest(dir, c.kind, c.dims, DType::Float32, 23, o);
+  vk::VulkanRenderer r(test::vulkan_options());
+  r.load_forest(f);
+  Scene s = test::test_scene(f.meta(), 32, 24);
+  s.params.shading.enabled = false;
+  r.render(s);
+  ASSERT_TRUE(r.read_block_table() && !r.read_coarse_table());
+  ASSERT_TRUE(r.read_skip_blocks());
+
+  const ForestMeta& m = f.meta();
+  const TfCulling tf(s.tf);
+  const uint32_t nlog = uint32_t(std::countr_zero(m.brick_size)), one_block = m.depth;
+  const int64_t g[3] = {vk::blocks_per_axis(m.dims[0], m.brick_size), vk::blocks_per_axis(m.dims[1], m.brick_size),
+                        vk::blocks_per_axis(m.dims[2], m.brick_size)};
+  // Whether the box of a brick at `level` holding voxel (x, y, z), with `past` voxels past its
+  // far faces, holds only transparent values.
+  std::map<std::tuple<uint32_t, int64_t, int64_t, int64_t, int64_t>, bool> memo;
+  auto transparent = [&](uint32_t level, int64_t x, int64_t y, int64_t z, int64_t past) {
+    const int64_t span = int64_t(m.tree_size >> (nlog * level));
+    const int64_t lo[3] = {x / span * span, y / span * span, z / span * span};
+    auto [it, fresh] = memo.try_emplace({level, lo[0], lo[1], lo[2], past}, false);
+    if (!fresh) return it->second;
+    float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
+    for (int64_t k = lo[2]; k < std::min<int64_t>(lo[2] + span + past, m.dims[2]); ++k)
+      for (int64_t j = lo[1]; j < std::min<int64_t>(lo[1] + span + past, m.dims[1]); ++j)
+        for (int64_t i = lo[0]; i < std::min<int64_t>(lo[0] + span + past, m.dims[0]); ++i) {
+          const float a = float(v.at(i, j, k));
+          vlo = std::min(vlo, a);
+          vhi = std::max(vhi, a);
+        }
+    return it->second = tf.transparent(vlo, vhi);
+  };
+  const auto* skip = static_cast<const uint8_t*>(r.pool().skip_blocks().data());
+  size_t wide = 0, unsound = 0, missed = 0;
+  for (int64_t z = 0; z < g[2]; ++z)
+    for (int64_t y = 0; y < g[1]; ++y)
+      for (int64_t x = 0; x < g[0]; ++x) {
+        const uint8_t e = skip[(z * g[1] + y) * g[0] + x];
+        const int64_t at[3] = {x << nlog, y << nlog, z << nlog};
+        if (e > 0 && !transparent(e - 1, at[0], at[1], at[2], 1)) ++unsound;
+        wide += e > 0 && e < one_block;
+        // The block's box is at least the coarsest box that is transparent a block past its faces.
+        for (uint32_t level = 0; level < one_block; ++level)
+          if (transparent(level, at[0], at[1], at[2], m.brick_size)) {
+            missed += e == 0 || uint32_t(e - 1) > level;
+            break;
+          }
+      }
+  EXPECT_EQ(unsound, 0u) << "blocks whose box holds a visible value";
+  EXPECT_EQ(missed, 0u) << "blocks in a transparent box that skip less of it";
+  EXPECT_GT(wide, size_t(g[0] * g[1] * g[2] / 20)) << "blocks skipped in boxes wider than a block";
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+TEST(SkipBoxes, SparseN4BoxesAreExactAndWhole) { expect_boxes_exact({SynthKind::Sparse, {96, 80, 72}, 4}); }
+TEST(SkipBoxes, SparseN2SeveralLevels) { expect_boxes_exact({SynthKind::Sparse, {60, 52, 48}, 2}); }
+
+}  // namespace
+}  // namespace bt
