@@ -287,6 +287,15 @@ void BrickPool::skip_block_boxes(uint8_t* skip, const int64_t g[3]) {
           groups.fail(x, y, z);
           continue;
         }
+        if (skip[b] != 0) {
+          // In a skippable brick's box: for the merge, the stored range of the brick its walks
+          // end in bounds its values and the voxel past its far faces (a cell's value is a mean
+          // of values in it), at the cost of a read instead of eight.
+          const int32_t e = table[b];
+          const Slot& r = slots_[size_t(e >= 0 ? e : (-1 - e) >> (3 * nlog))];
+          groups.widen(x, y, z, r.range[0], r.range[1]);
+          continue;
+        }
         float lo = std::numeric_limits<float>::infinity(), hi = -lo;
         for (int i = 0; i < 8; ++i) {
           const int64_t nx = x + (i & 1), ny = y + ((i >> 1) & 1), nz = z + (i >> 2);
@@ -296,7 +305,7 @@ void BrickPool::skip_block_boxes(uint8_t* skip, const int64_t g[3]) {
           lo = std::max(lo, slots_[size_t(table[b])].range[0]);
           hi = std::min(hi, slots_[size_t(table[b])].range[1]);
         }
-        if (skip[b] == 0 && cull_test_.skip(lo, hi)) skip[b] = one_block;
+        if (cull_test_.skip(lo, hi)) skip[b] = one_block;
         groups.widen(x, y, z, lo, hi);
       }
   // Boxes of N^3 blocks, then of N^3 of those, up to a tree, where no block inside asks for a
