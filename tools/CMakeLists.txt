@@ -45,7 +45,8 @@ target_link_libraries(bt-bench-stream PRIVATE bt_tool_common bt_vulkan)
 find_package(glfw3 3.3 REQUIRED)
 # Its panels: Dear ImGui with its GLFW and Vulkan backends, as Debian's libimgui-dev builds them.
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
-add_executable(bt-view viewer/bt_view.cpp viewer/live_build.cpp viewer/presenter.cpp viewer/panels.cpp)
+add_executable(bt-view viewer/bt_view.cpp viewer/live_build.cpp viewer/presenter.cpp viewer/panels.cpp viewer/view_cli.cpp
+                       viewer/window_input.cpp viewer/frame_log.cpp)
 target_include_directories(bt-view PRIVATE viewer)
 target_link_libraries(bt-view PRIVATE bt_tool_common bt_image bt_vulkan bt_readers glfw PkgConfig::IMGUI Vulkan::Vulkan)
 target_compile_options(bt-view PRIVATE -Wno-missing-field-initializers)
