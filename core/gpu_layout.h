@@ -40,7 +40,9 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_BLOCKS 10     // per N-aligned block of the volume, where every walk into it ends (BrickPool::update_block_table):
                                  // >= 0 the value slot of a brick of voxel cells, else -1 - the value index of one cell
 #define BT_BINDING_SKIP_BLOCKS 11  // per block, a byte (four to a word): 1 + the level of the coarsest brick on the block's
-                                   // path that DVR or an isosurface may skip, 0 none (BrickPool::update_skip_blocks)
+                                   // path that DVR or an isosurface may skip, 0 none (BrickPool::update_skip_blocks);
+                                   // with BT_SKIP_APRON its box also takes the corners one voxel past its far faces
+#define BT_SKIP_APRON 128
 #define BT_BINDING_STEPS 12      // per value slot, a byte (four to a word): its adaptive step class (BrickPool::update_steps)
 #define BT_BINDING_COUNT 13      // bindings of the bricktree shader
 #define BT_BINDING_DENSE 3       // dense shader: an array of BT_POOL_SEGMENTS buffers of float
@@ -109,7 +111,7 @@ struct FrameParams {       // size 288
 #define BT_FLAG_SHADING 1
 #define BT_FLAG_CULLING 2
 #define BT_FLAG_REUSE 4
-#define BT_FLAG_APRON_SKIP 8  // block table: a skip box takes the corners in its brick's apron too (bricktree.comp skip_box)
+#define BT_FLAG_APRON_SKIP 8  // block table: every skip box takes the corners in its brick's apron too (bricktree.comp skip_box)
 #define BT_FLAG_ADAPTIVE 32  // RenderParams::adaptive > 0 (bricktree.comp step_log)
 #define BT_FLAG_LEVEL_STEP 16  // RenderParams::level_step (bricktree.comp level_log; walks and block records only)
 

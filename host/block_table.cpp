@@ -13,6 +13,7 @@
 #include "block_grid.h"
 #include "brick_pool.h"
 #include "pool_walk.h"
+#include "skip_aprons.h"
 #include "errors.h"
 #include "trace.h"
 
@@ -193,8 +194,12 @@ void BrickPool::update_block_table() {
   bt::trace("block table written");
 }
 
-void BrickPool::update_skip_blocks() {
-  if (skip_blocks_generation_ == generation_ && skip_blocks_cull_version_ == cull_version_ && skip_blocks_cut_ == table_cut_key())
+void BrickPool::update_skip_blocks(bool exact_values) {
+  // Aprons only where the table is current and a block's missing child says where values are
+  // not the voxels' own; never with a cut (its cells are means).
+  const bool aprons = exact_values && meta_.threshold == 0 && !cut_active_;
+  if (skip_blocks_generation_ == generation_ && skip_blocks_cull_version_ == cull_version_ &&
+      skip_blocks_cut_ == table_cut_key() && skip_blocks_aprons_ == aprons)
     return;
   if (!cull_set_ || cull_mode_ == RenderMode::Mip) throw Error("brick pool: skip blocks need DVR or isosurface culling bits");
   const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
@@ -208,7 +213,15 @@ void BrickPool::update_skip_blocks() {
     fill_box(table, g, nlog, org, meta_.tree_size >> (nlog * level), uint8_t(level + 1));
     return false;  // the coarsest skippable brick is the skip box
   });
-  if (block_table_generation_ == generation_ && block_table_cut_ == table_cut_key() && !staging_) skip_block_boxes(table, g);
+  if (block_table_generation_ == generation_ && block_table_cut_ == table_cut_key() && !staging_) {
+    skip_block_boxes(table, g);
+    if (aprons) {
+      const size_t blocks = block_table_entries();
+      const int32_t* miss = static_cast<const int32_t*>(block_table_.data()) + blocks + cell_texels(blocks, sizeof(int32_t));
+      mark_apron_boxes(table, g, miss, nlog, meta_.depth);
+    }
+  }
+  skip_blocks_aprons_ = aprons;
   skip_blocks_generation_ = generation_;
   skip_blocks_cut_ = table_cut_key();
   skip_blocks_cull_version_ = cull_version_;

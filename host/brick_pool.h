@@ -116,7 +116,10 @@ class BrickPool {
   // skip_blocks_fit(): a byte a block, in the block table's bytes or beside the coarse table in
   // the same share. Where the block table is current, also one-block boxes for the other
   // blocks whose own values and far neighbours' pass the test, merged into boxes of N^3 blocks
-  // and coarser where whole groups pass (skip_block_boxes; not from the coarse table).
+  // and coarser where whole groups pass (skip_block_boxes; not from the coarse table); there,
+  // with `exact_values` (a built forest: no stand-in trees) in a lossless forest without a cut,
+  // BT_SKIP_APRON on the boxes whose corners may reach one voxel past their far faces
+  // (skip_aprons.h).
   bool skip_blocks_fit() const;
   // The LOD cut (host/lod_cut.cpp, RENDERING.md "LOD cut"): where the walks of a frame with
   // these parameters stop for LOD, decided per resident brick. None: no walk stops (the frame
@@ -128,7 +131,7 @@ class BrickPool {
   LodCut set_lod(const gpu::FrameParams* fp);
   // Whether the cut in force stops the walks before the brick in this value slot.
   bool lod_stops(int32_t value_slot) const;
-  void update_skip_blocks();
+  void update_skip_blocks(bool exact_values);
   const Buffer& skip_blocks() const { return skip_blocks_; }
   // The coarse table (host/coarse_table.cpp, RENDERING.md "Coarse table"): the block table's
   // records two levels at a time, for pools whose block table does not fit its share. Per
@@ -282,6 +285,7 @@ class BrickPool {
   uint64_t cut_version_ = 0;
   uint64_t table_cut_key() const { return cut_active_ ? cut_version_ + 1 : 0; }
   uint64_t block_table_cut_ = 0, skip_blocks_cut_ = 0;
+  bool skip_blocks_aprons_ = false;
   std::vector<float> own_range_;  // per value slot: a voxel brick's own min, max (skip_block_boxes)
   uint64_t own_range_generation_ = ~uint64_t(0), own_range_cut_ = 0;
   // Calls f(node's value slot, index slot, voxel origin, level) for every resident node reachable

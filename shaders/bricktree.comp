@@ -818,12 +818,14 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
     ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
     ivec3 bc = i0 >> nlog;
     int at = bc.x + grid.x * (bc.y + grid.y * bc.z);
-    int level = int((texelFetch(skip_blocks, at >> 2).x >> (8 * (at & 3))) & 0xffu) - 1;
+    int byte = int((texelFetch(skip_blocks, at >> 2).x >> (8 * (at & 3))) & 0xffu);
+    int level = (byte & (BT_SKIP_APRON - 1)) - 1;
     int span_log = P.tree_grid.w + nlog - nlog * max(level, 0);  // the brick's voxels per axis, log2
     // A brick's range covers its apron, the voxels one beyond each face (SEMANTICS.md). Where
-    // every fetched value is the voxel's own (BT_FLAG_APRON_SKIP: lossless, complete), so do the
-    // corners on its far faces, as in the dense shader's macrocells.
-    int ext = (P.image.w & BT_FLAG_APRON_SKIP) != 0 ? 1 : 0;
+    // the values fetched there are the voxels' own and ask for nothing (BT_FLAG_APRON_SKIP:
+    // lossless and complete, every box; BT_SKIP_APRON: this box, host/skip_aprons.cpp), so do
+    // the corners on its far faces, as in the dense shader's macrocells.
+    int ext = (P.image.w & BT_FLAG_APRON_SKIP) != 0 || byte >= BT_SKIP_APRON ? 1 : 0;
     lo = (i0 >> span_log) << span_log;
     hi = min(lo + (1 << span_log) + ext, P.dims.xyz);
     return level >= 0 && all(lessThan(i1, lo + (1 << span_log) + ext));

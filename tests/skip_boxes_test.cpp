@@ -15,6 +15,7 @@
 
 #include "block_grid.h"
 #include "brick_pool.h"
+#include "gpu_layout.h"
 #include "test_util.h"
 #include "tf_culling.h"
 
@@ -26,6 +27,89 @@ struct Case {
   Dims dims;
   uint32_t n;
 };
+
+// A half-resident pool of the same forest (rendered, so its skip blocks are current): a box with
+// BT_SKIP_APRON skips samples whose corners reach one voxel past its far faces, so every
+// such corner must read a voxel's own value (its block's walks end in no stand-in), ask for
+// nothing (no child missing there) and be transparent; the others hold the corners inside.
+void expect_partial_aprons(vk::VulkanRenderer& r, const Forest& f, const test::Volume& v, const Scene& s,
+                           const std::string& what);
+
+void expect_partial_aprons_exact(const Case& c) {
+  test::TempDir dir;
+  const test::Volume v = test::synth_volume(dir, c.kind, c.dims, DType::Float32, 23);
+  auto o = test::quiet_options(c.n, 0);
+  o.force = true;
+  const Forest f = test::synth_forest(dir, c.kind, c.dims, DType::Float32, 23, o);
+  vk::VulkanRenderer r(test::vulkan_options());
+  r.load_forest(f);
+  test::open_half_resident(r, f, 5);
+  // Also a narrow TF, under which bricks whose children are missing at random are skipped.
+  for (const float lo : {-1.0f, 0.55f}) {
+    Scene s = test::test_scene(f.meta(), 32, 24);
+    s.params.shading.enabled = false;
+    if (lo > 0) s.tf.lo = float(f.meta().value_min + lo * (f.meta().value_max - f.meta().value_min));
+    r.render(s);
+    ASSERT_TRUE(r.pool().can_miss());
+    ASSERT_TRUE(r.read_block_table() && r.read_skip_blocks());
+    expect_partial_aprons(r, f, v, s, lo > 0 ? "narrow TF" : "default TF");
+  }
+  EXPECT_EQ(r.context().validation_messages(), 0);
+}
+
+void expect_partial_aprons(vk::VulkanRenderer& r, const Forest& f, const test::Volume& v, const Scene& s,
+                           const std::string& what) {
+  const ForestMeta& m = f.meta();
+  const TfCulling tf(s.tf);
+  const uint32_t nlog = uint32_t(std::countr_zero(m.brick_size));
+  const int64_t g[3] = {vk::blocks_per_axis(m.dims[0], m.brick_size), vk::blocks_per_axis(m.dims[1], m.brick_size),
+                        vk::blocks_per_axis(m.dims[2], m.brick_size)};
+  const size_t blocks = size_t(g[0] * g[1] * g[2]);
+  const auto* skip = static_cast<const uint8_t*>(r.pool().skip_blocks().data());
+  // update_block_table's layout: records, a cell byte per block (bit 7: a stand-in), misses.
+  const auto* table = static_cast<const int32_t*>(r.pool().block_table().data());
+  const auto* cell = reinterpret_cast<const uint8_t*>(table + blocks);
+  const auto* miss = table + blocks + (blocks + 3) / 4;
+  auto block_of = [&](int64_t x, int64_t y, int64_t z) {
+    return size_t(((z >> nlog) * g[1] + (y >> nlog)) * g[0] + (x >> nlog));
+  };
+  size_t aprons = 0, plain = 0, bad_values = 0, asks = 0, visible = 0;
+  for (int64_t bz = 0; bz < g[2]; ++bz)
+    for (int64_t by = 0; by < g[1]; ++by)
+      for (int64_t bx = 0; bx < g[0]; ++bx) {
+        const uint8_t e = skip[(bz * g[1] + by) * g[0] + bx];
+        if (e == 0) continue;
+        const int64_t span = int64_t(m.tree_size >> (nlog * uint32_t((e & (BT_SKIP_APRON - 1)) - 1)));
+        const int64_t lo[3] = {(bx << nlog) / span * span, (by << nlog) / span * span, (bz << nlog) / span * span};
+        if (lo[0] != bx << nlog || lo[1] != by << nlog || lo[2] != bz << nlog) continue;  // each box once
+        if (e < BT_SKIP_APRON) {
+          ++plain;
+          continue;
+        }
+        ++aprons;
+        const int64_t hi[3] = {std::min<int64_t>(lo[0] + span, m.dims[0] - 1), std::min<int64_t>(lo[1] + span, m.dims[1] - 1),
+                               std::min<int64_t>(lo[2] + span, m.dims[2] - 1)};
+        float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
+        for (int64_t z = lo[2]; z <= hi[2]; ++z)
+          for (int64_t y = lo[1]; y <= hi[1]; ++y)
+            for (int64_t x = lo[0]; x <= hi[0]; ++x) {
+              const float a = float(v.at(x, y, z));
+              vlo = std::min(vlo, a);
+              vhi = std::max(vhi, a);
+              // The corners only a sample across a far face has: within a voxel of that face.
+              if (x < lo[0] + span - 1 && y < lo[1] + span - 1 && z < lo[2] + span - 1) continue;
+              const size_t b = block_of(x, y, z);
+              bad_values += (cell[b] & 0x80) != 0;
+              asks += miss[b] >= 0;
+            }
+        visible += !tf.transparent(vlo, vhi);
+      }
+  EXPECT_EQ(bad_values, 0u) << what << ": apron corners that read a stand-in";
+  EXPECT_EQ(asks, 0u) << what << ": apron corners whose walks ask for a brick";
+  EXPECT_EQ(visible, 0u) << what << ": apron boxes with a visible value one voxel past their faces";
+  EXPECT_GT(aprons, 0u) << what << ": no box skips past its faces in the partial pool";
+  EXPECT_GT(plain, 0u) << what << ": every box skips past its faces in the partial pool (nothing missing near any?)";
+}
 
 void expect_boxes_exact(const Case& c) {
   test::TempDir dir;
@@ -69,7 +153,7 @@ void expect_boxes_exact(const Case& c) {
   for (int64_t z = 0; z < g[2]; ++z)
     for (int64_t y = 0; y < g[1]; ++y)
       for (int64_t x = 0; x < g[0]; ++x) {
-        const uint8_t e = skip[(z * g[1] + y) * g[0] + x];
+        const uint8_t e = skip[(z * g[1] + y) * g[0] + x] & (BT_SKIP_APRON - 1);
         const int64_t at[3] = {x << nlog, y << nlog, z << nlog};
         if (e > 0 && !transparent(e - 1, at[0], at[1], at[2], 1)) ++unsound;
         wide += e > 0 && e < one_block;
@@ -88,6 +172,8 @@ void expect_boxes_exact(const Case& c) {
 
 TEST(SkipBoxes, SparseN4BoxesAreExactAndWhole) { expect_boxes_exact({SynthKind::Sparse, {96, 80, 72}, 4}); }
 TEST(SkipBoxes, SparseN2SeveralLevels) { expect_boxes_exact({SynthKind::Sparse, {60, 52, 48}, 2}); }
+TEST(SkipBoxes, PartialPoolApronsAskNothingN4) { expect_partial_aprons_exact({SynthKind::Sparse, {96, 80, 72}, 4}); }
+TEST(SkipBoxes, PartialPoolApronsAskNothingN2) { expect_partial_aprons_exact({SynthKind::Sparse, {60, 52, 48}, 2}); }
 
 }  // namespace
 }  // namespace bt

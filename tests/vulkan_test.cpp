@@ -572,6 +572,7 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
   walked.block_table = false;
   vk::VulkanRenderer on(table), off(walked);
   int runs_seen = 0, cuts_in_table = 0;
+  size_t aprons_seen = 0;  // blocks of partial pools whose box skips one voxel past its far faces
   for (const BlockTableCase& c : cases) {
     auto o = test::quiet_options(c.n, c.depth);
     o.threshold = c.threshold;
@@ -589,7 +590,10 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
       const auto* skip = static_cast<const uint8_t*>(on.pool().skip_blocks().data());
       const auto* miss = static_cast<const int32_t*>(on.pool().block_table().data()) + blocks + (blocks + 3) / 4;
       size_t lost = 0;
-      for (size_t b = 0; b < blocks; ++b) lost += skip[b] == f.meta().depth && miss[b] >= 0;
+      for (size_t b = 0; b < blocks; ++b) {
+        lost += (skip[b] & (BT_SKIP_APRON - 1)) == f.meta().depth && miss[b] >= 0;
+        aprons_seen += pools == Pools::Partial && on.pool().can_miss() && skip[b] >= BT_SKIP_APRON;
+      }
       EXPECT_EQ(lost, 0u) << what;
     };
     auto compare = [&](const std::string& state, bool expect_table) {
@@ -686,6 +690,11 @@ static void expect_block_table_unchanged(const std::vector<BlockTableCase>& case
   // only frames where LOD stops nothing).
   if (pools == Pools::Partial && !coarse && cases[0].n == 4 && cases[0].type == DType::Float32) {
     EXPECT_GT(cuts_in_table, 0);
+  }
+  // Lossless sparse pools that miss bricks have boxes that skip past their far faces
+  // (skip_aprons.h), so the images and requests above check them.
+  if (pools == Pools::Partial && !coarse && cases[0].kind == SynthKind::Sparse && cases[0].threshold == 0) {
+    EXPECT_GT(aprons_seen, 0u);
   }
   // Where runs were asked for, some table frames had them (else this checks nothing about them).
   if (runs) {
