@@ -514,6 +514,12 @@ Image VulkanRenderer::render(const Scene& s) {
                 : lod                              ? LodState::Walked
                 : cut                              ? LodState::Cut
                                                    : LodState::NoStop;
+  // No stand-in anywhere (nothing missing, no LOD cut nor LOD walks, no stand-in trees): every
+  // first corner reads a voxel or a collapsed cell, so the level step takes every sample and
+  // is the fixed step (SEMANTICS.md). Its flag goes, and with it the cell byte each sample
+  // fetched to find that out (one texel fetch in eleven of an unshaded table sample).
+  const bool stand_ins = m.is_forest && (lod || cut || m.pool->can_miss() || m.forest->stand_ins() > 0);
+  if (!stand_ins) fp.image.w &= ~BT_FLAG_LEVEL_STEP;
   bool runs = m.runs;
   if (runs && m.specialise && m.is_forest && !lod && !m.pool->can_miss()) {
     if (m.pool->generation() != m.runs_generation) {
@@ -567,8 +573,8 @@ Image VulkanRenderer::render(const Scene& s) {
                                     : " walks") +
                              (runs ? " runs" : "") + (requests ? " requests" : "") +
                              (voxel_cells || table ? "" : " coarse blocks") + (lod ? " lod" : "") +
-                             (level_step ? " level-step" : "") + (adaptive ? " adaptive" : "") + (skip_table ? " skips" : "") +
-                             (m.pool->marking() ? " marking" : "");
+                             (level_step && stand_ins ? " level-step" : "") + (adaptive ? " adaptive" : "") +
+                             (skip_table ? " skips" : "") + (m.pool->marking() ? " marking" : "");
     bt::trace(path.c_str());
   }
   // Block records N voxels wide, or without voxel cells as wide as the finest resident level's
