@@ -66,6 +66,7 @@ using uvec4 = glm::uvec4;
 #define BT_SPEC_SKIP_TABLE 11   // DVR and isosurfaces without LOD: skip_box reads the skip blocks instead of walking
 #define BT_SPEC_TABLE_QUADS 12  // the block table four records to a texel (BrickPool::block_quads)
 #define BT_SPEC_GRADIENT 13     // bt::Gradient: BT_GRADIENT_CENTRAL, _FORWARD or _ANALYTIC
+#define BT_SPEC_LEVEL_STEP 14   // some sample may step longer: a cell stands in (level step) or the adaptive step is on
 // Not specialisation constants but separate SPIR-V modules, built per value (host/CMakeLists.txt):
 // BT_VARIANT_MODE, bt::RenderMode (BT_MODE_DVR, BT_MODE_MIP, BT_MODE_ISO); and for the bricktree
 // shader BT_VARIANT_BLOCKS, one walk per N-aligned block of a sample's taps (N >= 4 or unshaded):

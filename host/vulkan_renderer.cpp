@@ -142,7 +142,8 @@ struct VulkanRenderer::Impl {
   }
   ComputePipeline& pipeline(bool forest, bool lod, bool shading, DType type, uint32_t nseg, bool mark, bool probe,
                             uint32_t nchild, RenderMode mode, bool block_records, bool runs, bool requests, uint32_t texel_words,
-                            bool voxel_cells, bool table, bool quads, bool skip_table, bool coarse, Gradient gradient) {
+                            bool voxel_cells, bool table, bool quads, bool skip_table, bool coarse, Gradient gradient,
+                            bool level_code) {
     block_records = block_records && forest;
     table = table && block_records;
     quads = quads && table;
@@ -156,15 +157,26 @@ struct VulkanRenderer::Impl {
                                               : 0u) |
                           (voxel_cells ? 0u : 1u << 21) | (!forest && dense_packed ? 1u << 22 : 0u) | (table ? 1u << 23 : 0u) |
                           (skip_table ? 1u << 25 : 0u) | (quads ? 1u << 26 : 0u) | (coarse ? 1u << 27 : 0u) |
-                          (uint32_t(gradient) << 28);
+                          (uint32_t(gradient) << 28) | (level_code ? 1u << 30 : 0u);
     auto& p = pipelines[{forest, spec}];
     if (!p) {
       const auto t0 = std::chrono::steady_clock::now();
       const std::string name = std::string(forest ? "bricktree" : "dense") + "-" + std::to_string(spec);
-      const std::vector<uint32_t> values = {lod ? 1u : 0u,   shading ? 1u : 0u,  uint32_t(type), nseg,
-                                            mark ? 1u : 0u,  probe ? 1u : 0u,    nchild,         runs ? 1u : 0u,
-                                            owned ? 1u : 0u, requests ? 1u : 0u, texel_words,    skip_table ? 1u : 0u,
-                                            quads ? 1u : 0u, uint32_t(gradient)};
+      const std::vector<uint32_t> values = {lod ? 1u : 0u,
+                                            shading ? 1u : 0u,
+                                            uint32_t(type),
+                                            nseg,
+                                            mark ? 1u : 0u,
+                                            probe ? 1u : 0u,
+                                            nchild,
+                                            runs ? 1u : 0u,
+                                            owned ? 1u : 0u,
+                                            requests ? 1u : 0u,
+                                            texel_words,
+                                            skip_table ? 1u : 0u,
+                                            quads ? 1u : 0u,
+                                            uint32_t(gradient),
+                                            level_code ? 1u : 0u};
       const Spirv code = spirv(forest, mode, block_records, voxel_cells, table, coarse, probe, !forest && dense_packed);
       // The read-only tables as uniform texel buffers (compute_pipeline.h), in the shaders' formats.
       constexpr VkFormat none = VK_FORMAT_UNDEFINED, rgba_f = VK_FORMAT_R32G32B32A32_SFLOAT, u32 = VK_FORMAT_R32_UINT;
@@ -516,10 +528,11 @@ Image VulkanRenderer::render(const Scene& s) {
                                                    : LodState::NoStop;
   // No stand-in anywhere (nothing missing, no LOD cut nor LOD walks, no stand-in trees): every
   // first corner reads a voxel or a collapsed cell, so the level step takes every sample and
-  // is the fixed step (SEMANTICS.md). Its flag goes, and with it the cell byte each sample
-  // fetched to find that out (one texel fetch in eleven of an unshaded table sample).
+  // is the fixed step (SEMANTICS.md). Its flag goes, and without the adaptive step its code
+  // too (BT_SPEC_LEVEL_STEP): lavapipe ran it for every sample, taken or not.
   const bool stand_ins = m.is_forest && (lod || cut || m.pool->can_miss() || m.forest->stand_ins() > 0);
   if (!stand_ins) fp.image.w &= ~BT_FLAG_LEVEL_STEP;
+  const bool level_code = m.is_forest && (adaptive || (level_step && stand_ins));
   bool runs = m.runs;
   if (runs && m.specialise && m.is_forest && !lod && !m.pool->can_miss()) {
     if (m.pool->generation() != m.runs_generation) {
@@ -563,7 +576,7 @@ Image VulkanRenderer::render(const Scene& s) {
                  : m.dense_packed ? m.dense_texel_words
                                   : 4u,
                  voxel_cells || table, table, quads, skip_table, table && coarse,
-                 p.shading.enabled || p.mode == RenderMode::Iso ? p.shading.gradient : Gradient::Central);
+                 p.shading.enabled || p.mode == RenderMode::Iso ? p.shading.gradient : Gradient::Central, level_code);
   if (m.is_forest && m.pool->marking()) m.pool->note_marked(m.frame_number);
   if (m.is_forest) {
     const std::string path = std::string("path:") +
@@ -573,7 +586,7 @@ Image VulkanRenderer::render(const Scene& s) {
                                     : " walks") +
                              (runs ? " runs" : "") + (requests ? " requests" : "") +
                              (voxel_cells || table ? "" : " coarse blocks") + (lod ? " lod" : "") +
-                             (level_step && stand_ins ? " level-step" : "") + (adaptive ? " adaptive" : "") +
+                             (level_code && level_step ? " level-step" : "") + (adaptive ? " adaptive" : "") +
                              (skip_table ? " skips" : "") + (m.pool->marking() ? " marking" : "");
     bt::trace(path.c_str());
   }

@@ -677,9 +677,15 @@ ivec3 g_cell_lo = ivec3(0);
 int g_cell_log = 0;
 bool g_stand = false;  // that cell stands in for a child brick
 
+// Whether any sample may take a longer step: a cell stands in for a child under the level step,
+// or the adaptive step is on. Off, the level step's code goes from the module (lavapipe runs an
+// `if`'s body for every lane whether taken or not): a frame of a complete pool has no stand-in,
+// and its march took 30% longer with that code in it (turbulence 256^3 unshaded, session 29).
+layout(constant_id = BT_SPEC_LEVEL_STEP) const bool kLevelStep = true;
+
 // The level step (RENDERING.md "Level step", as ForestSampler::level_cells): log2 of the voxels
 // per axis of the last sample's first-corner cell where it stands in for a child, else 0.
-int level_log() { return (P.image.w & BT_FLAG_LEVEL_STEP) != 0 && g_stand ? g_cell_log : 0; }
+int level_log() { return kLevelStep && (P.image.w & BT_FLAG_LEVEL_STEP) != 0 && g_stand ? g_cell_log : 0; }
 
 // The adaptive step (SEMANTICS.md): per value slot, the class of its brick under this frame's TF,
 // tolerance and step (BrickPool::update_steps), a byte each; g_slot0 is the slot that the last
@@ -693,6 +699,7 @@ int g_step_box = 0;
 // level_next(): its cell, or for a brick of voxel cells, the brick's N-block (every voxel of a
 // cell, or of such a brick, ends its walk in the same brick).
 int step_log() {
+  if (!kLevelStep) return 0;
   int l = level_log();
   g_step_lo = g_cell_lo;
   g_step_box = g_cell_log;
@@ -732,7 +739,7 @@ float sample_at(vec3 p, out float v[8]) {
   }
   g_cell_log = 0;
   g_stand = false;
-  if (kRuns || (P.image.w & (BT_FLAG_LEVEL_STEP | BT_FLAG_ADAPTIVE)) != 0) {
+  if (kRuns || (kLevelStep && (P.image.w & (BT_FLAG_LEVEL_STEP | BT_FLAG_ADAPTIVE)) != 0)) {
 #if BT_VARIANT_BLOCKS == 3
     int cb = table_cell_byte(i0);
     g_cell_log = cb & 0x7f;
@@ -745,7 +752,7 @@ float sample_at(vec3 p, out float v[8]) {
 #endif
   }
   g_cell_lo = (i0 >> g_cell_log) << g_cell_log;  // cells are aligned to their size in the volume
-  if ((P.image.w & BT_FLAG_ADAPTIVE) != 0) g_slot0 = corner_slot(i0);
+  if (kLevelStep && (P.image.w & BT_FLAG_ADAPTIVE) != 0) g_slot0 = corner_slot(i0);
   for (int i = 0; i < 8; ++i)  // constant bound: unrolled
     v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
@@ -758,7 +765,7 @@ float sample_at(vec3 p, out float v[8]) {
   g_cell_lo = cell.xyz;
   g_cell_log = cell.w;
   g_stand = ((g_stand_mask >> b) & 1) != 0;
-  if ((P.image.w & BT_FLAG_ADAPTIVE) != 0) g_slot0 = corner_slot(i0);
+  if (kLevelStep && (P.image.w & BT_FLAG_ADAPTIVE) != 0) g_slot0 = corner_slot(i0);
   for (int i = 0; i < 8; ++i)  // constant bound: unrolled
     v[i] = block_voxel(ivec3((i & 1) != 0 ? i1.x : i0.x, (i & 2) != 0 ? i1.y : i0.y, (i & 4) != 0 ? i1.z : i0.z));
   return trilinear(v, p - floor(p));
@@ -770,7 +777,7 @@ float sample_at(vec3 p, out float v[8]) {
   g_cell_lo = g_org.xyz + (((i0 - g_org.xyz) >> g_id.z) << g_id.z);
   // Whether the level or adaptive step takes the sample is known after it (sample_done): until
   // then the other corners' requests are held.
-  g_holding = kDefer && kRequests && (P.image.w & (BT_FLAG_LEVEL_STEP | BT_FLAG_ADAPTIVE)) != 0;
+  g_holding = kDefer && kRequests && kLevelStep && (P.image.w & (BT_FLAG_LEVEL_STEP | BT_FLAG_ADAPTIVE)) != 0;
   g_held = g_holding;
   // A constant bound: unrolled, so that it adds nothing to lavapipe's loop-iteration budget.
   for (int i = 1; i < 8; ++i) {
