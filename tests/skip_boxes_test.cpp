@@ -28,6 +28,23 @@ struct Case {
   uint32_t n;
 };
 
+// The case's float32 volume and its lossless forest, loaded in a renderer.
+struct Loaded {
+  explicit Loaded(const Case& c)
+      : volume(test::synth_volume(dir, c.kind, c.dims, DType::Float32, 23)), forest(build(c)), renderer(test::vulkan_options()) {
+    renderer.load_forest(forest);
+  }
+  Forest build(const Case& c) {
+    auto o = test::quiet_options(c.n, 0);
+    o.force = true;
+    return test::synth_forest(dir, c.kind, c.dims, DType::Float32, 23, o);
+  }
+  test::TempDir dir;
+  test::Volume volume;
+  Forest forest;
+  vk::VulkanRenderer renderer;
+};
+
 // A half-resident pool of the same forest (rendered, so its skip blocks are current): a box with
 // BT_SKIP_APRON skips samples whose corners reach one voxel past its far faces, so every
 // such corner must read a voxel's own value (its block's walks end in no stand-in), ask for
@@ -36,13 +53,10 @@ void expect_partial_aprons(vk::VulkanRenderer& r, const Forest& f, const test::V
                            const std::string& what);
 
 void expect_partial_aprons_exact(const Case& c) {
-  test::TempDir dir;
-  const test::Volume v = test::synth_volume(dir, c.kind, c.dims, DType::Float32, 23);
-  auto o = test::quiet_options(c.n, 0);
-  o.force = true;
-  const Forest f = test::synth_forest(dir, c.kind, c.dims, DType::Float32, 23, o);
-  vk::VulkanRenderer r(test::vulkan_options());
-  r.load_forest(f);
+  Loaded l(c);
+  const test::Volume& v = l.volume;
+  const Forest& f = l.forest;
+  vk::VulkanRenderer& r = l.renderer;
   test::open_half_resident(r, f, 5);
   // Also a narrow TF, under which bricks whose children are missing at random are skipped.
   for (const float lo : {-1.0f, 0.55f}) {
@@ -112,13 +126,10 @@ void expect_partial_aprons(vk::VulkanRenderer& r, const Forest& f, const test::V
 }
 
 void expect_boxes_exact(const Case& c) {
-  test::TempDir dir;
-  const test::Volume v = test::synth_volume(dir, c.kind, c.dims, DType::Float32, 23);
-  auto o = test::quiet_options(c.n, 0);
-  o.force = true;
-  const Forest f = test::synth_forest(dir, c.kind, c.dims, DType::Float32, 23, o);
-  vk::VulkanRenderer r(test::vulkan_options());
-  r.load_forest(f);
+  Loaded l(c);
+  const test::Volume& v = l.volume;
+  const Forest& f = l.forest;
+  vk::VulkanRenderer& r = l.renderer;
   Scene s = test::test_scene(f.meta(), 32, 24);
   s.params.shading.enabled = false;
   r.render(s);
