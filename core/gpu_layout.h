@@ -39,7 +39,7 @@ using uvec4 = glm::uvec4;
 #define BT_BINDING_RAYS 9        // per pixel: the next step of a ray marched in passes, -1 when finished
 #define BT_BINDING_BLOCKS 10     // per N-aligned block of the volume, where every walk into it ends (BrickPool::update_block_table):
                                  // >= 0 the value slot of a brick of voxel cells, else -1 - the value index of one cell
-#define BT_BINDING_SKIP_BLOCKS 11  // per block, a byte (four to a word): 1 + the level of the coarsest brick on the block's
+#define BT_BINDING_SKIP_BLOCKS 11  // per block of 2^blocks.x voxels, a byte (four to a word): 1 + the level of the coarsest brick on the block's
                                    // path that DVR or an isosurface may skip, 0 none (BrickPool::update_skip_blocks);
                                    // with BT_SKIP_APRON its box also takes the corners one voxel past its far faces
 #define BT_SKIP_APRON 128
@@ -84,7 +84,7 @@ using uvec4 = glm::uvec4;
 #define BT_GRADIENT_FORWARD 1
 #define BT_GRADIENT_ANALYTIC 2
 
-struct FrameParams {       // size 288
+struct FrameParams {       // size 304
   vec4 eye;                // (0)   xyz world eye; w = tan(fov_y / 2)
   vec4 forward;            // (16)  xyz; w = aspect (width / height)
   vec4 right;              // (32)
@@ -107,6 +107,7 @@ struct FrameParams {       // size 288
                            //       w = added to last_in_box's guess (tests only, else 0)
   vec4 crop_lo;            // (256) xyz voxel-space corner of the crop box; w = 1 when cropping
   vec4 crop_hi;            // (272) xyz the other corner (inclusive); w = 1 to keep the outside instead
+  ivec4 blocks;            // (288) x = log2 of the skip blocks' width in voxels (BrickPool::skip_shift); yzw 0
 };
 
 #define BT_FLAG_SHADING 1
@@ -123,7 +124,8 @@ struct TreeRecord {        // size 16
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(FrameParams) == 288);
+static_assert(sizeof(FrameParams) == 304);
+static_assert(offsetof(FrameParams, blocks) == 288);
 static_assert(offsetof(FrameParams, crop_lo) == 256);
 static_assert(offsetof(FrameParams, dims) == 96);
 static_assert(offsetof(FrameParams, march) == 128);

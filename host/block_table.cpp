@@ -198,22 +198,32 @@ void BrickPool::update_skip_blocks(bool exact_values) {
   // Aprons only where the table is current and a block's missing child says where values are
   // not the voxels' own; never with a cut (its cells are means).
   const bool aprons = exact_values && meta_.threshold == 0 && !cut_active_;
+  // A block of the block table wide where the one-block and merged boxes are added (from the
+  // current table); else as wide as the finest resident bricks, of which every skip box (a
+  // brick's) is a union. A roots-only pool of a 2048^3 forest at N 4 so needs 512 bytes, not
+  // 128 MiB, which each pool generation cleared (139 ms) and the first frame's samples read
+  // with a cache miss each (10% of its frame in perf).
+  const bool boxes = block_table_generation_ == generation_ && block_table_cut_ == table_cut_key() && !staging_;
+  const uint32_t shift = boxes ? uint32_t(std::countr_zero(meta_.brick_size))
+                               : uint32_t(std::countr_zero(uint64_t(meta_.tree_size))) -
+                                     uint32_t(std::countr_zero(meta_.brick_size)) * uint32_t(finest_level());
   if (skip_blocks_generation_ == generation_ && skip_blocks_cull_version_ == cull_version_ &&
-      skip_blocks_cut_ == table_cut_key() && skip_blocks_aprons_ == aprons)
+      skip_blocks_cut_ == table_cut_key() && skip_blocks_aprons_ == aprons && skip_shift_ == shift)
     return;
   if (!cull_set_ || cull_mode_ == RenderMode::Mip) throw Error("brick pool: skip blocks need DVR or isosurface culling bits");
-  const uint32_t n = meta_.brick_size, nlog = uint32_t(std::countr_zero(n));
-  const int64_t g[3] = {blocks_per_axis(meta_.dims[0], n), blocks_per_axis(meta_.dims[1], n), blocks_per_axis(meta_.dims[2], n)};
-  const size_t bytes = (block_table_entries() + 15) / 16 * 16;
+  const uint32_t nlog = uint32_t(std::countr_zero(meta_.brick_size));
+  const int64_t w = int64_t(1) << shift;
+  const int64_t g[3] = {blocks_per_axis(meta_.dims[0], w), blocks_per_axis(meta_.dims[1], w), blocks_per_axis(meta_.dims[2], w)};
+  const size_t bytes = size_t(g[0] * g[1] * g[2] + 15) / 16 * 16;
   if (skip_blocks_.size() < bytes) skip_blocks_ = Buffer(ctx_, bytes, Buffer::Memory::Mapped, Buffer::Usage::Texel);
   uint8_t* table = static_cast<uint8_t*>(skip_blocks_.data());
   std::fill(table, table + bytes, uint8_t(0));
   walk_resident([&](int32_t value_slot, int32_t, const int64_t org[3], uint32_t level) {
     if (!skippable(value_slot)) return !sealed(value_slot);  // sealed: nothing skippable below
-    fill_box(table, g, nlog, org, meta_.tree_size >> (nlog * level), uint8_t(level + 1));
+    fill_box(table, g, shift, org, meta_.tree_size >> (nlog * level), uint8_t(level + 1));
     return false;  // the coarsest skippable brick is the skip box
   });
-  if (block_table_generation_ == generation_ && block_table_cut_ == table_cut_key() && !staging_) {
+  if (boxes) {
     skip_block_boxes(table, g);
     if (aprons) {
       const size_t blocks = block_table_entries();
@@ -222,6 +232,7 @@ void BrickPool::update_skip_blocks(bool exact_values) {
     }
   }
   skip_blocks_aprons_ = aprons;
+  skip_shift_ = shift;
   skip_blocks_generation_ = generation_;
   skip_blocks_cut_ = table_cut_key();
   skip_blocks_cull_version_ = cull_version_;

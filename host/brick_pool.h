@@ -133,6 +133,9 @@ class BrickPool {
   bool lod_stops(int32_t value_slot) const;
   void update_skip_blocks(bool exact_values);
   const Buffer& skip_blocks() const { return skip_blocks_; }
+  // log2 of the skip blocks' width in voxels, as last written: N where the block table is
+  // current, else the finest resident bricks' width.
+  uint32_t skip_shift() const { return skip_shift_; }
   // The coarse table (host/coarse_table.cpp, RENDERING.md "Coarse table"): the block table's
   // records two levels at a time, for pools whose block table does not fit its share. Per
   // N^2-aligned block (a brick one level above the voxel bricks), 16 bytes: that brick's value
@@ -286,6 +289,7 @@ class BrickPool {
   uint64_t table_cut_key() const { return cut_active_ ? cut_version_ + 1 : 0; }
   uint64_t block_table_cut_ = 0, skip_blocks_cut_ = 0;
   bool skip_blocks_aprons_ = false;
+  uint32_t skip_shift_ = 0;
   std::vector<float> own_range_;  // per value slot: a voxel brick's own min, max (skip_block_boxes)
   uint64_t own_range_generation_ = ~uint64_t(0), own_range_cut_ = 0;
   // Calls f(node's value slot, index slot, voxel origin, level) for every resident node reachable

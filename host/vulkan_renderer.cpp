@@ -610,6 +610,7 @@ Image VulkanRenderer::render(const Scene& s) {
       pl.bind(BT_BINDING_CHILDREN, pool.children()[i < pool.children().size() ? i : 0], i);
     if (p.culling) pool.update_culling(s.tf, p.mode, p.iso_value);
     if (skip_table && p.culling) pool.update_skip_blocks(m.forest->stand_ins() == 0);
+    fp.blocks.x = int(pool.skip_shift());
     pl.bind(BT_BINDING_SKIP_BLOCKS, pool.skip_blocks());
     pl.bind(BT_BINDING_CULL, pool.cull());
     if (adaptive) pool.update_steps(s.tf, p.adaptive, p.step);

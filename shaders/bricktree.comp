@@ -821,9 +821,9 @@ bool skip_box(vec3 p, out ivec3 lo, out ivec3 hi) {
   lo = ivec3(0);
   hi = ivec3(0);
   if (kSkipTable && kMode != BT_MODE_MIP) {
-    int nlog = P.forest.y;
-    ivec3 grid = (P.dims.xyz + (1 << nlog) - 1) >> nlog;
-    ivec3 bc = i0 >> nlog;
+    int nlog = P.forest.y, slog = P.blocks.x;  // skip blocks 2^slog voxels wide (BrickPool::skip_shift)
+    ivec3 grid = (P.dims.xyz + (1 << slog) - 1) >> slog;
+    ivec3 bc = i0 >> slog;
     int at = bc.x + grid.x * (bc.y + grid.y * bc.z);
     int byte = int((texelFetch(skip_blocks, at >> 2).x >> (8 * (at & 3))) & 0xffu);
     int level = (byte & (BT_SKIP_APRON - 1)) - 1;

@@ -181,6 +181,42 @@ void expect_boxes_exact(const Case& c) {
   EXPECT_EQ(r.context().validation_messages(), 0);
 }
 
+// A pool without voxel cells keeps its skip blocks as wide as its finest bricks
+// (BrickPool::skip_shift). Roots only, under a TF that culls some roots whose children exist:
+// the table's frame must skip those trees as the walks' skip does, or its samples there ask
+// for their children (a shader reading the blocks at N's width fails the requests).
+TEST(SkipBoxes, RootsOnlyPoolSkipsByTreeWideBlocks) {
+  test::TempDir dir;
+  const Forest f = test::synth_forest(dir, SynthKind::Turbulence, {130, 70, 66}, DType::Float32, 29, test::quiet_options(4, 3));
+  const ref::ForestData fd = ref::ForestData::load(f);
+  vk::RendererOptions walked = test::vulkan_options();
+  walked.skip_table = false;  // skip_box's own walk
+  vk::VulkanRenderer table(test::vulkan_options()), walks(walked);
+  for (vk::VulkanRenderer* r : {&table, &walks}) {
+    r->load_forest(f);
+    ref::Residency res(fd, true);
+    test::set_random_residency(fd, res, *r, 0, 1);
+  }
+  Scene s = test::test_scene(f.meta(), 32, 24);
+  s.params.shading.enabled = false;
+  s.tf.lo = float(f.meta().value_min + 0.8 * (f.meta().value_max - f.meta().value_min));
+  const Image a = table.render(s), b = walks.render(s);
+  ASSERT_TRUE(table.read_skip_blocks());
+  ASSERT_FALSE(walks.read_skip_blocks());
+  const uint32_t nlog = uint32_t(std::countr_zero(f.meta().brick_size));
+  EXPECT_EQ(table.pool().skip_shift(), uint32_t(std::countr_zero(uint64_t(f.meta().tree_size))));
+  EXPECT_GT(table.pool().skip_shift(), nlog);
+  size_t skipped = 0;
+  const auto* skip = static_cast<const uint8_t*>(table.pool().skip_blocks().data());
+  for (int t = 0; t < f.num_trees(); ++t) skipped += skip[t] != 0;
+  EXPECT_GT(skipped, 0u) << "no root culled";
+  EXPECT_LT(skipped, size_t(f.num_trees())) << "every root culled";
+  EXPECT_TRUE(test::identical(a, b));
+  EXPECT_FALSE(walks.requested().empty());
+  EXPECT_EQ(table.requested(), walks.requested());
+  EXPECT_EQ(table.context().validation_messages(), 0);
+}
+
 TEST(SkipBoxes, SparseN4BoxesAreExactAndWhole) { expect_boxes_exact({SynthKind::Sparse, {96, 80, 72}, 4}); }
 TEST(SkipBoxes, SparseN2SeveralLevels) { expect_boxes_exact({SynthKind::Sparse, {60, 52, 48}, 2}); }
 TEST(SkipBoxes, PartialPoolApronsAskNothingN4) { expect_partial_aprons_exact({SynthKind::Sparse, {96, 80, 72}, 4}); }
