@@ -528,10 +528,9 @@ Image VulkanRenderer::render(const Scene& s) {
                                                    : LodState::NoStop;
   // No stand-in anywhere (nothing missing, no LOD cut nor LOD walks, no stand-in trees): every
   // first corner reads a voxel or a collapsed cell, so the level step takes every sample and
-  // is the fixed step (SEMANTICS.md). Its flag goes, and without the adaptive step its code
-  // too (BT_SPEC_LEVEL_STEP): lavapipe ran it for every sample, taken or not.
+  // is the fixed step (SEMANTICS.md). Without the adaptive step its code goes from the module
+  // (BT_SPEC_LEVEL_STEP): lavapipe ran it for every sample, taken or not.
   const bool stand_ins = m.is_forest && (lod || cut || m.pool->can_miss() || m.forest->stand_ins() > 0);
-  if (!stand_ins) fp.image.w &= ~BT_FLAG_LEVEL_STEP;
   const bool level_code = m.is_forest && (adaptive || (level_step && stand_ins));
   bool runs = m.runs;
   if (runs && m.specialise && m.is_forest && !lod && !m.pool->can_miss()) {
